@@ -1,0 +1,138 @@
+"""Planning with the direct method: a multi-start search that keeps the best optimum.
+
+:func:`plan_direct` solves one :class:`~pursuit_ocp.problem.ProblemData` from
+every guess of :func:`~pursuit_ocp.initial.homotopy_guesses` (or from a given
+warm start), groups the converged solutions into distinct local optima and
+returns the cheapest as a :class:`~pursuit_ocp.solution.PlanResult`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .direct import RawSolution, get_transcription
+from .initial import Guess, homotopy_guesses
+from .problem import ProblemData
+from .solution import PlanResult, SolverStats, Trajectory
+
+__all__ = ["plan", "plan_direct", "trajectory_from_raw", "distinct_optima"]
+
+
+def trajectory_from_raw(raw: RawSolution, data: ProblemData) -> Trajectory:
+    """The plan of one NLP solution on its node grid (N+1 samples).
+
+    Controls are piecewise constant: ``v[k]`` holds on ``[t_k, t_k+1)`` and
+    the last sample repeats the last interval's value.
+    """
+    N = raw.V.size
+    t = np.linspace(data.t0, data.t_final, N + 1)
+    return Trajectory(t=t, x=raw.X[0], y=raw.X[1], v=np.append(raw.V, raw.V[-1]),
+                      theta=np.append(raw.Theta, raw.Theta[-1]),
+                      piecewise_constant_controls=True)
+
+
+def distinct_optima(solutions: list[RawSolution], *, cost_rtol: float = 1e-4,
+                    position_atol: float = 5e-2) -> list[RawSolution]:
+    """Converged solutions with duplicates removed, cheapest first.
+
+    Two solutions are the same optimum when their costs agree to
+    ``cost_rtol`` (relative, floored at 1) and their paths to ``position_atol`` m.
+    """
+    kept: list[RawSolution] = []
+    for sol in sorted((s for s in solutions if s.success), key=lambda s: s.cost):
+        same = any(abs(sol.cost - k.cost) <= cost_rtol * max(1.0, abs(k.cost))
+                   and np.max(np.abs(sol.X - k.X)) <= position_atol for k in kept)
+        if not same:
+            kept.append(sol)
+    return kept
+
+
+def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
+                safety_epsilon: float = 1e-4, tolerance: float = 1e-8,
+                initial_guesses: tuple[Guess, ...] | None = None) -> PlanResult:
+    """Plan by direct transcription, searching the homotopy classes.
+
+    Parameters
+    ----------
+    data : ProblemData
+        The instance to solve.
+    nodes : int
+        N, the number of intervals.
+    max_starts : int
+        Most guesses tried when ``initial_guesses`` is not given.
+    safety_epsilon, tolerance : float
+        See :class:`~pursuit_ocp.direct.DirectTranscription`.
+    initial_guesses : tuple of Guess, optional
+        Solve from these only (e.g. a warm start from the previous plan)
+        instead of the multi-start search.
+
+    Returns
+    -------
+    PlanResult
+        ``success`` is False when no start converged; ``trajectory`` is then
+        the least-bad iterate, or None when every solve produced non-finite values.
+    """
+    for name, value in (("nodes", nodes), ("max_starts", max_starts)):
+        if not isinstance(value, (int, np.integer)) or value < (2 if name == "nodes" else 1):
+            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if not data.t_final > data.t0:
+        raise ValueError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
+    tr, build_time = get_transcription(data.n_obstacles, nodes, safety_epsilon=safety_epsilon,
+                                       tolerance=tolerance)
+    guesses = list(initial_guesses) if initial_guesses else homotopy_guesses(
+        data, nodes, max_starts=max_starts)
+    ref = tr.reference(data)
+    raws = [tr.solve(data, g.X, g.V, g.Theta, reference=ref) for g in guesses]
+    solve_time = sum(r.solve_time_s for r in raws)
+    iterations = sum(max(r.iterations, 0) for r in raws)
+    optima = distinct_optima(raws)
+    if optima:
+        best = optima[0]
+        message = (f"best of {len(optima)} local optima from {len(raws)} starts")
+    else:
+        finite = [r for r in raws if np.all(np.isfinite(r.X)) and np.isfinite(r.cost)]
+        best = min(finite, key=lambda r: r.cost) if finite else None
+        message = (f"no start converged ({len(raws)} tried; statuses: "
+                   + ", ".join(sorted({r.status for r in raws})) + ")")
+    stats = SolverStats(
+        name="ipopt", status=best.status if best else raws[0].status,
+        iterations=iterations, solve_time_s=solve_time, build_time_s=build_time,
+        n_starts=len(raws), n_local_optima=len(optima),
+        local_optima_costs=tuple(o.cost for o in optima))
+    return PlanResult(
+        success=bool(optima), status=stats.status, message=message, method="direct",
+        trajectory=trajectory_from_raw(best, data) if best else None,
+        cost=best.cost if best else float("nan"), stats=stats,
+        extras={"raw": best, "labels": tuple(g.label for g in guesses)})
+
+
+def plan(scenario, *, method: str | None = None, nodes: int | None = None) -> PlanResult:
+    """Plan a scenario open loop (true target and obstacle laws).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    method : {'direct', 'indirect'}, optional
+        Default: the scenario's ``solver.method`` ('both' plans directly).
+    nodes : int, optional
+        Override of ``solver.nodes``.
+
+    Returns
+    -------
+    PlanResult
+    """
+    from .problem import problem_from_scenario
+
+    cfg = scenario.solver
+    method = method or ("direct" if cfg.method == "both" else cfg.method)
+    if method not in ("direct", "indirect"):
+        raise ValueError(f"method must be 'direct' or 'indirect', got {method!r}")
+    data = problem_from_scenario(scenario)
+    n = cfg.nodes if nodes is None else nodes
+    if method == "indirect":
+        from .indirect import solve_indirect
+
+        return solve_indirect(data, seed=plan_direct(
+            data, nodes=n, max_starts=cfg.max_starts, safety_epsilon=cfg.safety_epsilon,
+            tolerance=cfg.tolerance))
+    return plan_direct(data, nodes=n, max_starts=cfg.max_starts,
+                       safety_epsilon=cfg.safety_epsilon, tolerance=cfg.tolerance)

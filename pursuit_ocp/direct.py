@@ -1,17 +1,22 @@
-"""Direct method: the OCP transcribed with CasADi's Opti stack, solved by IPOPT.
+"""Direct method: the OCP transcribed with CasADi's Opti stack.
 
 Transcription. Controls ``(v, theta)`` are constant on each of N equal
 intervals, so the unicycle's motion over an interval is exactly a straight
 segment, ``p_{k+1} = p_k + h v_k (cos theta_k, sin theta_k)``. The running cost
 is integrated by the midpoint rule (second order). The obstacle barriers are
-written on lifted variables ``s_k = g(p_mid,k) >= eps`` and the velocity as
-``v = v_max * sigma`` with ``0 <= sigma <= 1 - 1e-6``: both are simple bounds
-that IPOPT keeps strictly satisfied at every iterate, so the logarithms are
-defined from any initial guess (a straight line through an obstacle included)
-and no relaxed phase is needed. Explicit margin constraints ``g >= eps`` also
-hold at every node.
+written on lifted variables ``s_k = g(p_mid,k) >= eps`` and the speed as
+``v = v_max * sigma`` with ``0 <= sigma <= 1 - 1e-6``: both are simple bounds,
+which interior-point and SQP solvers keep satisfied at every iterate, so the
+logarithms are defined from any initial guess (a straight line through an
+obstacle included) and no relaxed phase is needed. Explicit margin
+constraints ``g >= eps`` also hold at every node.
 
-The NLP is built once per (m obstacles, N, options) with everything that
+Layout. Variables and constraints are created stage by stage (x_0, u_0,
+x_1, u_1, ...; each stage's dynamics gap, then its path constraints), where
+stage k's control is ``(sigma_k, theta_k, s_k)``. IPOPT does not care; fatrop's
+structure detection needs exactly this.
+
+The NLP is built once per (m obstacles, N, solver) with everything that
 changes between solves as parameters — start, step, weights, v_max, margins
 and the sampled target/obstacle trajectories — and cached, so replans and
 weight sweeps re-solve without rebuilding.
@@ -27,16 +32,30 @@ import numpy as np
 
 from .problem import ProblemData, PursuitProblem
 
-__all__ = ["DirectTranscription", "get_transcription", "RawSolution"]
+__all__ = ["DirectTranscription", "get_transcription", "RawSolution", "SOLVERS"]
 
 SIGMA_MAX = 1.0 - 1e-6
-SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+#: Solver back ends: (CasADi plugin, plugin options given the tolerance and iteration cap).
+SOLVERS = {
+    "ipopt": lambda tol, it: ("ipopt", {"detect_simple_bounds": True}, {
+        "print_level": 0, "sb": "yes", "tol": tol, "max_iter": it, "mu_strategy": "adaptive"}),
+    "fatrop": lambda tol, it: ("fatrop", {"structure_detection": "auto", "fatrop": {
+        "print_level": 0, "tol": tol, "max_iter": it}}, {}),
+    "sqp": lambda tol, it: ("sqpmethod", {
+        "qpsol": "qrqp", "convexify_strategy": "regularize", "max_iter": it,
+        "tol_pr": tol, "tol_du": tol, "print_header": False, "print_iteration": False,
+        "print_status": False, "detect_simple_bounds": True,
+        "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}},
+        {}),
+}
 
 
 @dataclass(frozen=True)
 class RawSolution:
     """One NLP solve. Arrays: ``X`` (2, N+1) m; ``V``, ``Theta`` (N,);
-    ``S`` (m, N) m^2; ``lam_dyn`` (2, N), multipliers of the dynamics."""
+    ``S`` (m, N) m^2; ``lam_dyn`` (2, N), multipliers of the dynamics
+    constraints ``p_{k+1} - p_k - h f_k = 0``."""
 
     X: np.ndarray
     V: np.ndarray
@@ -44,11 +63,11 @@ class RawSolution:
     S: np.ndarray
     cost: float
     lam_dyn: np.ndarray
-    lam_g: np.ndarray
     status: str
     success: bool
     iterations: int
     solve_time_s: float
+    solver: str = "ipopt"
 
 
 class DirectTranscription:
@@ -63,26 +82,27 @@ class DirectTranscription:
     safety_epsilon : float
         ε of the margin constraints, m^2.
     tolerance : float
-        IPOPT ``tol``.
+        Convergence tolerance of the solver.
     max_iter : int
-        IPOPT iteration limit.
+        Iteration limit.
+    solver : {'ipopt', 'fatrop', 'sqp'}
+        Back end (see :data:`SOLVERS`).
     """
 
     def __init__(self, n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                 tolerance: float = 1e-8, max_iter: int = 500):
+                 tolerance: float = 1e-8, max_iter: int = 500, solver: str = "ipopt"):
         if nodes < 2:
             raise ValueError(f"nodes must be >= 2, got {nodes}")
+        if solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {sorted(SOLVERS)}, got {solver!r}")
         t_build = time.perf_counter()
         self.n_obstacles = m = n_obstacles
         self.nodes = N = nodes
-        self.safety_epsilon = safety_epsilon
+        self.safety_epsilon = eps = safety_epsilon
+        self.solver = solver
         self.problem = prob = PursuitProblem(m)
 
         opti = ca.Opti()
-        X = opti.variable(2, N + 1)
-        sigma = opti.variable(1, N)
-        theta = opti.variable(1, N)
-        S = opti.variable(m, N)
         p0 = opti.parameter(2)
         h = opti.parameter()
         w = opti.parameter(3 + m)
@@ -91,44 +111,45 @@ class DirectTranscription:
         # half-grid t0 + j h / 2, j = 0..2N (even j: nodes, odd j: midpoints).
         ref = opti.parameter(2 * (1 + m), 2 * N + 1)
 
-        v = w[2] * sigma
-        U = ca.vertcat(v, theta)
-        step = prob.dynamics.map(N)(X[:, :-1], U)
-        mid = X[:, :-1] + 0.5 * h * step
-        tar_mid = ref[0:2, 1::2]
-        obs_cols = lambda cols: [ref[2 + 2 * i:4 + 2 * i, cols] for i in range(m)]  # noqa: E731
+        def obstacles_at(j):
+            return ca.horzcat(*[ref[2 + 2 * i:4 + 2 * i, j] for i in range(m)])
 
-        stage = prob.stage_cost_lifted.map(N)(mid, U, tar_mid, S, ca.repmat(w, 1, N))
-        opti.minimize(h * ca.sum2(stage))
-
-        dyn = X[:, 1:] == X[:, :-1] + h * step
-        opti.subject_to(dyn)
-        opti.subject_to(X[:, 0] == p0)
-        opti.subject_to(X[:, N] == ref[0:2, 2 * N])
-        opti.subject_to(opti.bounded(0, sigma, SIGMA_MAX))
+        X, U, S, dyn = [], [], [], []
+        for k in range(N + 1):
+            X.append(opti.variable(2))
+            if k < N:
+                U.append(opti.variable(2))  # (sigma, theta)
+                S.append(opti.variable(m))
+        cost = 0
+        for k in range(N):
+            u = ca.vertcat(w[2] * U[k][0], U[k][1])
+            step = prob.dynamics(X[k], u)
+            mid = X[k] + 0.5 * h * step
+            cost += h * prob.stage_cost_lifted(mid, u, ref[0:2, 2 * k + 1], S[k], w)
+            gap = X[k + 1] == X[k] + h * step
+            opti.subject_to(gap)  # the stage's dynamics gap first, then its path constraints
+            dyn.append(gap)
+            if k == 0:
+                opti.subject_to(X[0] == p0)
+            opti.subject_to(opti.bounded(0, U[k][0], SIGMA_MAX))
+            if m:
+                opti.subject_to(S[k] == prob.margins(mid, obstacles_at(2 * k + 1), d))
+                opti.subject_to(S[k] >= eps)
+                if k > 0:
+                    opti.subject_to(prob.margins(X[k], obstacles_at(2 * k), d) >= eps)
+        opti.subject_to(X[N] == ref[0:2, 2 * N])
         if m:
-            g_fn = prob.margins
-            mid_obs = obs_cols(slice(1, 2 * N, 2))
-            node_obs = obs_cols(slice(2, 2 * N + 1, 2))
-            for k in range(N):
-                P_mid = ca.horzcat(*[c[:, k] for c in mid_obs])
-                P_node = ca.horzcat(*[c[:, k] for c in node_obs])
-                opti.subject_to(S[:, k] == g_fn(mid[:, k], P_mid, d))
-                opti.subject_to(g_fn(X[:, k + 1], P_node, d) >= safety_epsilon)
-            opti.subject_to(ca.vec(S) >= safety_epsilon)
+            opti.subject_to(prob.margins(X[N], obstacles_at(2 * N), d) >= eps)
+        opti.minimize(cost)
 
-        opti.solver("ipopt", {
-            "expand": True, "detect_simple_bounds": True, "print_time": False,
-            "error_on_fail": False,
-        }, {
-            "print_level": 0, "sb": "yes", "tol": tolerance, "max_iter": max_iter,
-            "mu_strategy": "adaptive",
-        })
+        plugin, options, plugin_options = SOLVERS[solver](tolerance, max_iter)
+        opti.solver(plugin, {"expand": True, "print_time": False, "error_on_fail": False,
+                             **options}, plugin_options)
+        Xm, Sm = ca.horzcat(*X), (ca.horzcat(*S) if m else ca.MX(0, N))
+        Um = ca.horzcat(*U)
         self._fn = opti.to_function(
-            "pursuit_direct",
-            [p0, h, w, d, ref, X, sigma, theta, S],
-            [X, sigma, theta, S, opti.f, opti.dual(dyn), opti.lam_g],
-        )
+            "pursuit_direct", [p0, h, w, d, ref, Xm, Um, Sm],
+            [Xm, Um, Sm, opti.f, ca.horzcat(*[opti.dual(c) for c in dyn])])
         self.build_time_s = time.perf_counter() - t_build
 
     def half_grid(self, data: ProblemData) -> np.ndarray:
@@ -139,7 +160,7 @@ class DirectTranscription:
         """Target and obstacle positions on the half-grid, shape (2(1+m), 2N+1), m."""
         tg = self.half_grid(data)
         rows = [np.asarray(data.target(tg)).T]
-        rows += [o.transpose(1, 0) for o in data.obstacle_positions(tg)]
+        rows += [o.T for o in data.obstacle_positions(tg)]
         return np.vstack(rows)
 
     def solve(self, data: ProblemData, X0: np.ndarray, V0: np.ndarray, Theta0: np.ndarray,
@@ -154,7 +175,7 @@ class DirectTranscription:
             Position guess, m.
         V0, Theta0 : ndarray, shape (N,)
             Speed (m/s) and heading (rad) guesses; speeds are clipped into
-            ``[0, v_max)``.
+            ``[0, 0.95 v_max]``.
         reference : ndarray, optional
             Precomputed :meth:`reference` (saves re-evaluating the laws).
         """
@@ -165,34 +186,44 @@ class DirectTranscription:
         h = (data.t_final - data.t0) / N
         sigma0 = np.clip(np.asarray(V0, float) / data.v_max, 0.0, 0.95)
         S0 = np.zeros((m, N))
-        if m:
-            mid = 0.5 * (X0[:, :-1] + X0[:, 1:])
-            for i in range(m):
-                rel = mid - ref[2 + 2 * i:4 + 2 * i, 1::2]
-                g = np.sum(rel * rel, axis=0) - data.margins[i] ** 2
-                S0[i] = np.maximum(g, max(0.05 * data.margins[i] ** 2, 10 * self.safety_epsilon))
+        mid = 0.5 * (X0[:, :-1] + X0[:, 1:])
+        for i in range(m):
+            rel = mid - ref[2 + 2 * i:4 + 2 * i, 1::2]
+            g = np.sum(rel * rel, axis=0) - data.margins[i] ** 2
+            S0[i] = np.maximum(g, max(0.05 * data.margins[i] ** 2, 10 * self.safety_epsilon))
+        U0 = np.vstack([sigma0, np.asarray(Theta0, float)])
         t = time.perf_counter()
-        out = self._fn(data.start, h, data.weights, data.margins, ref, X0, sigma0, Theta0, S0)
+        try:
+            out = self._fn(data.start, h, data.weights, data.margins, ref, X0, U0, S0)
+        except RuntimeError as exc:  # an evaluation error inside the solver: data, not a crash
+            return RawSolution(
+                X=np.asarray(X0, float), V=np.asarray(V0, float), Theta=U0[1], S=S0,
+                cost=float("nan"), lam_dyn=np.zeros((2, N)),
+                status="evaluation_failed: " + str(exc).strip().splitlines()[-1][-100:],
+                success=False, iterations=-1, solve_time_s=time.perf_counter() - t,
+                solver=self.solver)
         elapsed = time.perf_counter() - t
         stats = self._fn.stats()
-        Xs, sig, th, Ss, f, lam_dyn, lam_g = (np.array(o, dtype=float) for o in out)
+        Xs, Us, Ss, f, lam_dyn = (np.array(o, dtype=float) for o in out)
         status = str(stats.get("return_status", "unknown"))
+        finite = bool(np.all(np.isfinite(Xs)) and np.isfinite(f).all())
         return RawSolution(
-            X=Xs.reshape(2, N + 1), V=data.v_max * sig.ravel(), Theta=th.ravel(),
+            X=Xs.reshape(2, N + 1), V=data.v_max * Us[0], Theta=Us[1],
             S=Ss.reshape(m, N), cost=float(f.item()), lam_dyn=lam_dyn.reshape(2, N),
-            lam_g=lam_g.ravel(), status=status,
-            success=status in SUCCESS_STATUSES and bool(np.all(np.isfinite(Xs))),
-            iterations=int(stats.get("iter_count", -1)), solve_time_s=elapsed)
+            status=status, success=bool(stats.get("success", False)) and finite,
+            iterations=int(stats.get("iter_count", -1)), solve_time_s=elapsed,
+            solver=self.solver)
 
 
 @lru_cache(maxsize=32)
-def _cached(n_obstacles: int, nodes: int, safety_epsilon: float, tolerance: float):
+def _cached(n_obstacles: int, nodes: int, safety_epsilon: float, tolerance: float, solver: str):
     return DirectTranscription(n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                               tolerance=tolerance)
+                               tolerance=tolerance, solver=solver)
 
 
 def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                      tolerance: float = 1e-8) -> tuple[DirectTranscription, float]:
+                      tolerance: float = 1e-8, solver: str = "ipopt"
+                      ) -> tuple[DirectTranscription, float]:
     """A built transcription, from the cache when one exists.
 
     Returns
@@ -202,5 +233,5 @@ def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1
         Time spent building for this call: 0 when it came from the cache.
     """
     hits = _cached.cache_info().hits
-    tr = _cached(int(n_obstacles), int(nodes), float(safety_epsilon), float(tolerance))
+    tr = _cached(int(n_obstacles), int(nodes), float(safety_epsilon), float(tolerance), solver)
     return tr, (0.0 if _cached.cache_info().hits > hits else tr.build_time_s)

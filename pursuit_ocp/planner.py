@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .direct import RawSolution, get_transcription
+from .direct import SOLVERS, RawSolution, get_transcription
 from .initial import Guess, homotopy_guesses
 from .problem import ProblemData
 from .solution import PlanResult, SolverStats, Trajectory
 
-__all__ = ["plan", "plan_direct", "trajectory_from_raw", "distinct_optima"]
+__all__ = ["plan", "plan_direct", "solver_kwargs", "trajectory_from_raw", "distinct_optima",
+           "AUTO_BACKEND"]
 
 
 def trajectory_from_raw(raw: RawSolution, data: ProblemData) -> Trajectory:
@@ -46,8 +47,19 @@ def distinct_optima(solutions: list[RawSolution], *, cost_rtol: float = 1e-4,
     return kept
 
 
+#: The back end ``backend='auto'`` uses: fatrop, the fastest to converge from
+#: cold multi-start guesses in benchmarks/replan_speed.py (IPOPT is the failover).
+AUTO_BACKEND = "fatrop"
+
+
+def solver_kwargs(cfg) -> dict:
+    """The keyword arguments of :func:`plan_direct` that a ``SolverConfig`` sets."""
+    return {"nodes": cfg.nodes, "max_starts": cfg.max_starts, "backend": cfg.backend,
+            "safety_epsilon": cfg.safety_epsilon, "tolerance": cfg.tolerance}
+
+
 def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
-                safety_epsilon: float = 1e-4, tolerance: float = 1e-8,
+                safety_epsilon: float = 1e-4, tolerance: float = 1e-8, backend: str = "auto",
                 initial_guesses: tuple[Guess, ...] | None = None) -> PlanResult:
     """Plan by direct transcription, searching the homotopy classes.
 
@@ -61,6 +73,9 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
         Most guesses tried when ``initial_guesses`` is not given.
     safety_epsilon, tolerance : float
         See :class:`~pursuit_ocp.direct.DirectTranscription`.
+    backend : {'auto', 'ipopt', 'fatrop', 'sqp'}
+        NLP solver; when no start converges with it, every start is tried
+        again with IPOPT, the reference solver.
     initial_guesses : tuple of Guess, optional
         Solve from these only (e.g. a warm start from the previous plan)
         instead of the multi-start search.
@@ -74,27 +89,35 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     for name, value in (("nodes", nodes), ("max_starts", max_starts)):
         if not isinstance(value, (int, np.integer)) or value < (2 if name == "nodes" else 1):
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if backend != "auto" and backend not in SOLVERS:
+        raise ValueError(f"backend must be 'auto' or one of {sorted(SOLVERS)}, got {backend!r}")
     if not data.t_final > data.t0:
         raise ValueError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
-    tr, build_time = get_transcription(data.n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                                       tolerance=tolerance)
     guesses = list(initial_guesses) if initial_guesses else homotopy_guesses(
         data, nodes, max_starts=max_starts)
-    ref = tr.reference(data)
-    raws = [tr.solve(data, g.X, g.V, g.Theta, reference=ref) for g in guesses]
+    primary = AUTO_BACKEND if backend == "auto" else backend
+    raws, build_time = [], 0.0
+    for solver in dict.fromkeys((primary, "ipopt")):
+        tr, built = get_transcription(data.n_obstacles, nodes, safety_epsilon=safety_epsilon,
+                                      tolerance=tolerance, solver=solver)
+        build_time += built
+        ref = tr.reference(data)
+        raws += [tr.solve(data, g.X, g.V, g.Theta, reference=ref) for g in guesses]
+        if any(r.success for r in raws):
+            break
     solve_time = sum(r.solve_time_s for r in raws)
     iterations = sum(max(r.iterations, 0) for r in raws)
     optima = distinct_optima(raws)
     if optima:
         best = optima[0]
-        message = (f"best of {len(optima)} local optima from {len(raws)} starts")
+        message = f"best of {len(optima)} local optima from {len(raws)} starts"
     else:
         finite = [r for r in raws if np.all(np.isfinite(r.X)) and np.isfinite(r.cost)]
         best = min(finite, key=lambda r: r.cost) if finite else None
         message = (f"no start converged ({len(raws)} tried; statuses: "
                    + ", ".join(sorted({r.status for r in raws})) + ")")
     stats = SolverStats(
-        name="ipopt", status=best.status if best else raws[0].status,
+        name=best.solver if best else primary, status=best.status if best else raws[0].status,
         iterations=iterations, solve_time_s=solve_time, build_time_s=build_time,
         n_starts=len(raws), n_local_optima=len(optima),
         local_optima_costs=tuple(o.cost for o in optima))
@@ -127,12 +150,12 @@ def plan(scenario, *, method: str | None = None, nodes: int | None = None) -> Pl
     if method not in ("direct", "indirect"):
         raise ValueError(f"method must be 'direct' or 'indirect', got {method!r}")
     data = problem_from_scenario(scenario)
-    n = cfg.nodes if nodes is None else nodes
+    kwargs = solver_kwargs(cfg)
+    if nodes is not None:
+        kwargs["nodes"] = nodes
+    direct = plan_direct(data, **kwargs)
     if method == "indirect":
         from .indirect import solve_indirect
 
-        return solve_indirect(data, seed=plan_direct(
-            data, nodes=n, max_starts=cfg.max_starts, safety_epsilon=cfg.safety_epsilon,
-            tolerance=cfg.tolerance))
-    return plan_direct(data, nodes=n, max_starts=cfg.max_starts,
-                       safety_epsilon=cfg.safety_epsilon, tolerance=cfg.tolerance)
+        return solve_indirect(data, seed=direct)
+    return direct

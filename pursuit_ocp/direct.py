@@ -111,45 +111,59 @@ class DirectTranscription:
         # half-grid t0 + j h / 2, j = 0..2N (even j: nodes, odd j: midpoints).
         ref = opti.parameter(2 * (1 + m), 2 * N + 1)
 
-        def obstacles_at(j):
-            return ca.horzcat(*[ref[2 + 2 * i:4 + 2 * i, j] for i in range(m)])
+        # One decision vector, stage by stage: (x_k, sigma_k, theta_k, s_k) for
+        # k < N, then x_N. Column k of Z is stage k.
+        nz = 4 + m
+        z = opti.variable(N * nz + 2)
+        Z = ca.reshape(z[:N * nz], nz, N)
+        x_last = z[N * nz:]
+        X = Z[0:2, :]
+        X_next = ca.horzcat(Z[0:2, 1:], x_last)
+        sigma, theta, S = Z[2, :], Z[3, :], Z[4:, :]
+        U = ca.vertcat(w[2] * sigma, theta)
 
-        X, U, S, dyn = [], [], [], []
-        for k in range(N + 1):
-            X.append(opti.variable(2))
-            if k < N:
-                U.append(opti.variable(2))  # (sigma, theta)
-                S.append(opti.variable(m))
-        cost = 0
-        for k in range(N):
-            u = ca.vertcat(w[2] * U[k][0], U[k][1])
-            step = prob.dynamics(X[k], u)
-            mid = X[k] + 0.5 * h * step
-            cost += h * prob.stage_cost_lifted(mid, u, ref[0:2, 2 * k + 1], S[k], w)
-            gap = X[k + 1] == X[k] + h * step
-            opti.subject_to(gap)  # the stage's dynamics gap first, then its path constraints
-            dyn.append(gap)
-            if k == 0:
-                opti.subject_to(X[0] == p0)
-            opti.subject_to(opti.bounded(0, U[k][0], SIGMA_MAX))
-            if m:
-                opti.subject_to(S[k] == prob.margins(mid, obstacles_at(2 * k + 1), d))
-                opti.subject_to(S[k] >= eps)
-                if k > 0:
-                    opti.subject_to(prob.margins(X[k], obstacles_at(2 * k), d) >= eps)
-        opti.subject_to(X[N] == ref[0:2, 2 * N])
+        step = prob.dynamics.map(N)(X, U)
+        mid = X + 0.5 * h * step
+        opti.minimize(h * ca.sum2(prob.stage_cost_lifted.map(N)(
+            mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N))))
+
+        def margins(P, cols):  # g at positions P (2, n) against the obstacles at ref columns
+            obstacles = ca.reshape(ref[2:, cols], 2, m * P.shape[1])
+            return prob.margins.map(P.shape[1])(P, obstacles, ca.repmat(d, 1, P.shape[1]))
+
+        gap = X_next - X - h * step
+        lifted = S - margins(mid, slice(1, 2 * N, 2)) if m else ca.MX(0, N)
+        at_nodes = margins(X[:, 1:], slice(2, 2 * N, 2)) if m else ca.MX(0, N - 1)
+        # Each stage's dynamics gap first, then its path constraints (fatrop's layout).
+        blocks = [  # (expression, lower, upper)
+            (gap[:, 0], 0, 0), (X[:, 0] - p0, 0, 0), (sigma[0], 0, SIGMA_MAX),
+            (lifted[:, 0], 0, 0), (S[:, 0], eps, ca.inf)]
+        body = ca.vertcat(gap[:, 1:], sigma[1:], lifted[:, 1:], S[:, 1:], at_nodes)
+        body_lb = np.concatenate([[0, 0, 0], np.zeros(m), np.full(2 * m, eps)])
+        body_ub = np.concatenate([[0, 0, SIGMA_MAX], np.zeros(m), np.full(2 * m, np.inf)])
+        blocks.append((ca.vec(body), np.tile(body_lb, N - 1), np.tile(body_ub, N - 1)))
+        blocks.append((x_last - ref[0:2, 2 * N], 0, 0))
         if m:
-            opti.subject_to(prob.margins(X[N], obstacles_at(2 * N), d) >= eps)
-        opti.minimize(cost)
+            blocks.append((margins(x_last, slice(2 * N, 2 * N + 1)), eps, ca.inf))
+        g = ca.vertcat(*[b[0] for b in blocks])
+        sizes = [b[0].shape[0] for b in blocks]
+        lbg = np.concatenate([np.broadcast_to(np.asarray(b[1], float), (n,))
+                              for b, n in zip(blocks, sizes)])
+        ubg = np.concatenate([np.broadcast_to(np.asarray(b[2], float), (n,))
+                              for b, n in zip(blocks, sizes)])
+        opti.subject_to(opti.bounded(lbg, g, ubg))
+        # Rows of the dynamics gaps, for their multipliers: stage 0, then the body's.
+        body_rows = 3 + 3 * m
+        self._gap_rows = np.concatenate([[0, 1], 5 + 2 * m + np.add.outer(
+            body_rows * np.arange(N - 1), [0, 1]).ravel()]).astype(int)
 
         plugin, options, plugin_options = SOLVERS[solver](tolerance, max_iter)
+        if plugin == "fatrop":
+            options = {**options, "equality": (lbg == ubg).tolist()}
         opti.solver(plugin, {"expand": True, "print_time": False, "error_on_fail": False,
                              **options}, plugin_options)
-        Xm, Sm = ca.horzcat(*X), (ca.horzcat(*S) if m else ca.MX(0, N))
-        Um = ca.horzcat(*U)
-        self._fn = opti.to_function(
-            "pursuit_direct", [p0, h, w, d, ref, Xm, Um, Sm],
-            [Xm, Um, Sm, opti.f, ca.horzcat(*[opti.dual(c) for c in dyn])])
+        self._fn = opti.to_function("pursuit_direct", [p0, h, w, d, ref, z],
+                                    [z, opti.f, opti.lam_g])
         self.build_time_s = time.perf_counter() - t_build
 
     def half_grid(self, data: ProblemData) -> np.ndarray:
@@ -191,25 +205,29 @@ class DirectTranscription:
             rel = mid - ref[2 + 2 * i:4 + 2 * i, 1::2]
             g = np.sum(rel * rel, axis=0) - data.margins[i] ** 2
             S0[i] = np.maximum(g, max(0.05 * data.margins[i] ** 2, 10 * self.safety_epsilon))
-        U0 = np.vstack([sigma0, np.asarray(Theta0, float)])
+        z0 = np.concatenate([np.vstack([X0[:, :-1], sigma0, np.asarray(Theta0, float), S0]
+                                       ).ravel(order="F"), X0[:, -1]])
         t = time.perf_counter()
         try:
-            out = self._fn(data.start, h, data.weights, data.margins, ref, X0, U0, S0)
+            out = self._fn(data.start, h, data.weights, data.margins, ref, z0)
         except RuntimeError as exc:  # an evaluation error inside the solver: data, not a crash
             return RawSolution(
-                X=np.asarray(X0, float), V=np.asarray(V0, float), Theta=U0[1], S=S0,
-                cost=float("nan"), lam_dyn=np.zeros((2, N)),
+                X=np.asarray(X0, float), V=np.asarray(V0, float),
+                Theta=np.asarray(Theta0, float), S=S0, cost=float("nan"),
+                lam_dyn=np.zeros((2, N)),
                 status="evaluation_failed: " + str(exc).strip().splitlines()[-1][-100:],
                 success=False, iterations=-1, solve_time_s=time.perf_counter() - t,
                 solver=self.solver)
         elapsed = time.perf_counter() - t
         stats = self._fn.stats()
-        Xs, Us, Ss, f, lam_dyn = (np.array(o, dtype=float) for o in out)
+        z, f, lam_g = (np.array(o, dtype=float).ravel() for o in out)
+        Z = z[:N * (4 + m)].reshape(4 + m, N, order="F")
+        X = np.column_stack([Z[0:2], z[N * (4 + m):]])
         status = str(stats.get("return_status", "unknown"))
-        finite = bool(np.all(np.isfinite(Xs)) and np.isfinite(f).all())
+        finite = bool(np.all(np.isfinite(z)) and np.isfinite(f).all())
         return RawSolution(
-            X=Xs.reshape(2, N + 1), V=data.v_max * Us[0], Theta=Us[1],
-            S=Ss.reshape(m, N), cost=float(f.item()), lam_dyn=lam_dyn.reshape(2, N),
+            X=X, V=data.v_max * Z[2], Theta=Z[3], S=Z[4:], cost=float(f[0]),
+            lam_dyn=lam_g[self._gap_rows].reshape(2, N, order="F"),
             status=status, success=bool(stats.get("success", False)) and finite,
             iterations=int(stats.get("iter_count", -1)), solve_time_s=elapsed,
             solver=self.solver)

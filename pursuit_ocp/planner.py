@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .direct import SOLVERS, RawSolution, get_transcription
-from .initial import Guess, homotopy_guesses
+from .initial import Guess, guess_from_path, homotopy_guesses
 from .problem import ProblemData
 from .solution import PlanResult, SolverStats, Trajectory
 
@@ -47,9 +47,16 @@ def distinct_optima(solutions: list[RawSolution], *, cost_rtol: float = 1e-4,
     return kept
 
 
-#: The back end ``backend='auto'`` uses: fatrop, the fastest to converge from
-#: cold multi-start guesses in benchmarks/replan_speed.py (IPOPT is the failover).
-AUTO_BACKEND = "fatrop"
+#: The back end ``backend='auto'`` uses. fatrop converges 2-3x faster from the
+#: same guesses (benchmarks/replan_speed.py) but was seen to never return from
+#: some cold random guesses, so the robust reference solver is the default.
+AUTO_BACKEND = "ipopt"
+#: Intervals of the coarse grid the multi-start search classifies on.
+COARSE_NODES = 12
+#: Coarse optima within this relative cost window of the best are refined ...
+REFINE_WINDOW = 0.05
+#: ... at most this many.
+MAX_REFINED = 3
 
 
 def solver_kwargs(cfg) -> dict:
@@ -93,9 +100,66 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
         raise ValueError(f"backend must be 'auto' or one of {sorted(SOLVERS)}, got {backend!r}")
     if not data.t_final > data.t0:
         raise ValueError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
-    guesses = list(initial_guesses) if initial_guesses else homotopy_guesses(
-        data, nodes, max_starts=max_starts)
     primary = AUTO_BACKEND if backend == "auto" else backend
+    opts = dict(primary=primary, safety_epsilon=safety_epsilon, tolerance=tolerance)
+    coarse_optima = []
+    if initial_guesses:
+        guesses = list(initial_guesses)
+        raws, build_time = _solve_all(data, guesses, nodes, **opts)
+    elif nodes >= 2 * COARSE_NODES:
+        # Classify the homotopy classes cheaply on a coarse grid, then polish
+        # the few cheapest at full resolution.
+        coarse, build_time = _solve_all(
+            data, homotopy_guesses(data, COARSE_NODES, max_starts=max_starts), COARSE_NODES,
+            **opts)
+        coarse_optima = distinct_optima(coarse)
+        guesses = [_refined(o, data, nodes) for o in coarse_optima
+                   if o.cost <= coarse_optima[0].cost + REFINE_WINDOW * max(
+                       1.0, abs(coarse_optima[0].cost))][:MAX_REFINED]
+        raws, built = _solve_all(data, guesses, nodes, **opts)
+        build_time += built
+        raws = coarse + raws
+        if not any(r.success and r.X.shape[1] == nodes + 1 for r in raws):
+            guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
+            more, built = _solve_all(data, guesses, nodes, **opts)
+            raws, build_time = raws + more, build_time + built
+    else:
+        guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
+        raws, build_time = _solve_all(data, guesses, nodes, **opts)
+    n_coarse = sum(r.X.shape[1] != nodes + 1 for r in raws)
+    fine = [r for r in raws if r.X.shape[1] == nodes + 1]
+    solve_time = sum(r.solve_time_s for r in raws)
+    iterations = sum(max(r.iterations, 0) for r in raws)
+    optima = distinct_optima(fine)
+    if optima:
+        best = _unstick(optima[0], data, safety_epsilon=safety_epsilon, tolerance=tolerance)
+        if best is not optima[0]:
+            raws.append(best)
+            solve_time += best.solve_time_s
+            iterations += max(best.iterations, 0)
+        message = f"best of {len(optima)} local optima from {len(fine)} starts"
+        if n_coarse:
+            message = (f"{len(coarse_optima)} local optima from {n_coarse} starts on a "
+                       f"{COARSE_NODES}-interval grid; best {len(fine)} refined")
+    else:
+        finite = [r for r in fine if np.all(np.isfinite(r.X)) and np.isfinite(r.cost)]
+        best = min(finite, key=lambda r: r.cost) if finite else None
+        message = (f"no start converged ({len(raws)} tried; statuses: "
+                   + ", ".join(sorted({r.status for r in raws})) + ")")
+    stats = SolverStats(
+        name=best.solver if best else primary, status=best.status if best else raws[0].status,
+        iterations=iterations, solve_time_s=solve_time, build_time_s=build_time,
+        n_starts=len(raws), n_local_optima=max(len(optima), len(coarse_optima)),
+        local_optima_costs=tuple(o.cost for o in optima))
+    return PlanResult(
+        success=bool(optima), status=stats.status, message=message, method="direct",
+        trajectory=trajectory_from_raw(best, data) if best else None,
+        cost=best.cost if best else float("nan"), stats=stats,
+        extras={"raw": best, "labels": tuple(g.label for g in guesses)})
+
+
+def _solve_all(data, guesses, nodes, *, primary, safety_epsilon, tolerance):
+    """Solve every guess with ``primary``; with IPOPT again if none converged."""
     raws, build_time = [], 0.0
     for solver in dict.fromkeys((primary, "ipopt")):
         tr, built = get_transcription(data.n_obstacles, nodes, safety_epsilon=safety_epsilon,
@@ -105,27 +169,40 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
         raws += [tr.solve(data, g.X, g.V, g.Theta, reference=ref) for g in guesses]
         if any(r.success for r in raws):
             break
-    solve_time = sum(r.solve_time_s for r in raws)
-    iterations = sum(max(r.iterations, 0) for r in raws)
-    optima = distinct_optima(raws)
-    if optima:
-        best = optima[0]
-        message = f"best of {len(optima)} local optima from {len(raws)} starts"
-    else:
-        finite = [r for r in raws if np.all(np.isfinite(r.X)) and np.isfinite(r.cost)]
-        best = min(finite, key=lambda r: r.cost) if finite else None
-        message = (f"no start converged ({len(raws)} tried; statuses: "
-                   + ", ".join(sorted({r.status for r in raws})) + ")")
-    stats = SolverStats(
-        name=best.solver if best else primary, status=best.status if best else raws[0].status,
-        iterations=iterations, solve_time_s=solve_time, build_time_s=build_time,
-        n_starts=len(raws), n_local_optima=len(optima),
-        local_optima_costs=tuple(o.cost for o in optima))
-    return PlanResult(
-        success=bool(optima), status=stats.status, message=message, method="direct",
-        trajectory=trajectory_from_raw(best, data) if best else None,
-        cost=best.cost if best else float("nan"), stats=stats,
-        extras={"raw": best, "labels": tuple(g.label for g in guesses)})
+    return raws, build_time
+
+
+def _unstick(raw: RawSolution, data: ProblemData, **opts) -> RawSolution:
+    """Re-solve once when the plan stands still on some interval.
+
+    With controls (v >= 0, theta) a standing interval facing the wrong way is
+    a KKT point (its heading has no gradient at v = 0), so a solver can stop
+    there although turning and moving on is cheaper. Point every standing
+    interval along the path's next motion and solve again; keep the result
+    only if it is cheaper. Genuine waiting survives unchanged.
+    """
+    still = np.flatnonzero(raw.V < 1e-4 * data.v_max)
+    if still.size == 0:
+        return raw
+    X, Theta, V = raw.X, raw.Theta.copy(), raw.V.copy()
+    for k in still:
+        ahead = X[:, k + 1:] - X[:, [k]]
+        moving = np.flatnonzero(np.hypot(*ahead) > 1e-6)
+        if moving.size:
+            Theta[k] = np.arctan2(ahead[1, moving[0]], ahead[0, moving[0]])
+        V[k] = 0.02 * data.v_max
+    tr, _ = get_transcription(data.n_obstacles, raw.V.size, solver=raw.solver, **opts)
+    again = tr.solve(data, X, V, Theta)
+    better = again.success and again.cost < raw.cost - 1e-9 * max(1.0, abs(raw.cost))
+    return again if better else raw
+
+
+def _refined(coarse: RawSolution, data: ProblemData, nodes: int) -> Guess:
+    """A coarse solution's path on the fine grid (exact: the path is a polyline)."""
+    tau_c = np.linspace(0.0, 1.0, coarse.X.shape[1])
+    tau = np.linspace(0.0, 1.0, nodes + 1)
+    X = np.vstack([np.interp(tau, tau_c, coarse.X[j]) for j in range(2)])
+    return guess_from_path(X, (data.t_final - data.t0) / nodes, "refined")
 
 
 def plan(scenario, *, method: str | None = None, nodes: int | None = None) -> PlanResult:

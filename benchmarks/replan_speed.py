@@ -1,0 +1,207 @@
+"""Replanning speed, side by side in one run (issue 8).
+
+Measures, on the paper's Ex. 2a (N = 50, one obstacle):
+
+* ours: solver build per back end, the open-loop plan (the whole multi-start
+  search), and the warm replan the closed loop does (start moved 1 cm, warm
+  start from the previous plan), plus the median ``replans[].solve_time_s`` of
+  a real closed-loop mission;
+* rockit 0.6.7 (multiple shooting, RK4) with fatrop and with IPOPT: build and
+  warm re-solve through ``ocp.to_function``;
+* scipy ``solve_bvp`` on the PMP system, seeded from the direct solution;
+
+then the scaling of the open-loop plan time in N (25 ... 800) and in the
+number of obstacles m (1 ... 32, the extra ones far from the route).
+
+Timings are medians over interleaved repetitions in one process; report
+ratios, since absolute times drift on a shared machine. rockit is a
+benchmark-only dependency: ``pip install rockit-meco==0.6.7``.
+
+Usage: python benchmarks/replan_speed.py [--reps 15] [--quick] [--json OUT]
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from pursuit_ocp import ProblemData, load_scenario, plan_direct, problem_from_scenario, \
+    scenario_from_dict
+from pursuit_ocp.controller import _warm_guess, run_mission
+from pursuit_ocp.direct import DirectTranscription
+from pursuit_ocp.indirect import solve_indirect
+
+ROOT = Path(__file__).resolve().parents[1]
+EX2A = ROOT / "scenarios" / "ex2a-transverse.yaml"
+
+
+def median_ms(fn, reps):
+    times = []
+    for _ in range(reps):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(times)
+
+
+def ours(data: ProblemData, reps: int) -> dict:
+    out = {}
+    for backend in ("ipopt", "fatrop"):
+        t = time.perf_counter()
+        DirectTranscription(data.n_obstacles, 50, solver=backend)
+        out[f"build_{backend}_ms"] = 1e3 * (time.perf_counter() - t)
+    first = plan_direct(data, nodes=50)               # builds (cached) and searches
+    out["open_loop_plan_ms"] = median_ms(lambda: plan_direct(data, nodes=50), reps)
+    out["open_loop_starts"] = first.stats.n_starts
+    out["cost"] = first.cost
+    moved = dataclasses.replace(data, start=data.start + np.array([0.01, 0.0]))
+    guess = (_warm_guess(first.trajectory, moved, 50),)
+    for backend in ("ipopt", "fatrop"):
+        res = plan_direct(moved, nodes=50, backend=backend, initial_guesses=guess)
+        out[f"warm_{backend}_ms"] = median_ms(
+            lambda b=backend: plan_direct(moved, nodes=50, backend=b, initial_guesses=guess), reps)
+        out[f"warm_{backend}_cost"] = res.cost
+    return out
+
+
+def closed_loop_replans(reps_unused=None) -> dict:
+    raw = yaml.safe_load(EX2A.read_text())
+    raw["name"] = "ex2a-closed-loop-bench"
+    raw["controller"] = {"mode": "shrinking"}
+    mission = run_mission(scenario_from_dict(raw))
+    warm = [r["solve_time_s"] for r in mission.replans if not r.get("multistart")]
+    return {"replans": len(mission.replans), "outcome": mission.outcome,
+            "median_warm_replan_ms": 1e3 * statistics.median(warm) if warm else math.nan,
+            "build_time_s": mission.plan.stats.build_time_s if mission.plan else math.nan}
+
+
+def rockit_ex2a(data: ProblemData, first, solver: str, reps: int) -> dict:
+    import casadi as ca
+    from rockit import MultipleShooting, Ocp
+
+    t_build = time.perf_counter()
+    ocp = Ocp(t0=0, T=float(data.t_final))
+    x, y = ocp.state(), ocp.state()
+    v, th = ocp.control(), ocp.control()
+    p0 = ocp.parameter(2)
+    ocp.set_der(x, v * ca.cos(th))
+    ocp.set_der(y, v * ca.sin(th))
+    # Ex. 2a's laws, written out for rockit (it takes the time symbol directly).
+    t = ocp.t
+    tx, ty = 7.0, 6.0 + 0.2 * t
+    ox, oy = 7.0 + 2 * math.cos(math.radians(135)) * t, 2 * math.sin(math.radians(135)) * t
+    ocp.add_objective(ocp.integral(
+        -data.w_v * ca.log(data.v_max - v)
+        - data.w_b[0] * ca.log((x - ox) ** 2 + (y - oy) ** 2 - data.margins[0] ** 2)
+        + data.w_d * ((x - tx) ** 2 + (y - ty) ** 2)))
+    ocp.subject_to(ocp.at_t0(x) == p0[0])
+    ocp.subject_to(ocp.at_t0(y) == p0[1])
+    end = data.target_end()
+    ocp.subject_to(ocp.at_tf(x) == end[0])
+    ocp.subject_to(ocp.at_tf(y) == end[1])
+    ocp.subject_to(0 <= (v <= data.v_max - 1e-6))
+    ocp.method(MultipleShooting(N=50, intg="rk"))
+    if solver == "fatrop":
+        ocp.solver("fatrop", {"structure_detection": "auto", "expand": True, "print_time": False,
+                              "fatrop": {"print_level": 0}})
+    else:
+        ocp.solver("ipopt", {"expand": True, "print_time": False,
+                             "ipopt": {"print_level": 0, "sb": "yes"}})
+    X, Y = ocp.sample(x, grid="control")[1], ocp.sample(y, grid="control")[1]
+    V, TH = ocp.sample(v, grid="control-")[1], ocp.sample(th, grid="control-")[1]
+    fn = ocp.to_function("rockit_ex2a", [p0, X, Y, V, TH], [X, Y, V, TH])
+    build = time.perf_counter() - t_build
+    tr = first.trajectory
+    sol = fn(data.start, tr.x, tr.y, tr.v[:-1], tr.theta[:-1])
+    moved = data.start + np.array([0.01, 0.0])
+    warm = median_ms(lambda: fn(moved, *sol), reps)
+    return {f"rockit_{solver}_build_ms": 1e3 * build, f"rockit_{solver}_warm_ms": warm}
+
+
+def scaling_in_n(data: ProblemData, nodes=(25, 50, 100, 200, 400, 800), reps=3) -> dict:
+    rows = {}
+    for n in nodes:
+        plan_direct(data, nodes=n)
+        res = plan_direct(data, nodes=n)
+        rows[n] = {"ms": median_ms(lambda: plan_direct(data, nodes=n), reps),
+                   "success": res.success, "cost": res.cost}
+    return rows
+
+
+def with_far_obstacles(data: ProblemData, m: int) -> ProblemData:
+    """``data`` plus static obstacles far from the route (8-20 m away)."""
+    rng = np.random.default_rng(m)
+    extra = []
+    for _ in range(m - data.n_obstacles):
+        r, a = rng.uniform(8, 20), rng.uniform(0, 2 * np.pi)
+        pos = np.array([5.0, 5.0]) + r * np.array([np.cos(a), np.sin(a)])
+        extra.append(lambda t, pos=pos: np.tile(pos, (np.size(t), 1)))
+    k = len(extra)
+    return dataclasses.replace(
+        data, obstacles=data.obstacles + tuple(extra),
+        margins=np.concatenate([data.margins, np.full(k, 0.5)]),
+        w_b=np.concatenate([data.w_b, np.full(k, 0.8)]),
+        names=data.names + tuple(f"far{i}" for i in range(k)))
+
+
+def scaling_in_m(data: ProblemData, counts=(1, 2, 4, 8, 16, 32), reps=3) -> dict:
+    rows = {}
+    for m in counts:
+        d = with_far_obstacles(data, m)
+        res = plan_direct(d, nodes=50)
+        rows[m] = {"ms": median_ms(lambda: plan_direct(d, nodes=50), reps),
+                   "success": res.success, "cost": res.cost, "starts": res.stats.n_starts}
+    return rows
+
+
+def slope(rows: dict, lo, hi) -> float:
+    return math.log(rows[hi]["ms"] / rows[lo]["ms"]) / math.log(hi / lo)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=15)
+    ap.add_argument("--quick", action="store_true", help="skip the scaling studies")
+    ap.add_argument("--json", help="write all figures here")
+    args = ap.parse_args()
+    data = problem_from_scenario(load_scenario(EX2A))
+    res = ours(data, args.reps)
+    first = plan_direct(data, nodes=50)
+    try:
+        for solver in ("fatrop", "ipopt"):
+            res.update(rockit_ex2a(data, first, solver, args.reps))
+    except ImportError:
+        print("rockit not installed (pip install rockit-meco==0.6.7): skipping it")
+    t = time.perf_counter()
+    bvp = solve_indirect(data, seed=first)
+    res["solve_bvp_seeded_ms"] = 1e3 * (time.perf_counter() - t)
+    res["solve_bvp_status"] = bvp.status
+    res.update({f"closed_loop_{k}": v for k, v in closed_loop_replans().items()})
+    print("Ex. 2a, N = 50, one obstacle (medians, ms)")
+    for key, value in res.items():
+        print(f"  {key:34s} {value:.3f}" if isinstance(value, float) else f"  {key:34s} {value}")
+    if "rockit_fatrop_warm_ms" in res:
+        print(f"  ratio rockit+fatrop warm / our closed-loop warm replan: "
+              f"{res['rockit_fatrop_warm_ms'] / res['closed_loop_median_warm_replan_ms']:.2f}")
+    if not args.quick:
+        rows_n = scaling_in_n(data)
+        rows_m = scaling_in_m(data)
+        print("open-loop plan time vs N:", {n: round(r["ms"], 2) for n, r in rows_n.items()},
+              f"slope 100->800: {slope(rows_n, 100, 800):.2f}")
+        print("open-loop plan time vs m:", {m: round(r["ms"], 2) for m, r in rows_m.items()},
+              f"slope 4->32: {slope(rows_m, 4, 32):.2f}",
+              "all succeeded" if all(r["success"] for r in rows_m.values()) else "FAILURES")
+        res["scaling_n"], res["scaling_m"] = rows_n, rows_m
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=1, default=str))
+
+
+if __name__ == "__main__":
+    main()

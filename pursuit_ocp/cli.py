@@ -36,6 +36,14 @@ def _parser() -> argparse.ArgumentParser:
                         "(direct plan cross-checked by the indirect one); default: "
                         "the scenario's solver.method")
     p.add_argument("--nodes", type=int, metavar="N", help="override solver.nodes")
+    p.add_argument("--animate", metavar="OUT.gif",
+                   help="closed loop: write an animated replay of the mission here")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="closed loop: print the whole mission log")
+    p.add_argument("--robot", metavar="udp://HOST:PORT",
+                   help="closed loop: fly against the robot server there (pursuit-robot-sim)")
+    p.add_argument("--key-file", metavar="FILE",
+                   help="with --robot: the 32-byte pre-shared key of the link")
     return p
 
 
@@ -74,6 +82,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:
         return _fail(str(exc))
+    if args.robot and not scenario.closed_loop:
+        return _fail(f"{args.scenario}: --robot flies the closed loop; the scenario needs "
+                     "controller: {mode: shrinking}")
+    if scenario.closed_loop:
+        return _closed_loop(args, scenario)
     method = args.method or scenario.solver.method
     result = plan(scenario, method="indirect" if method == "indirect" else "direct",
                   nodes=args.nodes)
@@ -98,6 +111,93 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except OSError as exc:
         return _fail(f"cannot write output: {exc}")
     return EXIT_CODES[outcome]
+
+
+def _mission_summary(scenario, mission, verbose: bool) -> str:
+    m, rp = mission.metrics, mission.replans
+    times = [r["solve_time_s"] for r in rp]
+    lines = [f"{scenario.name}: {mission.outcome} (closed loop, shrinking horizon, direct method)",
+             f"  mission {len(rp)} replans, {sum(r['fallback'] for r in rp)} fallbacks; solve "
+             f"time total {sum(times):.2f} s, max {max(times, default=0.0) * 1e3:.0f} ms; "
+             f"ended at t = {mission.executed.t[-1]:.2f} s"]
+    msm = ", ".join(f"{k} {v:.3f} m" for k, v in m.msm.items()) or "no obstacles"
+    lines.append(f"  metrics RMSTE {m.rmste:.3f} m, CE {m.ce:.3f} m^2/s, PV {m.pv:.3f} m/s, "
+                 f"final miss {m.final_miss:.3f} m (executed, against the ground truth)")
+    lines.append(f"  margins {msm}" + (f"; VIOLATED: {', '.join(m.margin_violations)}"
+                                       if m.margin_violations else ""))
+    events = mission.log if verbose else [e for e in mission.log if "adopted" not in e
+                                          and "rules:" not in e]
+    lines += [f"  | {e}" for e in events]
+    return "\n".join(lines)
+
+
+def _closed_loop(args, scenario) -> int:
+    """Fly the mission (contract: ``executed`` + ``replans``, metrics on executed)."""
+    from .controller import run_mission
+
+    if args.robot or scenario.robot.kind == "udp":
+        mission = _fly(args, scenario)
+        if isinstance(mission, int):
+            return mission
+    else:
+        mission = run_mission(scenario, nodes=args.nodes)
+    print(_mission_summary(scenario, mission, args.verbose))
+    try:
+        if args.json:
+            out = result_to_dict(scenario, mission.plan, mission.metrics,
+                                 executed=mission.executed, replans=mission.replans)
+            out["outcome"] = mission.outcome
+            out["log"] = list(mission.log)
+            write_result_json(out, args.json)
+        if args.plot:
+            from .plotting import plot_mission
+
+            plot_mission(scenario, mission, args.plot)
+        if args.animate:
+            from .plotting import animate_mission
+
+            animate_mission(scenario, mission, args.animate)
+    except OSError as exc:
+        return _fail(f"cannot write output: {exc}")
+    return EXIT_CODES[mission.outcome]
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:3.0f}%" if x == x else "  ?%"
+
+
+def _fly(args, scenario):
+    """``--robot``: fly against a robot server; the MissionResult, or an exit code."""
+    from .bridge import BridgeError, fly_mission, parse_robot_url
+    from .protocol import KeyFileError, load_key
+
+    if not args.robot:
+        return _fail(f"{args.scenario}: robot.kind 'udp' needs --robot udp://HOST:PORT "
+                     "and --key-file FILE")
+    try:
+        address, key = parse_robot_url(args.robot), load_key(args.key_file)
+    except (ValueError, KeyFileError) as exc:
+        return _fail(str(exc))
+
+    def progress(s):
+        late = f"  no feedback for {s.feedback_age:.1f} s" if s.feedback_age > 0.5 else ""
+        print(f"  t={s.t:6.2f} s  distance {s.distance:5.2f} m  loss up {_pct(s.loss_up)} "
+              f"down {_pct(s.loss_down)}  RTT {s.rtt * 1e3:5.1f} ms  robot "
+              f"{s.robot_mode.lower()}{late}", flush=True)
+    try:
+        flight = fly_mission(scenario, address, key, nodes=args.nodes, progress=progress)
+    except BridgeError as exc:
+        return _fail(str(exc))
+    ln = flight.link
+
+    def rej(d):
+        return ", ".join(f"{k} {v}" for k, v in d.items() if v) or "none"
+    print(f"  link   {ln.sessions} session(s), loss up {_pct(ln.loss_up)} down "
+          f"{_pct(ln.loss_down)}, RTT {ln.rtt * 1e3:.1f} ms; dropped here: {rej(ln.rejects)}; "
+          f"by the robot: {rej(ln.robot_rejects)}")
+    for e in flight.events:
+        print(f"  | {e}")
+    return flight.mission
 
 
 def entry_point() -> None:

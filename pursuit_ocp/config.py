@@ -14,7 +14,7 @@ from .motion import MotionLaw
 
 __all__ = [
     "Mission", "Pursuer", "Weights", "Target", "Obstacle", "SolverConfig",
-    "IntentConfig", "ControllerConfig", "RobotConfig", "Scenario",
+    "IntentConfig", "ScheduleEntry", "ControllerConfig", "PIDGains", "RobotConfig", "Scenario",
 ]
 
 
@@ -79,7 +79,10 @@ class SolverConfig:
     safety_epsilon : float
         ε of the explicit constraints ``|p - p_obs|^2 - d^2 >= ε`` (m^2).
     tolerance : float
-        IPOPT's convergence tolerance.
+        The NLP solver's convergence tolerance.
+    backend : {'auto', 'ipopt', 'fatrop', 'sqp'}
+        NLP solver of the direct method; 'auto' picks by measurement (see
+        :func:`pursuit_ocp.planner.plan_direct`) and fails over to IPOPT.
     """
 
     nodes: int = 50
@@ -87,33 +90,165 @@ class SolverConfig:
     max_starts: int = 24
     safety_epsilon: float = 1e-4
     tolerance: float = 1e-8
+    backend: str = "auto"
 
 
 @dataclass(frozen=True)
 class IntentConfig:
-    """How target and obstacle motion is predicted from measurements."""
+    """How target and obstacle motion is predicted from measurements (:mod:`.intent`).
+
+    Attributes
+    ----------
+    method : {'neville', 'least-squares', 'kalman'}
+    degree : int
+        Polynomial degree (polynomial methods; clamped to the samples available).
+    window : int
+        How many of the newest samples the polynomial methods use (> degree).
+    horizon : float
+        Extrapolation guard, s: beyond this look-ahead past the newest sample a
+        polynomial prediction continues linearly from its state there.
+    process_noise : float
+        Kalman: power spectral density of the white acceleration noise, m^2/s^3.
+    measurement_noise : float
+        Kalman: std of a position measurement, m.
+    """
 
     method: str = "neville"
     degree: int = 2
     window: int = 4
+    horizon: float = 1.0
+    process_noise: float = 0.05
+    measurement_noise: float = 0.01
+
+
+@dataclass(frozen=True)
+class ScheduleEntry:
+    """A time-triggered change of the planning settings (``controller.schedule``).
+
+    From time ``t`` (s) on, ``v_max`` (m/s; None: unchanged) and the steering
+    weights ``w_b`` (``((obstacle name, value), ...)``; names not listed are
+    unchanged) replace the previous values.
+    """
+
+    t: float
+    v_max: Optional[float] = None
+    w_b: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Open-loop or shrinking-horizon control (contract section 1.2)."""
+    """Open-loop or shrinking-horizon control (contract section 1.2).
+
+    Attributes
+    ----------
+    mode : {'open-loop', 'shrinking'}
+    replan_period : float
+        How long each plan is executed before replanning, s.
+    sample_period : float
+        How often the camera measures target and obstacles, s.
+    intent : IntentConfig
+    schedule : tuple of ScheduleEntry
+        Time-triggered v_max and w_b changes, in increasing ``t``.
+    adaptive_rules : bool
+        Adapt v_max and w_b to each obstacle's predicted encounter (paper Sec. 5.2).
+    early_replan : bool
+        One extra replan as soon as the second camera frame is delivered (the
+        first prediction with a velocity), instead of waiting for ``replan_period``.
+    replan_max_starts : int
+        Starts of the multi-start search tried when a warm-started replan fails.
+    min_horizon : float
+        No replanning once less than this remains to T_int; the last plan is kept, s.
+    intercept_window : float
+        The mission ends at the first time within this long before T_int that the
+        pursuer is inside the interception ball of the true target, s.
+    margin_inflation : float
+        Added to every margin d_i when planning on predictions, m.
+    """
 
     mode: str = "open-loop"
     replan_period: float = 0.8
     sample_period: float = 0.4
     intent: IntentConfig = field(default_factory=IntentConfig)
+    schedule: tuple[ScheduleEntry, ...] = ()
+    adaptive_rules: bool = False
+    early_replan: bool = True
+    replan_max_starts: int = 8
+    min_horizon: float = 0.5
+    intercept_window: float = 0.5
+    margin_inflation: float = 0.0
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """Gains of the low-level reference tracker (:class:`pursuit_ocp.robot.PIDTracker`).
+
+    Speed: ``v = v_ref cos(e_theta) + kp_v e_x + ki_v int e_x + kd_v de_x/dt`` with
+    ``e_x`` the along-track error (m). Turn rate: a PID on the heading error
+    towards ``theta_ref + atan(k_lateral e_y)`` (``e_y`` the cross-track error, m).
+    """
+
+    kp_v: float = 1.5
+    ki_v: float = 0.2
+    kd_v: float = 0.05
+    kp_w: float = 6.0
+    ki_w: float = 0.0
+    kd_w: float = 0.1
+    k_lateral: float = 3.0
 
 
 @dataclass(frozen=True)
 class RobotConfig:
-    """Which robot executes the plan in closed loop, and the seed of its random draws."""
+    """The robot that executes the plan in closed loop (see :mod:`pursuit_ocp.robot`).
+
+    Attributes
+    ----------
+    kind : {'unicycle', 'udp'}
+    seed : int
+        Seed of every random draw (sensor noise).
+    camera_std : float
+        Std of each camera position measurement, m.
+    camera_latency : float
+        Delay from capture to delivery of a camera frame, s.
+    odometry_speed_std, odometry_turn_std : float
+        Std of the white noise on the measured speed (m/s) and turn rate (rad/s)
+        that odometry integrates into the pose estimate.
+    max_speed : float
+        Saturation speed, m/s.
+    max_turn_rate : float
+        Saturation turn rate, rad/s.
+    max_acceleration : float
+        Limit on the rate of change of the speed, m/s^2.
+    pid : PIDGains
+    sim_step : float
+        Simulation and control step, s.
+    watchdog_timeout : float
+        UDP robot: ramp to a stop when no valid plan arrived for this long, s.
+    stop_deceleration : float
+        UDP robot: deceleration of that controlled stop (the brakes), m/s^2.
+    link_timeout : float
+        UDP client: re-handshake after this long without valid feedback, s.
+    resend_period : float
+        UDP client: the current plan is resent this often, s.
+    plan_window : float
+        UDP client: how far ahead each PLAN datagram reaches, s.
+    """
 
     kind: str = "unicycle"
     seed: int = 0
+    camera_std: float = 0.01
+    camera_latency: float = 0.1
+    odometry_speed_std: float = 0.02
+    odometry_turn_std: float = 0.02
+    max_speed: float = 1.8
+    max_turn_rate: float = 5.235987755982989     # 300 deg/s
+    max_acceleration: float = 3.0
+    pid: PIDGains = field(default_factory=PIDGains)
+    sim_step: float = 0.02
+    watchdog_timeout: float = 1.0
+    stop_deceleration: float = 5.0
+    link_timeout: float = 1.2
+    resend_period: float = 0.1
+    plan_window: float = 2.0
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,8 @@ from typing import Any, Callable, NamedTuple, Optional, Union
 import numpy as np
 import yaml
 
-from .config import (ControllerConfig, IntentConfig, Mission, Obstacle, Pursuer,
-                     RobotConfig, Scenario, SolverConfig, Target, Weights)
+from .config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains, Pursuer,
+                     RobotConfig, ScheduleEntry, Scenario, SolverConfig, Target, Weights)
 from .motion import Arc, Linear, MotionLaw, Phase, Phases, Static, Waypoints
 
 __all__ = ["ScenarioError", "load_scenario", "scenario_from_dict", "check_feasible"]
@@ -231,7 +231,12 @@ def _nonempty_list(items: str):
 
 
 _POSITIVE, _NONNEG = _real(">", 0.0), _real(">=", 0.0)
+_BOOL = _checker("true or false", lambda v: isinstance(v, (bool, np.bool_)), bool)
 _RADIANS = _checker("a finite angle in degrees", _finite, lambda v: math.radians(float(v)))
+_RADIANS_POSITIVE = _checker("a finite number of degrees > 0", lambda v: _finite(v) and v > 0,
+                             lambda v: math.radians(float(v)))
+_RADIANS_NONNEG = _checker("a finite number of degrees >= 0", lambda v: _finite(v) and v >= 0,
+                           lambda v: math.radians(float(v)))
 _VEC2 = _floats(2, "[x, y], a list of 2 finite numbers")
 _POINT = _floats(3, "[t, x, y], a list of 3 finite numbers")
 _ACCELERATION = _floats(2, "[ax, ay], or a finite number along the initial direction of "
@@ -296,6 +301,30 @@ def _check_intent(intent: IntentConfig, path: str) -> None:
                                               f"for {intent.method}, got {intent.window}")
 
 
+def _weight_map(value, path):
+    """``{obstacle name: w_b}`` as a tuple of pairs (names are checked later)."""
+    _mapping(value, path, _weight_map.expected)
+    return tuple((str(k), _NONNEG(v, _join(path, k))) for k, v in value.items())
+
+
+_weight_map.expected = "a mapping {obstacle name: steering weight >= 0}"
+
+
+def _schedule(value, path):
+    """``controller.schedule``: entries with strictly increasing ``t``."""
+    _checker(_schedule.expected, _is_list)(value, path)
+    entries = [ScheduleEntry(**_fields(item, f"{path}[{i}]", _SCHEDULE_ENTRY))
+               for i, item in enumerate(value)]
+    for i in range(1, len(entries)):
+        if entries[i].t <= entries[i - 1].t:
+            raise _Invalid(f"{path}[{i}].t", f"expected t strictly increasing, got "
+                                             f"{entries[i].t:g} after {entries[i - 1].t:g}")
+    return tuple(entries)
+
+
+_schedule.expected = "a list of {t, v_max, w_b} mappings"
+
+
 def _motion_check(segment: bool):
     def check(value, path):
         return _motion_law(value, path, segment)
@@ -334,13 +363,35 @@ _OBSTACLE = {"name": _Key(_text(r"\S.*", "a non-empty string"), True),
 _SEGMENT = {"duration": _Key(_POSITIVE, True), "motion": _Key(_SEGMENT_MOTION, True)}
 _SOLVER = {"nodes": _Key(_integer(4)), "method": _Key(_choice("direct", "indirect", "both")),
            "max_starts": _Key(_integer(1)), "safety_epsilon": _Key(_POSITIVE),
-           "tolerance": _Key(_POSITIVE)}
+           "tolerance": _Key(_POSITIVE),
+           "backend": _Key(_choice("auto", "ipopt", "fatrop", "sqp"))}
 _INTENT = {"method": _Key(_choice("neville", "least-squares", "kalman")),
-           "degree": _Key(_integer(0)), "window": _Key(_integer(1))}
+           "degree": _Key(_integer(0)), "window": _Key(_integer(1)),
+           "horizon": _Key(_POSITIVE), "process_noise": _Key(_NONNEG),
+           "measurement_noise": _Key(_POSITIVE)}
+_SCHEDULE_ENTRY = {"t": _Key(_NONNEG, True), "v_max": _Key(_POSITIVE),
+                   "w_b": _Key(_weight_map)}
 _CONTROLLER = {"mode": _Key(_choice("open-loop", "shrinking")),
                "replan_period": _Key(_POSITIVE), "sample_period": _Key(_POSITIVE),
-               "intent": _Key(_section(IntentConfig, _INTENT, _check_intent))}
-_ROBOT = {"kind": _Key(_choice("unicycle", "udp")), "seed": _Key(_integer(0))}
+               "intent": _Key(_section(IntentConfig, _INTENT, _check_intent)),
+               "schedule": _Key(_schedule), "adaptive_rules": _Key(_BOOL),
+               "early_replan": _Key(_BOOL), "replan_max_starts": _Key(_integer(1)),
+               "min_horizon": _Key(_POSITIVE), "intercept_window": _Key(_NONNEG),
+               "margin_inflation": _Key(_NONNEG)}
+_PID = {"kp_v": _Key(_NONNEG), "ki_v": _Key(_NONNEG), "kd_v": _Key(_NONNEG),
+        "kp_w": _Key(_NONNEG), "ki_w": _Key(_NONNEG), "kd_w": _Key(_NONNEG),
+        "k_lateral": _Key(_NONNEG)}
+_ROBOT = {"kind": _Key(_choice("unicycle", "udp")), "seed": _Key(_integer(0)),
+          "camera_std": _Key(_NONNEG), "camera_latency": _Key(_NONNEG),
+          "odometry_speed_std": _Key(_NONNEG),
+          "odometry_turn_std_deg": _Key(_RADIANS_NONNEG, attr="odometry_turn_std"),
+          "max_speed": _Key(_POSITIVE),
+          "max_turn_rate_deg": _Key(_RADIANS_POSITIVE, attr="max_turn_rate"),
+          "max_acceleration": _Key(_POSITIVE), "pid": _Key(_section(PIDGains, _PID)),
+          "sim_step": _Key(_POSITIVE),
+          "watchdog_timeout": _Key(_POSITIVE), "stop_deceleration": _Key(_POSITIVE),
+          "link_timeout": _Key(_POSITIVE), "resend_period": _Key(_POSITIVE),
+          "plan_window": _Key(_POSITIVE)}
 _SCENARIO = {
     "name": _Key(_text(r"[a-z0-9_-]+", "a name matching [a-z0-9_-]+"), True),
     "description": _Key(_text(r"(?s).*", "a string")),
@@ -490,8 +541,33 @@ def scenario_from_dict(data: Any, source: Optional[PathLike] = None) -> Scenario
     fields["obstacles"] = tuple(Obstacle(**{"w_b": w_b, **obstacle})
                                 for obstacle in fields.get("obstacles", ()))
     scenario = Scenario(**fields, source=None if source in (None, "") else Path(source))
+    _check_closed_loop(scenario)
     check_feasible(scenario)
     return scenario
+
+
+def _check_closed_loop(scenario: Scenario) -> None:
+    """Cross-section checks of ``controller`` and ``robot``: schedule names and times, steps."""
+    ctl, names = scenario.controller, [o.name for o in scenario.obstacles]
+
+    def fail(path, reason):
+        raise ScenarioError(scenario.source, path, reason)
+
+    for i, entry in enumerate(ctl.schedule):
+        if entry.t >= scenario.mission.t_int:
+            fail(f"controller.schedule[{i}].t", f"expected t < mission.t_int "
+                                                f"({scenario.mission.t_int:g}), got {entry.t:g}")
+        for name, _ in entry.w_b:
+            if name not in names:
+                hint = difflib.get_close_matches(name, names, n=1)
+                tip = f"; did you mean {hint[0]!r}?" if hint else ""
+                fail(_join(f"controller.schedule[{i}].w_b", name),
+                     f"unknown obstacle name{tip} (obstacles: {', '.join(names) or 'none'})")
+    step = scenario.robot.sim_step
+    for key in ("replan_period", "sample_period"):
+        if step > getattr(ctl, key):
+            fail("robot.sim_step", f"expected sim_step <= controller.{key} "
+                                   f"({getattr(ctl, key):g}), got {step:g}")
 
 
 def check_feasible(scenario: Scenario) -> None:

@@ -91,7 +91,7 @@ class MotionLaw:
         out[:, 1] = self.start[1] + np.broadcast_to(dy, (n,))
         return out[0] if t_arr.ndim == 0 else out
 
-    def velocity(self, t, dt: float = 1e-6):
+    def velocity_at(self, t, dt: float = 1e-6):
         """Velocity by central difference (one-sided at t = 0), m/s.
 
         Same shapes as :meth:`position`; NumPy only.

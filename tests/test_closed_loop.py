@@ -1,0 +1,322 @@
+"""The shrinking-horizon closed loop: robot, rules, fallbacks, random missions, Ex. 3c, CLI."""
+import copy
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pursuit_ocp import scenario_from_dict
+from pursuit_ocp.config import PIDGains, RobotConfig
+from pursuit_ocp.controller import default_planner, run_mission
+from pursuit_ocp.loader import ScenarioError, load_scenario
+from pursuit_ocp.motion import Linear, Static
+from pursuit_ocp.robot import PIDTracker, SimulatedUnicycle
+from pursuit_ocp.rules import adapt_settings, classify_encounter, scheduled_settings, Settings
+from pursuit_ocp.solution import PlanResult, SolverStats, Trajectory
+
+from random_missions import random_mission
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+CONTRACT_REPLAN_KEYS = {"t", "solve_time_s", "status", "iterations", "fallback"}
+
+SMALL = {
+    "name": "small-closed-loop",
+    "mission": {"t_int": 5.0},
+    "pursuer": {"start": [0.0, 0.0], "heading_deg": 30, "v_max": 1.5},
+    "weights": {"w_d": 0.3, "w_v": 1.0, "w_b": 0.8},
+    "target": {"motion": {"type": "linear", "start": [4.0, 2.0], "velocity": [0.0, 0.2]}},
+    "obstacles": [{"name": "crosser", "margin": 0.4,
+                   "motion": {"type": "linear", "start": [3.0, -0.5], "velocity": [-0.3, 0.3]}}],
+    "solver": {"nodes": 30, "max_starts": 4},
+    "controller": {"mode": "shrinking"},
+}
+
+
+def small(**sections):
+    data = copy.deepcopy(SMALL)
+    for key, value in sections.items():
+        data[key] = value
+    return scenario_from_dict(data)
+
+
+# ------------------------------------------------------------------ independent check
+
+def independent_outcome(mission, scenario, sub=20):
+    """Outcome recomputed from the executed arrays and the motion laws, with numpy only."""
+    ex = mission.executed
+    t, x, y = ex.t, ex.x, ex.y
+    s = np.linspace(0.0, 1.0, sub, endpoint=False)
+    td = np.concatenate([(t[:-1, None] + np.diff(t)[:, None] * s).ravel(), t[-1:]])
+    xd, yd = np.interp(td, t, x), np.interp(td, t, y)
+    msm = {}
+    for obs in scenario.obstacles:
+        q = obs.motion.position(td)
+        msm[obs.name] = float(np.min(np.hypot(xd - q[:, 0], yd - q[:, 1])))
+    p_tar = scenario.target.motion.position(np.array([t[-1]]))[0]
+    final_miss = float(math.hypot(x[-1] - p_tar[0], y[-1] - p_tar[1]))
+    violated = [o.name for o in scenario.obstacles if msm[o.name] < o.margin]
+    if mission.plan is None:
+        outcome = "solver_failed"
+    elif violated:
+        outcome = "margin_violated"
+    elif final_miss > scenario.mission.intercept_radius:
+        outcome = "missed"
+    else:
+        outcome = "ok"
+    return outcome, msm, final_miss
+
+
+def assert_commands_sane(mission, robot_cfg=RobotConfig()):
+    c = mission.commands
+    assert c.shape[1] == 3 and len(c) > 10
+    assert np.all(np.isfinite(c))
+    assert np.all(c[:, 1] >= 0.0) and np.all(c[:, 1] <= robot_cfg.max_speed + 1e-12)
+    assert np.all(np.abs(c[:, 2]) <= robot_cfg.max_turn_rate + 1e-12)
+    ex = mission.executed
+    assert all(np.all(np.isfinite(a)) for a in (ex.t, ex.x, ex.y, ex.v, ex.theta))
+
+
+# ------------------------------------------------------------------ robot and rules
+
+def test_robot_saturates_and_is_reproducible():
+    cfg = RobotConfig(seed=3)
+    make = lambda: SimulatedUnicycle((0, 0), 0.0, cfg, Linear(velocity=(0.2, 0.0)),  # noqa: E731
+                                     [("o", Static(start=(1.0, 1.0)))], sample_period=0.4)
+    a, b = make(), make()
+    assert a.command(5.0, -100.0) == (cfg.max_speed, -cfg.max_turn_rate)
+    assert a.command(float("nan"), float("inf")) == (0.0, 0.0)
+    assert a.command(-1.0, 0.1) == (0.0, 0.1)
+    first, _ = a.measurements(), b.measurements()
+    assert [(m.t, m.kind, m.name) for m in first] == [(0.0, "target", ""), (0.0, "obstacle", "o")]
+    for r in (a, b):
+        r.command(1.0, 0.5)
+        for _ in range(50):
+            r.advance(0.02)
+    np.testing.assert_array_equal(a.true_state(), b.true_state())
+    np.testing.assert_array_equal(a.pose(), b.pose())
+    ma, mb = a.measurements(), b.measurements()
+    assert [m.t for m in ma] == [0.4, 0.4, 0.8, 0.8]           # captured, delivered 0.1 s later
+    for m, n in zip(ma, mb):
+        np.testing.assert_array_equal(m.position, n.position)
+    # acceleration limit: 1 s at <= 3 m/s^2 from rest reaches the command 1 m/s
+    assert a.true_state()[3] == pytest.approx(1.0)
+    # capture-time stamps: the target measured at 0.4 s is near its true position then
+    assert np.hypot(*(ma[0].position - [0.08, 0.0])) < 5 * cfg.camera_std
+
+
+def test_pid_tracks_a_straight_reference():
+    cfg = RobotConfig(seed=1)
+    robot = SimulatedUnicycle((0.0, 0.3), 0.5, cfg, Static())
+    tracker = PIDTracker(PIDGains(), cfg.max_speed, cfg.max_turn_rate)
+    t = np.linspace(0, 6, 7)
+    ref = Trajectory(t=t, x=0.5 * t, y=0 * t, v=np.full(7, 0.5), theta=0 * t,
+                     piecewise_constant_controls=True)
+    for _ in range(300):
+        s = ref.sample(robot.time)
+        robot.command(*tracker(robot.pose(), s, cfg.sim_step))
+        robot.advance(cfg.sim_step)
+    s = ref.sample(robot.time)
+    assert np.hypot(robot.true_state()[0] - s["x"], robot.true_state()[1] - s["y"]) < 0.05
+
+
+def _encounter(v_obs, v_p=(1.0, 0.0), offset=(2.0, 0.05)):
+    t = np.linspace(0, 3, 61)
+    route = np.outer(t, v_p)
+    obs = lambda tq: np.asarray(offset) + np.outer(tq, v_obs)  # noqa: E731
+    return classify_encounter("o", t, route, np.tile(v_p, (61, 1)), obs, 0.3)
+
+
+@pytest.mark.parametrize("v_obs, offset, kind, fast", [
+    ((0.0, 0.0), (2.0, 0.05), "static", False), ((-0.8, 0.0), (2.0, 0.05), "head-on", False),
+    ((0.3, 0.0), (2.0, 0.05), "overtaking", False), ((0.3, -0.6), (1.75, 1.5), "crossing", False),
+    ((0.0, -1.5), (2.5, 3.75), "crossing", True)])
+def test_encounters_are_classified(v_obs, offset, kind, fast):
+    enc = _encounter(v_obs, offset=offset)
+    assert (enc.kind, enc.fast) == (kind, fast)
+
+
+def test_following_clear_and_the_rules():
+    assert _encounter((1.5, 0.0), offset=(-1.0, 0.05)).kind == "following"
+    assert _encounter((0.0, 0.0), offset=(2.0, 3.0)).kind == "clear"
+    base = Settings(v_max=1.2, w_b=np.array([1.0, 1.0]))
+    slow, why = adapt_settings(base, [_encounter((-0.8, 0.0)), _encounter((0.3, 0.0))], 1.8)
+    assert slow.v_max == pytest.approx(0.9) and slow.w_b.tolist() == [1.5, 2.0]
+    assert any("head-on" in line for line in why) and any("overtaking" in line for line in why)
+    fast, _ = adapt_settings(base, [_encounter((0.3, 0.0)), _encounter((0, 0), offset=(9, 9))],
+                             1.8)
+    assert fast.v_max == 1.8 and fast.w_b.tolist() == [2.0, 1.0]
+
+
+def test_schedule_applies_key_by_key():
+    sc = small(controller={"mode": "shrinking", "schedule": [
+        {"t": 1.0, "v_max": 0.8}, {"t": 2.0, "w_b": {"crosser": 2.5}}]})
+    assert scheduled_settings(sc, 0.5).v_max == 1.5
+    s = scheduled_settings(sc, 2.5)
+    assert s.v_max == 0.8 and s.w_b.tolist() == [2.5]
+
+
+@pytest.mark.parametrize("controller, robot, path", [
+    ({"mode": "shrinking", "schedule": [{"t": 1, "w_b": {"crossr": 1}}]}, None,
+     "controller.schedule[0].w_b.crossr"),
+    ({"mode": "shrinking", "schedule": [{"t": 2, "v_max": 1}, {"t": 1, "v_max": 2}]}, None,
+     "controller.schedule[1].t"),
+    ({"mode": "shrinking", "schedule": [{"t": 6, "v_max": 1}]}, None, "controller.schedule[0].t"),
+    ({"mode": "shrinking", "schedule": [{"v_max": 1}]}, None, "controller.schedule[0].t"),
+    ({"mode": "shrinking", "adaptive_rules": "yes"}, None, "controller.adaptive_rules"),
+    ({"mode": "shrinking"}, {"sim_step": 0.5}, "robot.sim_step"),
+    ({"mode": "shrinking"}, {"pid": {"kp": 1}}, "robot.pid.kp"),
+    ({"mode": "shrinking"}, {"camera_std": -0.1}, "robot.camera_std"),
+    ({"mode": "shrinking", "intent": {"method": "kalman", "measurement_noise": 0}}, None,
+     "controller.intent.measurement_noise"),
+])
+def test_closed_loop_keys_are_validated(controller, robot, path):
+    sections = {"controller": controller}
+    if robot is not None:
+        sections["robot"] = robot
+    with pytest.raises(ScenarioError) as err:
+        small(**sections)
+    assert err.value.key_path == path
+
+
+def test_closed_loop_keys_are_read():
+    sc = small(controller={"mode": "shrinking", "adaptive_rules": True, "min_horizon": 0.3,
+                           "intent": {"method": "kalman", "process_noise": 0.2}},
+               robot={"max_turn_rate_deg": 180, "odometry_turn_std_deg": 1.0,
+                      "pid": {"kp_v": 2.0}, "seed": 9})
+    assert sc.controller.adaptive_rules and sc.controller.min_horizon == 0.3
+    assert sc.controller.intent.process_noise == 0.2
+    assert sc.robot.max_turn_rate == pytest.approx(math.pi)
+    assert sc.robot.odometry_turn_std == pytest.approx(math.radians(1.0))
+    assert sc.robot.pid.kp_v == 2.0 and sc.robot.pid.kp_w == PIDGains().kp_w
+    # only `controller: {mode: shrinking}`: every default is usable
+    assert small().robot == RobotConfig()
+
+
+# ------------------------------------------------------------------ missions
+
+def failing_between(lo, hi, mode):
+    """A planner that fails (in one of several ways) for replans with lo <= t0 < hi."""
+    calls = []
+
+    def planner(data, initial_guesses=None):
+        calls.append(data.t0)
+        if lo <= data.t0 < hi:
+            if mode == "raise":
+                raise RuntimeError("injected failure")
+            n = 31
+            t = np.linspace(data.t0, data.t_final, n)
+            if mode == "nan":
+                x = y = np.full(n, np.nan)
+            else:                           # start -> predicted obstacle (mid-time) -> end
+                tm = 0.5 * (data.t0 + data.t_final)
+                via = data.obstacle_positions(np.array([tm]))[0, 0]
+                pts = np.array([data.start, via, data.target_end()])
+                x, y = (np.interp(t, [data.t0, tm, data.t_final], pts[:, j]) for j in (0, 1))
+            traj = Trajectory(t=t, x=x, y=y, v=np.full(n, 0.5), theta=np.zeros(n),
+                              piecewise_constant_controls=True)
+            return PlanResult(mode == "through", "Injected", "injected", "direct", traj, 0.0,
+                              SolverStats("test", "Injected", 3, 0.0, 0.0))
+        return inner(data, initial_guesses=initial_guesses)
+
+    inner = default_planner(small())
+    planner.calls = calls
+    return planner
+
+
+@pytest.mark.parametrize("mode", ["raise", "nan", "through"])
+def test_failed_replans_keep_the_previous_plan(mode):
+    sc = small()
+    planner = failing_between(1.5, 3.3, mode)
+    mission = run_mission(sc, planner=planner)
+    failed = [r for r in mission.replans if 1.5 <= r["t"] < 3.3]
+    assert len(failed) >= 2 and all(r["fallback"] for r in failed)
+    assert all(not r["fallback"] for r in mission.replans if not 1.5 <= r["t"] < 3.3)
+    assert all(CONTRACT_REPLAN_KEYS <= set(r) for r in mission.replans)
+    assert sum("keeping the previous plan" in line for line in mission.log) == len(failed)
+    # each failure tried the warm start and one multi-start search
+    assert len(planner.calls) == len(mission.replans) + len(failed)
+    # the mission continued: later replans adopted, the robot reached the end
+    assert mission.replans[-1]["t"] > 3.3 and not mission.replans[-1]["fallback"]
+    assert mission.executed.t[-1] >= sc.mission.t_int - sc.controller.intercept_window - 1e-9
+    assert_commands_sane(mission)
+    assert mission.outcome == independent_outcome(mission, sc)[0] == "ok"
+    json.dumps(list(mission.replans), allow_nan=False)
+
+
+def test_first_plan_failure_holds_then_recovers():
+    sc = small()
+    mission = run_mission(sc, planner=failing_between(0.0, 0.1, "raise"))
+    assert mission.replans[0]["fallback"] and "holding position" in mission.log[1]
+    assert mission.plan is mission.plans[0] and mission.plan.trajectory.t[0] > 0
+    assert np.all(mission.commands[mission.commands[:, 0] < mission.plan.trajectory.t[0], 1] == 0)
+    assert_commands_sane(mission)
+    assert mission.outcome == independent_outcome(mission, sc)[0]
+
+
+def _random_rate(seeds):
+    results = []
+    for seed in seeds:
+        sc = random_mission(np.random.default_rng(5000 + seed))
+        mission = run_mission(sc)
+        outcome, msm, miss = independent_outcome(mission, sc)
+        assert mission.outcome == outcome, (seed, mission.log)
+        assert mission.metrics.final_miss == pytest.approx(miss, abs=1e-9)
+        for name, d in msm.items():        # dense polyline vs refined minimum
+            assert mission.metrics.msm[name] == pytest.approx(d, abs=2e-3)
+            assert mission.metrics.msm[name] <= d + 1e-9
+        assert_commands_sane(mission)
+        results.append(outcome == "ok")
+    return float(np.mean(results))
+
+
+def test_random_missions_intercept_safely():
+    assert _random_rate(range(200, 210)) >= 0.9
+
+
+@pytest.mark.slow
+def test_random_missions_intercept_safely_large():
+    assert _random_rate(range(300, 400)) >= 0.9
+
+
+def test_ex3c_intercepts_with_one_replan_per_update_period():
+    sc = load_scenario(SCENARIOS / "ex3c-multiphase.yaml")
+    mission = run_mission(sc)
+    assert mission.outcome == "ok" == independent_outcome(mission, sc)[0]
+    expected = sc.mission.t_int / sc.controller.replan_period          # 24.2
+    assert expected - 1 <= len(mission.replans) <= expected + 2
+    assert not any(r["fallback"] for r in mission.replans)
+    by_t = {round(r["t"], 2): r for r in mission.replans}
+    assert by_t[2.4]["v_max"] == 1.0 and by_t[9.6]["v_max"] == 1.8
+    assert by_t[9.6]["w_b"] == {"static-then-arc": 2.0, "accelerating": 0.2}
+    assert by_t[6.4]["v_max"] == 0.5
+    assert_commands_sane(mission)
+
+
+def test_cli_closed_loop_json_plot_and_animation(tmp_path):
+    import yaml
+
+    from pursuit_ocp.cli import main
+    from pursuit_ocp.metrics import compute_metrics
+
+    data = copy.deepcopy(SMALL)
+    data["mission"]["t_int"] = 4.0
+    data["solver"]["nodes"] = 20
+    data["controller"] = {"mode": "shrinking", "adaptive_rules": True}
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out, png, gif = tmp_path / "r.json", tmp_path / "r.png", tmp_path / "r.gif"
+    code = main([str(path), "--json", str(out), "--plot", str(png), "--animate", str(gif)])
+    res = json.loads(out.read_text())
+    assert code == {"ok": 0, "margin_violated": 1, "missed": 1}[res["outcome"]]
+    assert res["mode"] == "shrinking" and res["plan"]["t"][0] == 0.0
+    ex = res["executed"]
+    assert len({len(ex[k]) for k in ("t", "x", "y", "v", "theta")}) == 1 and len(ex["t"]) > 100
+    assert all(CONTRACT_REPLAN_KEYS <= set(r) for r in res["replans"])
+    sc = load_scenario(path)
+    traj = Trajectory(**{k: np.array(ex[k]) for k in ("t", "x", "y", "v", "theta")})
+    m = compute_metrics(traj, sc).to_dict()
+    assert m["final_miss"] == pytest.approx(res["metrics"]["final_miss"])
+    assert m["msm"] == pytest.approx(res["metrics"]["msm"])
+    assert png.stat().st_size > 10_000 and gif.read_bytes()[:3] == b"GIF"

@@ -1,0 +1,107 @@
+"""Predictors of pursuit_ocp.intent against motion known in closed form."""
+import math
+
+import numpy as np
+import pytest
+
+from pursuit_ocp.config import IntentConfig
+from pursuit_ocp.intent import (Prediction, kalman_prediction, least_squares_prediction,
+                                neville, neville_prediction, predict)
+
+POLYNOMIAL = {"neville": neville_prediction, "least-squares": least_squares_prediction}
+
+
+def poly_motion(degree, seed=0):
+    """A random planar polynomial p(t) of exactly ``degree`` (coefficients O(1))."""
+    coef = np.random.default_rng(seed).normal(size=(degree + 1, 2))
+    coef[-1] += 1.0                                      # keep the leading term away from 0
+    return lambda t: np.stack([np.polyval(coef[::-1, j], np.asarray(t, float))
+                               for j in range(2)], axis=-1)
+
+
+@pytest.mark.parametrize("method", sorted(POLYNOMIAL))
+@pytest.mark.parametrize("degree", [0, 1, 2, 3, 4])
+def test_polynomial_predictor_is_exact_for_motion_up_to_its_degree(method, degree):
+    t = 0.4 * np.arange(9)
+    tq = np.linspace(-1.0, 12.0, 37)                     # back into and far beyond the data
+    for motion_degree in range(degree + 1):
+        p = poly_motion(motion_degree, seed=10 * degree + motion_degree)
+        pred = POLYNOMIAL[method](t, p(t), degree=degree, window=9, horizon=math.inf)
+        scale = 1.0 + np.max(np.abs(p(tq)))
+        assert np.max(np.abs(pred(tq) - p(tq))) <= 1e-9 * scale
+        # within the guard horizon the guarded predictor is the same polynomial
+        guarded = POLYNOMIAL[method](t, p(t), degree=degree, window=9, horizon=1.5)
+        near = tq[(tq >= t[0] - 1.5) & (tq <= t[-1] + 1.5)]
+        assert np.max(np.abs(guarded(near) - p(near))) <= 1e-9 * scale
+
+
+def test_kalman_is_exact_for_straight_constant_velocity_motion():
+    t = 0.4 * np.arange(10)
+    p = poly_motion(1, seed=3)
+    pred = kalman_prediction(t, p(t), process_noise=0.3, measurement_noise=0.05)
+    tq = np.linspace(0.0, 20.0, 41)
+    assert np.max(np.abs(pred(tq) - p(tq))) <= 1e-9 * (1 + np.max(np.abs(p(tq))))
+
+
+def test_neville_matches_the_interpolating_polynomial_and_its_derivative():
+    rng = np.random.default_rng(1)
+    tn = np.sort(rng.uniform(-2, 2, 5)) + np.arange(5)
+    yn = rng.normal(size=(5, 2))
+    tq = np.linspace(-3, 8, 23)
+    val, rate = neville(tn, yn, tq, derivative=True)
+    for j in range(2):
+        c = np.polyfit(tn, yn[:, j], 4)
+        np.testing.assert_allclose(val[:, j], np.polyval(c, tq), rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(rate[:, j], np.polyval(np.polyder(c), tq), rtol=1e-8,
+                                   atol=1e-8)
+    np.testing.assert_allclose(neville(tn, yn, tn), yn, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["neville", "least-squares", "kalman"])
+def test_few_samples_clamp_the_degree(method):
+    cfg = IntentConfig(method=method, degree=3, window=6)
+    one = predict([2.0], [[1.0, -1.0]], cfg)
+    np.testing.assert_allclose(one(np.array([2.0, 5.0, 50.0])), [[1.0, -1.0]] * 3)
+    two = predict([0.0, 0.5], [[0.0, 0.0], [0.5, 1.0]], cfg)         # (1, 2) m/s
+    np.testing.assert_allclose(two(np.array([1.0, 3.0])), [[1.0, 2.0], [3.0, 6.0]], atol=1e-12)
+    assert isinstance(two, Prediction) and two.t_last == 0.5
+
+
+def test_guard_continues_linearly_from_the_polynomial_state_at_the_horizon():
+    t = 0.4 * np.arange(6)
+    p = poly_motion(3, seed=7)
+    H = 1.0
+    pred = neville_prediction(t, p(t), degree=3, window=6, horizon=H)
+    t_h = t[-1] + H
+    val_h, rate_h = neville(t, p(t), np.array([t_h]), derivative=True)
+    far = np.array([t_h + 1.0, t_h + 10.0, t_h + 100.0])
+    np.testing.assert_allclose(pred(far), val_h + np.outer(far - t_h, rate_h[0]), rtol=1e-9)
+    # and far-out errors grow linearly, not cubically
+    assert np.all(np.isfinite(pred(np.array([1e4]))))
+    np.testing.assert_allclose(pred.velocity(far), np.tile(rate_h, (3, 1)), rtol=1e-9)
+
+
+def test_window_limits_the_history_and_noise_is_smoothed_by_least_squares():
+    rng = np.random.default_rng(0)
+    t = 0.4 * np.arange(40)
+    p_true = np.column_stack([0.3 * t, 0.1 * t])
+    z = p_true + rng.normal(0, 0.02, p_true.shape)
+    tq = t[-1] + np.array([2.0])
+    err = {}
+    for name, kw in (("neville", {"degree": 1, "window": 2}),
+                     ("least-squares", {"degree": 1, "window": 20})):
+        pred = POLYNOMIAL[name](t, z, horizon=5.0, **kw)
+        err[name] = float(np.hypot(*(pred(tq) - (p_true[-1] + np.array([0.3, 0.1]) * 2.0))[0]))
+    assert err["least-squares"] < 0.05
+    # a window of 2 uses only the last two samples
+    pred = neville_prediction(t, z, degree=1, window=2, horizon=5.0)
+    np.testing.assert_allclose(pred(t[-2:]), z[-2:], atol=1e-12)
+
+
+def test_scalar_time_and_validation():
+    pred = neville_prediction([0.0, 1.0, 2.0], [[0, 0], [1, 1], [4, 4]], degree=2, window=3)
+    assert pred(1.5).shape == (2,)
+    with pytest.raises(ValueError):
+        neville_prediction([0.0, 0.0], [[0, 0], [1, 1]])
+    with pytest.raises(ValueError):
+        kalman_prediction([], np.zeros((0, 2)))

@@ -55,7 +55,8 @@ SOLVERS = {
 class RawSolution:
     """One NLP solve. Arrays: ``X`` (2, N+1) m; ``V``, ``Theta`` (N,);
     ``S`` (m, N) m^2; ``lam_dyn`` (2, N), multipliers of the dynamics
-    constraints ``p_{k+1} - p_k - h f_k = 0``."""
+    constraints ``p_{k+1} - p_k - h f_k = 0``; ``lam_g``, all constraint
+    multipliers (for warm starts)."""
 
     X: np.ndarray
     V: np.ndarray
@@ -63,6 +64,7 @@ class RawSolution:
     S: np.ndarray
     cost: float
     lam_dyn: np.ndarray
+    lam_g: np.ndarray
     status: str
     success: bool
     iterations: int
@@ -162,7 +164,8 @@ class DirectTranscription:
             options = {**options, "equality": (lbg == ubg).tolist()}
         opti.solver(plugin, {"expand": True, "print_time": False, "error_on_fail": False,
                              **options}, plugin_options)
-        self._fn = opti.to_function("pursuit_direct", [p0, h, w, d, ref, z],
+        self.n_constraints = g.shape[0]
+        self._fn = opti.to_function("pursuit_direct", [p0, h, w, d, ref, z, opti.lam_g],
                                     [z, opti.f, opti.lam_g])
         self.build_time_s = time.perf_counter() - t_build
 
@@ -178,7 +181,8 @@ class DirectTranscription:
         return np.vstack(rows)
 
     def solve(self, data: ProblemData, X0: np.ndarray, V0: np.ndarray, Theta0: np.ndarray,
-              *, reference: np.ndarray | None = None) -> RawSolution:
+              *, reference: np.ndarray | None = None, lam_g: np.ndarray | None = None
+              ) -> RawSolution:
         """Solve from an initial guess.
 
         Parameters
@@ -192,6 +196,9 @@ class DirectTranscription:
             ``[0, 0.95 v_max]``.
         reference : ndarray, optional
             Precomputed :meth:`reference` (saves re-evaluating the laws).
+        lam_g : ndarray, shape (n_constraints,), optional
+            Constraint multipliers of a previous solution: a warm start (the
+            lifted margins then start at their exact values).
         """
         m, N = self.n_obstacles, self.nodes
         if data.n_obstacles != m:
@@ -204,17 +211,19 @@ class DirectTranscription:
         for i in range(m):
             rel = mid - ref[2 + 2 * i:4 + 2 * i, 1::2]
             g = np.sum(rel * rel, axis=0) - data.margins[i] ** 2
-            S0[i] = np.maximum(g, max(0.05 * data.margins[i] ** 2, 10 * self.safety_epsilon))
+            floor = 10 * self.safety_epsilon if lam_g is not None else 0.05 * data.margins[i] ** 2
+            S0[i] = np.maximum(g, max(floor, 10 * self.safety_epsilon))
         z0 = np.concatenate([np.vstack([X0[:, :-1], sigma0, np.asarray(Theta0, float), S0]
                                        ).ravel(order="F"), X0[:, -1]])
         t = time.perf_counter()
         try:
-            out = self._fn(data.start, h, data.weights, data.margins, ref, z0)
+            out = self._fn(data.start, h, data.weights, data.margins, ref, z0,
+                           np.zeros(self.n_constraints) if lam_g is None else lam_g)
         except RuntimeError as exc:  # an evaluation error inside the solver: data, not a crash
             return RawSolution(
                 X=np.asarray(X0, float), V=np.asarray(V0, float),
                 Theta=np.asarray(Theta0, float), S=S0, cost=float("nan"),
-                lam_dyn=np.zeros((2, N)),
+                lam_dyn=np.zeros((2, N)), lam_g=np.zeros(self.n_constraints),
                 status="evaluation_failed: " + str(exc).strip().splitlines()[-1][-100:],
                 success=False, iterations=-1, solve_time_s=time.perf_counter() - t,
                 solver=self.solver)
@@ -227,7 +236,7 @@ class DirectTranscription:
         finite = bool(np.all(np.isfinite(z)) and np.isfinite(f).all())
         return RawSolution(
             X=X, V=data.v_max * Z[2], Theta=Z[3], S=Z[4:], cost=float(f[0]),
-            lam_dyn=lam_g[self._gap_rows].reshape(2, N, order="F"),
+            lam_dyn=lam_g[self._gap_rows].reshape(2, N, order="F"), lam_g=lam_g,
             status=status, success=bool(stats.get("success", False)) and finite,
             iterations=int(stats.get("iter_count", -1)), solve_time_s=elapsed,
             solver=self.solver)

@@ -95,3 +95,42 @@ def test_bad_scenario_file_exits_2_naming_file_and_key(tmp_path):
     assert proc.returncode == 2
     line, = proc.stderr.strip().splitlines()
     assert "typo.yaml" in line and "pursuer" in line and "vmax" in line
+
+
+EX2A = (ROOT / "scenarios" / "ex2a-transverse.yaml").read_text()
+BAD_FILES = {  # name: (file text, a word the one-line message must contain)
+    "typo-top-level": (EX2A.replace("weights:", "weight:"), "weight"),
+    "typo-obstacle-key": (EX2A.replace("    margin: 0.5", "    margine: 0.5"), "margine"),
+    "string-for-number": (EX2A.replace("t_int: 5.0", "t_int: five"), "mission.t_int"),
+    "bool-for-number": (EX2A.replace("v_max: 1.8", "v_max: true"), "pursuer.v_max"),
+    "nan": (EX2A.replace("w_d: 0.2", "w_d: .nan"), "weights.w_d"),
+    "infinite": (EX2A.replace("w_v: 1.0", "w_v: .inf"), "weights.w_v"),
+    "vector-length": (EX2A.replace("start: [3.0, 3.0]", "start: [3.0]"), "pursuer.start"),
+    "negative-margin": (EX2A.replace("margin: 0.5", "margin: -0.5"), "margin"),
+    "bad-motion-type": (EX2A.replace("{type: linear, start: [7.0, 0.0]",
+                                     "{type: spiral, start: [7.0, 0.0]"), "spiral"),
+    "velocity-and-speed": (EX2A.replace("velocity: [0.0, 0.2]",
+                                        "velocity: [0.0, 0.2], speed: 1"), "target.motion"),
+    "unsorted-waypoints": (EX2A.replace(
+        "{type: linear, start: [7.0, 6.0], velocity: [0.0, 0.2]}",
+        "{type: waypoints, points: [[0, 7, 6], [3, 7, 7], [2, 7, 8]]}"), "points"),
+    "empty-file": ("", "empty"),
+    "not-yaml": ("name: [unclosed\n  mission: {", "line"),
+    "top-level-list": ("- 1\n- 2\n", "mapping"),
+    "start-inside-margin": (EX2A.replace("start: [3.0, 3.0]", "start: [7.0, 0.2]"),
+                            "pursuer.start"),
+    "target-out-of-reach": (EX2A.replace("v_max: 1.8", "v_max: 0.5"), "reach"),
+    "duplicate-obstacle": (EX2A + EX2A[EX2A.index("  - name: crosser"):], "crosser"),
+    "bad-name": (EX2A.replace("name: ex2a-transverse", "name: Ex 2a!"), "name"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_FILES))
+def test_bad_input_exits_2_with_one_clear_line(case, tmp_path, capsys):
+    text, needle = BAD_FILES[case]
+    path = tmp_path / f"{case}.yaml"
+    path.write_text(text)
+    assert main([str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert f"{case}.yaml" in err[0] and needle in err[0], err[0]

@@ -67,7 +67,8 @@ def _summary(scenario, plan_result, metrics, outcome, cross) -> str:
         lines.append(f"  margins {msm}" + (f"; VIOLATED: {', '.join(metrics.margin_violations)}"
                                            if metrics.margin_violations else ""))
     if cross is not None:
-        lines.append(f"  indirect {cross['indirect_status']}: max |dp| "
+        lines.append(f"  indirect {cross['indirect_status']} "
+                     f"(vs direct at N = {cross.get('direct_nodes')}): max |dp| "
                      f"{cross['max_position_diff']:.2e} m, cost rel diff "
                      f"{cross['cost_rel_diff']:.2e}")
     return "\n".join(lines)
@@ -92,11 +93,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                   nodes=args.nodes)
     cross = None
     if method == "both" and result.trajectory is not None:
-        from .indirect import cross_check, solve_indirect
+        from .indirect import certify
         from .problem import problem_from_scenario
 
-        cross = cross_check(result, solve_indirect(problem_from_scenario(scenario), seed=result))
-    metrics = compute_metrics(result.trajectory, scenario) if result.trajectory is not None else None
+        cross = certify(problem_from_scenario(scenario), result)
+    metrics = (compute_metrics(result.trajectory, scenario)
+               if result.trajectory is not None else None)
     outcome = outcome_of(result, metrics)
     print(_summary(scenario, result, metrics, outcome, cross))
     try:

@@ -83,7 +83,7 @@ from .direct import RawSolution
 from .problem import ProblemData, PursuitProblem
 from .solution import PlanResult, SolverStats, Trajectory
 
-__all__ = ["PMPSystem", "pmp_system", "solve_indirect", "cross_check",
+__all__ = ["PMPSystem", "pmp_system", "solve_indirect", "cross_check", "certify",
            "seed_from_plan", "straight_line_seed"]
 
 #: Smoothing continuation: first and last eps, as fractions of v_max.
@@ -669,4 +669,47 @@ def cross_check(direct: PlanResult, indirect: PlanResult, *, n_dense: int = 4001
         if np.isfinite(direct.cost) and np.isfinite(indirect.cost):
             out["cost_rel_diff"] = float(abs(direct.cost - indirect.cost)
                                          / max(abs(indirect.cost), 1e-12))
+    return out
+
+
+def certify(data: ProblemData, plan: PlanResult, *, refine: int = 4) -> dict:
+    """Cross-check a direct plan against the indirect method, at two resolutions.
+
+    The plan is re-solved at ``refine`` times its N, warm-started from itself
+    (so the same local optimum), and the indirect solution is seeded from that
+    finer plan. The contract's ``max_position_diff`` and ``cost_rel_diff``
+    compare the two *methods* (fine direct vs indirect); ``plan_max_position_diff``
+    and ``plan_cost_rel_diff`` compare the reported N-interval plan itself with
+    the indirect solution, i.e. its discretisation error.
+
+    Parameters
+    ----------
+    data : ProblemData
+    plan : PlanResult
+        A successful direct plan.
+    refine : int
+        Resolution factor of the fine direct solve.
+
+    Returns
+    -------
+    dict
+        :func:`cross_check`'s fields plus ``direct_nodes``,
+        ``plan_max_position_diff`` and ``plan_cost_rel_diff``.
+    """
+    from .initial import guess_from_path
+    from .planner import plan_direct
+
+    nodes = refine * (plan.trajectory.t.size - 1)
+    t = np.linspace(data.t0, data.t_final, nodes + 1)
+    s = plan.trajectory.sample(t)
+    guess = guess_from_path(np.vstack([s["x"], s["y"]]), (data.t_final - data.t0) / nodes,
+                            "refine")
+    fine = plan_direct(data, nodes=nodes, initial_guesses=(guess,))
+    reference = fine if fine.success else plan
+    indirect = solve_indirect(data, seed=reference)
+    out = cross_check(reference, indirect)
+    at_plan = cross_check(plan, indirect)
+    out.update(direct_nodes=int(reference.trajectory.t.size - 1),
+               plan_max_position_diff=at_plan["max_position_diff"],
+               plan_cost_rel_diff=at_plan["cost_rel_diff"])
     return out

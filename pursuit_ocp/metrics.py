@@ -94,7 +94,8 @@ class Metrics:
     t_end: float = 0.0
 
     def __post_init__(self):
-        object.__setattr__(self, "msm", _frozen_map({str(k): float(v) for k, v in self.msm.items()}))
+        object.__setattr__(self, "msm",
+                           _frozen_map({str(k): float(v) for k, v in self.msm.items()}))
         object.__setattr__(self, "closest_approach", _frozen_map(
             {str(k): float(v) for k, v in self.closest_approach.items()}))
         object.__setattr__(self, "margin_violations", tuple(str(n) for n in self.margin_violations))
@@ -278,7 +279,8 @@ def compute_metrics(trajectory: Trajectory, scenario: Scenario, *,
 
     t_end = float(traj.t[-1])
     p_end = np.array([traj.x[-1], traj.y[-1]])
-    final_miss = float(np.linalg.norm(p_end - scenario.target.motion.position(np.array([t_end]))[0]))
+    p_tar_end = scenario.target.motion.position(np.array([t_end]))[0]
+    final_miss = float(np.linalg.norm(p_end - p_tar_end))
     intercepted = bool(final_miss <= scenario.mission.intercept_radius)
     return Metrics(
         rmste=rmste, ce=ce, pv=pv, msm=msm, margin_violations=tuple(violations),

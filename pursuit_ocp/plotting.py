@@ -181,7 +181,8 @@ def plot_plan(scenario: Scenario, trajectory: Trajectory, metrics: Optional[Metr
 
     if title is None:
         status = "intercepted" if metrics.intercepted else "MISSED"
-        viol = f", violations: {', '.join(metrics.margin_violations)}" if metrics.margin_violations else ""
+        viol = (f", violations: {', '.join(metrics.margin_violations)}"
+                if metrics.margin_violations else "")
         title = (f"{scenario.name}: rmste {metrics.rmste:.3f} m, ce {metrics.ce:.3f} m^2/s, "
                  f"pv {metrics.pv:.3f} m/s, final miss {metrics.final_miss:.3f} m ({status}){viol}")
     fig.suptitle(title, fontsize=10)
@@ -555,6 +556,7 @@ def plot_sweep_guideline(rows: Sequence[dict], keys: Sequence[str], path, *,
     Path
     """
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -595,6 +597,7 @@ def plot_sweep_guideline(rows: Sequence[dict], keys: Sequence[str], path, *,
                     ax.fill_between(g[:, 0], g[:, 2], g[:, 3], color=col, alpha=0.15, lw=0)
             if np.all(x_all > 0) and x_all.max() >= 10 * x_all.min():
                 ax.set_xscale("log")     # weights spanning decades
+                ax.xaxis.set_minor_formatter(NullFormatter())
             ax.grid(True, alpha=0.3)
             if j == 0:
                 ax.set_ylabel(label)

@@ -88,7 +88,8 @@ class PursuitProblem:
             ["p", "u", "p_tar", "s", "w"], ["velocity", "obstacle", "tracking"])
         running = self.stage_cost_lifted(p, u, p_tar, self.margins(p, p_obs, d), w)
         self.running_cost = ca.Function(
-            "L", [p, u, p_tar, p_obs, d, w], [running], ["p", "u", "p_tar", "P_obs", "d", "w"], ["L"])
+            "L", [p, u, p_tar, p_obs, d, w], [running],
+            ["p", "u", "p_tar", "P_obs", "d", "w"], ["L"])
         self.terminal = ca.Function("psi", [p, p_tar], [p - p_tar], ["p", "p_tar"], ["psi"])
         self.hamiltonian = ca.Function(
             "H", [p, lam, u, p_tar, p_obs, d, w], [running + ca.dot(lam, f)],

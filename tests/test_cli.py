@@ -134,3 +134,22 @@ def test_bad_input_exits_2_with_one_clear_line(case, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     assert f"{case}.yaml" in err[0] and needle in err[0], err[0]
+
+
+def test_method_both_certifies_the_plan_with_the_indirect_method(tmp_path):
+    import numpy as np
+
+    out = tmp_path / "both.json"
+    assert main([str(ROOT / "scenarios" / "ex2b-head-on.yaml"), "--method", "both",
+                 "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    check_contract(result)
+    cross = result["cross_check"]
+    assert cross["indirect_status"] == "converged"
+    assert cross["max_position_diff"] <= 1e-3 and cross["cost_rel_diff"] <= 1e-3
+    # The N = 50 plan itself differs by its (second-order) discretisation error only.
+    assert cross["plan_max_position_diff"] <= 5e-3
+    ind = cross["indirect"]
+    lam = np.hypot(ind["lambda1"], ind["lambda2"])
+    v_law = np.maximum(0.0, 1.4 - 1.0 / lam)     # ex2b: v_max 1.4, w_v 1
+    np.testing.assert_allclose(ind["v"], v_law, atol=1e-3)

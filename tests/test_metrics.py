@@ -9,7 +9,8 @@ import pytest
 from scipy.integrate import quad
 
 from pursuit_ocp.config import Mission, Obstacle, Pursuer, Scenario, Target, Weights
-from pursuit_ocp.metrics import Metrics, compute_metrics, dense_time_grid, plan_cost, plan_cost_terms
+from pursuit_ocp.metrics import (Metrics, compute_metrics, dense_time_grid, plan_cost,
+                                 plan_cost_terms)
 from pursuit_ocp.motion import Arc, Linear, Static
 from pursuit_ocp.solution import Trajectory
 
@@ -267,7 +268,8 @@ def test_plot_plan_writes_png(tmp_path):
     traj = Trajectory(t=t, x=x, y=y, v=v, theta=np.zeros_like(t), piecewise_constant_controls=True)
     other = straight_line(3.4, 4.0, 9, piecewise=False)
     m = compute_metrics(traj, sc)
-    out = plot_plan(sc, traj, m, tmp_path / "sub" / "plan.png", extra_trajectories=[("line", other)])
+    out = plot_plan(sc, traj, m, tmp_path / "sub" / "plan.png",
+                    extra_trajectories=[("line", other)])
     assert out == tmp_path / "sub" / "plan.png"
     data = out.read_bytes()
     assert len(data) > 1000 and data[:8] == b"\x89PNG\r\n\x1a\n"

@@ -97,7 +97,7 @@ class ICQOTranscription:
         """Solve from one guess (penalty radius ``d_i + influence``, hard margin
         ``d_i + margin_buffer``); returns ``X (2, N+1), V, Theta (N,), cost, status,
         success, iterations, solve_time_s``."""
-        m, N = self.n_obstacles, self.nodes
+        N = self.nodes
         tg = np.linspace(data.t0, data.t_final, 2 * N + 1)
         ref = np.vstack([np.asarray(data.target(tg)).T]
                         + [o.T for o in data.obstacle_positions(tg)])

@@ -284,8 +284,8 @@ class ReactivePlanner:
         h = (T - t0) / K
         q = np.asarray(data.target(t), dtype=float)
         q_dot = np.gradient(q, t, axis=0)
-        O = data.obstacle_positions(t)
-        O_dot = np.gradient(O, t, axis=1) if data.n_obstacles else O
+        obs = data.obstacle_positions(t)
+        obs_vel = np.gradient(obs, t, axis=1) if data.n_obstacles else obs
         e = data.target_end()
         d = np.asarray(data.margins, dtype=float)
         v_cap = SPEED_CAP * data.v_max
@@ -298,18 +298,18 @@ class ReactivePlanner:
             p = P[k]
             t_go = T - t[k]
             if homing_from is None:
-                s = Situation(t[k], t_go, p, q[k], q_dot[k], e, O[:, k], O_dot[:, k], d,
+                s = Situation(t[k], t_go, p, q[k], q_dot[k], e, obs[:, k], obs_vel[:, k], d,
                               data.v_max)
                 u = np.asarray(self.velocity(s), dtype=float)
                 u = u if math.isfinite(u[0]) and math.isfinite(u[1]) else np.zeros(2)
-                u, hit = _guard(p, _clip(u, v_cap), h, O[:, k + 1], d, self.guard_buffer, v_cap)
+                u, hit = _guard(p, _clip(u, v_cap), h, obs[:, k + 1], d, self.guard_buffer, v_cap)
                 gap = math.hypot(e[0] - p[0] - h * u[0], e[1] - p[1] - h * u[1])
                 if k + 1 == K or gap >= self.homing_ratio * v_cap * (T - t[k + 1]):
                     homing_from = float(t[k])    # the law would leave too little time
                 else:
                     guarded += hit
             if homing_from is not None:
-                u, hit = _guard(p, _clip((e - p) / t_go, v_cap), h, O[:, k + 1], d,
+                u, hit = _guard(p, _clip((e - p) / t_go, v_cap), h, obs[:, k + 1], d,
                                 self.guard_buffer, v_cap)
                 guarded += hit
             speed = math.hypot(u[0], u[1])

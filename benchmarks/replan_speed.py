@@ -114,6 +114,7 @@ def rockit_ex2a(data: ProblemData, first, solver: str, reps: int) -> dict:
     else:
         ocp.solver("ipopt", {"expand": True, "print_time": False,
                              "ipopt": {"print_level": 0, "sb": "yes"}})
+    ocp.set_value(p0, data.start)
     X, Y = ocp.sample(x, grid="control")[1], ocp.sample(y, grid="control")[1]
     V, TH = ocp.sample(v, grid="control-")[1], ocp.sample(th, grid="control-")[1]
     fn = ocp.to_function("rockit_ex2a", [p0, X, Y, V, TH], [X, Y, V, TH])

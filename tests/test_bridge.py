@@ -1,0 +1,241 @@
+"""The UDP robot bridge: the robot's watchdog, the commands, and flights over a lossy link."""
+import random
+import select
+import socket
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pursuit_ocp import bridge_cli, cli
+from pursuit_ocp.bridge import BridgeError, UdpRobot, fly_mission, parse_robot_url
+from pursuit_ocp.bridge_server import RobotServer
+from pursuit_ocp.config import RobotConfig
+from pursuit_ocp.loader import load_scenario
+from pursuit_ocp.protocol import ClientEndpoint, Mode, MsgType, Plan, RobotEndpoint
+from pursuit_ocp.solution import Trajectory
+
+KEY = bytes(range(32))
+WALL = 1.8e9
+DT = 0.02
+EX2A = str(Path(__file__).resolve().parent.parent / "scenarios" / "ex2a-transverse.yaml")
+
+
+def _straight(plan_id, tm, v=1.5, until=None):
+    """The reference x = v t along +x, from tm - 0.1 to tm + 2 s (or ``until``)."""
+    end = tm + 2.0 if until is None else until
+    t = np.linspace(min(max(tm - 0.1, 0.0), end - 0.2), end, 40)
+    return Plan(plan_id, 1.8, tm, np.column_stack([t, v * t, 0 * t, 0 * t, np.full(40, v)]))
+
+
+def _robot_and_client(**config):
+    server = RobotServer(KEY, config=RobotConfig(**config), clock=lambda: 0.0,
+                         wall_clock=lambda: 0.0)
+    client = ClientEndpoint(KEY)
+    now = 1000.0
+    (ack, _), = server.handle(client.hello(now, WALL), ("client", 1), now, WALL)
+    assert client.open(ack, now).type == MsgType.HELLO_ACK
+    return server, client, now
+
+
+def _drive(server, client, t0, t_end, send_until, plan=_straight, sent=None):
+    """Step the robot from mission time t0 to t_end, a fresh plan every 0.1 s until send_until."""
+    for k in range(int(round((t_end - t0) / DT))):
+        tm = t0 + k * DT
+        now = 1000.0 + tm
+        if tm <= send_until + 1e-9 and k % 5 == 0:
+            data = client.seal(plan(1, tm), now)
+            if sent is not None:
+                sent.append(data)
+            server.handle(data, ("client", 1), now, WALL)
+        server.step(now, DT)
+
+
+def test_watchdog_ramps_to_a_controlled_stop_and_resumes_only_on_fresh_plans():
+    cfg = RobotConfig()
+    server, client, _ = _robot_and_client()
+    sent = []
+    _drive(server, client, 0.0, 4.0, send_until=2.0, sent=sent)
+    log = server.log()
+    tm, v, mode = log.t_mission, log.v, log.mode
+    last_plan = 2.0
+    v_trip = v[np.searchsorted(tm, last_plan + cfg.watchdog_timeout - DT)]
+    assert abs(v_trip - 1.5) < 0.1                          # still tracking at full speed
+    stopping = np.flatnonzero(mode == Mode.STOPPING)
+    trip = stopping[0]
+    assert abs(tm[trip] - (last_plan + cfg.watchdog_timeout)) <= 2 * DT
+    decel = -np.diff(v[trip - 1:])
+    assert np.all(decel <= cfg.stop_deceleration * DT + 1e-9)       # a ramp, not a jolt
+    rest = trip + np.flatnonzero(v[trip:] <= 0.05)[0]
+    assert abs((tm[rest] - tm[trip - 1]) - v_trip / cfg.stop_deceleration) <= 2 * DT
+    distance = np.hypot(log.x[rest] - log.x[trip - 1], log.y[rest] - log.y[trip - 1])
+    assert abs(distance - v_trip ** 2 / (2 * cfg.stop_deceleration)) <= v_trip * DT
+    assert mode[-1] == Mode.STOPPED and v[-1] == 0.0
+    # an old plan replayed does not wake it; a fresh one does
+    assert server.handle(sent[-1], ("attacker", 2), 1004.0, WALL) == []
+    server.step(1004.0, DT)
+    assert server.mode == Mode.STOPPED and server.endpoint.rejects["replay"] == 1
+    _drive(server, client, 4.0, 5.0, send_until=5.0)
+    assert server.mode == Mode.TRACKING and server.log().v[-1] > 1.0
+
+
+def test_plan_running_out_stops_the_robot():
+    cfg = RobotConfig()
+    server, client, _ = _robot_and_client()
+    _drive(server, client, 0.0, 3.0, send_until=3.0,
+           plan=lambda pid, tm: _straight(pid, tm, v=1.0, until=1.5))
+    log = server.log()
+    trip = np.flatnonzero(log.mode == Mode.STOPPING)[0]
+    assert abs(log.t_mission[trip] - 1.5) <= 2 * DT
+    assert log.mode[-1] == Mode.STOPPED and server.expired_plans > 0
+    assert np.all(-np.diff(log.v) <= cfg.stop_deceleration * DT + 1e-9)
+
+
+# ------------------------------------------------------------------ commands
+
+def test_missing_or_bad_keys_exit_2_with_one_line(tmp_path, capsys):
+    sc = tmp_path / "cl.yaml"
+    sc.write_text(open(EX2A).read() + "controller: {mode: shrinking}\n")
+    assert bridge_cli.main(["--listen", "127.0.0.1:0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "head -c 32 /dev/urandom" in err
+    assert cli.main([str(sc), "--robot", "udp://127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no key file given" in err and "os.urandom(32)" in err
+    short = tmp_path / "short.key"
+    short.write_bytes(b"k" * 16)
+    assert cli.main([str(sc), "--robot", "udp://127.0.0.1:9", "--key-file", str(short)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds 16 bytes, expected exactly 32" in err
+    assert bridge_cli.main(["--key-file", str(short)]) == 2
+    assert "holds 16 bytes" in capsys.readouterr().err
+    good = tmp_path / "robot.key"
+    good.write_bytes(KEY)
+    assert cli.main([str(sc), "--robot", "tcp://x", "--key-file", str(good)]) == 2
+    assert "udp://HOST:PORT" in capsys.readouterr().err
+    assert cli.main([EX2A, "--robot", "udp://127.0.0.1:9", "--key-file", str(good)]) == 2
+    assert "mode: shrinking" in capsys.readouterr().err
+    assert parse_robot_url("udp://localhost:47800") == ("localhost", 47800)
+
+
+def test_a_silent_robot_is_reported():
+    scenario = replace(load_scenario(EX2A), controller=replace(
+        load_scenario(EX2A).controller, mode="shrinking"))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as mute:
+        mute.bind(("127.0.0.1", 0))
+        with pytest.raises(BridgeError, match="no valid answer"):
+            fly_mission(scenario, mute.getsockname(), KEY, connect_timeout=0.4)
+
+
+def test_plan_pieces_always_pass_the_robots_checks():
+    """Solver round-off (v slightly below 0), the plan's end and beyond: still sendable."""
+    scenario = load_scenario(EX2A)
+    ref = Trajectory(t=np.linspace(0.0, 5.0, 51), x=np.linspace(3, 7, 51), y=np.full(51, 3.0),
+                     v=np.full(51, -1e-9), theta=np.zeros(51), piecewise_constant_controls=True)
+    client, robot = ClientEndpoint(KEY), RobotEndpoint(KEY)
+    robot.open(client.hello(1.0, WALL), 1.0, WALL)
+    client.open(robot.ack(1.0), 1.0)
+    with UdpRobot(scenario, ("127.0.0.1", 9), KEY) as udp:
+        udp._plans[1], udp._plan_id, udp._epoch = (ref, 1.8), 1, 0.0
+        for k, tm in enumerate((0.0, 0.03, 2.5, 4.95, 5.0, 5.0 + 1e-4, 7.0)):
+            piece = udp._piece(tm)
+            rx = robot.open(client.seal(piece, 1.1 + k * 1e-3), 1.1 + k * 1e-3, WALL)
+            assert rx is not None and np.all(rx.message.samples[:, 4] >= 0)
+            assert rx.message.samples[-1, 0] >= min(tm, 5.0) - 1e-6
+
+
+# ------------------------------------------------------------------ flights
+
+class _Impairment(threading.Thread):
+    """A UDP relay on loopback that drops datagrams at random and can black out.
+
+    The client talks to ``address``; datagrams go on to the robot from one
+    upstream socket. ``outage = (delay, duration)`` cuts both directions for
+    ``duration`` s, starting ``delay`` s after the first PLAN went through.
+    """
+
+    def __init__(self, robot, loss, seed=1, outage=None):
+        super().__init__(daemon=True)
+        self.robot, self.loss, self.rng = robot, loss, random.Random(seed)
+        self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.front.bind(("127.0.0.1", 0))
+        self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.back.bind(("127.0.0.1", 0))
+        self.address = self.front.getsockname()
+        self.outage, self.window = outage, None
+        self.client = None
+        self.halt = threading.Event()
+
+    def _cut(self, data):
+        now = time.monotonic()
+        if self.outage and self.window is None and len(data) > 5 and data[5] == MsgType.PLAN:
+            self.window = (now + self.outage[0], now + sum(self.outage))
+        dark = self.window is not None and self.window[0] <= now < self.window[1]
+        return dark or self.rng.random() < self.loss
+
+    def run(self):
+        while not self.halt.is_set():
+            ready, _, _ = select.select([self.front, self.back], [], [], 0.05)
+            for sock in ready:
+                data, addr = sock.recvfrom(4096)
+                if sock is self.front:
+                    self.client = addr
+                    if not self._cut(data):
+                        self.back.sendto(data, self.robot)
+                elif self.client is not None and not self._cut(data):
+                    self.front.sendto(data, self.client)
+
+    def close(self):
+        self.halt.set()
+        self.join(2)
+        self.front.close()
+        self.back.close()
+
+
+def _fly(loss, outage=None):
+    scenario = load_scenario(EX2A)
+    scenario = replace(scenario, controller=replace(scenario.controller, mode="shrinking"))
+    server = RobotServer(KEY, config=scenario.robot, start=scenario.pursuer.start,
+                         heading=scenario.pursuer.heading)
+    done = threading.Event()
+    address = server.bind("127.0.0.1", 0)
+    robot = threading.Thread(target=server.serve, args=(done.is_set,), daemon=True)
+    robot.start()
+    relay = _Impairment(address, loss, outage=outage)
+    relay.start()
+    try:
+        flight = fly_mission(scenario, relay.address, KEY)
+    finally:
+        done.set()
+        robot.join(2)
+        relay.close()
+        server.close()
+    return flight, server.log(), relay.window
+
+
+def test_mission_completes_through_20_percent_loss_each_way():
+    flight, log, _ = _fly(loss=0.2)
+    assert flight.mission.outcome == "ok"
+    assert flight.mission.metrics.intercepted and not flight.mission.metrics.margin_violations
+    assert 0.05 < flight.link.loss_up < 0.4 and 0.05 < flight.link.loss_down < 0.4, flight.link
+    t_end = flight.mission.executed.t[-1]
+    assert not [e for e in log.events if "watchdog" in e["text"] and e["t_mission"] < t_end], \
+        (log.events, flight.events, flight.mission.log)
+
+
+def test_outage_stops_the_robot_and_the_mission_carries_on():
+    flight, log, window = _fly(loss=0.2, outage=(1.0, 1.8))
+    wall0 = time.time() - time.monotonic()
+    start, end = (w + wall0 for w in window)
+    dark = (log.t_wall >= start) & (log.t_wall < end)
+    at_rest = log.t_wall[dark & (np.abs(log.v) <= 0.05)]
+    assert at_rest.size and at_rest[0] - start <= 1.5           # stopped within 1.5 s
+    assert any("watchdog" in e["text"] for e in log.events)
+    assert any("(resumed)" in e["text"] for e in log.events)
+    assert flight.link.sessions >= 2 and any("re-handshaking" in e for e in flight.events)
+    after = log.t_wall >= end + 0.5
+    assert np.max(log.v[after]) > 0.5                           # moving again
+    assert flight.mission.executed.t[-1] >= 4.0                 # flown to the end

@@ -17,6 +17,7 @@ import signal
 import sys
 from typing import Optional, Sequence
 
+from .cli import OneLineParser
 from .config import RobotConfig
 from .protocol import KeyFileError, load_key
 
@@ -24,13 +25,8 @@ EXIT_BAD_INPUT = 2
 DEFAULT_LISTEN = "127.0.0.1:47800"
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # noqa: D401 - argparse's hook
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see --help)\n")
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="pursuit-robot-sim", description=(
+    p = OneLineParser(prog="pursuit-robot-sim", description=(
         "Run the simulated unicycle in real time as a robot server for "
         "`pursuit-solve SCENARIO.yaml --robot udp://HOST:PORT --key-file FILE`."))
     p.add_argument("--listen", metavar="HOST:PORT", default=DEFAULT_LISTEN,

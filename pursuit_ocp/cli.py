@@ -17,15 +17,15 @@ from .results import EXIT_CODES, outcome_of, result_to_dict, write_result_json
 EXIT_BAD_INPUT = 2
 
 
-class _Parser(argparse.ArgumentParser):
-    """Usage errors as one line and exit 2, like every other bad input."""
+class OneLineParser(argparse.ArgumentParser):
+    """Usage errors as one line and exit 2, like every other bad input (every CLI uses it)."""
 
     def error(self, message):  # noqa: D401 - argparse's hook
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see --help)\n")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="pursuit-solve", description=(
+    p = OneLineParser(prog="pursuit-solve", description=(
         "Plan an intent-aware interception with the log-barrier optimal control "
         "problem and report its metrics."))
     p.add_argument("scenario", help="scenario YAML file (see SCENARIO-SPEC)")

@@ -22,6 +22,7 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
+from .cli import OneLineParser
 from .baselines import METHODS, heading_reversals, make_planner
 from .config import Scenario
 from .controller import MissionResult, run_mission
@@ -186,13 +187,8 @@ def compare(scenario: Scenario, methods: Sequence[str] = METHODS, *,
     return Comparison(sc, runs)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # noqa: D401 - argparse's hook
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see --help)\n")
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="pursuit-compare", description=(
+    p = OneLineParser(prog="pursuit-compare", description=(
         "Fly the log-barrier planner and the benchmark methods of Sec. 5.3 closed loop on one "
         "scenario (same robot, seed and intent predictions) and compare their metrics."))
     p.add_argument("scenario", help="scenario YAML file (see SCENARIO-SPEC)")

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
+from .cli import OneLineParser
 from .loader import ScenarioError
 from .sweep import load_sweep
 from .sweep_run import ClusterError, run_sweep
@@ -23,15 +24,8 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 
 
-class _Parser(argparse.ArgumentParser):
-    """Usage errors as one line and exit 2."""
-
-    def error(self, message):  # noqa: D401 - argparse's hook
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see --help)\n")
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="pursuit-sweep", description=(
+    p = OneLineParser(prog="pursuit-sweep", description=(
         "Run every point of a weight sweep (a base scenario and a grid of keys to vary) "
         "and store one row per point; re-running on the same store resumes."))
     p.add_argument("sweep", help="sweep YAML file (see README, 'Weight sweeps')")

@@ -37,9 +37,9 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
 
+from pursuit_ocp import load_scenario  # noqa: E402
 from pursuit_ocp.indirect import solve_indirect  # noqa: E402
 from pursuit_ocp.initial import guess_from_path  # noqa: E402
-from pursuit_ocp.motion import Linear  # noqa: E402
 from pursuit_ocp.planner import plan_direct  # noqa: E402
 from pursuit_ocp.problem import ProblemData, problem_from_scenario  # noqa: E402
 
@@ -48,16 +48,11 @@ from random_scenarios import random_scenario  # noqa: E402
 NODES = (25, 50, 100, 200, 400, 800)
 #: NLP back end of the direct plans (``--backend``; "auto" is plan_direct's default).
 BACKEND = "auto"
+SCENARIOS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scenarios")
 
 
 def ex2a() -> ProblemData:
-    heading = np.deg2rad(135.0)
-    obstacle = Linear(start=(7.0, 0.0), velocity=(2 * np.cos(heading), 2 * np.sin(heading)))
-    return ProblemData(
-        start=np.array([3.0, 3.0]), t0=0.0, t_final=5.0,
-        target=Linear(start=(7.0, 6.0), velocity=(0.0, 0.2)).position,
-        obstacles=(obstacle.position,), margins=np.array([0.5]), w_b=np.array([0.8]),
-        w_d=0.2, w_v=1.0, v_max=1.8, names=("crosser",))
+    return problem_from_scenario(load_scenario(os.path.join(SCENARIOS, "ex2a-transverse.yaml")))
 
 
 def scenarios():

@@ -10,12 +10,17 @@ import pytest
 
 from pursuit_ocp.indirect import (_Problem, cross_check, pmp_system, seed_from_plan,
                                   solve_indirect)
+from pathlib import Path
+
+from pursuit_ocp import load_scenario
 from pursuit_ocp.initial import guess_from_path
 from pursuit_ocp.motion import Linear, Static
 from pursuit_ocp.planner import plan_direct
 from pursuit_ocp.problem import ProblemData, problem_from_scenario
 
 from random_scenarios import random_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 FINE_N = 240
 RANDOM_SEEDS = (0, 1, 2, 3, 4)
@@ -24,14 +29,8 @@ RANDOM_SEEDS = (0, 1, 2, 3, 4)
 # ----------------------------------------------------------------------------- problems
 
 def ex2a() -> ProblemData:
-    """Paper Ex. 2a."""
-    heading = np.deg2rad(135.0)
-    obstacle = Linear(start=(7.0, 0.0), velocity=(2 * np.cos(heading), 2 * np.sin(heading)))
-    return ProblemData(
-        start=np.array([3.0, 3.0]), t0=0.0, t_final=5.0,
-        target=Linear(start=(7.0, 6.0), velocity=(0.0, 0.2)).position,
-        obstacles=(obstacle.position,), margins=np.array([0.5]), w_b=np.array([0.8]),
-        w_d=0.2, w_v=1.0, v_max=1.8, names=("crosser",))
+    """Paper Ex. 2a, the shipped scenario."""
+    return problem_from_scenario(load_scenario(SCENARIOS / "ex2a-transverse.yaml"))
 
 
 def waiting_case() -> ProblemData:

@@ -35,8 +35,9 @@ import yaml
 from pursuit_ocp import ProblemData, load_scenario, plan_direct, problem_from_scenario, \
     scenario_from_dict
 from pursuit_ocp.controller import _warm_guess, run_mission
-from pursuit_ocp.direct import DirectTranscription
+from pursuit_ocp.direct import DirectTranscription, _cached
 from pursuit_ocp.indirect import solve_indirect
+from pursuit_ocp.newton import CondensedNewton
 
 ROOT = Path(__file__).resolve().parents[1]
 EX2A = ROOT / "scenarios" / "ex2a-transverse.yaml"
@@ -53,6 +54,9 @@ def median_ms(fn, reps):
 
 def ours(data: ProblemData, reps: int) -> dict:
     out = {}
+    t = time.perf_counter()
+    CondensedNewton(data.n_obstacles, 50)
+    out["build_newton_ms"] = 1e3 * (time.perf_counter() - t)
     for backend in ("ipopt", "fatrop"):
         t = time.perf_counter()
         DirectTranscription(data.n_obstacles, 50, solver=backend)
@@ -63,7 +67,7 @@ def ours(data: ProblemData, reps: int) -> dict:
     out["cost"] = first.cost
     moved = dataclasses.replace(data, start=data.start + np.array([0.01, 0.0]))
     guess = (_warm_guess(first.trajectory, moved, 50),)
-    for backend in ("ipopt", "fatrop"):
+    for backend in ("newton", "ipopt", "fatrop"):
         res = plan_direct(moved, nodes=50, backend=backend, initial_guesses=guess)
         out[f"warm_{backend}_ms"] = median_ms(
             lambda b=backend: plan_direct(moved, nodes=50, backend=b, initial_guesses=guess), reps)
@@ -75,6 +79,7 @@ def closed_loop_replans(reps_unused=None) -> dict:
     raw = yaml.safe_load(EX2A.read_text())
     raw["name"] = "ex2a-closed-loop-bench"
     raw["controller"] = {"mode": "shrinking"}
+    _cached.cache_clear()  # so the mission's first plan reports its real build time
     mission = run_mission(scenario_from_dict(raw))
     warm = [r["solve_time_s"] for r in mission.replans if not r.get("multistart")]
     return {"replans": len(mission.replans), "outcome": mission.outcome,

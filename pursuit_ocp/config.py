@@ -80,9 +80,10 @@ class SolverConfig:
         ε of the explicit constraints ``|p - p_obs|^2 - d^2 >= ε`` (m^2).
     tolerance : float
         The NLP solver's convergence tolerance.
-    backend : {'auto', 'ipopt', 'fatrop', 'sqp'}
-        NLP solver of the direct method; 'auto' picks by measurement (see
-        :func:`pursuit_ocp.planner.plan_direct`) and fails over to IPOPT.
+    backend : {'auto', 'newton', 'ipopt', 'fatrop', 'sqp'}
+        Solver of the direct method; 'auto' is the one chosen by measurement
+        (Newton on the condensed problem, see :mod:`pursuit_ocp.newton`); every
+        back end fails over to IPOPT (:func:`pursuit_ocp.planner.plan_direct`).
     """
 
     nodes: int = 50

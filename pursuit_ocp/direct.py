@@ -56,7 +56,8 @@ class RawSolution:
     """One NLP solve. Arrays: ``X`` (2, N+1) m; ``V``, ``Theta`` (N,);
     ``S`` (m, N) m^2; ``lam_dyn`` (2, N), multipliers of the dynamics
     constraints ``p_{k+1} - p_k - h f_k = 0``; ``lam_g``, all constraint
-    multipliers (for warm starts)."""
+    multipliers (for warm starts); ``failover``, when not empty, why the
+    fast path handed this start to this solver."""
 
     X: np.ndarray
     V: np.ndarray
@@ -70,6 +71,7 @@ class RawSolution:
     iterations: int
     solve_time_s: float
     solver: str = "ipopt"
+    failover: str = ""
 
 
 class DirectTranscription:
@@ -169,16 +171,9 @@ class DirectTranscription:
                                     [z, opti.f, opti.lam_g])
         self.build_time_s = time.perf_counter() - t_build
 
-    def half_grid(self, data: ProblemData) -> np.ndarray:
-        """Times ``t0 + j h / 2``, j = 0..2N, shape (2N+1,), s."""
-        return np.linspace(data.t0, data.t_final, 2 * self.nodes + 1)
-
     def reference(self, data: ProblemData) -> np.ndarray:
         """Target and obstacle positions on the half-grid, shape (2(1+m), 2N+1), m."""
-        tg = self.half_grid(data)
-        rows = [np.asarray(data.target(tg)).T]
-        rows += [o.T for o in data.obstacle_positions(tg)]
-        return np.vstack(rows)
+        return reference_samples(data, self.nodes)
 
     def solve(self, data: ProblemData, X0: np.ndarray, V0: np.ndarray, Theta0: np.ndarray,
               *, reference: np.ndarray | None = None, lam_g: np.ndarray | None = None
@@ -242,8 +237,28 @@ class DirectTranscription:
             solver=self.solver)
 
 
+def reference_samples(data: ProblemData, nodes: int) -> np.ndarray:
+    """Target and obstacle positions on the half-grid ``t0 + j h / 2``, j = 0..2N.
+
+    Returns
+    -------
+    ndarray, shape (2(1+m), 2N+1)
+        Rows: target x, y, then obstacle i at rows 2+2i, 3+2i (m); even
+        columns are the nodes, odd ones the interval midpoints.
+    """
+    tg = np.linspace(data.t0, data.t_final, 2 * nodes + 1)
+    rows = [np.asarray(data.target(tg)).T]
+    rows += [o.T for o in data.obstacle_positions(tg)]
+    return np.vstack(rows)
+
+
 @lru_cache(maxsize=32)
 def _cached(n_obstacles: int, nodes: int, safety_epsilon: float, tolerance: float, solver: str):
+    if solver == "newton":
+        from .newton import CondensedNewton
+
+        return CondensedNewton(n_obstacles, nodes, safety_epsilon=safety_epsilon,
+                               tolerance=tolerance)
     return DirectTranscription(n_obstacles, nodes, safety_epsilon=safety_epsilon,
                                tolerance=tolerance, solver=solver)
 

@@ -364,7 +364,7 @@ _SEGMENT = {"duration": _Key(_POSITIVE, True), "motion": _Key(_SEGMENT_MOTION, T
 _SOLVER = {"nodes": _Key(_integer(4)), "method": _Key(_choice("direct", "indirect", "both")),
            "max_starts": _Key(_integer(1)), "safety_epsilon": _Key(_POSITIVE),
            "tolerance": _Key(_POSITIVE),
-           "backend": _Key(_choice("auto", "ipopt", "fatrop", "sqp"))}
+           "backend": _Key(_choice("auto", "newton", "ipopt", "fatrop", "sqp"))}
 _INTENT = {"method": _Key(_choice("neville", "least-squares", "kalman")),
            "degree": _Key(_integer(0)), "window": _Key(_integer(1)),
            "horizon": _Key(_POSITIVE), "process_noise": _Key(_NONNEG),

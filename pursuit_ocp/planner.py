@@ -7,6 +7,8 @@ returns the cheapest as a :class:`~pursuit_ocp.solution.PlanResult`.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .direct import SOLVERS, RawSolution, get_transcription
@@ -15,7 +17,7 @@ from .problem import ProblemData
 from .solution import PlanResult, SolverStats, Trajectory
 
 __all__ = ["plan", "plan_direct", "solver_kwargs", "trajectory_from_raw", "distinct_optima",
-           "AUTO_BACKEND"]
+           "AUTO_BACKEND", "BACKENDS"]
 
 
 def trajectory_from_raw(raw: RawSolution, data: ProblemData) -> Trajectory:
@@ -47,10 +49,14 @@ def distinct_optima(solutions: list[RawSolution], *, cost_rtol: float = 1e-4,
     return kept
 
 
-#: The back end ``backend='auto'`` uses. fatrop converges 2-3x faster from the
-#: same guesses (benchmarks/replan_speed.py) but was seen to never return from
-#: some cold random guesses, so the robust reference solver is the default.
-AUTO_BACKEND = "ipopt"
+#: Every back end: the condensed Newton fast path and the NLP solvers.
+BACKENDS = ("newton", *SOLVERS)
+#: The back end ``backend='auto'`` uses: Newton on the condensed problem
+#: (:mod:`pursuit_ocp.newton`) is 5-20x faster than IPOPT from the same guesses
+#: (benchmarks/replan_speed.py) and reaches the same optimum; a guess it cannot
+#: take (a standstill, a stall) is solved by IPOPT. fatrop, also faster than
+#: IPOPT, was seen to never return from some cold random guesses.
+AUTO_BACKEND = "newton"
 #: Intervals of the coarse grid the multi-start search classifies on.
 COARSE_NODES = 12
 #: Coarse optima within this relative cost window of the best are refined ...
@@ -80,9 +86,11 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
         Most guesses tried when ``initial_guesses`` is not given.
     safety_epsilon, tolerance : float
         See :class:`~pursuit_ocp.direct.DirectTranscription`.
-    backend : {'auto', 'ipopt', 'fatrop', 'sqp'}
-        NLP solver; when no start converges with it, every start is tried
-        again with IPOPT, the reference solver.
+    backend : {'auto', 'newton', 'ipopt', 'fatrop', 'sqp'}
+        Solver ('auto': :data:`AUTO_BACKEND`). A start that Newton's method
+        does not converge from is solved by IPOPT, the reference solver; with
+        the NLP back ends, when no start converges every start is tried again
+        with IPOPT.
     initial_guesses : tuple of Guess, optional
         Solve from these only (e.g. a warm start from the previous plan)
         instead of the multi-start search.
@@ -96,8 +104,8 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     for name, value in (("nodes", nodes), ("max_starts", max_starts)):
         if not isinstance(value, (int, np.integer)) or value < (2 if name == "nodes" else 1):
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    if backend != "auto" and backend not in SOLVERS:
-        raise ValueError(f"backend must be 'auto' or one of {sorted(SOLVERS)}, got {backend!r}")
+    if backend != "auto" and backend not in BACKENDS:
+        raise ValueError(f"backend must be 'auto' or one of {list(BACKENDS)}, got {backend!r}")
     if not data.t_final > data.t0:
         raise ValueError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
     primary = AUTO_BACKEND if backend == "auto" else backend
@@ -159,12 +167,34 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
 
 
 def _solve_all(data, guesses, nodes, *, primary, safety_epsilon, tolerance):
-    """Solve every guess with ``primary``; with IPOPT again if none converged."""
+    """Solve every guess with ``primary``, failing over to IPOPT.
+
+    Newton's method fails over start by start (the IPOPT solve then carries the
+    time of both and Newton's status in ``failover``); an NLP back end fails
+    over when no start converged.
+    """
     raws, build_time = [], 0.0
-    for solver in dict.fromkeys((primary, "ipopt")):
+
+    def solver(name):
+        nonlocal build_time
         tr, built = get_transcription(data.n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                                      tolerance=tolerance, solver=solver)
+                                      tolerance=tolerance, solver=name)
         build_time += built
+        return tr
+
+    if primary == "newton":
+        newton = solver("newton")
+        ref = newton.reference(data)
+        for g in guesses:
+            raw = newton.solve(data, g.X, reference=ref)
+            if not raw.success:
+                again = solver("ipopt").solve(data, g.X, g.V, g.Theta, reference=ref)
+                raw = dataclasses.replace(again, solve_time_s=again.solve_time_s
+                                          + raw.solve_time_s, failover=f"newton: {raw.status}")
+            raws.append(raw)
+        return raws, build_time
+    for name in dict.fromkeys((primary, "ipopt")):
+        tr = solver(name)
         ref = tr.reference(data)
         raws += [tr.solve(data, g.X, g.V, g.Theta, reference=ref) for g in guesses]
         if any(r.success for r in raws):
@@ -191,7 +221,7 @@ def _unstick(raw: RawSolution, data: ProblemData, **opts) -> RawSolution:
         if moving.size:
             Theta[k] = np.arctan2(ahead[1, moving[0]], ahead[0, moving[0]])
         V[k] = 0.02 * data.v_max
-    tr, _ = get_transcription(data.n_obstacles, raw.V.size, solver=raw.solver, **opts)
+    tr, _ = get_transcription(data.n_obstacles, raw.V.size, solver="ipopt", **opts)
     again = tr.solve(data, X, V, Theta)
     better = again.success and again.cost < raw.cost - 1e-9 * max(1.0, abs(raw.cost))
     return again if better else raw

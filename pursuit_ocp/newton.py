@@ -1,0 +1,289 @@
+"""The fast path: Newton's method on the transcription condensed to positions.
+
+The direct transcription (:mod:`pursuit_ocp.direct`) has controls
+``(v_k, theta_k)`` constant on each interval, so interval k is the straight
+segment from ``p_k`` to ``p_k+1`` and the controls *are* the segment:
+``v_k = |p_k+1 - p_k| / h``, ``theta_k = atan2(...)``. Both end points are
+fixed (start, and the interception constraint eq. (2)), so the same discrete
+problem is an *unconstrained* minimisation over the interior nodes
+``P = (p_1, ..., p_N-1)`` — the same objective (midpoint rule, the barriers
+of :class:`~pursuit_ocp.problem.PursuitProblem`) at the same points, with the
+simple bounds of the lifted formulation (``v <= SIGMA_MAX v_max``, margins
+``>= eps`` at midpoints and nodes) kept as the domain of the line search.
+
+Interval k's cost depends on ``p_k`` and ``p_k+1`` only, so the Hessian in
+``P`` is block tridiagonal (2x2 blocks): a symmetric band of half-width 3.
+Each Newton step is one banded Cholesky factorisation, O(N) in time and
+memory; a failed factorisation (the margin barriers are concave along the
+obstacle) is repaired by a Levenberg shift, and the step is damped by an
+Armijo backtracking that never leaves the domain. At the solution the
+Hessian is positive definite unshifted: a strict local minimum of the same
+NLP IPOPT solves, whose KKT multipliers follow in closed form.
+
+What this path cannot do, it reports as non-convergence (and the planner
+fails over to IPOPT): a guess outside the domain, and optima that stand
+still on an interval (``v = 0`` is a kink of ``|p_k+1 - p_k|``: there the
+bound ``v >= 0`` of the control formulation is active).
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+import casadi as ca
+import numpy as np
+from scipy.linalg.lapack import dpbtrf, dpbtrs
+
+from .direct import SIGMA_MAX, RawSolution, reference_samples
+from .problem import ProblemData, PursuitProblem
+
+__all__ = ["CondensedNewton"]
+
+#: Armijo sufficient-decrease constant and the smallest step tried.
+ARMIJO = 1e-4
+MIN_STEP = 1e-12
+#: Slowest segment the path accepts, as a fraction of v_max (near the v = 0 kink
+#: the curvature of |p_k+1 - p_k| blows up and IPOPT's bound handling is right).
+MIN_SPEED_FRACTION = 1e-3
+
+
+class CondensedNewton:
+    """A built Newton solver for ``n_obstacles`` obstacles and ``nodes`` intervals.
+
+    Same constructor arguments and :meth:`solve` signature as
+    :class:`~pursuit_ocp.direct.DirectTranscription`, so the planner can use
+    either; ``solver`` is ``'newton'``.
+
+    Parameters
+    ----------
+    n_obstacles : int
+        m.
+    nodes : int
+        N >= 2, the number of intervals.
+    safety_epsilon : float
+        ε of the margin bounds, m^2.
+    tolerance : float
+        Convergence tolerance: stop when the Newton decrement
+        ``g^T H^-1 g / 2`` (the predicted cost reduction) is below
+        ``1e-3 * tolerance * max(1, |J|)``.
+    max_iter : int
+        Iteration limit.
+    """
+
+    solver = "newton"
+
+    def __init__(self, n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
+                 tolerance: float = 1e-8, max_iter: int = 80):
+        if nodes < 2:
+            raise ValueError(f"nodes must be >= 2, got {nodes}")
+        t_build = time.perf_counter()
+        self.n_obstacles = m = n_obstacles
+        self.nodes = N = nodes
+        self.safety_epsilon = eps = safety_epsilon
+        self.tolerance = tolerance
+        self.max_iter = max_iter
+        prob = PursuitProblem(m)
+
+        n_ref = 2 * (1 + m) * (2 * N + 1)
+        # Parameters, one vector: p0 (2), p_N (2), h, w (3+m), d (m), reference (column-major).
+        par = ca.SX.sym("par", 5 + 3 + 2 * m + n_ref)
+        p0, p_end, h = par[0:2], par[2:4], par[4]
+        w = par[5:8 + m]
+        d = par[8 + m:8 + 2 * m]
+        ref = ca.reshape(par[8 + 2 * m:], 2 * (1 + m), 2 * N + 1)
+        free = ca.SX.sym("P", 2 * (N - 1))
+        X = ca.horzcat(p0, ca.reshape(free, 2, N - 1), p_end)
+        step = X[:, 1:] - X[:, :-1]
+        speed = ca.sqrt(ca.sum1(step * step)) / h
+        mid = 0.5 * (X[:, :-1] + X[:, 1:])
+
+        def margins(P, cols):  # g (m, n) at positions P (2, n) against obstacles at ref columns
+            n = P.shape[1]
+            obstacles = ca.reshape(ref[2:, cols], 2, m * n)
+            return prob.margins.map(n)(P, obstacles, ca.repmat(d, 1, n))
+
+        g_mid = margins(mid, slice(1, 2 * N, 2)) if m else ca.SX(0, N)
+        g_node = margins(X[:, 1:], slice(2, 2 * N + 1, 2)) if m else ca.SX(0, N)
+        controls = ca.vertcat(speed, ca.SX.zeros(1, N))  # heading does not enter the cost
+        cost = h * ca.sum2(prob.stage_cost_lifted.map(N)(
+            mid, controls, ref[0:2, 1::2], g_mid, ca.repmat(w, 1, N)))
+        # The domain: positive iff every simple bound of the lifted NLP holds strictly.
+        room = ca.vertcat(ca.vec(SIGMA_MAX * w[2] - speed), ca.vec(g_mid - eps),
+                          ca.vec(g_node - eps))
+        domain = ca.mmin(room)
+        hess, grad = ca.hessian(cost, free)
+        lower = ca.tril(hess)
+        sp = lower.sparsity()
+        rows, cols = np.array(sp.row()), np.array(sp.get_col())
+        if np.any(rows - cols > 3):
+            raise AssertionError("Hessian is not block tridiagonal")  # a modelling slip
+        n = 2 * (N - 1)
+        # Flat indices into LAPACK's lower band storage ab[i - j, j] = H[i, j].
+        self._band_index = (rows - cols) * n + cols
+        self._n_free = n
+        opts = {"cse": False}
+        self._fgh = ca.Function("newton_fgh", [free, par], [ca.vertcat(
+            cost, domain, grad, ca.vertcat(*lower.nonzeros()))], opts)
+        self._f = ca.Function("newton_f", [free, par], [ca.vertcat(cost, domain)], opts)
+        # KKT multipliers of the dynamics p_k+1 - p_k - h f(u_k) = 0 of the lifted
+        # NLP (CasADi's sign, L = J + lam^T g): stationarity in (v_k, theta_k) gives
+        # lam_k = dl_k/dv e_theta + (h/2) grad_mid l_k, l_k the integrand of interval k.
+        mid_s, speed_s = ca.SX.sym("mid", 2, N), ca.SX.sym("v", 1, N)
+        integrand = ca.sum2(prob.stage_cost_lifted.map(N)(
+            mid_s, ca.vertcat(speed_s, ca.SX.zeros(1, N)), ref[0:2, 1::2],
+            margins(mid_s, slice(1, 2 * N, 2)) if m else ca.SX(0, N), ca.repmat(w, 1, N)))
+        dl_dmid = ca.reshape(ca.gradient(integrand, ca.vec(mid_s)), 2, N)
+        dl_dv = ca.reshape(ca.gradient(integrand, ca.vec(speed_s)), 1, N)
+        heading = step / ca.repmat(ca.fmax(speed * h, 1e-300), 2, 1)
+        lam = ca.repmat(dl_dv, 2, 1) * heading + 0.5 * h * dl_dmid
+        lam = ca.substitute(lam, ca.vertcat(ca.vec(mid_s), ca.vec(speed_s)),
+                            ca.vertcat(ca.vec(mid), ca.vec(speed)))
+        self._solution = ca.Function("newton_solution", [free, par], [
+            ca.vertcat(ca.vec(g_mid), ca.vec(lam))], opts)
+        self.n_constraints = 0
+        # Zero-copy evaluation: the functions read and write these arrays in place
+        # (a plain call converts every argument, ~150 us here; this is ~20-70 us).
+        self._x, self._trial = np.zeros(n), np.zeros(n)
+        self._par = np.zeros(par.numel())
+        self._out = np.zeros(self._fgh.nnz_out(0))
+        self._out_f = np.zeros(2)
+        self._band = np.zeros((4, n))
+        self._eval_fgh = _bind(self._fgh, (self._x, self._par), self._out)
+        self._eval_f = _bind(self._f, (self._trial, self._par), self._out_f)
+        self._out_solution = np.zeros((m + 2) * N)
+        self._eval_solution = _bind(self._solution, (self._x, self._par), self._out_solution)
+        self._lock = threading.Lock()
+        self.build_time_s = time.perf_counter() - t_build
+
+    def reference(self, data: ProblemData) -> np.ndarray:
+        """Target and obstacle positions on the half-grid, shape (2(1+m), 2N+1), m."""
+        return reference_samples(data, self.nodes)
+
+    def _parameters(self, data: ProblemData, ref: np.ndarray) -> np.ndarray:
+        h = (data.t_final - data.t0) / self.nodes
+        return np.concatenate([data.start, ref[0:2, -1], [h], data.weights, data.margins,
+                               ref.ravel(order="F")])
+
+    def solve(self, data: ProblemData, X0: np.ndarray, V0: np.ndarray | None = None,
+              Theta0: np.ndarray | None = None, *, reference: np.ndarray | None = None,
+              lam_g: np.ndarray | None = None) -> RawSolution:
+        """Solve from the node positions of a guess.
+
+        Parameters
+        ----------
+        data : ProblemData
+            Must have ``n_obstacles == self.n_obstacles``.
+        X0 : ndarray, shape (2, N+1)
+            Position guess, m; its end points are replaced by the start and
+            the target at ``t_final``. The controls of a guess are its
+            segments, so ``V0`` and ``Theta0`` are accepted and not needed;
+            nor is ``lam_g`` (there are no constraint multipliers to warm).
+        reference : ndarray, optional
+            Precomputed :meth:`reference`.
+
+        Returns
+        -------
+        RawSolution
+            ``success`` False, with the reason in ``status``, when the guess
+            is outside the domain, a segment comes to a standstill, the line
+            search stalls or ``max_iter`` is reached.
+        """
+        m, N = self.n_obstacles, self.nodes
+        if data.n_obstacles != m:
+            raise ValueError(f"data has {data.n_obstacles} obstacles, this solver {m}")
+        X0 = np.asarray(X0, dtype=float)
+        if X0.shape != (2, N + 1):
+            raise ValueError(f"X0 must have shape (2, {N + 1}), got {X0.shape}")
+        ref = self.reference(data) if reference is None else reference
+        with self._lock:
+            t_start = time.perf_counter()
+            self._par[:] = self._parameters(data, ref)
+            P, status, converged, it = self._iterate(X0[:, 1:-1].ravel(order="F"))
+            cost = self._out[0]
+            self._x[:] = P
+            self._eval_solution()
+            # Copies: the buffers are overwritten by the next solve.
+            S = self._out_solution[:m * N].reshape(m, N, order="F").copy()
+            lam = self._out_solution[m * N:].reshape(2, N, order="F").copy()
+            elapsed = time.perf_counter() - t_start
+        X = np.column_stack([data.start, P.reshape(2, N - 1, order="F"), ref[0:2, -1]])
+        dX = np.diff(X, axis=1)
+        h = (data.t_final - data.t0) / N
+        V = np.hypot(dX[0], dX[1]) / h
+        if converged and V.min() < MIN_SPEED_FRACTION * data.v_max:
+            converged, status = False, "standstill on an interval"
+        return RawSolution(
+            X=X, V=V, Theta=np.unwrap(np.arctan2(dX[1], dX[0])), S=S,
+            cost=float(cost), lam_dyn=lam.reshape(2, N), lam_g=np.zeros(0), status=status,
+            success=converged, iterations=it, solve_time_s=elapsed, solver=self.solver)
+
+    def _iterate(self, P: np.ndarray) -> tuple[np.ndarray, str, bool, int]:
+        """Damped Newton from interior nodes ``P``; ``self._par`` holds the instance.
+
+        Returns the last iterate, the status, whether it converged and the
+        number of steps taken; ``self._out`` holds ``(J, domain, g, H)`` there.
+        """
+        x, trial, out, n = self._x, self._trial, self._out, P.size
+        band, flat = self._band, self._band.reshape(-1)
+        x[:] = P
+        self._eval_fgh()
+        if not (out[1] > 0 and np.isfinite(out[0])):
+            return x.copy(), "guess outside the domain", False, 0
+        shift = 0.0
+        for it in range(self.max_iter + 1):
+            cost, grad = out[0], out[2:2 + n].copy()
+            band.fill(0.0)
+            flat[self._band_index] = out[2 + n:]
+            factor, info = dpbtrf(band, lower=1)
+            if info != 0:  # indefinite: a Levenberg shift, from a tenth of the last one
+                scale = max(float(np.abs(band[0]).mean()), 1e-12)
+                shift = max(0.1 * shift, 1e-6 * scale)
+                while info != 0:
+                    if shift > 1e12 * scale:
+                        return x.copy(), "Hessian not positive definite", False, it
+                    band[0] += shift
+                    factor, info = dpbtrf(band, lower=1)
+                    band[0] -= shift
+                    if info != 0:
+                        shift *= 10.0
+            else:
+                shift = 0.0
+            direction, _ = dpbtrs(factor, grad, lower=1)
+            direction *= -1.0
+            decrement = -float(grad @ direction)
+            if shift == 0.0 and 0.5 * decrement <= 1e-3 * self.tolerance * max(1.0, abs(cost)):
+                return x.copy(), "converged", True, it
+            if it == self.max_iter:
+                break
+            # The full step is evaluated with derivatives (it is nearly always
+            # taken); shorter ones with the cost alone.
+            np.add(x, direction, out=trial)
+            x[:], keep = trial, x.copy()
+            self._eval_fgh()
+            if out[1] > 0 and out[0] <= cost - ARMIJO * decrement:
+                continue
+            alpha = 0.5
+            while True:
+                np.add(keep, alpha * direction, out=trial)
+                self._eval_f()
+                value, room = self._out_f
+                if room > 0 and value <= cost - ARMIJO * alpha * decrement:
+                    break
+                alpha *= 0.5
+                if alpha < MIN_STEP:
+                    x[:] = keep
+                    self._eval_fgh()
+                    return x.copy(), "line search failed", False, it
+            x[:] = trial
+            self._eval_fgh()
+        return x.copy(), "max_iter", False, self.max_iter
+
+
+def _bind(fn: ca.Function, args: tuple, result: np.ndarray):
+    """``fn`` evaluated in place on ``args`` into ``result`` (CasADi's buffer API)."""
+    buffer, evaluate = fn.buffer()
+    for i, a in enumerate(args):
+        buffer.set_arg(i, memoryview(a))
+    buffer.set_res(0, memoryview(result))
+    evaluate.buffer = buffer  # keep the buffer alive with its trigger
+    return evaluate

@@ -2,16 +2,18 @@
 
 Measures, on the paper's Ex. 2a (N = 50, one obstacle):
 
-* ours: solver build per back end, the open-loop plan (the whole multi-start
-  search), and the warm replan the closed loop does (start moved 1 cm, warm
-  start from the previous plan), plus the median ``replans[].solve_time_s`` of
-  a real closed-loop mission;
+* ours: solver build per back end (Newton fast path, IPOPT, fatrop), the
+  open-loop plan (the whole multi-start search, default back end), and the
+  warm replan the closed loop does (start moved 1 cm, warm start from the
+  previous plan) with each back end, plus the median ``replans[].solve_time_s``
+  and ``build_time_s`` of a real closed-loop mission (solver cache emptied first);
 * rockit 0.6.7 (multiple shooting, RK4) with fatrop and with IPOPT: build and
   warm re-solve through ``ocp.to_function``;
 * scipy ``solve_bvp`` on the PMP system, seeded from the direct solution;
 
 then the scaling of the open-loop plan time in N (25 ... 800) and in the
-number of obstacles m (1 ... 32, the extra ones far from the route).
+number of obstacles m (1 ... 32, the extra ones far from the route), each
+row checked against IPOPT's plan of the same instance (same optimum to 1e-6).
 
 Timings are medians over interleaved repetitions in one process; report
 ratios, since absolute times drift on a shared machine. rockit is a
@@ -64,7 +66,9 @@ def ours(data: ProblemData, reps: int) -> dict:
     first = plan_direct(data, nodes=50)               # builds (cached) and searches
     out["open_loop_plan_ms"] = median_ms(lambda: plan_direct(data, nodes=50), reps)
     out["open_loop_starts"] = first.stats.n_starts
+    out["open_loop_solver"] = first.stats.name
     out["cost"] = first.cost
+    out["cost_ipopt"] = plan_direct(data, nodes=50, backend="ipopt").cost
     moved = dataclasses.replace(data, start=data.start + np.array([0.01, 0.0]))
     guess = (_warm_guess(first.trajectory, moved, 50),)
     for backend in ("newton", "ipopt", "fatrop"):
@@ -137,7 +141,9 @@ def scaling_in_n(data: ProblemData, nodes=(25, 50, 100, 200, 400, 800), reps=3) 
         plan_direct(data, nodes=n)
         res = plan_direct(data, nodes=n)
         rows[n] = {"ms": median_ms(lambda: plan_direct(data, nodes=n), reps),
-                   "success": res.success, "cost": res.cost}
+                   "success": res.success, "cost": res.cost, "solver": res.stats.name,
+                   "same_optimum_as_ipopt": same_optimum(res, plan_direct(data, nodes=n,
+                                                                          backend="ipopt"))}
     return rows
 
 
@@ -163,8 +169,16 @@ def scaling_in_m(data: ProblemData, counts=(1, 2, 4, 8, 16, 32), reps=3) -> dict
         d = with_far_obstacles(data, m)
         res = plan_direct(d, nodes=50)
         rows[m] = {"ms": median_ms(lambda: plan_direct(d, nodes=50), reps),
-                   "success": res.success, "cost": res.cost, "starts": res.stats.n_starts}
+                   "success": res.success, "cost": res.cost, "starts": res.stats.n_starts,
+                   "solver": res.stats.name,
+                   "same_optimum_as_ipopt": same_optimum(res, plan_direct(d, nodes=50,
+                                                                          backend="ipopt"))}
     return rows
+
+
+def same_optimum(a, b, rtol=1e-6) -> bool:
+    """Both plans succeeded with the same cost to ``rtol``."""
+    return bool(a.success and b.success and abs(a.cost - b.cost) <= rtol * max(1.0, abs(b.cost)))
 
 
 def slope(rows: dict, lo, hi) -> float:
@@ -199,11 +213,14 @@ def main() -> None:
     if not args.quick:
         rows_n = scaling_in_n(data)
         rows_m = scaling_in_m(data)
-        print("open-loop plan time vs N:", {n: round(r["ms"], 2) for n, r in rows_n.items()},
-              f"slope 100->800: {slope(rows_n, 100, 800):.2f}")
-        print("open-loop plan time vs m:", {m: round(r["ms"], 2) for m, r in rows_m.items()},
-              f"slope 4->32: {slope(rows_m, 4, 32):.2f}",
-              "all succeeded" if all(r["success"] for r in rows_m.values()) else "FAILURES")
+        for name, rows, (lo, hi) in (("N", rows_n, (100, 800)), ("m", rows_m, (4, 32))):
+            same = sum(r["same_optimum_as_ipopt"] for r in rows.values())
+            print(f"open-loop plan time vs {name}:",
+                  {k: round(r["ms"], 2) for k, r in rows.items()},
+                  f"slope {lo}->{hi}: {slope(rows, lo, hi):.2f};",
+                  "all succeeded" if all(r["success"] for r in rows.values()) else "FAILURES",
+                  f"| same optimum as IPOPT: {same} of {len(rows)} | solved by:",
+                  sorted({r["solver"] for r in rows.values()}))
         res["scaling_n"], res["scaling_m"] = rows_n, rows_m
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=1, default=str))

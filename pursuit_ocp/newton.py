@@ -45,6 +45,15 @@ MIN_STEP = 1e-12
 #: Slowest segment the path accepts, as a fraction of v_max (near the v = 0 kink
 #: the curvature of |p_k+1 - p_k| blows up and IPOPT's bound handling is right).
 MIN_SPEED_FRACTION = 1e-3
+#: Slower than this fraction of v_max, damped steps mean a standstill optimum
+#: is being approached (v = 0 is a kink here): IPOPT handles that better.
+STANDSTILL = 0.02
+#: A guess outside the domain is entered by continuation only if it moves between
+#: these fractions of v_max throughout (slower ones may mean waiting: IPOPT's case).
+GUESS_SPEEDS = (0.1, 0.9)
+#: Margin continuation: each round closes this fraction of the gap between the
+#: margin in force and the path's clearance, for at most this many rounds.
+MARGIN_GROWTH, MARGIN_ROUNDS = 0.8, 40
 
 
 class CondensedNewton:
@@ -63,9 +72,10 @@ class CondensedNewton:
     safety_epsilon : float
         ε of the margin bounds, m^2.
     tolerance : float
-        Convergence tolerance: stop when the Newton decrement
-        ``g^T H^-1 g / 2`` (the predicted cost reduction) is below
-        ``1e-3 * tolerance * max(1, |J|)``.
+        Convergence tolerance: stop when the gradient's largest entry is
+        below it (as IPOPT's dual infeasibility) and the Newton decrement
+        ``g^T H^-1 g / 2`` (the predicted cost reduction) below
+        ``1e-3 * tolerance * max(1, |J|)``, with H positive definite unshifted.
     max_iter : int
         Iteration limit.
     """
@@ -199,6 +209,8 @@ class CondensedNewton:
             t_start = time.perf_counter()
             self._par[:] = self._parameters(data, ref)
             P, status, converged, it = self._iterate(X0[:, 1:-1].ravel(order="F"))
+            if status == "guess outside the domain":
+                P, status, converged, it = self._enter(X0, data, ref)
             cost = self._out[0]
             self._x[:] = P
             self._eval_solution()
@@ -217,20 +229,73 @@ class CondensedNewton:
             cost=float(cost), lam_dyn=lam.reshape(2, N), lam_g=np.zeros(0), status=status,
             success=converged, iterations=it, solve_time_s=elapsed, solver=self.solver)
 
-    def _iterate(self, P: np.ndarray) -> tuple[np.ndarray, str, bool, int]:
+    def _enter(self, X0: np.ndarray, data: ProblemData, ref: np.ndarray
+               ) -> tuple[np.ndarray, str, bool, int]:
+        """Solve from a guess outside the domain, by continuation in the margins.
+
+        The guess is retimed into :data:`GUESS_SPEEDS`; every margin is
+        shrunk below the path's clearance of that obstacle (nodes and
+        midpoints), the problem solved loosely, and the margins grown back
+        towards the true ones (each round by :data:`MARGIN_GROWTH` of the gap
+        to the new clearance) until they are the true ones. The path deforms
+        continuously, so it stays in the homotopy class of the guess.
+        """
+        m, N = self.n_obstacles, self.nodes
+        X = np.array(X0, dtype=float)
+        X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
+        speed = np.hypot(*np.diff(X, axis=1)) / ((data.t_final - data.t0) / N) / data.v_max
+        if speed.min() < GUESS_SPEEDS[0] or speed.max() > GUESS_SPEEDS[1]:
+            return X0[:, 1:-1].ravel(order="F"), "guess outside the domain", False, 0
+        obstacles = ref[2:].reshape(m, 2, 2 * N + 1)
+        floor = 2 * self.safety_epsilon
+
+        def clearance(P):  # (m,) squared distance to each obstacle, nodes 1..N and midpoints
+            Y = np.column_stack([data.start, P.reshape(2, N - 1, order="F"), ref[0:2, -1]])
+            pts = np.empty((2, 2 * N + 1))
+            pts[:, 0::2], pts[:, 1::2] = Y, 0.5 * (Y[:, :-1] + Y[:, 1:])
+            return np.min(np.sum((pts[None, :, 1:] - obstacles[:, :, 1:]) ** 2, axis=1), axis=1)
+
+        P = X[:, 1:-1].ravel(order="F")
+        true_sq = data.margins ** 2
+        margin_sq = np.minimum(true_sq, clearance(P) - floor)
+        if np.any(margin_sq < 0) or not np.all(np.isfinite(margin_sq)):
+            return P, "guess outside the domain", False, 0
+        total = 0
+        for _ in range(MARGIN_ROUNDS):
+            done = bool(np.all(margin_sq >= true_sq))
+            self._par[8 + m:8 + 2 * m] = np.sqrt(np.minimum(margin_sq, true_sq))
+            P, status, converged, it = self._iterate(
+                P, tolerance=None if done else 1.0, max_iter=None if done else 25)
+            total += it
+            if done or not converged:
+                self._par[8 + m:8 + 2 * m] = data.margins
+                return P, status, converged, total
+            gap = clearance(P) - floor - margin_sq
+            margin_sq = np.minimum(true_sq, margin_sq + MARGIN_GROWTH * np.maximum(gap, 0.0))
+        self._par[8 + m:8 + 2 * m] = data.margins
+        return P, "margin continuation did not finish", False, total
+
+    def _iterate(self, P: np.ndarray, *, tolerance: float | None = None,
+                 max_iter: int | None = None) -> tuple[np.ndarray, str, bool, int]:
         """Damped Newton from interior nodes ``P``; ``self._par`` holds the instance.
+
+        ``tolerance`` and ``max_iter`` default to the solver's; a standstill
+        coming (a segment slower than :data:`STANDSTILL` of v_max taking
+        damped steps three times running) ends it early.
 
         Returns the last iterate, the status, whether it converged and the
         number of steps taken; ``self._out`` holds ``(J, domain, g, H)`` there.
         """
+        tolerance = self.tolerance if tolerance is None else tolerance
+        max_iter = self.max_iter if max_iter is None else max_iter
         x, trial, out, n = self._x, self._trial, self._out, P.size
         band, flat = self._band, self._band.reshape(-1)
         x[:] = P
         self._eval_fgh()
         if not (out[1] > 0 and np.isfinite(out[0])):
             return x.copy(), "guess outside the domain", False, 0
-        shift = 0.0
-        for it in range(self.max_iter + 1):
+        shift, damped = 0.0, 0
+        for it in range(max_iter + 1):
             cost, grad = out[0], out[2:2 + n].copy()
             band.fill(0.0)
             flat[self._band_index] = out[2 + n:]
@@ -251,9 +316,10 @@ class CondensedNewton:
             direction, _ = dpbtrs(factor, grad, lower=1)
             direction *= -1.0
             decrement = -float(grad @ direction)
-            if shift == 0.0 and 0.5 * decrement <= 1e-3 * self.tolerance * max(1.0, abs(cost)):
+            if shift == 0.0 and 0.5 * decrement <= 1e-3 * tolerance * max(1.0, abs(cost)) \
+                    and np.abs(grad).max() <= tolerance:
                 return x.copy(), "converged", True, it
-            if it == self.max_iter:
+            if it == max_iter:
                 break
             # The full step is evaluated with derivatives (it is nearly always
             # taken); shorter ones with the cost alone.
@@ -261,7 +327,14 @@ class CondensedNewton:
             x[:], keep = trial, x.copy()
             self._eval_fgh()
             if out[1] > 0 and out[0] <= cost - ARMIJO * decrement:
+                damped = 0
                 continue
+            if self._slowest(keep) < STANDSTILL:
+                damped += 1
+                if damped >= 3:
+                    x[:] = keep
+                    self._eval_fgh()
+                    return x.copy(), "standstill coming", False, it
             alpha = 0.5
             while True:
                 np.add(keep, alpha * direction, out=trial)
@@ -276,7 +349,13 @@ class CondensedNewton:
                     return x.copy(), "line search failed", False, it
             x[:] = trial
             self._eval_fgh()
-        return x.copy(), "max_iter", False, self.max_iter
+        return x.copy(), "max_iter", False, max_iter
+
+    def _slowest(self, P: np.ndarray) -> float:
+        """The slowest segment's speed through interior nodes ``P``, as a fraction of v_max."""
+        start, end, h, v_max = self._par[0:2], self._par[2:4], self._par[4], self._par[7]
+        Y = np.column_stack([start, P.reshape(2, -1, order="F"), end])
+        return float(np.hypot(*np.diff(Y, axis=1)).min() / (h * v_max))
 
 
 def _bind(fn: ca.Function, args: tuple, result: np.ndarray):

@@ -1,0 +1,141 @@
+"""The Newton fast path against IPOPT on the same transcription, and its own guarantees."""
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pursuit_ocp import load_scenario, problem_from_scenario
+from pursuit_ocp.controller import _warm_guess
+from pursuit_ocp.direct import get_transcription
+from pursuit_ocp.initial import guess_from_path, homotopy_guesses
+from pursuit_ocp.motion import Linear, Static
+from pursuit_ocp.newton import CondensedNewton
+from pursuit_ocp.planner import plan_direct
+from pursuit_ocp.problem import ProblemData
+
+from random_scenarios import random_scenario
+
+EX2A = Path(__file__).resolve().parents[1] / "scenarios" / "ex2a-transverse.yaml"
+
+
+def ex2a() -> ProblemData:
+    return problem_from_scenario(load_scenario(EX2A))
+
+
+def solve_both(data, guess, nodes):
+    newton, _ = get_transcription(data.n_obstacles, nodes, solver="newton")
+    ipopt, _ = get_transcription(data.n_obstacles, nodes, solver="ipopt")
+    return (newton.solve(data, guess.X, reference=newton.reference(data)),
+            ipopt.solve(data, guess.X, guess.V, guess.Theta))
+
+
+def test_same_optimum_as_ipopt_on_ex2a_with_its_multipliers():
+    data = ex2a()
+    guess = homotopy_guesses(data, 50)[0]
+    fast, ref = solve_both(data, guess, 50)
+    assert fast.success and ref.success, (fast.status, ref.status)
+    assert fast.cost == pytest.approx(ref.cost, rel=1e-9)
+    np.testing.assert_allclose(fast.X, ref.X, atol=1e-6)
+    np.testing.assert_allclose(fast.V, ref.V, atol=1e-6)
+    np.testing.assert_allclose(fast.S, ref.S, atol=1e-6)
+    # Closed-form multipliers vs IPOPT's multipliers of the dynamics rows.
+    np.testing.assert_allclose(fast.lam_dyn, ref.lam_dyn, atol=1e-4 * np.abs(ref.lam_dyn).max())
+
+
+@pytest.mark.parametrize("seed", [0, 3, 5, 11])
+def test_random_scenarios_same_best_optimum_as_ipopt(seed):
+    """The whole multi-start search with either back end finds the same best cost."""
+    data = problem_from_scenario(random_scenario(np.random.default_rng(seed)))
+    fast = plan_direct(data, nodes=40, backend="newton", max_starts=12)
+    ref = plan_direct(data, nodes=40, backend="ipopt", max_starts=12)
+    assert fast.success and ref.success
+    assert fast.cost == pytest.approx(ref.cost, rel=1e-6, abs=1e-6)
+
+
+def test_closed_form_free_flight_is_solved_exactly():
+    """No obstacle, w_d = 0: constant speed L/T on the chord, J = -w_v T ln(v_max - L/T)."""
+    data = ProblemData(start=np.zeros(2), t0=0.0, t_final=6.0,
+                       target=Static(start=(4.0, 3.0)).position, obstacles=(),
+                       margins=np.zeros(0), w_b=np.zeros(0), w_d=0.0, w_v=0.7, v_max=1.5)
+    solver = CondensedNewton(0, 30)
+    # A wiggly start in the domain: Newton must straighten it.
+    tau = np.linspace(0, 1, 31)
+    X = np.vstack([4 * tau, 3 * tau + 0.4 * np.sin(np.pi * tau)])
+    raw = solver.solve(data, X)
+    assert raw.success, raw.status
+    np.testing.assert_allclose(raw.V, 5.0 / 6.0, rtol=1e-7)
+    assert raw.cost == pytest.approx(-0.7 * 6.0 * np.log(1.5 - 5.0 / 6.0), rel=1e-10)
+
+
+def test_warm_replan_converges_quadratically():
+    """Start moved 1 cm from the previous optimum: at most 3 Newton steps."""
+    data = ex2a()
+    first = plan_direct(data, nodes=50)
+    moved = dataclasses.replace(data, start=data.start + np.array([0.01, 0.0]))
+    guess = _warm_guess(first.trajectory, moved, 50)
+    solver, _ = get_transcription(1, 50, solver="newton")
+    raw = solver.solve(moved, guess.X)
+    assert raw.success and raw.iterations <= 3, (raw.status, raw.iterations)
+    ref, _ = get_transcription(1, 50, solver="ipopt")
+    assert raw.cost == pytest.approx(ref.solve(moved, guess.X, guess.V, guess.Theta).cost,
+                                     rel=1e-9)
+
+
+def test_a_guess_through_an_obstacle_is_entered_by_margin_continuation():
+    """Straight through a static obstacle: the continuation ends at a strict local
+    optimum of the NLP, which IPOPT started there confirms (it does not move)."""
+    data = ProblemData(start=np.zeros(2), t0=0.0, t_final=6.0,
+                       target=Static(start=(6.0, 0.0)).position,
+                       obstacles=(Static(start=(3.0, 0.1)).position,),
+                       margins=np.array([0.6]), w_b=np.array([0.8]), w_d=0.0, w_v=1.0,
+                       v_max=2.0)
+    X = np.vstack([np.linspace(0, 6, 41), np.zeros(41)])
+    newton, _ = get_transcription(1, 40, solver="newton")
+    fast = newton.solve(data, X)
+    assert fast.success, fast.status
+    assert np.all(fast.X[1, 1:-1] < 0)       # went below, the side the guess was on
+    g = guess_from_path(fast.X, 6.0 / 40, "newton")
+    ipopt, _ = get_transcription(1, 40, solver="ipopt")
+    ref = ipopt.solve(data, g.X, g.V, g.Theta)
+    assert ref.success
+    assert fast.cost == pytest.approx(ref.cost, rel=1e-9)
+    np.testing.assert_allclose(fast.X, ref.X, atol=1e-5)
+
+
+def test_waiting_optimum_fails_over_to_ipopt():
+    """Where stopping is optimal (v = 0, the kink of |p_k+1 - p_k|) IPOPT takes over."""
+    data = ProblemData(
+        start=np.array([0.0, 0.0]), t0=0.0, t_final=6.0, target=Static(start=(4.0, 0.0)).position,
+        obstacles=(Linear(start=(2.0, -2.5), velocity=(0.0, 1.0)).position,),
+        margins=np.array([0.5]), w_b=np.array([2.0]), w_d=0.5, w_v=1.0, v_max=1.5)
+    auto = plan_direct(data, nodes=50)
+    ref = plan_direct(data, nodes=50, backend="ipopt")
+    raw = auto.extras["raw"]
+    assert raw.solver == "ipopt" and raw.failover.startswith("newton:"), raw.failover
+    assert np.min(raw.V) < 1e-3
+    assert auto.cost == pytest.approx(ref.cost, rel=1e-9)
+
+
+def test_results_are_not_aliased_to_the_solver_buffers():
+    data = ex2a()
+    solver, _ = get_transcription(1, 50, solver="newton")
+    g = homotopy_guesses(data, 50)[0]
+    first = solver.solve(data, g.X)
+    S, lam = first.S.copy(), first.lam_dyn.copy()
+    solver.solve(dataclasses.replace(data, start=data.start + 0.3), g.X)
+    np.testing.assert_array_equal(first.S, S)
+    np.testing.assert_array_equal(first.lam_dyn, lam)
+
+
+def test_misuse_is_an_error_naming_the_argument():
+    data = ex2a()
+    solver, _ = get_transcription(1, 50, solver="newton")
+    with pytest.raises(ValueError, match="X0"):
+        solver.solve(data, np.zeros((2, 10)))
+    with pytest.raises(ValueError, match="obstacles"):
+        CondensedNewton(2, 50).solve(data, np.zeros((2, 51)))
+    with pytest.raises(ValueError, match="nodes"):
+        CondensedNewton(1, 1)
+    with pytest.raises(ValueError, match="backend"):
+        plan_direct(data, backend="newtonn")

@@ -11,7 +11,10 @@ Measures, on the paper's Ex. 2a (N = 50, one obstacle):
   warm re-solve through ``ocp.to_function``;
 * scipy ``solve_bvp`` on the PMP system, seeded from the direct solution;
 
-then the scaling of the open-loop plan time in N (25 ... 800) and in the
+Ours is measured twice: with the Newton path's functions in CasADi's virtual
+machine (a fresh machine's first run) and compiled (``pursuit_ocp.jit``: built
+once per machine, then loaded from the cache). Then the scaling of the
+open-loop plan time (virtual machine) in N (25 ... 800) and in the
 number of obstacles m (1 ... 32, the extra ones far from the route), each
 row checked against IPOPT's plan of the same instance (same optimum to 1e-6).
 
@@ -24,9 +27,11 @@ Usage: python benchmarks/replan_speed.py [--reps 15] [--quick] [--json OUT]
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
+import os
 import statistics
 import time
 from pathlib import Path
@@ -54,37 +59,62 @@ def median_ms(fn, reps):
     return 1e3 * statistics.median(times)
 
 
+@contextlib.contextmanager
+def functions(compiled: bool, nodes=(12, 50)):
+    """Run with the Newton path's functions compiled (from the cache, compiled first if
+    needed) or in CasADi's virtual machine; the solver cache is emptied on entry and exit."""
+    before = os.environ.get("PURSUIT_OCP_JIT")
+    os.environ["PURSUIT_OCP_JIT"] = "1" if compiled else "0"
+    _cached.cache_clear()
+    try:
+        if compiled:
+            for n in nodes:
+                if not CondensedNewton(1, n).compile(wait=True):
+                    raise SystemExit("no C compiler: cannot measure the compiled functions")
+            _cached.cache_clear()
+        yield
+    finally:
+        _cached.cache_clear()
+        if before is None:
+            os.environ.pop("PURSUIT_OCP_JIT")
+        else:
+            os.environ["PURSUIT_OCP_JIT"] = before
+
+
 def ours(data: ProblemData, reps: int) -> dict:
     out = {}
-    t = time.perf_counter()
-    CondensedNewton(data.n_obstacles, 50)
-    out["build_newton_ms"] = 1e3 * (time.perf_counter() - t)
+    with functions(compiled=False):
+        t = time.perf_counter()
+        CondensedNewton(data.n_obstacles, 50)
+        out["build_newton_ms"] = 1e3 * (time.perf_counter() - t)
     for backend in ("ipopt", "fatrop"):
         t = time.perf_counter()
         DirectTranscription(data.n_obstacles, 50, solver=backend)
         out[f"build_{backend}_ms"] = 1e3 * (time.perf_counter() - t)
-    first = plan_direct(data, nodes=50)               # builds (cached) and searches
-    out["open_loop_plan_ms"] = median_ms(lambda: plan_direct(data, nodes=50), reps)
+    moved = dataclasses.replace(data, start=data.start + np.array([0.01, 0.0]))
+    for compiled, tag in ((False, ""), (True, "_compiled")):
+        with functions(compiled):
+            first = plan_direct(data, nodes=50)               # builds (cached) and searches
+            out[f"open_loop_plan{tag}_ms"] = median_ms(lambda: plan_direct(data, nodes=50), reps)
+            guess = (_warm_guess(first.trajectory, moved, 50),)
+            for backend in ("newton", "ipopt", "fatrop") if not compiled else ("newton",):
+                res = plan_direct(moved, nodes=50, backend=backend, initial_guesses=guess)
+                out[f"warm_{backend}{tag}_ms"] = median_ms(lambda b=backend: plan_direct(
+                    moved, nodes=50, backend=b, initial_guesses=guess), reps)
+                out[f"warm_{backend}{tag}_cost"] = res.cost
     out["open_loop_starts"] = first.stats.n_starts
     out["open_loop_solver"] = first.stats.name
     out["cost"] = first.cost
     out["cost_ipopt"] = plan_direct(data, nodes=50, backend="ipopt").cost
-    moved = dataclasses.replace(data, start=data.start + np.array([0.01, 0.0]))
-    guess = (_warm_guess(first.trajectory, moved, 50),)
-    for backend in ("newton", "ipopt", "fatrop"):
-        res = plan_direct(moved, nodes=50, backend=backend, initial_guesses=guess)
-        out[f"warm_{backend}_ms"] = median_ms(
-            lambda b=backend: plan_direct(moved, nodes=50, backend=b, initial_guesses=guess), reps)
-        out[f"warm_{backend}_cost"] = res.cost
     return out
 
 
-def closed_loop_replans(reps_unused=None) -> dict:
+def closed_loop_replans(compiled: bool) -> dict:
     raw = yaml.safe_load(EX2A.read_text())
     raw["name"] = "ex2a-closed-loop-bench"
     raw["controller"] = {"mode": "shrinking"}
-    _cached.cache_clear()  # so the mission's first plan reports its real build time
-    mission = run_mission(scenario_from_dict(raw))
+    with functions(compiled):   # the mission's first plan reports its real build time
+        mission = run_mission(scenario_from_dict(raw))
     warm = [r["solve_time_s"] for r in mission.replans if not r.get("multistart")]
     return {"replans": len(mission.replans), "outcome": mission.outcome,
             "median_warm_replan_ms": 1e3 * statistics.median(warm) if warm else math.nan,
@@ -203,16 +233,19 @@ def main() -> None:
     bvp = solve_indirect(data, seed=first)
     res["solve_bvp_seeded_ms"] = 1e3 * (time.perf_counter() - t)
     res["solve_bvp_status"] = bvp.status
-    res.update({f"closed_loop_{k}": v for k, v in closed_loop_replans().items()})
+    for compiled, tag in ((False, ""), (True, "_compiled")):
+        res.update({f"closed_loop{tag}_{k}": v for k, v in closed_loop_replans(compiled).items()})
     print("Ex. 2a, N = 50, one obstacle (medians, ms)")
     for key, value in res.items():
         print(f"  {key:34s} {value:.3f}" if isinstance(value, float) else f"  {key:34s} {value}")
     if "rockit_fatrop_warm_ms" in res:
-        print(f"  ratio rockit+fatrop warm / our closed-loop warm replan: "
-              f"{res['rockit_fatrop_warm_ms'] / res['closed_loop_median_warm_replan_ms']:.2f}")
+        for tag in ("", "_compiled"):
+            ratio = res["rockit_fatrop_warm_ms"] / res[f"closed_loop{tag}_median_warm_replan_ms"]
+            print(f"  ratio rockit+fatrop warm / our closed-loop warm replan{tag}: {ratio:.2f}")
     if not args.quick:
-        rows_n = scaling_in_n(data)
-        rows_m = scaling_in_m(data)
+        with functions(compiled=False):      # one-off plans: what a fresh machine does
+            rows_n = scaling_in_n(data)
+            rows_m = scaling_in_m(data)
         for name, rows, (lo, hi) in (("N", rows_n, (100, 800)), ("m", rows_m, (4, 32))):
             same = sum(r["same_optimum_as_ipopt"] for r in rows.values())
             print(f"open-loop plan time vs {name}:",

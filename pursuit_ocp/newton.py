@@ -27,13 +27,16 @@ bound ``v >= 0`` of the control formulation is active).
 """
 from __future__ import annotations
 
+import hashlib
 import threading
 import time
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 
+from . import jit
 from .direct import SIGMA_MAX, RawSolution, reference_samples
 from .problem import ProblemData, PursuitProblem
 
@@ -42,6 +45,8 @@ __all__ = ["CondensedNewton"]
 #: Armijo sufficient-decrease constant and the smallest step tried.
 ARMIJO = 1e-4
 MIN_STEP = 1e-12
+#: Relative size of the rounding error of J (N terms of order |J|/N, summed).
+ROUNDING = 1e-13
 #: Slowest segment the path accepts, as a fraction of v_max (near the v = 0 kink
 #: the curvature of |p_k+1 - p_k| blows up and IPOPT's bound handling is right).
 MIN_SPEED_FRACTION = 1e-3
@@ -51,6 +56,12 @@ STANDSTILL = 0.02
 #: A guess outside the domain is entered by continuation only if it moves between
 #: these fractions of v_max throughout (slower ones may mean waiting: IPOPT's case).
 GUESS_SPEEDS = (0.1, 0.9)
+#: A solver compiles its functions in the background (:mod:`pursuit_ocp.jit`;
+#: once per machine, ~10x faster evaluation after) once it has spent this
+#: fraction of the expected compile time solving ...
+JIT_AFTER = 0.1
+#: ... which is about this many seconds per instruction of its functions (gcc -O1 here).
+COMPILE_S_PER_INSTRUCTION = 2e-4
 #: Margin continuation: each round closes this fraction of the gap between the
 #: margin in force and the path's clearance, for at most this many rounds.
 MARGIN_GROWTH, MARGIN_ROUNDS = 0.8, 40
@@ -158,12 +169,57 @@ class CondensedNewton:
         self._out = np.zeros(self._fgh.nnz_out(0))
         self._out_f = np.zeros(2)
         self._band = np.zeros((4, n))
-        self._eval_fgh = _bind(self._fgh, (self._x, self._par), self._out)
-        self._eval_f = _bind(self._f, (self._trial, self._par), self._out_f)
         self._out_solution = np.zeros((m + 2) * N)
-        self._eval_solution = _bind(self._solution, (self._x, self._par), self._out_solution)
         self._lock = threading.Lock()
+        self._use((self._fgh, self._f, self._solution))
+        self.compiled = False
+        self._seconds_solving = 0.0
+        self._jit_after_s = JIT_AFTER * COMPILE_S_PER_INSTRUCTION * sum(
+            f.n_instructions() for f in self._functions)
+        self._key = _cache_key(m, N, eps)
+        ready = jit.load(self._functions, self._key)
+        if ready:
+            self._adopt(ready)
         self.build_time_s = time.perf_counter() - t_build
+
+    @property
+    def _functions(self) -> tuple:
+        return (self._fgh, self._f, self._solution)
+
+    def _use(self, functions) -> None:
+        """Bind the evaluators to ``(fgh, f, solution)`` (virtual machine or compiled)."""
+        fgh, f, solution = functions
+        self._eval_fgh = _bind(fgh, (self._x, self._par), self._out)
+        self._eval_f = _bind(f, (self._trial, self._par), self._out_f)
+        self._eval_solution = _bind(solution, (self._x, self._par), self._out_solution)
+
+    def _adopt(self, compiled: dict) -> None:
+        with self._lock:
+            self._use(tuple(compiled[f.name()] for f in self._functions))
+            self.compiled = True
+
+    def compile(self, *, wait: bool = True) -> bool:
+        """Switch to compiled functions (:mod:`pursuit_ocp.jit`), building them if needed.
+
+        Solvers compile themselves in the background once they have spent
+        :data:`JIT_AFTER` of the expected compile time solving; call this to
+        do it now.
+
+        Parameters
+        ----------
+        wait : bool
+            Block until compiled (True), or compile in the background.
+
+        Returns
+        -------
+        bool
+            Whether compiled functions are in use now.
+        """
+        if not self.compiled:
+            ready = jit.compiled(self._functions, self._key, wait=wait, on_ready=self._adopt)
+            if ready:
+                self._adopt(ready)
+        return self.compiled
 
     def reference(self, data: ProblemData) -> np.ndarray:
         """Target and obstacle positions on the half-grid, shape (2(1+m), 2N+1), m."""
@@ -218,6 +274,10 @@ class CondensedNewton:
             S = self._out_solution[:m * N].reshape(m, N, order="F").copy()
             lam = self._out_solution[m * N:].reshape(2, N, order="F").copy()
             elapsed = time.perf_counter() - t_start
+        self._seconds_solving += elapsed
+        if not self.compiled and self._seconds_solving >= self._jit_after_s:
+            self._seconds_solving = -np.inf      # ask once
+            self.compile(wait=False)
         X = np.column_stack([data.start, P.reshape(2, N - 1, order="F"), ref[0:2, -1]])
         dX = np.diff(X, axis=1)
         h = (data.t_final - data.t0) / N
@@ -326,7 +386,9 @@ class CondensedNewton:
             np.add(x, direction, out=trial)
             x[:], keep = trial, x.copy()
             self._eval_fgh()
-            if out[1] > 0 and out[0] <= cost - ARMIJO * decrement:
+            # Below J's rounding the cost cannot judge a step: Newton's model is exact there.
+            negligible = 0.5 * decrement <= ROUNDING * max(1.0, abs(cost))
+            if out[1] > 0 and (out[0] <= cost - ARMIJO * decrement or negligible):
                 damped = 0
                 continue
             if self._slowest(keep) < STANDSTILL:
@@ -356,6 +418,16 @@ class CondensedNewton:
         start, end, h, v_max = self._par[0:2], self._par[2:4], self._par[4], self._par[7]
         Y = np.column_stack([start, P.reshape(2, -1, order="F"), end])
         return float(np.hypot(*np.diff(Y, axis=1)).min() / (h * v_max))
+
+
+def _cache_key(m: int, N: int, eps: float) -> str:
+    """Digest of everything the built functions depend on (for the compiled cache)."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):   # the model and this solver
+        if path.name in ("newton.py", "problem.py", "direct.py"):
+            digest.update(path.read_bytes())
+    digest.update(repr((ca.__version__, jit.FLAGS, m, N, float(eps))).encode())
+    return f"newton-m{m}-N{N}-{digest.hexdigest()[:20]}"
 
 
 def _bind(fn: ca.Function, args: tuple, result: np.ndarray):

@@ -139,3 +139,43 @@ def test_misuse_is_an_error_naming_the_argument():
         CondensedNewton(1, 1)
     with pytest.raises(ValueError, match="backend"):
         plan_direct(data, backend="newtonn")
+
+
+def test_compiled_functions_give_the_same_solves_and_are_cached(tmp_path, monkeypatch):
+    """Compiled C twins: identical results, loaded from the disk cache by a new solver."""
+    from pursuit_ocp import jit
+
+    monkeypatch.setenv("PURSUIT_OCP_CACHE", str(tmp_path))
+    if not jit.enabled():
+        pytest.skip("no C compiler")
+    data = ex2a()
+    solver = CondensedNewton(1, 20)
+    assert not solver.compiled
+    g = homotopy_guesses(data, 20)[0]
+    vm = solver.solve(data, g.X)
+    assert solver.compile(wait=True)
+    native = solver.solve(data, g.X)
+    assert native.success and native.iterations == vm.iterations
+    np.testing.assert_allclose(native.X, vm.X, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(native.lam_dyn, vm.lam_dyn, rtol=1e-12, atol=1e-12)
+    assert native.cost == pytest.approx(vm.cost, rel=1e-14)
+    assert len(list(tmp_path.glob("*.so"))) == 1
+    again = CondensedNewton(1, 20)           # a new solver (or process): from the cache
+    assert again.compiled
+    assert again.solve(data, g.X).cost == pytest.approx(vm.cost, rel=1e-14)
+    # A damaged entry is not loaded (and removed); compiling rebuilds it.
+    from pursuit_ocp.newton import _cache_key
+
+    entry = tmp_path / f"{_cache_key(1, 12, 1e-4)}.so"
+    entry.write_bytes(b"not a library")
+    rebuilt = CondensedNewton(1, 12)
+    assert not rebuilt.compiled and not entry.exists()
+    assert rebuilt.compile(wait=True) and entry.exists()
+
+
+def test_compilation_can_be_turned_off(tmp_path, monkeypatch):
+    monkeypatch.setenv("PURSUIT_OCP_CACHE", str(tmp_path))
+    monkeypatch.setenv("PURSUIT_OCP_JIT", "0")
+    solver = CondensedNewton(1, 20)
+    assert not solver.compile(wait=True) and not solver.compiled
+    assert not list(tmp_path.iterdir())

@@ -1,7 +1,8 @@
 """Interception rate of the shrinking-horizon loop on random missions.
 
 Usage: ``python benchmarks/closed_loop_rate.py [--n 50] [--seed 300] [--adaptive]
-[--method neville|least-squares|kalman] [--degree 2] [--window 4] [--inflation 0.0]``
+[--method neville|least-squares|kalman] [--degree 2] [--window 4] [--inflation 0.0]
+[--backend auto|newton|ipopt|...]``
 
 Missions come from ``tests/random_missions.py`` (turning targets; static, moving,
 accelerating, stopping and starting obstacles; default sensor noise). Prints
@@ -34,6 +35,7 @@ def main() -> None:
     ap.add_argument("--degree", type=int, default=None)
     ap.add_argument("--window", type=int, default=None)
     ap.add_argument("--inflation", type=float, default=None, help="controller.margin_inflation")
+    ap.add_argument("--backend", default=None, help="solver.backend (default: the scenario's)")
     args = ap.parse_args()
     outcomes = []
     t_all = time.perf_counter()
@@ -47,6 +49,9 @@ def main() -> None:
         if args.inflation is not None:
             ctl = dataclasses.replace(ctl, margin_inflation=args.inflation)
         sc = dataclasses.replace(sc, controller=ctl)
+        if args.backend is not None:
+            solver = dataclasses.replace(sc.solver, backend=args.backend)
+            sc = dataclasses.replace(sc, solver=solver)
         t0 = time.perf_counter()
         mission = run_mission(sc)
         m = mission.metrics

@@ -106,6 +106,8 @@ def ours(data: ProblemData, reps: int) -> dict:
     out["open_loop_solver"] = first.stats.name
     out["cost"] = first.cost
     out["cost_ipopt"] = plan_direct(data, nodes=50, backend="ipopt").cost
+    out["open_loop_plan_ipopt_ms"] = median_ms(
+        lambda: plan_direct(data, nodes=50, backend="ipopt"), reps)
     return out
 
 

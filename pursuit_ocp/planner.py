@@ -100,6 +100,9 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     PlanResult
         ``success`` is False when no start converged; ``trajectory`` is then
         the least-bad iterate, or None when every solve produced non-finite values.
+        ``extras``: ``raw`` (the chosen :class:`~pursuit_ocp.direct.RawSolution`),
+        ``labels`` (of the guesses solved last), ``starts`` (every solve, coarse
+        ones included, with its ``solver`` and ``failover``).
     """
     for name, value in (("nodes", nodes), ("max_starts", max_starts)):
         if not isinstance(value, (int, np.integer)) or value < (2 if name == "nodes" else 1):
@@ -163,7 +166,7 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
         success=bool(optima), status=stats.status, message=message, method="direct",
         trajectory=trajectory_from_raw(best, data) if best else None,
         cost=best.cost if best else float("nan"), stats=stats,
-        extras={"raw": best, "labels": tuple(g.label for g in guesses)})
+        extras={"raw": best, "labels": tuple(g.label for g in guesses), "starts": tuple(raws)})
 
 
 def _solve_all(data, guesses, nodes, *, primary, safety_epsilon, tolerance):

@@ -20,10 +20,18 @@ Armijo backtracking that never leaves the domain. At the solution the
 Hessian is positive definite unshifted: a strict local minimum of the same
 NLP IPOPT solves, whose KKT multipliers follow in closed form.
 
-What this path cannot do, it reports as non-convergence (and the planner
-fails over to IPOPT): a guess outside the domain, and optima that stand
-still on an interval (``v = 0`` is a kink of ``|p_k+1 - p_k|``: there the
-bound ``v >= 0`` of the control formulation is active).
+Standing still (``v_k = 0``, the bound ``v >= 0`` of the control
+formulation active) is a kink of ``|p_k+1 - p_k|``; it is handled as an
+active set (:mod:`pursuit_ocp.banded` merges the nodes of standing
+intervals): an interval the search drives to a standstill is made to stand,
+and one that would rather move is released (:func:`_releases`, the
+subgradient test of the kink). A guess outside the domain (through an
+obstacle) is entered by continuation in the margins (:meth:`CondensedNewton._enter`).
+
+What it cannot do, it reports as non-convergence and the planner fails over
+to IPOPT: guesses it cannot enter (faster than the barrier allows, or crawling
+through a margin), optima where a node presses its margin bound (the nodes'
+margins are bounds without a barrier), and searches that stall.
 """
 from __future__ import annotations
 
@@ -37,6 +45,7 @@ import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 
 from . import jit
+from .banded import Grouping
 from .direct import SIGMA_MAX, RawSolution, reference_samples
 from .problem import ProblemData, PursuitProblem
 
@@ -47,6 +56,9 @@ ARMIJO = 1e-4
 MIN_STEP = 1e-12
 #: Relative size of the rounding error of J (N terms of order |J|/N, summed).
 ROUNDING = 1e-13
+#: Room to the domain's edge, as a fraction of the starting room, below which damped
+#: steps mean a bound without a barrier is being pressed.
+PINNED = 1e-3
 #: Slowest segment the path accepts, as a fraction of v_max (near the v = 0 kink
 #: the curvature of |p_k+1 - p_k| blows up and IPOPT's bound handling is right).
 MIN_SPEED_FRACTION = 1e-3
@@ -62,6 +74,9 @@ GUESS_SPEEDS = (0.1, 0.9)
 JIT_AFTER = 0.1
 #: ... which is about this many seconds per instruction of its functions (gcc -O1 here).
 COMPILE_S_PER_INSTRUCTION = 2e-4
+#: Most changes of the standing set in one solve, and the length (in units of
+#: h v_max) by which a released interval's nodes are split apart.
+ACTIVE_SET_CHANGES, SPLIT = 12, 0.05
 #: Margin continuation: each round closes this fraction of the gap between the
 #: margin in force and the path's clearance, for at most this many rounds.
 MARGIN_GROWTH, MARGIN_ROUNDS = 0.8, 40
@@ -106,16 +121,22 @@ class CondensedNewton:
         prob = PursuitProblem(m)
 
         n_ref = 2 * (1 + m) * (2 * N + 1)
-        # Parameters, one vector: p0 (2), p_N (2), h, w (3+m), d (m), reference (column-major).
-        par = ca.SX.sym("par", 5 + 3 + 2 * m + n_ref)
+        # Parameters, one vector: p0 (2), p_N (2), h, w (3+m), d (m), reference
+        # (column-major), and which intervals move (1) or stand still (0, the active set).
+        self._margin_slots = slice(8 + m, 8 + 2 * m)
+        self._moving_slots = slice(8 + 2 * m + n_ref, 8 + 2 * m + n_ref + N)
+        par = ca.SX.sym("par", 8 + 2 * m + n_ref + N)
         p0, p_end, h = par[0:2], par[2:4], par[4]
         w = par[5:8 + m]
-        d = par[8 + m:8 + 2 * m]
-        ref = ca.reshape(par[8 + 2 * m:], 2 * (1 + m), 2 * N + 1)
+        d = par[self._margin_slots]
+        ref = ca.reshape(par[8 + 2 * m:8 + 2 * m + n_ref], 2 * (1 + m), 2 * N + 1)
+        moving = par[self._moving_slots].T
         free = ca.SX.sym("P", 2 * (N - 1))
         X = ca.horzcat(p0, ca.reshape(free, 2, N - 1), p_end)
         step = X[:, 1:] - X[:, :-1]
-        speed = ca.sqrt(ca.sum1(step * step)) / h
+        # A standing interval has length 0 exactly: its speed is 0 with derivatives
+        # 0 (not the 0/0 of |d| at d = 0).
+        speed = ca.sqrt(ca.sum1(step * step) + (1 - moving)) * moving / h
         mid = 0.5 * (X[:, :-1] + X[:, 1:])
 
         def margins(P, cols):  # g (m, n) at positions P (2, n) against obstacles at ref columns
@@ -159,8 +180,10 @@ class CondensedNewton:
         lam = ca.repmat(dl_dv, 2, 1) * heading + 0.5 * h * dl_dmid
         lam = ca.substitute(lam, ca.vertcat(ca.vec(mid_s), ca.vec(speed_s)),
                             ca.vertcat(ca.vec(mid), ca.vec(speed)))
+        dl_dmid = ca.substitute(dl_dmid, ca.vertcat(ca.vec(mid_s), ca.vec(speed_s)),
+                                ca.vertcat(ca.vec(mid), ca.vec(speed)))
         self._solution = ca.Function("newton_solution", [free, par], [
-            ca.vertcat(ca.vec(g_mid), ca.vec(lam))], opts)
+            ca.vertcat(ca.vec(g_mid), ca.vec(lam), ca.vec(dl_dmid))], opts)
         self.n_constraints = 0
         # Zero-copy evaluation: the functions read and write these arrays in place
         # (a plain call converts every argument, ~150 us here; this is ~20-70 us).
@@ -169,8 +192,9 @@ class CondensedNewton:
         self._out = np.zeros(self._fgh.nnz_out(0))
         self._out_f = np.zeros(2)
         self._band = np.zeros((4, n))
-        self._out_solution = np.zeros((m + 2) * N)
+        self._out_solution = np.zeros((m + 4) * N)
         self._lock = threading.Lock()
+        self._groups = None
         self._use((self._fgh, self._f, self._solution))
         self.compiled = False
         self._seconds_solving = 0.0
@@ -228,7 +252,7 @@ class CondensedNewton:
     def _parameters(self, data: ProblemData, ref: np.ndarray) -> np.ndarray:
         h = (data.t_final - data.t0) / self.nodes
         return np.concatenate([data.start, ref[0:2, -1], [h], data.weights, data.margins,
-                               ref.ravel(order="F")])
+                               ref.ravel(order="F"), np.ones(self.nodes)])
 
     def solve(self, data: ProblemData, X0: np.ndarray, V0: np.ndarray | None = None,
               Theta0: np.ndarray | None = None, *, reference: np.ndarray | None = None,
@@ -264,30 +288,72 @@ class CondensedNewton:
         with self._lock:
             t_start = time.perf_counter()
             self._par[:] = self._parameters(data, ref)
-            P, status, converged, it = self._iterate(X0[:, 1:-1].ravel(order="F"))
-            if status == "guess outside the domain":
-                P, status, converged, it = self._enter(X0, data, ref)
+            X, standing, status, converged, it = self._active_set(X0, data, ref)
             cost = self._out[0]
-            self._x[:] = P
+            self._x[:] = X[:, 1:-1].ravel(order="F")
             self._eval_solution()
             # Copies: the buffers are overwritten by the next solve.
             S = self._out_solution[:m * N].reshape(m, N, order="F").copy()
-            lam = self._out_solution[m * N:].reshape(2, N, order="F").copy()
+            lam = self._out_solution[m * N:(m + 2) * N].reshape(2, N, order="F").copy()
+            dl_dmid = self._out_solution[(m + 2) * N:].reshape(2, N, order="F")
+            if standing.any():
+                lam = _standing_multipliers(lam, dl_dmid, standing, self._par[4])
             elapsed = time.perf_counter() - t_start
         self._seconds_solving += elapsed
         if not self.compiled and self._seconds_solving >= self._jit_after_s:
             self._seconds_solving = -np.inf      # ask once
             self.compile(wait=False)
-        X = np.column_stack([data.start, P.reshape(2, N - 1, order="F"), ref[0:2, -1]])
         dX = np.diff(X, axis=1)
         h = (data.t_final - data.t0) / N
-        V = np.hypot(dX[0], dX[1]) / h
-        if converged and V.min() < MIN_SPEED_FRACTION * data.v_max:
-            converged, status = False, "standstill on an interval"
+        V = np.where(standing, 0.0, np.hypot(dX[0], dX[1]) / h)
         return RawSolution(
-            X=X, V=V, Theta=np.unwrap(np.arctan2(dX[1], dX[0])), S=S,
-            cost=float(cost), lam_dyn=lam.reshape(2, N), lam_g=np.zeros(0), status=status,
-            success=converged, iterations=it, solve_time_s=elapsed, solver=self.solver)
+            X=X, V=V, Theta=_headings(dX, standing), S=S, cost=float(cost), lam_dyn=lam,
+            lam_g=np.zeros(0), status=status, success=converged, iterations=it,
+            solve_time_s=elapsed, solver=self.solver)
+
+    def _active_set(self, X0: np.ndarray, data: ProblemData, ref: np.ndarray):
+        """Newton's method with the standing intervals as an active set.
+
+        Intervals of zero length in the guess stand still; an interval that a
+        damped search drives towards a standstill (:data:`STANDSTILL`) is made
+        to stand; at a minimum with the standing ones fixed, one that would
+        rather move — splitting its nodes lowers the rest of the cost faster
+        than its velocity barrier rises, ``|dJ/d split| > w_v / v_max`` — is
+        released. Returns the nodes ``X`` (2, N+1), the standing intervals,
+        the status, whether it converged and the Newton steps taken.
+        """
+        N = self.nodes
+        X = np.array(X0, dtype=float)
+        X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
+        unit = self._par[4] * data.v_max                    # h v_max, m
+        standing = np.hypot(*np.diff(X, axis=1)) < 1e-9 * unit
+        X = _merged(X, standing)
+        total = 0
+        for _ in range(ACTIVE_SET_CHANGES + 1):
+            self._set_standing(standing)
+            P, status, converged, it = self._iterate(X[:, 1:-1].ravel(order="F"))
+            if status == "guess outside the domain":
+                P, status, converged, it = self._enter(X, data, ref)
+            total += it
+            X = np.column_stack([X[:, 0], P.reshape(2, N - 1, order="F"), X[:, -1]])
+            if status == "standstill coming":
+                speed = np.hypot(*np.diff(X, axis=1)) / unit
+                standing = standing | (speed < STANDSTILL)
+                X = _merged(X, standing)
+                continue
+            if not converged:
+                return X, standing, status, False, total
+            release = _releases(self._out[2:2 + P.size], standing, data.w_v / data.v_max)
+            if not release:
+                return X, standing, status, True, total
+            for k, direction in release:
+                standing[k] = False
+                X = _split(X, standing, k, direction * SPLIT * unit)
+        return X, standing, "active set did not settle", False, total
+
+    def _set_standing(self, standing: np.ndarray) -> None:
+        self._par[self._moving_slots] = ~standing
+        self._groups = Grouping(standing) if standing.any() else None
 
     def _enter(self, X0: np.ndarray, data: ProblemData, ref: np.ndarray
                ) -> tuple[np.ndarray, str, bool, int]:
@@ -304,7 +370,8 @@ class CondensedNewton:
         X = np.array(X0, dtype=float)
         X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
         speed = np.hypot(*np.diff(X, axis=1)) / ((data.t_final - data.t0) / N) / data.v_max
-        if speed.min() < GUESS_SPEEDS[0] or speed.max() > GUESS_SPEEDS[1]:
+        speed = speed[self._par[self._moving_slots] > 0.5]
+        if speed.size and (speed.min() < GUESS_SPEEDS[0] or speed.max() > GUESS_SPEEDS[1]):
             return X0[:, 1:-1].ravel(order="F"), "guess outside the domain", False, 0
         obstacles = ref[2:].reshape(m, 2, 2 * N + 1)
         floor = 2 * self.safety_epsilon
@@ -323,16 +390,16 @@ class CondensedNewton:
         total = 0
         for _ in range(MARGIN_ROUNDS):
             done = bool(np.all(margin_sq >= true_sq))
-            self._par[8 + m:8 + 2 * m] = np.sqrt(np.minimum(margin_sq, true_sq))
+            self._par[self._margin_slots] = np.sqrt(np.minimum(margin_sq, true_sq))
             P, status, converged, it = self._iterate(
                 P, tolerance=None if done else 1.0, max_iter=None if done else 25)
             total += it
             if done or not converged:
-                self._par[8 + m:8 + 2 * m] = data.margins
+                self._par[self._margin_slots] = data.margins
                 return P, status, converged, total
             gap = clearance(P) - floor - margin_sq
             margin_sq = np.minimum(true_sq, margin_sq + MARGIN_GROWTH * np.maximum(gap, 0.0))
-        self._par[8 + m:8 + 2 * m] = data.margins
+        self._par[self._margin_slots] = data.margins
         return P, "margin continuation did not finish", False, total
 
     def _iterate(self, P: np.ndarray, *, tolerance: float | None = None,
@@ -354,11 +421,17 @@ class CondensedNewton:
         self._eval_fgh()
         if not (out[1] > 0 and np.isfinite(out[0])):
             return x.copy(), "guess outside the domain", False, 0
-        shift, damped = 0.0, 0
+        groups = self._groups
+        if groups is not None and groups.n_groups == 0:
+            return x.copy(), "converged", True, 0         # every node tied to an end
+        shift, damped, pinned = 0.0, 0, 0
+        start_room = out[1]
         for it in range(max_iter + 1):
             cost, grad = out[0], out[2:2 + n].copy()
             band.fill(0.0)
             flat[self._band_index] = out[2 + n:]
+            if groups is not None:    # standing intervals: the merged nodes' variables
+                band, grad = groups.reduce_band(self._band), groups.reduce(grad)
             factor, info = dpbtrf(band, lower=1)
             if info != 0:  # indefinite: a Levenberg shift, from a tenth of the last one
                 scale = max(float(np.abs(band[0]).mean()), 1e-12)
@@ -376,6 +449,8 @@ class CondensedNewton:
             direction, _ = dpbtrs(factor, grad, lower=1)
             direction *= -1.0
             decrement = -float(grad @ direction)
+            if groups is not None:
+                direction = groups.expand(direction)
             if shift == 0.0 and 0.5 * decrement <= 1e-3 * tolerance * max(1.0, abs(cost)) \
                     and np.abs(grad).max() <= tolerance:
                 return x.copy(), "converged", True, it
@@ -409,15 +484,120 @@ class CondensedNewton:
                     x[:] = keep
                     self._eval_fgh()
                     return x.copy(), "line search failed", False, it
+            # Short steps that end next to a bound without a barrier (a node's margin):
+            # the optimum has that bound active, which IPOPT handles.
+            pinned = pinned + 1 if alpha < 1e-2 and room < PINNED * start_room else 0
+            if pinned >= 3:
+                return x.copy(), "a margin bound is active", False, it
             x[:] = trial
             self._eval_fgh()
         return x.copy(), "max_iter", False, max_iter
 
     def _slowest(self, P: np.ndarray) -> float:
-        """The slowest segment's speed through interior nodes ``P``, as a fraction of v_max."""
+        """The slowest moving interval's speed through interior nodes ``P`` / v_max."""
         start, end, h, v_max = self._par[0:2], self._par[2:4], self._par[4], self._par[7]
         Y = np.column_stack([start, P.reshape(2, -1, order="F"), end])
-        return float(np.hypot(*np.diff(Y, axis=1)).min() / (h * v_max))
+        speed = np.hypot(*np.diff(Y, axis=1))[self._par[self._moving_slots] > 0.5]
+        return float(speed.min() / (h * v_max)) if speed.size else np.inf
+
+
+def _runs(standing: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs ``(first, last)`` of standing intervals."""
+    edges = np.diff(np.concatenate([[0], standing.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1))
+
+
+def _merged(X: np.ndarray, standing: np.ndarray) -> np.ndarray:
+    """Nodes joined by standing intervals put on one point (an end point if tied to one)."""
+    X = X.copy()
+    N = X.shape[1] - 1
+    for first, last in _runs(standing):
+        nodes = slice(first, last + 2)
+        if first == 0:
+            X[:, nodes] = X[:, [0]]
+        elif last == N - 1:
+            X[:, nodes] = X[:, [N]]
+        else:
+            X[:, nodes] = X[:, nodes].mean(axis=1, keepdims=True)
+    return X
+
+
+def _releases(grad: np.ndarray, standing: np.ndarray, threshold: float) -> list:
+    """Standing intervals that would rather move, one per run: ``(k, unit direction)``.
+
+    Splitting run ``first..last`` at interval k moves the nodes after it
+    (before it, when the run ends at p_N) by δ: the rest of the cost changes
+    by ``G . δ`` (G the sum of their gradients), the interval's velocity
+    barrier by ``w_v |δ| / v_max``. It pays to move when ``|G| > w_v / v_max``.
+    """
+    g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])   # nodes 0..N
+    N = standing.size
+    out = []
+    for first, last in _runs(standing):
+        if first == 0 and last == N - 1:
+            continue
+        if last < N - 1:    # nodes k+1..last+1 move
+            G = np.cumsum(g[first + 1:last + 2][::-1], axis=0)[::-1]
+            ks = np.arange(first, last + 1)
+            sign = 1.0
+        else:               # tied to p_N: nodes first..k move
+            G = np.cumsum(g[first:last + 1], axis=0)
+            ks = np.arange(first, last + 1)
+            sign = -1.0
+        size = np.hypot(*G.T)
+        j = int(np.argmax(size))
+        if size[j] > threshold * (1 + 1e-6):
+            out.append((int(ks[j]), -G[j] / size[j] * sign))
+    return out
+
+
+def _split(X: np.ndarray, standing: np.ndarray, k: int, delta: np.ndarray) -> np.ndarray:
+    """Release interval k: move the nodes on its free side (see :func:`_releases`) by δ.
+
+    ``delta`` is the displacement of p_k+1 relative to p_k.
+    """
+    X = X.copy()
+    N = standing.size
+    last = k
+    while last + 1 < N and standing[last + 1]:
+        last += 1
+    first = k
+    while first > 0 and standing[first - 1]:
+        first -= 1
+    if last < N - 1:
+        X[:, k + 1:last + 2] += delta[:, None]
+    else:
+        X[:, first:k + 1] -= delta[:, None]
+    return X
+
+
+def _standing_multipliers(lam, dl_dmid, standing, h) -> np.ndarray:
+    """Dynamics multipliers on standing intervals, where the closed form of moving ones
+    does not hold (the bound v >= 0 is active): from stationarity in the nodes,
+    ``lam_k = lam_k-1 + h dl_k/dmid``, forwards from a moving interval, else backwards."""
+    lam = lam.copy()
+    known = ~standing
+    for k in range(1, standing.size):
+        if standing[k] and known[k - 1]:
+            lam[:, k] = lam[:, k - 1] + h * dl_dmid[:, k]
+            known[k] = True
+    for k in range(standing.size - 2, -1, -1):
+        if not known[k] and known[k + 1]:
+            lam[:, k] = lam[:, k + 1] - h * dl_dmid[:, k + 1]
+            known[k] = True
+    return lam
+
+
+def _headings(dX: np.ndarray, standing: np.ndarray) -> np.ndarray:
+    """Headings of the intervals; a standing one faces where the motion goes next."""
+    theta = np.arctan2(dX[1], dX[0])
+    if standing.any() and not standing.all():
+        idx = np.where(~standing, np.arange(standing.size), standing.size)
+        nxt = np.minimum.accumulate(idx[::-1])[::-1]          # next moving interval
+        prev = np.maximum.accumulate(np.where(~standing, np.arange(standing.size), -1))
+        nxt = np.where(nxt < standing.size, nxt, prev)        # none ahead: the last one
+        theta = theta[nxt]
+    return np.unwrap(theta)
 
 
 def _cache_key(m: int, N: int, eps: float) -> str:

@@ -215,7 +215,7 @@ def _unstick(raw: RawSolution, data: ProblemData, **opts) -> RawSolution:
     only if it is cheaper. Genuine waiting survives unchanged.
     """
     still = np.flatnonzero(raw.V < 1e-4 * data.v_max)
-    if still.size == 0:
+    if still.size == 0 or raw.solver == "newton":   # its standing intervals face ahead
         return raw
     X, Theta, V = raw.X, raw.Theta.copy(), raw.V.copy()
     for k in still:

@@ -103,18 +103,27 @@ def test_a_guess_through_an_obstacle_is_entered_by_margin_continuation():
     np.testing.assert_allclose(fast.X, ref.X, atol=1e-5)
 
 
-def test_waiting_optimum_fails_over_to_ipopt():
-    """Where stopping is optimal (v = 0, the kink of |p_k+1 - p_k|) IPOPT takes over."""
+def test_waiting_optimum_by_the_standstill_active_set():
+    """Where stopping is optimal (v = 0, the kink of |p_k+1 - p_k|) the standing intervals
+    are an active set: same stops, cost, path and multipliers as IPOPT's bound v >= 0."""
     data = ProblemData(
         start=np.array([0.0, 0.0]), t0=0.0, t_final=6.0, target=Static(start=(4.0, 0.0)).position,
         obstacles=(Linear(start=(2.0, -2.5), velocity=(0.0, 1.0)).position,),
         margins=np.array([0.5]), w_b=np.array([2.0]), w_d=0.5, w_v=1.0, v_max=1.5)
     auto = plan_direct(data, nodes=50)
     ref = plan_direct(data, nodes=50, backend="ipopt")
-    raw = auto.extras["raw"]
-    assert raw.solver == "ipopt" and raw.failover.startswith("newton:"), raw.failover
-    assert np.min(raw.V) < 1e-3
-    assert auto.cost == pytest.approx(ref.cost, rel=1e-9)
+    fast, slow = auto.extras["raw"], ref.extras["raw"]
+    assert fast.solver == "newton" and fast.success, fast.status
+    standing = fast.V == 0.0
+    assert standing.sum() >= 5
+    np.testing.assert_array_equal(standing, slow.V < 1e-6)
+    # IPOPT relaxes the bound v >= 0 by ~1e-8 (bound_relax_factor): its cost is lower by that.
+    assert fast.cost == pytest.approx(ref.cost, rel=1e-7)
+    np.testing.assert_allclose(fast.X, slow.X, atol=1e-6)
+    np.testing.assert_allclose(fast.lam_dyn, slow.lam_dyn, atol=1e-6 * np.abs(slow.lam_dyn).max())
+    # A standing interval faces where the pursuer goes next.
+    k = np.flatnonzero(standing)[0]
+    assert fast.Theta[k] == pytest.approx(fast.Theta[np.flatnonzero(~standing[k:])[0] + k])
 
 
 def test_results_are_not_aliased_to_the_solver_buffers():

@@ -4,22 +4,29 @@ CasADi evaluates a Function in its virtual machine (about 7 ns per
 instruction here); the same Function generated as C and compiled runs about
 ten times faster. Compiling takes seconds, so it is done once per machine:
 :func:`compiled` returns the functions from the cache when they are there,
-and otherwise (``wait=False``) compiles them in a background thread while
-the caller goes on with the virtual machine.
+and otherwise (``wait=False``) has them compiled in the background while the
+caller goes on with the virtual machine.
+
+The C source is generated in a thread of this process; the compiler runs as
+a detached process that renames its output into the cache itself, so a short
+run that exits first still leaves the entry for the next one. Entries are
+written under a temporary name and renamed (never written in place: a
+loaded library must not change under the process using it), one build per
+entry at a time (a lock file; a lock older than :data:`STALE_LOCK_S` is from
+a build that died).
 
 The cache is ``$PURSUIT_OCP_CACHE``, else ``$XDG_CACHE_HOME/pursuit_ocp``,
-else ``~/.cache/pursuit_ocp``. ``PURSUIT_OCP_JIT=0`` turns compilation off;
-without a C compiler (``$CC``, else ``cc``) it is off too. A cache entry is
-named by a key the caller derives from everything the functions depend on,
-so a stale binary is never loaded; it is written under a temporary name and
-renamed, so concurrent processes never load half a file.
+else ``~/.cache/pursuit_ocp``. ``PURSUIT_OCP_JIT=0`` turns compiled functions
+off; without a C compiler (``$CC``, else ``cc``) nothing is compiled, but
+cached entries are still loaded.
 """
 from __future__ import annotations
 
 import os
+import platform
+import shlex
 import shutil
 import subprocess
-import tempfile
 import threading
 import time
 from pathlib import Path
@@ -27,15 +34,18 @@ from typing import Callable, Optional, Sequence
 
 import casadi as ca
 
-__all__ = ["cache_dir", "enabled", "load", "compiled", "FLAGS"]
+__all__ = ["cache_dir", "enabled", "load", "compiled", "platform_tag", "FLAGS"]
 
 #: Compiler flags: -O1 is ~3x faster to compile than -O2 for the same speed here.
 FLAGS = ("-O1", "-shared", "-fPIC")
-#: A build lock older than this (s) is from a process that died: ignore it.
-STALE_LOCK_S = 120.0
+#: Longest a compile may take (s) ...
+COMPILE_TIMEOUT_S = 900
+#: ... and the age (s) past which a build lock is taken to be from a dead build.
+STALE_LOCK_S = COMPILE_TIMEOUT_S + 60
 
 _lock = threading.Lock()
-_building: set[str] = set()
+_waiting: dict[str, list] = {}      # key -> callbacks of a build in progress here
+_done: dict[str, threading.Event] = {}
 
 
 def cache_dir() -> Path:
@@ -46,22 +56,31 @@ def cache_dir() -> Path:
     return Path(base) / "pursuit_ocp"
 
 
+def platform_tag() -> str:
+    """What a binary depends on besides its source: system, machine, CasADi, flags."""
+    return f"{platform.system()}-{platform.machine()}-casadi{ca.__version__}-{' '.join(FLAGS)}"
+
+
 def _compiler() -> Optional[str]:
     return shutil.which(os.environ.get("CC", "cc"))
 
 
+def _allowed() -> bool:
+    return os.environ.get("PURSUIT_OCP_JIT", "1") != "0"
+
+
 def enabled() -> bool:
-    """True when functions may be compiled (a compiler exists, not turned off)."""
-    return os.environ.get("PURSUIT_OCP_JIT", "1") != "0" and _compiler() is not None
+    """True when functions may be compiled here (a compiler exists, not turned off)."""
+    return _allowed() and _compiler() is not None
 
 
 def load(functions: Sequence[ca.Function], key: str) -> Optional[dict]:
-    """The compiled twins of ``functions`` if the cache has them, else None.
+    """The compiled twins ``{name: Function}`` of ``functions`` if cached, else None.
 
     A damaged entry is removed (and so rebuilt by the next :func:`compiled`).
     """
     path = cache_dir() / f"{key}.so"
-    if not (enabled() and path.exists()):
+    if not (_allowed() and path.exists()):
         return None
     try:
         return {f.name(): ca.external(f.name(), str(path)) for f in functions}
@@ -79,74 +98,96 @@ def compiled(functions: Sequence[ca.Function], key: str, *, wait: bool = False,
     functions : sequence of casadi.Function
         Built functions with distinct names.
     key : str
-        A file-name-safe digest of everything the functions depend on.
+        A file-name-safe digest of everything the functions depend on
+        (include :func:`platform_tag`).
     wait : bool
-        Compile in this thread and return the result (True), or in a
-        background thread that calls ``on_ready`` with it when done (False).
+        Block until they are compiled (also when another caller of this
+        process started the build) and return them (True); or return at once
+        and call ``on_ready`` from a background thread when they are (False).
     on_ready : callable, optional
-        ``on_ready({name: Function})``, called from the background thread.
+        ``on_ready({name: Function})``.
 
     Returns
     -------
     dict or None
         ``{name: Function}`` when available now; None when compilation is
-        off, failed, or is running in the background.
+        off, failed, or goes on in the background.
     """
-    if not enabled():
-        return None
     found = load(functions, key)
-    if found is not None:
+    if found is not None or not enabled():
         return found
-    path = cache_dir() / f"{key}.so"
     with _lock:
-        if key in _building:
-            return None
-        _building.add(key)
-
-    def build() -> Optional[dict]:
-        try:
-            return _build(functions, path)
-        finally:
-            with _lock:
-                _building.discard(key)
-
-    if wait:
-        return build()
-
-    def background():
-        result = build()
-        if result is not None and on_ready is not None:
-            on_ready(result)
-    threading.Thread(target=background, name=f"jit-{key[:8]}", daemon=True).start()
-    return None
-
-
-def _build(functions, path: Path) -> Optional[dict]:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    lock = path.with_suffix(".building")
-    try:
-        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        os.close(fd)
-    except FileExistsError:           # another process builds it, unless it died doing so
-        if time.time() - lock.stat().st_mtime < STALE_LOCK_S:
-            return None
-        lock.unlink(missing_ok=True)
-        return _build(functions, path)
-    try:
-        with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
-            gen = ca.CodeGenerator("pursuit_functions.c", {"with_header": False})
-            for f in functions:
-                gen.add(f)
-            source = Path(tmp) / "functions.c"
-            source.write_text(gen.dump())
-            binary = Path(tmp) / "functions.so"
-            done = subprocess.run([_compiler(), *FLAGS, "-o", str(binary), str(source)],
-                                  capture_output=True, timeout=600)
-            if done.returncode != 0:
-                return None
-            os.replace(binary, path)
-        return {f.name(): ca.external(f.name(), str(path)) for f in functions}
-    except (OSError, subprocess.SubprocessError, RuntimeError):
+        starting = key not in _waiting
+        if starting:
+            _waiting[key], _done[key] = [], threading.Event()
+        if on_ready is not None:
+            _waiting[key].append(on_ready)
+        done = _done[key]
+    if starting:
+        threading.Thread(target=_build_and_tell, args=(functions, key), name=f"jit-{key[:12]}",
+                         daemon=True).start()
+    if not wait:
         return None
-    finally:
-        lock.unlink(missing_ok=True)
+    done.wait(COMPILE_TIMEOUT_S)
+    return load(functions, key)
+
+
+def _build_and_tell(functions, key: str) -> None:
+    try:
+        ok = _build(functions, key)
+    except Exception:                   # nothing may escape a background thread
+        ok = False
+    with _lock:
+        callbacks = _waiting.pop(key, [])
+        _done.pop(key).set()
+    result = load(functions, key) if ok else None
+    if result is not None:
+        for tell in callbacks:
+            tell(result)
+
+
+def _build(functions, key: str) -> bool:
+    """Generate, compile (detached) and install one entry; True when it is there."""
+    folder = cache_dir()
+    path = folder / f"{key}.so"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        lock = folder / f"{key}.building"
+        try:
+            os.close(os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        except FileExistsError:         # another process builds it, unless that build died
+            try:
+                if time.time() - lock.stat().st_mtime < STALE_LOCK_S:
+                    return _await(path)
+            except FileNotFoundError:   # it just finished
+                return path.exists()
+            lock.unlink(missing_ok=True)
+            return _build(functions, key)
+        stem = f".{key}.{os.getpid()}"
+        gen = ca.CodeGenerator("pursuit_functions.c", {"with_header": False})
+        for f in functions:
+            gen.add(f)
+        source = folder / f"{stem}.c"
+        source.write_text(gen.dump())
+        binary = folder / f"{stem}.so.tmp"
+        # The compiler outlives this process if need be: it installs the entry
+        # (rename), then removes its source and the lock.
+        script = (f"{shlex.quote(_compiler())} {' '.join(FLAGS)} -o {shlex.quote(str(binary))} "
+                  f"{shlex.quote(str(source))} && mv -f {shlex.quote(str(binary))} "
+                  f"{shlex.quote(str(path))}; rm -f {shlex.quote(str(source))} "
+                  f"{shlex.quote(str(binary))} {shlex.quote(str(lock))}")
+        proc = subprocess.Popen(["sh", "-c", script], start_new_session=True,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        proc.wait(COMPILE_TIMEOUT_S)
+        return path.exists()
+    except (OSError, subprocess.SubprocessError):
+        return False
+
+
+def _await(path: Path) -> bool:
+    """Wait for another process's build of ``path``."""
+    lock = path.with_suffix(".building")
+    deadline = time.time() + COMPILE_TIMEOUT_S
+    while lock.exists() and time.time() < deadline:
+        time.sleep(0.2)
+    return path.exists()

@@ -59,15 +59,13 @@ ROUNDING = 1e-13
 #: Room to the domain's edge, as a fraction of the starting room, below which damped
 #: steps mean a bound without a barrier is being pressed.
 PINNED = 1e-3
-#: Slowest segment the path accepts, as a fraction of v_max (near the v = 0 kink
-#: the curvature of |p_k+1 - p_k| blows up and IPOPT's bound handling is right).
-MIN_SPEED_FRACTION = 1e-3
 #: Slower than this fraction of v_max, damped steps mean a standstill optimum
 #: is being approached (v = 0 is a kink here): IPOPT handles that better.
 STANDSTILL = 0.02
-#: A guess outside the domain is entered by continuation only if it moves between
-#: these fractions of v_max throughout (slower ones may mean waiting: IPOPT's case).
-GUESS_SPEEDS = (0.1, 0.9)
+#: A guess outside the domain is entered by continuation only if it moves faster
+#: than the first fraction of v_max (slower may mean waiting); the continuation's
+#: velocity barrier starts with the guess's fastest interval at the second.
+GUESS_SPEEDS = (0.05, 0.9)
 #: A solver compiles its functions in the background (:mod:`pursuit_ocp.jit`;
 #: once per machine, ~10x faster evaluation after) once it has spent this
 #: fraction of the expected compile time solving ...
@@ -124,6 +122,7 @@ class CondensedNewton:
         # Parameters, one vector: p0 (2), p_N (2), h, w (3+m), d (m), reference
         # (column-major), and which intervals move (1) or stand still (0, the active set).
         self._margin_slots = slice(8 + m, 8 + 2 * m)
+        self._v_max_slot = 7
         self._moving_slots = slice(8 + 2 * m + n_ref, 8 + 2 * m + n_ref + N)
         par = ca.SX.sym("par", 8 + 2 * m + n_ref + N)
         p0, p_end, h = par[0:2], par[2:4], par[4]
@@ -240,7 +239,8 @@ class CondensedNewton:
             Whether compiled functions are in use now.
         """
         if not self.compiled:
-            ready = jit.compiled(self._functions, self._key, wait=wait, on_ready=self._adopt)
+            ready = jit.compiled(self._functions, self._key, wait=wait,
+                                 on_ready=None if wait else self._adopt)
             if ready:
                 self._adopt(ready)
         return self.compiled
@@ -289,8 +289,11 @@ class CondensedNewton:
             t_start = time.perf_counter()
             self._par[:] = self._parameters(data, ref)
             X, standing, status, converged, it = self._active_set(X0, data, ref)
-            cost = self._out[0]
             self._x[:] = X[:, 1:-1].ravel(order="F")
+            if not converged:     # report cost and the rest at the returned point
+                self._set_standing(standing)
+                self._eval_fgh()
+            cost = self._out[0]
             self._eval_solution()
             # Copies: the buffers are overwritten by the next solve.
             S = self._out_solution[:m * N].reshape(m, N, order="F").copy()
@@ -326,16 +329,20 @@ class CondensedNewton:
         X = np.array(X0, dtype=float)
         X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
         unit = self._par[4] * data.v_max                    # h v_max, m
-        standing = np.hypot(*np.diff(X, axis=1)) < 1e-9 * unit
+        standing = np.hypot(*np.diff(X, axis=1)) < STANDSTILL * unit
         X = _merged(X, standing)
         total = 0
         for _ in range(ACTIVE_SET_CHANGES + 1):
             self._set_standing(standing)
-            P, status, converged, it = self._iterate(X[:, 1:-1].ravel(order="F"))
+            budget = self.max_iter - total       # all rounds share one iteration limit
+            P, status, converged, it = self._iterate(X[:, 1:-1].ravel(order="F"),
+                                                     max_iter=budget)
             if status == "guess outside the domain":
-                P, status, converged, it = self._enter(X, data, ref)
+                P, status, converged, it = self._enter(X, data, ref, budget)
             total += it
             X = np.column_stack([X[:, 0], P.reshape(2, N - 1, order="F"), X[:, -1]])
+            if total >= self.max_iter and not converged:
+                return X, standing, "max_iter", False, total
             if status == "standstill coming":
                 speed = np.hypot(*np.diff(X, axis=1)) / unit
                 standing = standing | (speed < STANDSTILL)
@@ -355,52 +362,68 @@ class CondensedNewton:
         self._par[self._moving_slots] = ~standing
         self._groups = Grouping(standing) if standing.any() else None
 
-    def _enter(self, X0: np.ndarray, data: ProblemData, ref: np.ndarray
+    def _enter(self, X0: np.ndarray, data: ProblemData, ref: np.ndarray, budget: int
                ) -> tuple[np.ndarray, str, bool, int]:
-        """Solve from a guess outside the domain, by continuation in the margins.
+        """Solve from a guess outside the domain, by continuation in the bounds.
 
-        The guess is retimed into :data:`GUESS_SPEEDS`; every margin is
-        shrunk below the path's clearance of that obstacle (nodes and
-        midpoints), the problem solved loosely, and the margins grown back
-        towards the true ones (each round by :data:`MARGIN_GROWTH` of the gap
-        to the new clearance) until they are the true ones. The path deforms
-        continuously, so it stays in the homotopy class of the guess.
+        Every margin is shrunk below the path's clearance of that obstacle
+        (nodes and midpoints) and the velocity barrier raised above its
+        fastest interval; the problem is solved loosely, and the bounds are
+        moved back towards the true ones (each round by :data:`MARGIN_GROWTH`
+        of the room the new path leaves) until they are the true ones. The
+        path deforms continuously, so it stays in the homotopy class of the
+        guess. A guess crawling slower than :data:`GUESS_SPEEDS` somewhere is
+        not taken (near the kink of a standstill).
         """
         m, N = self.n_obstacles, self.nodes
         X = np.array(X0, dtype=float)
         X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
-        speed = np.hypot(*np.diff(X, axis=1)) / ((data.t_final - data.t0) / N) / data.v_max
-        speed = speed[self._par[self._moving_slots] > 0.5]
-        if speed.size and (speed.min() < GUESS_SPEEDS[0] or speed.max() > GUESS_SPEEDS[1]):
+        h = (data.t_final - data.t0) / N
+        moving = self._par[self._moving_slots] > 0.5
+
+        def fastest(Y):  # m/s, over the moving intervals
+            speed = np.hypot(*np.diff(Y, axis=1))[moving] / h
+            return float(speed.max()) if speed.size else 0.0
+
+        speed = np.hypot(*np.diff(X, axis=1))[moving] / h / data.v_max
+        if speed.size and speed.min() < GUESS_SPEEDS[0]:
             return X0[:, 1:-1].ravel(order="F"), "guess outside the domain", False, 0
         obstacles = ref[2:].reshape(m, 2, 2 * N + 1)
         floor = 2 * self.safety_epsilon
 
-        def clearance(P):  # (m,) squared distance to each obstacle, nodes 1..N and midpoints
-            Y = np.column_stack([data.start, P.reshape(2, N - 1, order="F"), ref[0:2, -1]])
+        def nodes(P):
+            return np.column_stack([data.start, P.reshape(2, N - 1, order="F"), ref[0:2, -1]])
+
+        def clearance(Y):  # (m,) squared distance to each obstacle, nodes 1..N and midpoints
             pts = np.empty((2, 2 * N + 1))
             pts[:, 0::2], pts[:, 1::2] = Y, 0.5 * (Y[:, :-1] + Y[:, 1:])
             return np.min(np.sum((pts[None, :, 1:] - obstacles[:, :, 1:]) ** 2, axis=1), axis=1)
 
         P = X[:, 1:-1].ravel(order="F")
-        true_sq = data.margins ** 2
-        margin_sq = np.minimum(true_sq, clearance(P) - floor)
+        true_sq, v_true = data.margins ** 2, data.v_max
+        margin_sq = np.minimum(true_sq, clearance(X) - floor)
+        v_cur = max(v_true, fastest(X) / GUESS_SPEEDS[1])
         if np.any(margin_sq < 0) or not np.all(np.isfinite(margin_sq)):
             return P, "guess outside the domain", False, 0
         total = 0
         for _ in range(MARGIN_ROUNDS):
-            done = bool(np.all(margin_sq >= true_sq))
+            done = bool(np.all(margin_sq >= true_sq)) and v_cur <= v_true
             self._par[self._margin_slots] = np.sqrt(np.minimum(margin_sq, true_sq))
+            self._par[self._v_max_slot] = v_cur
             P, status, converged, it = self._iterate(
-                P, tolerance=None if done else 1.0, max_iter=None if done else 25)
+                P, tolerance=None if done else 1.0, max_iter=budget - total)
             total += it
-            if done or not converged:
-                self._par[self._margin_slots] = data.margins
-                return P, status, converged, total
-            gap = clearance(P) - floor - margin_sq
+            if done or not converged or total >= budget:
+                break
+            Y = nodes(P)
+            gap = clearance(Y) - floor - margin_sq
             margin_sq = np.minimum(true_sq, margin_sq + MARGIN_GROWTH * np.maximum(gap, 0.0))
+            v_cur = max(v_true, v_cur - MARGIN_GROWTH * (v_cur - fastest(Y) / SIGMA_MAX))
         self._par[self._margin_slots] = data.margins
-        return P, "margin continuation did not finish", False, total
+        self._par[self._v_max_slot] = v_true
+        if done or not converged:
+            return P, status, converged, total
+        return P, ("max_iter" if total >= budget else "continuation did not finish"), False, total
 
     def _iterate(self, P: np.ndarray, *, tolerance: float | None = None,
                  max_iter: int | None = None) -> tuple[np.ndarray, str, bool, int]:
@@ -416,22 +439,25 @@ class CondensedNewton:
         tolerance = self.tolerance if tolerance is None else tolerance
         max_iter = self.max_iter if max_iter is None else max_iter
         x, trial, out, n = self._x, self._trial, self._out, P.size
-        band, flat = self._band, self._band.reshape(-1)
+        flat = self._band.reshape(-1)
         x[:] = P
         self._eval_fgh()
         if not (out[1] > 0 and np.isfinite(out[0])):
             return x.copy(), "guess outside the domain", False, 0
         groups = self._groups
-        if groups is not None and groups.n_groups == 0:
-            return x.copy(), "converged", True, 0         # every node tied to an end
+        if groups is not None and groups.n_groups == 0:    # every node tied to an end
+            return x.copy(), "every interval standing", False, 0
         shift, damped, pinned = 0.0, 0, 0
         start_room = out[1]
         for it in range(max_iter + 1):
             cost, grad = out[0], out[2:2 + n].copy()
-            band.fill(0.0)
+            if not np.isfinite(out).all():   # e.g. a moving interval of length 0
+                return x.copy(), "derivatives not finite", False, it
+            self._band.fill(0.0)
             flat[self._band_index] = out[2 + n:]
+            band = self._band
             if groups is not None:    # standing intervals: the merged nodes' variables
-                band, grad = groups.reduce_band(self._band), groups.reduce(grad)
+                band, grad = groups.reduce_band(band), groups.reduce(grad)
             factor, info = dpbtrf(band, lower=1)
             if info != 0:  # indefinite: a Levenberg shift, from a tenth of the last one
                 scale = max(float(np.abs(band[0]).mean()), 1e-12)
@@ -484,13 +510,13 @@ class CondensedNewton:
                     x[:] = keep
                     self._eval_fgh()
                     return x.copy(), "line search failed", False, it
+            x[:] = trial
+            self._eval_fgh()
             # Short steps that end next to a bound without a barrier (a node's margin):
             # the optimum has that bound active, which IPOPT handles.
             pinned = pinned + 1 if alpha < 1e-2 and room < PINNED * start_room else 0
             if pinned >= 3:
-                return x.copy(), "a margin bound is active", False, it
-            x[:] = trial
-            self._eval_fgh()
+                return x.copy(), "a margin bound is active", False, it + 1
         return x.copy(), "max_iter", False, max_iter
 
     def _slowest(self, P: np.ndarray) -> float:
@@ -509,6 +535,8 @@ def _runs(standing: np.ndarray) -> list[tuple[int, int]]:
 
 def _merged(X: np.ndarray, standing: np.ndarray) -> np.ndarray:
     """Nodes joined by standing intervals put on one point (an end point if tied to one)."""
+    if not standing.any():
+        return X
     X = X.copy()
     N = X.shape[1] - 1
     for first, last in _runs(standing):
@@ -523,13 +551,15 @@ def _merged(X: np.ndarray, standing: np.ndarray) -> np.ndarray:
 
 
 def _releases(grad: np.ndarray, standing: np.ndarray, threshold: float) -> list:
-    """Standing intervals that would rather move, one per run: ``(k, unit direction)``.
+    """Standing intervals that would rather move: ``(k, unit direction)``, ascending k.
 
     Splitting run ``first..last`` at interval k moves the nodes after it
     (before it, when the run ends at p_N) by δ: the rest of the cost changes
     by ``G . δ`` (G the sum of their gradients), the interval's velocity
     barrier by ``w_v |δ| / v_max``. It pays to move when ``|G| > w_v / v_max``.
     """
+    if not standing.any():
+        return []
     g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])   # nodes 0..N
     N = standing.size
     out = []
@@ -545,8 +575,7 @@ def _releases(grad: np.ndarray, standing: np.ndarray, threshold: float) -> list:
             ks = np.arange(first, last + 1)
             sign = -1.0
         size = np.hypot(*G.T)
-        j = int(np.argmax(size))
-        if size[j] > threshold * (1 + 1e-6):
+        for j in np.flatnonzero(size > threshold * (1 + 1e-6)):
             out.append((int(ks[j]), -G[j] / size[j] * sign))
     return out
 
@@ -597,7 +626,9 @@ def _headings(dX: np.ndarray, standing: np.ndarray) -> np.ndarray:
         prev = np.maximum.accumulate(np.where(~standing, np.arange(standing.size), -1))
         nxt = np.where(nxt < standing.size, nxt, prev)        # none ahead: the last one
         theta = theta[nxt]
-    return np.unwrap(theta)
+    # np.unwrap's result (jumps over pi taken out), at a fraction of its cost.
+    theta[1:] -= 2 * np.pi * np.cumsum(np.round(np.diff(theta) / (2 * np.pi)))
+    return theta
 
 
 def _cache_key(m: int, N: int, eps: float) -> str:
@@ -606,7 +637,7 @@ def _cache_key(m: int, N: int, eps: float) -> str:
     for path in sorted(Path(__file__).parent.glob("*.py")):   # the model and this solver
         if path.name in ("newton.py", "problem.py", "direct.py"):
             digest.update(path.read_bytes())
-    digest.update(repr((ca.__version__, jit.FLAGS, m, N, float(eps))).encode())
+    digest.update(repr((jit.platform_tag(), m, N, float(eps))).encode())
     return f"newton-m{m}-N{N}-{digest.hexdigest()[:20]}"
 
 

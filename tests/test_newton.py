@@ -51,6 +51,8 @@ def test_random_scenarios_same_best_optimum_as_ipopt(seed):
     ref = plan_direct(data, nodes=40, backend="ipopt", max_starts=12)
     assert fast.success and ref.success
     assert fast.cost == pytest.approx(ref.cost, rel=1e-6, abs=1e-6)
+    # ... and the fast path did solve starts itself (failover alone would also pass).
+    assert sum(r.solver == "newton" and r.success for r in fast.extras["starts"]) >= 2
 
 
 def test_closed_form_free_flight_is_solved_exactly():
@@ -155,6 +157,7 @@ def test_compiled_functions_give_the_same_solves_and_are_cached(tmp_path, monkey
     from pursuit_ocp import jit
 
     monkeypatch.setenv("PURSUIT_OCP_CACHE", str(tmp_path))
+    monkeypatch.setenv("PURSUIT_OCP_JIT", "1")
     if not jit.enabled():
         pytest.skip("no C compiler")
     data = ex2a()

@@ -264,13 +264,22 @@ def _cached(n_obstacles: int, nodes: int, safety_epsilon: float, tolerance: floa
 
 
 def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                      tolerance: float = 1e-8, solver: str = "ipopt"
-                      ) -> tuple[DirectTranscription, float]:
-    """A built transcription, from the cache when one exists.
+                      tolerance: float = 1e-8, solver: str = "ipopt"):
+    """A built solver of the transcription, from the cache when one exists.
+
+    Parameters
+    ----------
+    n_obstacles, nodes : int
+        m and N.
+    safety_epsilon, tolerance : float
+        See :class:`DirectTranscription`.
+    solver : {'ipopt', 'fatrop', 'sqp', 'newton'}
+        An NLP back end of :data:`SOLVERS`, or 'newton' for the condensed fast
+        path (:class:`~pursuit_ocp.newton.CondensedNewton`, same ``solve``).
 
     Returns
     -------
-    transcription : DirectTranscription
+    transcription : DirectTranscription or CondensedNewton
     build_time_s : float
         Time spent building for this call: 0 when it came from the cache.
     """

@@ -12,8 +12,8 @@ a detached process that renames its output into the cache itself, so a short
 run that exits first still leaves the entry for the next one. Entries are
 written under a temporary name and renamed (never written in place: a
 loaded library must not change under the process using it), one build per
-entry at a time (a lock file; a lock older than :data:`STALE_LOCK_S` is from
-a build that died).
+entry at a time (a lock file naming the owner's pid; a lock whose owner is
+gone, or older than :data:`STALE_LOCK_S`, is from a build that died).
 
 The cache is ``$PURSUIT_OCP_CACHE``, else ``$XDG_CACHE_HOME/pursuit_ocp``,
 else ``~/.cache/pursuit_ocp``. ``PURSUIT_OCP_JIT=0`` turns compiled functions
@@ -154,13 +154,12 @@ def _build(functions, key: str) -> bool:
         folder.mkdir(parents=True, exist_ok=True)
         lock = folder / f"{key}.building"
         try:
-            os.close(os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            os.write(fd, str(os.getpid()).encode())
+            os.close(fd)
         except FileExistsError:         # another process builds it, unless that build died
-            try:
-                if time.time() - lock.stat().st_mtime < STALE_LOCK_S:
-                    return _await(path)
-            except FileNotFoundError:   # it just finished
-                return path.exists()
+            if _alive(lock):
+                return _await(path)
             lock.unlink(missing_ok=True)
             return _build(functions, key)
         stem = f".{key}.{os.getpid()}"
@@ -178,16 +177,36 @@ def _build(functions, key: str) -> bool:
                   f"{shlex.quote(str(binary))} {shlex.quote(str(lock))}")
         proc = subprocess.Popen(["sh", "-c", script], start_new_session=True,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        lock.write_text(str(proc.pid))  # the build's owner from now on
         proc.wait(COMPILE_TIMEOUT_S)
         return path.exists()
     except (OSError, subprocess.SubprocessError):
         return False
 
 
+def _alive(lock: Path) -> bool:
+    """Whether the build holding ``lock`` (its owner's pid inside) may still finish."""
+    try:
+        if time.time() - lock.stat().st_mtime > STALE_LOCK_S:
+            return False
+        pid = int(lock.read_text() or 0)
+    except (OSError, ValueError):       # gone (finished) or being written: wait for it
+        return lock.exists()
+    if pid <= 0:
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:             # alive, someone else's
+        return True
+    return True
+
+
 def _await(path: Path) -> bool:
     """Wait for another process's build of ``path``."""
     lock = path.with_suffix(".building")
     deadline = time.time() + COMPILE_TIMEOUT_S
-    while lock.exists() and time.time() < deadline:
+    while lock.exists() and _alive(lock) and time.time() < deadline:
         time.sleep(0.2)
     return path.exists()

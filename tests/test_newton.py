@@ -191,3 +191,18 @@ def test_compilation_can_be_turned_off(tmp_path, monkeypatch):
     solver = CondensedNewton(1, 20)
     assert not solver.compile(wait=True) and not solver.compiled
     assert not list(tmp_path.iterdir())
+
+
+def test_a_build_lock_left_by_a_dead_process_does_not_block(tmp_path, monkeypatch):
+    from pursuit_ocp import jit
+    from pursuit_ocp.newton import _cache_key
+
+    monkeypatch.setenv("PURSUIT_OCP_CACHE", str(tmp_path))
+    monkeypatch.setenv("PURSUIT_OCP_JIT", "1")
+    if not jit.enabled():
+        pytest.skip("no C compiler")
+    dead = 2 ** 22 + 12345           # above Linux's default pid_max: no such process
+    (tmp_path / f"{_cache_key(0, 8, 1e-4)}.building").write_text(str(dead))
+    solver = CondensedNewton(0, 8)
+    assert solver.compile(wait=True)
+    assert not list(tmp_path.glob("*.building")) and not list(tmp_path.glob(".*"))

@@ -162,6 +162,8 @@ def _build(functions, key: str) -> bool:
                 return _await(path)
             lock.unlink(missing_ok=True)
             return _build(functions, key)
+        for leftover in folder.glob(f".{key}.*"):   # of builds that died (we hold the lock)
+            leftover.unlink(missing_ok=True)
         stem = f".{key}.{os.getpid()}"
         gen = ca.CodeGenerator("pursuit_functions.c", {"with_header": False})
         for f in functions:

@@ -306,9 +306,10 @@ class CondensedNewton:
         if not self.compiled and self._seconds_solving >= self._jit_after_s:
             self._seconds_solving = -np.inf      # ask once
             self.compile(wait=False)
-        dX = np.diff(X, axis=1)
-        h = (data.t_final - data.t0) / N
-        V = np.where(standing, 0.0, np.hypot(dX[0], dX[1]) / h)
+        dX = X[:, 1:] - X[:, :-1]
+        V = np.hypot(dX[0], dX[1]) / ((data.t_final - data.t0) / N)
+        if standing.any():
+            V[standing] = 0.0
         return RawSolution(
             X=X, V=V, Theta=_headings(dX, standing), S=S, cost=float(cost), lam_dyn=lam,
             lam_g=np.zeros(0), status=status, success=converged, iterations=it,
@@ -329,7 +330,8 @@ class CondensedNewton:
         X = np.array(X0, dtype=float)
         X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
         unit = self._par[4] * data.v_max                    # h v_max, m
-        standing = np.hypot(*np.diff(X, axis=1)) < STANDSTILL * unit
+        step = X[:, 1:] - X[:, :-1]
+        standing = step[0] ** 2 + step[1] ** 2 < (STANDSTILL * unit) ** 2
         X = _merged(X, standing)
         total = 0
         for _ in range(ACTIVE_SET_CHANGES + 1):
@@ -451,7 +453,7 @@ class CondensedNewton:
         start_room = out[1]
         for it in range(max_iter + 1):
             cost, grad = out[0], out[2:2 + n].copy()
-            if not np.isfinite(out).all():   # e.g. a moving interval of length 0
+            if not np.isfinite(out.sum()):   # a NaN or inf: e.g. a moving interval of length 0
                 return x.copy(), "derivatives not finite", False, it
             self._band.fill(0.0)
             flat[self._band_index] = out[2 + n:]

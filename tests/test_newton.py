@@ -202,7 +202,9 @@ def test_a_build_lock_left_by_a_dead_process_does_not_block(tmp_path, monkeypatc
     if not jit.enabled():
         pytest.skip("no C compiler")
     dead = 2 ** 22 + 12345           # above Linux's default pid_max: no such process
-    (tmp_path / f"{_cache_key(0, 8, 1e-4)}.building").write_text(str(dead))
+    key = _cache_key(0, 8, 1e-4)
+    (tmp_path / f"{key}.building").write_text(str(dead))
+    (tmp_path / f".{key}.{dead}.c").write_text("half a source file")   # its leftover
     solver = CondensedNewton(0, 8)
     assert solver.compile(wait=True)
     assert not list(tmp_path.glob("*.building")) and not list(tmp_path.glob(".*"))

@@ -22,10 +22,10 @@ NLP IPOPT solves, whose KKT multipliers follow in closed form.
 
 Standing still (``v_k = 0``, the bound ``v >= 0`` of the control
 formulation active) is a kink of ``|p_k+1 - p_k|``; it is handled as an
-active set (:mod:`pursuit_ocp.banded` merges the nodes of standing
+active set (:mod:`pursuit_ocp.standstill` merges the nodes of standing
 intervals): an interval the search drives to a standstill is made to stand,
-and one that would rather move is released (:func:`_releases`, the
-subgradient test of the kink). A guess outside the domain (through an
+and one that would rather move is released (:func:`~pursuit_ocp.standstill.releases`,
+the subgradient test of the kink). A guess outside the domain (through an
 obstacle) is entered by continuation in the margins (:meth:`CondensedNewton._enter`).
 
 What it cannot do, it reports as non-convergence and the planner fails over
@@ -45,7 +45,7 @@ import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 
 from . import jit
-from .banded import Grouping
+from .standstill import Grouping, headings, merged, releases, split, standing_multipliers
 from .direct import SIGMA_MAX, RawSolution, reference_samples
 from .problem import ProblemData, PursuitProblem
 
@@ -300,7 +300,7 @@ class CondensedNewton:
             lam = self._out_solution[m * N:(m + 2) * N].reshape(2, N, order="F").copy()
             dl_dmid = self._out_solution[(m + 2) * N:].reshape(2, N, order="F")
             if standing.any():
-                lam = _standing_multipliers(lam, dl_dmid, standing, self._par[4])
+                lam = standing_multipliers(lam, dl_dmid, standing, self._par[4])
             elapsed = time.perf_counter() - t_start
         self._seconds_solving += elapsed
         if not self.compiled and self._seconds_solving >= self._jit_after_s:
@@ -311,7 +311,7 @@ class CondensedNewton:
         if standing.any():
             V[standing] = 0.0
         return RawSolution(
-            X=X, V=V, Theta=_headings(dX, standing), S=S, cost=float(cost), lam_dyn=lam,
+            X=X, V=V, Theta=headings(dX, standing), S=S, cost=float(cost), lam_dyn=lam,
             lam_g=np.zeros(0), status=status, success=converged, iterations=it,
             solve_time_s=elapsed, solver=self.solver)
 
@@ -332,7 +332,7 @@ class CondensedNewton:
         unit = self._par[4] * data.v_max                    # h v_max, m
         step = X[:, 1:] - X[:, :-1]
         standing = step[0] ** 2 + step[1] ** 2 < (STANDSTILL * unit) ** 2
-        X = _merged(X, standing)
+        X = merged(X, standing)
         total = 0
         for _ in range(ACTIVE_SET_CHANGES + 1):
             self._set_standing(standing)
@@ -348,16 +348,16 @@ class CondensedNewton:
             if status == "standstill coming":
                 speed = np.hypot(*np.diff(X, axis=1)) / unit
                 standing = standing | (speed < STANDSTILL)
-                X = _merged(X, standing)
+                X = merged(X, standing)
                 continue
             if not converged:
                 return X, standing, status, False, total
-            release = _releases(self._out[2:2 + P.size], standing, data.w_v / data.v_max)
+            release = releases(self._out[2:2 + P.size], standing, data.w_v / data.v_max)
             if not release:
                 return X, standing, status, True, total
             for k, direction in release:
                 standing[k] = False
-                X = _split(X, standing, k, direction * SPLIT * unit)
+                X = split(X, standing, k, direction * SPLIT * unit)
         return X, standing, "active set did not settle", False, total
 
     def _set_standing(self, standing: np.ndarray) -> None:
@@ -527,110 +527,6 @@ class CondensedNewton:
         Y = np.column_stack([start, P.reshape(2, -1, order="F"), end])
         speed = np.hypot(*np.diff(Y, axis=1))[self._par[self._moving_slots] > 0.5]
         return float(speed.min() / (h * v_max)) if speed.size else np.inf
-
-
-def _runs(standing: np.ndarray) -> list[tuple[int, int]]:
-    """Maximal runs ``(first, last)`` of standing intervals."""
-    edges = np.diff(np.concatenate([[0], standing.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1))
-
-
-def _merged(X: np.ndarray, standing: np.ndarray) -> np.ndarray:
-    """Nodes joined by standing intervals put on one point (an end point if tied to one)."""
-    if not standing.any():
-        return X
-    X = X.copy()
-    N = X.shape[1] - 1
-    for first, last in _runs(standing):
-        nodes = slice(first, last + 2)
-        if first == 0:
-            X[:, nodes] = X[:, [0]]
-        elif last == N - 1:
-            X[:, nodes] = X[:, [N]]
-        else:
-            X[:, nodes] = X[:, nodes].mean(axis=1, keepdims=True)
-    return X
-
-
-def _releases(grad: np.ndarray, standing: np.ndarray, threshold: float) -> list:
-    """Standing intervals that would rather move: ``(k, unit direction)``, ascending k.
-
-    Splitting run ``first..last`` at interval k moves the nodes after it
-    (before it, when the run ends at p_N) by δ: the rest of the cost changes
-    by ``G . δ`` (G the sum of their gradients), the interval's velocity
-    barrier by ``w_v |δ| / v_max``. It pays to move when ``|G| > w_v / v_max``.
-    """
-    if not standing.any():
-        return []
-    g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])   # nodes 0..N
-    N = standing.size
-    out = []
-    for first, last in _runs(standing):
-        if first == 0 and last == N - 1:
-            continue
-        if last < N - 1:    # nodes k+1..last+1 move
-            G = np.cumsum(g[first + 1:last + 2][::-1], axis=0)[::-1]
-            ks = np.arange(first, last + 1)
-            sign = 1.0
-        else:               # tied to p_N: nodes first..k move
-            G = np.cumsum(g[first:last + 1], axis=0)
-            ks = np.arange(first, last + 1)
-            sign = -1.0
-        size = np.hypot(*G.T)
-        for j in np.flatnonzero(size > threshold * (1 + 1e-6)):
-            out.append((int(ks[j]), -G[j] / size[j] * sign))
-    return out
-
-
-def _split(X: np.ndarray, standing: np.ndarray, k: int, delta: np.ndarray) -> np.ndarray:
-    """Release interval k: move the nodes on its free side (see :func:`_releases`) by δ.
-
-    ``delta`` is the displacement of p_k+1 relative to p_k.
-    """
-    X = X.copy()
-    N = standing.size
-    last = k
-    while last + 1 < N and standing[last + 1]:
-        last += 1
-    first = k
-    while first > 0 and standing[first - 1]:
-        first -= 1
-    if last < N - 1:
-        X[:, k + 1:last + 2] += delta[:, None]
-    else:
-        X[:, first:k + 1] -= delta[:, None]
-    return X
-
-
-def _standing_multipliers(lam, dl_dmid, standing, h) -> np.ndarray:
-    """Dynamics multipliers on standing intervals, where the closed form of moving ones
-    does not hold (the bound v >= 0 is active): from stationarity in the nodes,
-    ``lam_k = lam_k-1 + h dl_k/dmid``, forwards from a moving interval, else backwards."""
-    lam = lam.copy()
-    known = ~standing
-    for k in range(1, standing.size):
-        if standing[k] and known[k - 1]:
-            lam[:, k] = lam[:, k - 1] + h * dl_dmid[:, k]
-            known[k] = True
-    for k in range(standing.size - 2, -1, -1):
-        if not known[k] and known[k + 1]:
-            lam[:, k] = lam[:, k + 1] - h * dl_dmid[:, k + 1]
-            known[k] = True
-    return lam
-
-
-def _headings(dX: np.ndarray, standing: np.ndarray) -> np.ndarray:
-    """Headings of the intervals; a standing one faces where the motion goes next."""
-    theta = np.arctan2(dX[1], dX[0])
-    if standing.any() and not standing.all():
-        idx = np.where(~standing, np.arange(standing.size), standing.size)
-        nxt = np.minimum.accumulate(idx[::-1])[::-1]          # next moving interval
-        prev = np.maximum.accumulate(np.where(~standing, np.arange(standing.size), -1))
-        nxt = np.where(nxt < standing.size, nxt, prev)        # none ahead: the last one
-        theta = theta[nxt]
-    # np.unwrap's result (jumps over pi taken out), at a fraction of its cost.
-    theta[1:] -= 2 * np.pi * np.cumsum(np.round(np.diff(theta) / (2 * np.pi)))
-    return theta
 
 
 def _cache_key(m: int, N: int, eps: float) -> str:

@@ -1,0 +1,205 @@
+"""The standstill active set of the Newton path (:mod:`pursuit_ocp.newton`).
+
+The condensed problem's variables are the interior nodes ``p_1 .. p_N-1``
+(2 each), its Hessian a symmetric band of half-width 3 (2x2 blocks on and
+next to the diagonal), in LAPACK's lower band storage ``ab[i - j, j] = H[i, j]``.
+A *standing* interval k forces ``p_k+1 = p_k``: consecutive nodes joined by
+standing intervals move as one (a *group*), and nodes joined to an end point
+(``p_0`` or ``p_N``) do not move at all. :class:`Grouping` maps the problem to
+the groups' variables (one 2-vector per free group) and back; the reduced
+Hessian ``E^T H E`` is block tridiagonal again, so the same band solver applies.
+
+The rest changes the set: :func:`merged` makes intervals stand,
+:func:`releases` finds the standing ones that would rather move (the
+subgradient test of the kink of ``|p_k+1 - p_k|`` at 0) and :func:`split`
+releases one; :func:`standing_multipliers` and :func:`headings` complete a
+solution on its standing intervals. Node arrays are ``X`` (2, N+1), m;
+``standing`` is a bool array (N,).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["Grouping", "runs", "merged", "releases", "split", "standing_multipliers",
+           "headings"]
+
+
+class Grouping:
+    """Nodes merged along standing intervals.
+
+    Parameters
+    ----------
+    standing : array_like of bool, shape (N,)
+        Interval k stands still (``p_k+1 = p_k``).
+
+    Attributes
+    ----------
+    group : ndarray of int, shape (N-1,)
+        Group of each interior node, -1 when it is tied to an end point.
+    n_groups : int
+        Free groups (the reduced problem has ``2 * n_groups`` variables).
+    """
+
+    def __init__(self, standing):
+        standing = np.asarray(standing, dtype=bool)
+        N = standing.size
+        # Node i (0..N) starts a new run unless interval i-1 stands.
+        run = np.cumsum(np.concatenate([[True], ~standing]))    # run id of nodes 0..N
+        run_of_interior = run[1:-1]
+        tied = (run_of_interior == run[0]) | (run_of_interior == run[-1])
+        ids, group = np.unique(np.where(tied, -1, run_of_interior), return_inverse=True)
+        offset = 1 if ids.size and ids[0] == -1 else 0
+        self.group = np.where(tied, -1, group - offset)
+        self.n_groups = int(ids.size - offset)
+        self.standing = standing
+        free = self.group >= 0
+        self._free_nodes = np.flatnonzero(free)
+        # Free nodes are consecutive within a group: the first of each, for reduceat.
+        g = self.group[free]
+        self._starts = np.flatnonzero(np.concatenate([[True], g[1:] != g[:-1]]))
+        # Pairs (a, a+1) of free nodes in the same group, and in consecutive groups.
+        a = np.arange(N - 2)
+        ga, gb = self.group[:-1], self.group[1:]
+        self._inner = a[(ga >= 0) & (ga == gb)]
+        self._across = a[(ga >= 0) & (gb == ga + 1)]
+
+    def reduce(self, v: np.ndarray) -> np.ndarray:
+        """``E^T v``: per-node 2-vectors (2(N-1),) summed per group, (2 n_groups,)."""
+        nodes = v.reshape(-1, 2)[self._free_nodes]
+        return np.add.reduceat(nodes, self._starts, axis=0).ravel() if nodes.size else \
+            np.zeros(0)
+
+    def expand(self, z: np.ndarray) -> np.ndarray:
+        """``E z``: each free node moves with its group; tied nodes do not move."""
+        out = np.zeros((self.group.size, 2))
+        out[self._free_nodes] = z.reshape(-1, 2)[self.group[self._free_nodes]]
+        return out.ravel()
+
+    def reduce_band(self, band: np.ndarray) -> np.ndarray:
+        """``E^T H E`` in lower band storage, shape (4, 2 n_groups)."""
+        n = band.shape[1] // 2
+        D = np.empty((n, 2, 2))                  # node diagonal blocks
+        D[:, 0, 0], D[:, 1, 1] = band[0, 0::2], band[0, 1::2]
+        D[:, 1, 0] = D[:, 0, 1] = band[1, 0::2]
+        C = np.empty((n - 1, 2, 2))              # C[a] = H[node a+1, node a]
+        C[:, 0, 0], C[:, 0, 1] = band[2, 0:-2:2], band[1, 1:-2:2]
+        C[:, 1, 0], C[:, 1, 1] = band[3, 0:-2:2], band[2, 1:-2:2]
+        k = self.n_groups
+        Dg = np.zeros((k, 2, 2))
+        free = self._free_nodes
+        np.add.at(Dg, self.group[free], D[free])
+        inner = self._inner
+        np.add.at(Dg, self.group[inner], C[inner] + C[inner].transpose(0, 2, 1))
+        Cg = np.zeros((max(k - 1, 0), 2, 2))
+        across = self._across
+        Cg[self.group[across]] = C[across]
+        out = np.zeros((4, 2 * k))
+        out[0, 0::2], out[0, 1::2], out[1, 0::2] = Dg[:, 0, 0], Dg[:, 1, 1], Dg[:, 1, 0]
+        if k > 1:
+            out[2, 0:-2:2], out[1, 1:-2:2] = Cg[:, 0, 0], Cg[:, 0, 1]
+            out[3, 0:-2:2], out[2, 1:-2:2] = Cg[:, 1, 0], Cg[:, 1, 1]
+        return out
+
+
+def runs(standing: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs ``(first, last)`` of standing intervals."""
+    edges = np.diff(np.concatenate([[0], standing.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1))
+
+
+def merged(X: np.ndarray, standing: np.ndarray) -> np.ndarray:
+    """Nodes joined by standing intervals put on one point (an end point if tied to one)."""
+    if not standing.any():
+        return X
+    X = X.copy()
+    N = X.shape[1] - 1
+    for first, last in runs(standing):
+        nodes = slice(first, last + 2)
+        if first == 0:
+            X[:, nodes] = X[:, [0]]
+        elif last == N - 1:
+            X[:, nodes] = X[:, [N]]
+        else:
+            X[:, nodes] = X[:, nodes].mean(axis=1, keepdims=True)
+    return X
+
+
+def releases(grad: np.ndarray, standing: np.ndarray, threshold: float) -> list:
+    """Standing intervals that would rather move: ``(k, unit direction)``, ascending k.
+
+    Splitting run ``first..last`` at interval k moves the nodes after it
+    (before it, when the run ends at p_N) by δ: the rest of the cost changes
+    by ``G . δ`` (G the sum of their gradients), the interval's velocity
+    barrier by ``w_v |δ| / v_max``. It pays to move when ``|G| > w_v / v_max``.
+    """
+    if not standing.any():
+        return []
+    g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])   # nodes 0..N
+    N = standing.size
+    out = []
+    for first, last in runs(standing):
+        if first == 0 and last == N - 1:
+            continue
+        if last < N - 1:    # nodes k+1..last+1 move
+            G = np.cumsum(g[first + 1:last + 2][::-1], axis=0)[::-1]
+            ks = np.arange(first, last + 1)
+            sign = 1.0
+        else:               # tied to p_N: nodes first..k move
+            G = np.cumsum(g[first:last + 1], axis=0)
+            ks = np.arange(first, last + 1)
+            sign = -1.0
+        size = np.hypot(*G.T)
+        for j in np.flatnonzero(size > threshold * (1 + 1e-6)):
+            out.append((int(ks[j]), -G[j] / size[j] * sign))
+    return out
+
+
+def split(X: np.ndarray, standing: np.ndarray, k: int, delta: np.ndarray) -> np.ndarray:
+    """Release interval k: move the nodes on its free side (see :func:`_releases`) by δ.
+
+    ``delta`` is the displacement of p_k+1 relative to p_k.
+    """
+    X = X.copy()
+    N = standing.size
+    last = k
+    while last + 1 < N and standing[last + 1]:
+        last += 1
+    first = k
+    while first > 0 and standing[first - 1]:
+        first -= 1
+    if last < N - 1:
+        X[:, k + 1:last + 2] += delta[:, None]
+    else:
+        X[:, first:k + 1] -= delta[:, None]
+    return X
+
+
+def standing_multipliers(lam, dl_dmid, standing, h) -> np.ndarray:
+    """Dynamics multipliers on standing intervals, where the closed form of moving ones
+    does not hold (the bound v >= 0 is active): from stationarity in the nodes,
+    ``lam_k = lam_k-1 + h dl_k/dmid``, forwards from a moving interval, else backwards."""
+    lam = lam.copy()
+    known = ~standing
+    for k in range(1, standing.size):
+        if standing[k] and known[k - 1]:
+            lam[:, k] = lam[:, k - 1] + h * dl_dmid[:, k]
+            known[k] = True
+    for k in range(standing.size - 2, -1, -1):
+        if not known[k] and known[k + 1]:
+            lam[:, k] = lam[:, k + 1] - h * dl_dmid[:, k + 1]
+            known[k] = True
+    return lam
+
+
+def headings(dX: np.ndarray, standing: np.ndarray) -> np.ndarray:
+    """Headings of the intervals; a standing one faces where the motion goes next."""
+    theta = np.arctan2(dX[1], dX[0])
+    if standing.any() and not standing.all():
+        idx = np.where(~standing, np.arange(standing.size), standing.size)
+        nxt = np.minimum.accumulate(idx[::-1])[::-1]          # next moving interval
+        prev = np.maximum.accumulate(np.where(~standing, np.arange(standing.size), -1))
+        nxt = np.where(nxt < standing.size, nxt, prev)        # none ahead: the last one
+        theta = theta[nxt]
+    # np.unwrap's result (jumps over pi taken out), at a fraction of its cost.
+    theta[1:] -= 2 * np.pi * np.cumsum(np.round(np.diff(theta) / (2 * np.pi)))
+    return theta

@@ -1,0 +1,104 @@
+"""The standstill active set: node merging against dense algebra, the release test
+against finite differences of the cost."""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from pursuit_ocp.direct import get_transcription
+from pursuit_ocp.motion import Linear, Static
+from pursuit_ocp.planner import plan_direct
+from pursuit_ocp.problem import ProblemData
+from pursuit_ocp.standstill import Grouping, headings, releases
+
+
+def dense_band(H: np.ndarray) -> np.ndarray:
+    n = H.shape[0]
+    band = np.zeros((4, n))
+    for j in range(n):
+        for i in range(j, min(n, j + 4)):
+            band[i - j, j] = H[i, j]
+    return band
+
+
+@settings(max_examples=300, deadline=None)
+@given(standing=st.lists(st.booleans(), min_size=2, max_size=14), seed=st.integers(0, 2**31))
+def test_grouping_is_the_dense_reduction(standing, seed):
+    """E^T H E, E^T v and E z of the explicit merge matrix E, for block-tridiagonal H."""
+    rng = np.random.default_rng(seed)
+    N = len(standing)
+    n = 2 * (N - 1)
+    H = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 1):
+            if abs(i // 2 - j // 2) <= 1:          # 2x2 blocks on and next to the diagonal
+                H[i, j] = H[j, i] = rng.normal()
+    G = Grouping(standing)
+    E = np.zeros((n, 2 * G.n_groups))
+    # Independent construction of E: walk the nodes, tie runs to the ends, group the rest.
+    node_run = np.cumsum([0] + [0 if s else 1 for s in standing])    # nodes 0..N
+    free_runs = sorted({r for r in node_run[1:-1] if r not in (node_run[0], node_run[-1])})
+    for i, r in enumerate(node_run[1:-1]):
+        if r in free_runs:
+            g = free_runs.index(r)
+            E[2 * i:2 * i + 2, 2 * g:2 * g + 2] = np.eye(2)
+    assert G.n_groups == len(free_runs)
+    reduced = G.reduce_band(dense_band(H))
+    R = E.T @ H @ E
+    np.testing.assert_allclose(reduced, dense_band(R), atol=1e-12)
+    v, z = rng.normal(size=n), rng.normal(size=2 * G.n_groups)
+    np.testing.assert_allclose(G.reduce(v), E.T @ v, atol=1e-12)
+    np.testing.assert_allclose(G.expand(z), E @ z, atol=1e-12)
+
+
+def waiting_case() -> ProblemData:
+    return ProblemData(
+        start=np.array([0.0, 0.0]), t0=0.0, t_final=6.0, target=Static(start=(4.0, 0.0)).position,
+        obstacles=(Linear(start=(2.0, -2.5), velocity=(0.0, 1.0)).position,),
+        margins=np.array([0.5]), w_b=np.array([2.0]), w_d=0.5, w_v=1.0, v_max=1.5)
+
+
+def test_release_threshold_is_the_one_sided_derivative_of_the_cost():
+    """Splitting a standing interval by δ changes J by G.δ + w_v |δ| / v_max to first
+    order (finite differences of the solver's own cost); at the optimum no split pays."""
+    data = waiting_case()
+    plan = plan_direct(data, nodes=50)
+    raw = plan.extras["raw"]
+    standing = raw.V == 0.0
+    assert raw.solver == "newton" and standing.sum() >= 5
+    solver, _ = get_transcription(1, 50, solver="newton")
+    solver._par[:] = solver._parameters(data, solver.reference(data))
+    solver._set_standing(standing)
+    solver._x[:] = raw.X[:, 1:-1].ravel(order="F")
+    solver._eval_fgh()
+    grad = solver._out[2:2 + solver._n_free].copy()
+    threshold = data.w_v / data.v_max
+    assert releases(grad, standing, threshold) == []        # KKT: nothing would rather move
+    # Split the first run at its first interval k: nodes k+1..last+1 move by δ.
+    k = int(np.flatnonzero(standing)[0])
+    last = k
+    while last + 1 < standing.size and standing[last + 1]:
+        last += 1
+    assert last < standing.size - 1                   # a wait, not the arrival
+    moving = standing.copy()
+    moving[k] = False
+    solver._set_standing(moving)
+    g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])   # nodes 0..N
+    G = g[k + 1:last + 2].sum(axis=0)
+    delta = 1e-7
+    for angle in np.linspace(0, 2 * np.pi, 7)[:-1]:
+        u = np.array([np.cos(angle), np.sin(angle)])
+        Y = raw.X.copy()
+        Y[:, k + 1:last + 2] += delta * u[:, None]
+        solver._trial[:] = Y[:, 1:-1].ravel(order="F")
+        solver._eval_f()
+        slope = (solver._out_f[0] - raw.cost) / delta
+        assert slope == pytest.approx(float(G @ u) + threshold, rel=1e-4, abs=1e-5)
+        assert slope > 0                               # every split costs more
+
+
+def test_standing_intervals_face_the_next_motion():
+    dX = np.array([[1.0, 0.0, 0.0, 0.0, -1.0], [0.0, 0.0, 0.0, 0.0, 0.0]])
+    standing = np.array([False, True, True, True, False])
+    theta = headings(dX, standing)
+    np.testing.assert_allclose(theta[1:4], theta[4])
+    assert abs(theta[4] - np.pi) < 1e-12 or abs(theta[4] + np.pi) < 1e-12

@@ -41,7 +41,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from .config import Scenario
-from .controller import MissionResult, Planner, _Mission, default_planner
+from .controller import MissionResult, Planner, default_planner, run_mission
 from .protocol import REASONS, ClientEndpoint, Mode, MsgType, Plan, Stop, MAX_SAMPLES
 from .robot import Measurement, Robot
 from .solution import Trajectory
@@ -430,16 +430,6 @@ class UdpRobot(Robot):
         return self._camera.take(self._t)
 
 
-class _BridgedMission(_Mission):
-    """The controller's loop, handing every adopted plan to the :class:`UdpRobot`."""
-
-    def replan(self, t: float) -> None:
-        before = self.reference
-        super().replan(t)
-        if self.reference is not before:
-            self.robot.follow(self.reference, self.speed_cap)
-
-
 def fly_mission(scenario: Scenario, address, key: bytes, *, nodes: Optional[int] = None,
                 planner: Optional[Planner] = None,
                 progress: Optional[Callable[[LinkStatus], None]] = None,
@@ -475,6 +465,7 @@ def fly_mission(scenario: Scenario, address, key: bytes, *, nodes: Optional[int]
     planner = default_planner(scenario, nodes) if planner is None else planner
     with UdpRobot(scenario, address, key, progress=progress) as robot:
         robot.connect(connect_timeout)
-        mission = _BridgedMission(scenario, robot, planner, nodes).run()
+        mission = run_mission(scenario, robot=robot, planner=planner, nodes=nodes,
+                              on_plan=robot.follow)   # every plan in force goes to the robot
         robot.stop()
         return FlightResult(mission, robot.status(), tuple(robot.events))

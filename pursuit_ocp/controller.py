@@ -178,8 +178,10 @@ def _check(result: PlanResult, data: ProblemData) -> Optional[str]:
 class _Mission:
     """The state of one run of the loop (see :func:`run_mission`)."""
 
-    def __init__(self, scenario: Scenario, robot: Robot, planner: Planner, nodes: int):
+    def __init__(self, scenario: Scenario, robot: Robot, planner: Planner, nodes: int,
+                 on_plan: Optional[Callable[[Trajectory, float], None]] = None):
         self.sc, self.robot, self.planner, self.nodes = scenario, robot, planner, nodes
+        self.on_plan = on_plan
         self.ctl = scenario.controller
         self.t_int = scenario.mission.t_int
         self.history: dict = {("target", ""): []}
@@ -310,6 +312,8 @@ class _Mission:
             self.current, self.speed_cap = adopted, float(data.v_max)
             self.reference = _reference(adopted.trajectory)
             self.plans.append(adopted)
+            if self.on_plan is not None:
+                self.on_plan(self.reference, self.speed_cap)
             if self.first_success is None:
                 self.first_success = adopted
             self.note(t, f"replan adopted ({'warm' if not entry['multistart'] else 'multi-start'}"
@@ -320,6 +324,8 @@ class _Mission:
                 self.current, self.speed_cap = _hold_plan(start, t, self.t_int), 0.0
                 self.reference = self.current.trajectory
                 self.note(t, "no plan could be produced: holding position")
+                if self.on_plan is not None:
+                    self.on_plan(self.reference, self.speed_cap)
             else:
                 self.note(t, "keeping the previous plan (fallback)")
         self.replans.append(entry)
@@ -389,7 +395,9 @@ class _Mission:
 
 
 def run_mission(scenario: Scenario, *, robot: Optional[Robot] = None,
-                planner: Optional[Planner] = None, nodes: Optional[int] = None) -> MissionResult:
+                planner: Optional[Planner] = None, nodes: Optional[int] = None,
+                on_plan: Optional[Callable[[Trajectory, float], None]] = None
+                ) -> MissionResult:
     """Fly a scenario closed loop with the shrinking-horizon controller.
 
     Parameters
@@ -406,6 +414,12 @@ def run_mission(scenario: Scenario, *, robot: Optional[Robot] = None,
         failures; an exception it raises counts as a failed replan.
     nodes : int, optional
         Override of ``solver.nodes`` (the N of every plan and warm start).
+    on_plan : callable, optional
+        ``on_plan(reference, speed_cap)`` whenever the plan in force changes
+        (a plan is adopted, or the stand-in that holds position when none
+        could be made yet): the trajectory the tracker follows from now on
+        (its time grid starts at the replan time) and the speed cap, m/s.
+        The UDP bridge sends it to the robot.
 
     Returns
     -------
@@ -414,4 +428,4 @@ def run_mission(scenario: Scenario, *, robot: Optional[Robot] = None,
     robot = SimulatedUnicycle.from_scenario(scenario) if robot is None else robot
     nodes = scenario.solver.nodes if nodes is None else int(nodes)
     planner = default_planner(scenario, nodes) if planner is None else planner
-    return _Mission(scenario, robot, planner, nodes).run()
+    return _Mission(scenario, robot, planner, nodes, on_plan).run()

@@ -25,7 +25,8 @@ from .config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains
                      RobotConfig, ScheduleEntry, Scenario, SolverConfig, Target, Weights)
 from .motion import Arc, Linear, MotionLaw, Phase, Phases, Static, Waypoints
 
-__all__ = ["ScenarioError", "load_scenario", "scenario_from_dict", "check_feasible"]
+__all__ = ["ScenarioError", "load_scenario", "scenario_from_dict", "check_feasible", "read_yaml",
+           "show_value"]
 
 PathLike = Union[str, Path]
 
@@ -115,25 +116,51 @@ def load_scenario(path: PathLike) -> Scenario:
         If the file is missing, unreadable, empty or not YAML, or its
         content is invalid or infeasible (see :func:`scenario_from_dict`).
     """
+    return scenario_from_dict(read_yaml(path, "a YAML scenario file", "a mapping of scenario keys"),
+                              source=path)
+
+
+def read_yaml(path: PathLike, what: str, content: Optional[str] = None,
+              error: type = ScenarioError) -> Any:
+    """The YAML document of a file, every reading problem a one-line ``error``.
+
+    Duplicate mapping keys are an error (naming their key path and lines),
+    as are files that are missing, not UTF-8, not YAML (with the position)
+    or empty.
+
+    Parameters
+    ----------
+    path : str or Path
+    what : str
+        What the file should be, for messages (``'a YAML sweep file'``).
+    content : str, optional
+        What an empty file should have held (default: ``what``).
+    error : type
+        :class:`ScenarioError` or a subclass, raised as ``error(path, key_path, reason)``.
+
+    Returns
+    -------
+    Any
+        The parsed document (not None).
+    """
     try:
         text = Path(path).read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
-        raise ScenarioError(path, "", f"not UTF-8 text (byte {exc.start}); "
-                                      "expected a YAML scenario file") from None
+        raise error(path, "", f"not UTF-8 text (byte {exc.start}); expected {what}") from None
     except OSError as exc:
         reason = {FileNotFoundError: "no such file",
-                  IsADirectoryError: "is a directory, expected a YAML scenario file"}
-        raise ScenarioError(path, "", reason.get(type(exc), f"cannot read the file: "
-                                                            f"{exc.strerror or exc}")) from None
+                  IsADirectoryError: f"is a directory, expected {what}"}
+        raise error(path, "", reason.get(type(exc), f"cannot read the file: "
+                                                     f"{exc.strerror or exc}")) from None
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)   # noqa: S506 (a SafeLoader)
-    except _Invalid as exc:
-        raise ScenarioError(path, exc.path, exc.reason) from None
+    except _Invalid as exc:             # a duplicate key
+        raise error(path, exc.path, exc.reason) from None
     except yaml.YAMLError as exc:
-        raise ScenarioError(path, "", _yaml_problem(exc)) from None
+        raise error(path, "", _yaml_problem(exc)) from None
     if data is None:
-        raise ScenarioError(path, "", "the file is empty; expected a mapping of scenario keys")
-    return scenario_from_dict(data, source=path)
+        raise error(path, "", f"the file is empty; expected {content or what}")
+    return data
 
 
 def _yaml_problem(exc: yaml.YAMLError) -> str:
@@ -162,8 +189,8 @@ _REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict = 2, 4, 4, 3
 _REPR.maxstring, _REPR.maxother = 40, 40
 
 
-def _show(value: Any) -> str:
-    """A short one-line rendering of a found value."""
+def show_value(value: Any) -> str:
+    """A short one-line rendering of a found value, for error messages."""
     if value is None or isinstance(value, (bool, np.bool_)):
         return {None: "null", True: "true (a boolean)", False: "false (a boolean)"}[value]
     text = _REPR.repr(value)                # bounded, even for alias-bombed structures
@@ -195,7 +222,7 @@ def _checker(expected: str, ok: Callable[[Any], Any], convert: Callable = lambda
             return convert(value)
         hint = difflib.get_close_matches(str(value), options, n=1) if options else []
         tip = f"; did you mean {hint[0]!r}?" if hint else ""
-        raise _Invalid(path, f"expected {expected}, got {_show(value)}{tip}")
+        raise _Invalid(path, f"expected {expected}, got {show_value(value)}{tip}")
     check.expected = expected
     return check
 
@@ -245,7 +272,7 @@ _ACCELERATION = _floats(2, "[ax, ay], or a finite number along the initial direc
 
 def _mapping(value, path: str, expected: str) -> Mapping:
     if not isinstance(value, Mapping):
-        raise _Invalid(path, f"expected {expected}, got {_show(value)}")
+        raise _Invalid(path, f"expected {expected}, got {show_value(value)}")
     return value
 
 
@@ -465,7 +492,7 @@ def _waypoints(d, path, segment):
     points = [_POINT(p, f"{at}[{i}]") for i, p in enumerate(raw)]
     if segment and points[0] != (0.0, 0.0, 0.0):
         raise _Invalid(f"{at}[0]", "inside phases, points are displacements from the segment "
-                                   f"start: expected [0, 0, 0], got {_show(raw[0])}")
+                                   f"start: expected [0, 0, 0], got {show_value(raw[0])}")
     if points[0][0] != 0.0:
         raise _Invalid(f"{at}[0]", f"expected the first time t = 0, got {points[0][0]:g}")
     for i in range(1, len(points)):

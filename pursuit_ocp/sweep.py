@@ -44,13 +44,10 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Optional, Union
 
-import yaml
-
 from .config import Scenario
-# The loader's private YAML reader and message helpers: sweep files read and report exactly
-# like scenario files (duplicate keys, YAML positions, short renderings of found values).
-from .loader import (ScenarioError, _Invalid, _show, _UniqueKeyLoader, _yaml_problem,
-                     scenario_from_dict)
+# Sweep files read and report exactly like scenario files (duplicate keys, YAML positions,
+# short renderings of found values).
+from .loader import ScenarioError, read_yaml, scenario_from_dict, show_value
 
 __all__ = ["SweepError", "Sweep", "SweepPoint", "load_sweep", "sweep_from_dict", "MAX_POINTS"]
 
@@ -157,28 +154,7 @@ def load_sweep(path: PathLike) -> Sweep:
         file or of a point; a ScenarioError naming the base file for a base
         scenario that is invalid by itself.
     """
-    return sweep_from_dict(_read_yaml(path, "a YAML sweep file"), source=path)
-
-
-def _read_yaml(path: PathLike, what: str, error=SweepError) -> Any:
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise error(path, "", f"not UTF-8 text (byte {exc.start}); expected {what}") from None
-    except OSError as exc:
-        reason = {FileNotFoundError: "no such file",
-                  IsADirectoryError: f"is a directory, expected {what}"}
-        raise error(path, "", reason.get(type(exc), f"cannot read the file: "
-                                                     f"{exc.strerror or exc}")) from None
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)   # noqa: S506 (a SafeLoader)
-    except _Invalid as exc:             # a duplicate key
-        raise error(path, exc.path, exc.reason) from None
-    except yaml.YAMLError as exc:
-        raise error(path, "", _yaml_problem(exc)) from None
-    if data is None:
-        raise error(path, "", f"the file is empty; expected {what}")
-    return data
+    return sweep_from_dict(read_yaml(path, "a YAML sweep file", error=SweepError), source=path)
 
 
 def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
@@ -208,24 +184,24 @@ def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
         raise SweepError(source, path, reason)
 
     if not isinstance(data, Mapping):
-        fail("", f"expected a mapping with keys {', '.join(_SECTIONS)}, got {_show(data)}")
+        fail("", f"expected a mapping with keys {', '.join(_SECTIONS)}, got {show_value(data)}")
     _known(data, "", _SECTIONS, fail)
     name = data.get("name", _default_name(source))
     if not isinstance(name, str) or not re.fullmatch(r"[a-z0-9_-]+", name):
-        fail("name", f"expected a name matching [a-z0-9_-]+, got {_show(name)}")
+        fail("name", f"expected a name matching [a-z0-9_-]+, got {show_value(name)}")
     description = data.get("description", "")
     if not isinstance(description, str):
-        fail("description", f"expected a string, got {_show(description)}")
+        fail("description", f"expected a string, got {show_value(description)}")
     if "base" not in data:
         fail("base", "missing required key, expected the base scenario file (relative to "
                      "the sweep file)")
     if not isinstance(data["base"], str) or not data["base"].strip():
-        fail("base", f"expected a file name, got {_show(data['base'])}")
+        fail("base", f"expected a file name, got {show_value(data['base'])}")
     folder = Path(source).parent if source not in (None, "") else Path(base_dir or ".")
     base_path = folder / data["base"]
     if not base_path.is_file():
         fail("base", f"no such file: {base_path}")
-    base_data = _read_yaml(base_path, "a YAML scenario file", ScenarioError)
+    base_data = read_yaml(base_path, "a YAML scenario file", "a mapping of scenario keys")
     base = scenario_from_dict(base_data, source=base_path)
     base_json = json.dumps(base_data, sort_keys=True, separators=(",", ":"), default=str)
 
@@ -286,17 +262,17 @@ _KEY = re.compile(r"[^.\s][^.]*(\.[^.\s][^.]*)*")
 
 def _dotted(key, path, fail) -> str:
     if not isinstance(key, str) or not _KEY.fullmatch(key) or key != key.strip():
-        fail(path, f"expected a dotted scenario key such as 'weights.w_d', got {_show(key)}")
+        fail(path, f"expected a dotted scenario key such as 'weights.w_d', got {show_value(key)}")
     return key
 
 
 def _values(value, path, fail) -> list:
     if not isinstance(value, (list, tuple)) or not value:
-        fail(path, f"expected a non-empty list of values, got {_show(value)}")
+        fail(path, f"expected a non-empty list of values, got {show_value(value)}")
     texts = [json.dumps(v, sort_keys=True, default=str) for v in value]
     for i, text in enumerate(texts):
         if text in texts[:i]:
-            fail(f"{path}[{i}]", f"duplicate value {_show(value[i])} (also "
+            fail(f"{path}[{i}]", f"duplicate value {show_value(value[i])} (also "
                                  f"{path}[{texts.index(text)}])")
     return list(value)
 
@@ -307,7 +283,7 @@ def _grid(grid, fail) -> tuple[list, list, list]:
     if grid is None:
         return [], [{}], []
     if not isinstance(grid, Mapping) or not grid:
-        fail("grid", f"expected a mapping {{dotted key: [values]}}, got {_show(grid)}")
+        fail("grid", f"expected a mapping {{dotted key: [values]}}, got {show_value(grid)}")
     keys = [_dotted(k, f"grid.{k}", fail) for k in grid]
     lists = [_values(grid[k], f"grid.{k}", fail) for k in keys]
     singles = [(f"grid.{k}[{i}]", k, v) for k, values in zip(keys, lists)
@@ -321,11 +297,11 @@ def _cases(cases, fail) -> tuple[list, list, list]:
         return [], [{}], []
     if not isinstance(cases, (list, tuple)) or not cases:
         fail("cases", f"expected a non-empty list of {{dotted key: value}} mappings, "
-                      f"got {_show(cases)}")
+                      f"got {show_value(cases)}")
     keys: list = []
     for i, case in enumerate(cases):
         if not isinstance(case, Mapping) or not case:
-            fail(f"cases[{i}]", f"expected a mapping {{dotted key: value}}, got {_show(case)}")
+            fail(f"cases[{i}]", f"expected a mapping {{dotted key: value}}, got {show_value(case)}")
         mine = [_dotted(k, f"cases[{i}].{k}", fail) for k in case]
         if i == 0:
             keys = mine
@@ -347,18 +323,19 @@ def _random(spec, fail) -> tuple[list, list, list]:
     if spec is None:
         return [], [{}], []
     if not isinstance(spec, Mapping):
-        fail("random", f"expected a mapping with keys n, seed, ranges, got {_show(spec)}")
+        fail("random", f"expected a mapping with keys n, seed, ranges, got {show_value(spec)}")
     _known(spec, "random", _RANDOM, fail)
     for key, lo in (("n", 1), ("seed", 0)):
         if key in spec and (isinstance(spec[key], bool) or not isinstance(spec[key], int)
                             or spec[key] < lo):
-            fail(f"random.{key}", f"expected an integer >= {lo}, got {_show(spec[key])}")
+            fail(f"random.{key}", f"expected an integer >= {lo}, got {show_value(spec[key])}")
     for key in ("n", "ranges"):
         if key not in spec:
             fail(f"random.{key}", "missing required key")
     ranges = spec["ranges"]
     if not isinstance(ranges, Mapping) or not ranges:
-        fail("random.ranges", f"expected a mapping {{dotted key: [lo, hi]}}, got {_show(ranges)}")
+        fail("random.ranges",
+             f"expected a mapping {{dotted key: [lo, hi]}}, got {show_value(ranges)}")
     keys = [_dotted(k, f"random.ranges.{k}", fail) for k in ranges]
     for key in keys:
         r = ranges[key]
@@ -367,7 +344,7 @@ def _random(spec, fail) -> tuple[list, list, list]:
             for x in r)
         if not ok or not r[0] < r[1]:
             fail(f"random.ranges.{key}", f"expected [lo, hi], two finite numbers with lo < hi, "
-                                         f"got {_show(r)}")
+                                         f"got {show_value(r)}")
     rng = random.Random(spec.get("seed", 0))    # stable across Python versions
     samples = []
     for _ in range(spec["n"]):
@@ -415,7 +392,7 @@ def _assign(data: dict, key: str, value: Any) -> None:
             else:
                 node = node[index]
         else:
-            raise _KeyProblem(f"{where} is {_show(node)} in the base scenario, not a mapping "
+            raise _KeyProblem(f"{where} is {show_value(node)} in the base scenario, not a mapping "
                               f"or list, so it has no {part!r}")
         walked.append(part)
 
@@ -440,8 +417,8 @@ class _Checker:
                 _assign(data, k, value)
         except _KeyProblem as exc:
             self.fail(where, str(exc))
-        what = f"{_show(params[key])}" if key is not None else \
-            "{" + ", ".join(f"{k}: {_show(v)}" for k, v in params.items()) + "}"
+        what = f"{show_value(params[key])}" if key is not None else \
+            "{" + ", ".join(f"{k}: {show_value(v)}" for k, v in params.items()) + "}"
         try:
             scenario = scenario_from_dict(data)
         except ScenarioError as exc:

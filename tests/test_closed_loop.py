@@ -245,6 +245,23 @@ def test_failed_replans_keep_the_previous_plan(mode):
     json.dumps(list(mission.replans), allow_nan=False)
 
 
+def test_on_plan_hears_every_plan_in_force_and_only_those():
+    """The hook the UDP bridge uses: the hold stand-in, then each adopted plan, never a
+    failed replan (here: the first plan and replans in [1.5, 3.3) s fail)."""
+    sc = small()
+    heard = []
+    planner = failing_between(0.0, 0.1, "raise")
+    failing = failing_between(1.5, 3.3, "nan")
+    mission = run_mission(sc, planner=lambda d, initial_guesses=None: (
+        planner if d.t0 < 0.1 else failing)(d, initial_guesses=initial_guesses),
+        on_plan=lambda ref, cap: heard.append((ref, cap)))
+    adopted = [r for r in mission.replans if not r["fallback"]]
+    assert len(heard) == 1 + len(adopted) == 1 + len(mission.plans)
+    assert heard[0][1] == 0.0 and np.all(heard[0][0].v == 0.0)      # holding position
+    for (ref, cap), entry in zip(heard[1:], adopted):
+        assert ref.t[0] == pytest.approx(entry["t"]) and cap == pytest.approx(entry["v_max"])
+
+
 def test_first_plan_failure_holds_then_recovers():
     sc = small()
     mission = run_mission(sc, planner=failing_between(0.0, 0.1, "raise"))

@@ -65,7 +65,7 @@ STANDSTILL = 0.02
 #: A guess outside the domain is entered by continuation only if it moves faster
 #: than the first fraction of v_max (slower may mean waiting); the continuation's
 #: velocity barrier starts with the guess's fastest interval at the second.
-GUESS_SPEEDS = (0.05, 0.9)
+GUESS_SPEEDS = (0.02, 0.9)
 #: A solver compiles its functions in the background (:mod:`pursuit_ocp.jit`;
 #: once per machine, ~10x faster evaluation after) once it has spent this
 #: fraction of the expected compile time solving ...

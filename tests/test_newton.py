@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from pursuit_ocp import load_scenario, problem_from_scenario
 from pursuit_ocp.controller import _warm_guess
@@ -14,7 +15,7 @@ from pursuit_ocp.newton import CondensedNewton
 from pursuit_ocp.planner import plan_direct
 from pursuit_ocp.problem import ProblemData
 
-from random_scenarios import random_scenario
+from random_scenarios import exhaustive_guesses, random_scenario
 
 EX2A = Path(__file__).resolve().parents[1] / "scenarios" / "ex2a-transverse.yaml"
 
@@ -208,3 +209,28 @@ def test_a_build_lock_left_by_a_dead_process_does_not_block(tmp_path, monkeypatc
     solver = CondensedNewton(0, 8)
     assert solver.compile(wait=True)
     assert not list(tmp_path.glob("*.building")) and not list(tmp_path.glob(".*"))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_any_guess_ends_in_a_clean_failure_or_a_true_local_minimum(seed):
+    """Random scenarios, random (often infeasible, often waiting) guesses: the fast path
+    never raises and never reports a non-finite success; what it calls converged is a
+    local minimum of the NLP, which IPOPT started there confirms (same cost)."""
+    rng = np.random.default_rng(seed)
+    data = problem_from_scenario(random_scenario(rng))
+    N = 24
+    newton, _ = get_transcription(data.n_obstacles, N, solver="newton")
+    ipopt, _ = get_transcription(data.n_obstacles, N, solver="ipopt")
+    for guess in exhaustive_guesses(data, N, 3, rng):
+        raw = newton.solve(data, guess.X)
+        assert isinstance(raw.status, str) and raw.iterations >= 0
+        if not raw.success:
+            continue
+        assert np.all(np.isfinite(raw.X)) and np.isfinite(raw.cost)
+        assert np.all(raw.V >= 0) and np.all(raw.V < data.v_max)
+        assert np.all(raw.S > 0)
+        g = guess_from_path(raw.X, (data.t_final - data.t0) / N, "newton")
+        check = ipopt.solve(data, g.X, raw.V, raw.Theta)
+        assert check.success
+        assert check.cost == pytest.approx(raw.cost, rel=1e-6, abs=1e-6)

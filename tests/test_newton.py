@@ -211,17 +211,47 @@ def test_a_build_lock_left_by_a_dead_process_does_not_block(tmp_path, monkeypatc
     assert not list(tmp_path.glob("*.building")) and not list(tmp_path.glob(".*"))
 
 
+def perturbed_costs(solver, data, X, rng, n=40, size=1e-6):
+    """J (no interval standing: the true objective) at ``X`` and with one interior node
+    moved by ``size`` m in a random direction (feasible moves only), ``n`` times."""
+    solver._par[:] = solver._parameters(data, solver.reference(data))
+    solver._set_standing(np.zeros(solver.nodes, dtype=bool))
+    ref = solver.reference(data)
+    obstacles = ref[2:].reshape(data.n_obstacles, 2, -1)[:, :, 2:-1:2]
+
+    def cost(Y):
+        if data.n_obstacles:
+            c = np.sum((Y[None, :, 1:-1] - obstacles) ** 2, axis=1) - data.margins[:, None] ** 2
+            if c.min() < solver.safety_epsilon:
+                return None                     # a node's margin bound: not a feasible point
+        solver._trial[:] = Y[:, 1:-1].ravel(order="F")
+        solver._eval_f()
+        value, room = solver._out_f
+        return value if room > 0 else None
+
+    base = cost(X)
+    others = []
+    for _ in range(n):
+        Y = X.copy()
+        angle = rng.uniform(0, 2 * np.pi)
+        Y[:, rng.integers(1, X.shape[1] - 1)] += size * np.array([np.cos(angle), np.sin(angle)])
+        value = cost(Y)
+        if value is not None:
+            others.append(value)
+    return base, np.array(others)
+
+
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 10_000))
 def test_any_guess_ends_in_a_clean_failure_or_a_true_local_minimum(seed):
     """Random scenarios, random (often infeasible, often waiting) guesses: the fast path
     never raises and never reports a non-finite success; what it calls converged is a
-    local minimum of the NLP, which IPOPT started there confirms (same cost)."""
+    feasible local minimum of the NLP — no feasible random perturbation of its nodes is
+    cheaper (the objective evaluated with every interval free to move)."""
     rng = np.random.default_rng(seed)
     data = problem_from_scenario(random_scenario(rng))
     N = 24
     newton, _ = get_transcription(data.n_obstacles, N, solver="newton")
-    ipopt, _ = get_transcription(data.n_obstacles, N, solver="ipopt")
     for guess in exhaustive_guesses(data, N, 3, rng):
         raw = newton.solve(data, guess.X)
         assert isinstance(raw.status, str) and raw.iterations >= 0
@@ -230,7 +260,6 @@ def test_any_guess_ends_in_a_clean_failure_or_a_true_local_minimum(seed):
         assert np.all(np.isfinite(raw.X)) and np.isfinite(raw.cost)
         assert np.all(raw.V >= 0) and np.all(raw.V < data.v_max)
         assert np.all(raw.S > 0)
-        g = guess_from_path(raw.X, (data.t_final - data.t0) / N, "newton")
-        check = ipopt.solve(data, g.X, raw.V, raw.Theta)
-        assert check.success
-        assert check.cost == pytest.approx(raw.cost, rel=1e-6, abs=1e-6)
+        base, others = perturbed_costs(newton, data, raw.X, rng)
+        assert base == pytest.approx(raw.cost, rel=1e-12, abs=1e-12)
+        assert others.size and np.all(others >= base - 1e-12 * max(1.0, abs(base)))

@@ -124,13 +124,15 @@ def merged(X: np.ndarray, standing: np.ndarray) -> np.ndarray:
     return X
 
 
-def releases(grad: np.ndarray, standing: np.ndarray, threshold: float) -> list:
+def releases(grad: np.ndarray, standing: np.ndarray, threshold: float, per_run: int = 3
+             ) -> list:
     """Standing intervals that would rather move: ``(k, unit direction)``, ascending k.
 
     Splitting run ``first..last`` at interval k moves the nodes after it
     (before it, when the run ends at p_N) by δ: the rest of the cost changes
     by ``G . δ`` (G the sum of their gradients), the interval's velocity
     barrier by ``w_v |δ| / v_max``. It pays to move when ``|G| > w_v / v_max``.
+    At most ``per_run`` intervals of a run, the most violated, are listed.
     """
     if not standing.any():
         return []
@@ -149,7 +151,10 @@ def releases(grad: np.ndarray, standing: np.ndarray, threshold: float) -> list:
             ks = np.arange(first, last + 1)
             sign = -1.0
         size = np.hypot(*G.T)
-        for j in np.flatnonzero(size > threshold * (1 + 1e-6)):
+        violated = np.flatnonzero(size > threshold * (1 + 1e-6))
+        # The most violated few: releasing a whole long run at once sends many intervals
+        # crawling, and a crawling interval is made to stand again.
+        for j in sorted(violated[np.argsort(-size[violated])][:per_run]):
             out.append((int(ks[j]), -G[j] / size[j] * sign))
     return out
 

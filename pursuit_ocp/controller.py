@@ -285,7 +285,7 @@ class _Mission:
                  "w_b": {n: float(w) for n, w in zip(data.names, data.w_b)},
                  "margins": {n: float(d) for n, d in zip(data.names, data.margins)},
                  "target_end": data.target_end().tolist(), "reason": ""}
-        adopted = None
+        adopted, in_force = None, self.reference
         if not attempts:
             entry.update(status="unreachable", reason=f"the predicted target end needs "
                                                       f"{need:.3g} m/s > v_max")
@@ -312,8 +312,6 @@ class _Mission:
             self.current, self.speed_cap = adopted, float(data.v_max)
             self.reference = _reference(adopted.trajectory)
             self.plans.append(adopted)
-            if self.on_plan is not None:
-                self.on_plan(self.reference, self.speed_cap)
             if self.first_success is None:
                 self.first_success = adopted
             self.note(t, f"replan adopted ({'warm' if not entry['multistart'] else 'multi-start'}"
@@ -324,11 +322,11 @@ class _Mission:
                 self.current, self.speed_cap = _hold_plan(start, t, self.t_int), 0.0
                 self.reference = self.current.trajectory
                 self.note(t, "no plan could be produced: holding position")
-                if self.on_plan is not None:
-                    self.on_plan(self.reference, self.speed_cap)
             else:
                 self.note(t, "keeping the previous plan (fallback)")
         self.replans.append(entry)
+        if self.on_plan is not None and self.reference is not in_force:   # state complete first
+            self.on_plan(self.reference, self.speed_cap)
 
     # -- the loop ---------------------------------------------------------------
     def run(self) -> MissionResult:

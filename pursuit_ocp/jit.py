@@ -12,8 +12,8 @@ a detached process that renames its output into the cache itself, so a short
 run that exits first still leaves the entry for the next one. Entries are
 written under a temporary name and renamed (never written in place: a
 loaded library must not change under the process using it), one build per
-entry at a time (a lock file naming the owner's pid; a lock whose owner is
-gone, or older than :data:`STALE_LOCK_S`, is from a build that died).
+entry at a time (an exclusive ``flock`` that the compiler process holds while
+it runs, so a build that dies releases it).
 
 The cache is ``$PURSUIT_OCP_CACHE``, else ``$XDG_CACHE_HOME/pursuit_ocp``,
 else ``~/.cache/pursuit_ocp``. ``PURSUIT_OCP_JIT=0`` turns compiled functions
@@ -34,14 +34,17 @@ from typing import Callable, Optional, Sequence
 
 import casadi as ca
 
+try:
+    import fcntl
+except ImportError:                     # not a POSIX system: nothing is compiled
+    fcntl = None
+
 __all__ = ["cache_dir", "enabled", "load", "compiled", "platform_tag", "FLAGS"]
 
 #: Compiler flags: -O1 is ~3x faster to compile than -O2 for the same speed here.
 FLAGS = ("-O1", "-shared", "-fPIC")
-#: Longest a compile may take (s) ...
+#: Longest a compile may take, or be waited for (s).
 COMPILE_TIMEOUT_S = 900
-#: ... and the age (s) past which a build lock is taken to be from a dead build.
-STALE_LOCK_S = COMPILE_TIMEOUT_S + 60
 
 _lock = threading.Lock()
 _waiting: dict[str, list] = {}      # key -> callbacks of a build in progress here
@@ -71,7 +74,7 @@ def _allowed() -> bool:
 
 def enabled() -> bool:
     """True when functions may be compiled here (a compiler exists, not turned off)."""
-    return _allowed() and _compiler() is not None
+    return _allowed() and fcntl is not None and _compiler() is not None
 
 
 def load(functions: Sequence[ca.Function], key: str) -> Optional[dict]:
@@ -141,28 +144,35 @@ def _build_and_tell(functions, key: str) -> None:
         callbacks = _waiting.pop(key, [])
         _done.pop(key).set()
     result = load(functions, key) if ok else None
-    if result is not None:
-        for tell in callbacks:
+    for tell in callbacks if result is not None else ():
+        try:
             tell(result)
+        except Exception:               # a caller's callback: its failure is its own
+            pass
 
 
 def _build(functions, key: str) -> bool:
-    """Generate, compile (detached) and install one entry; True when it is there."""
+    """Generate, compile (detached) and install one entry; True when it is there.
+
+    One build per entry: an exclusive ``flock`` on ``<key>.lock``, handed on to
+    the compiler process, so it is held exactly as long as a build runs and is
+    released by the system when that process ends, however it ends.
+    """
     folder = cache_dir()
     path = folder / f"{key}.so"
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        lock = folder / f"{key}.building"
+        fd = os.open(folder / f"{key}.lock", os.O_CREAT | os.O_RDWR, 0o644)
+    except OSError:
+        return False
+    try:
         try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-            os.write(fd, str(os.getpid()).encode())
-            os.close(fd)
-        except FileExistsError:         # another process builds it, unless that build died
-            if _alive(lock):
-                return _await(path)
-            lock.unlink(missing_ok=True)
-            return _build(functions, key)
-        for leftover in folder.glob(f".{key}.*"):   # of builds that died (we hold the lock)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:         # another build of it runs: wait for that one
+            return _await(fd, path)
+        if path.exists():               # it finished while we looked
+            return True
+        for leftover in folder.glob(f".{key}.*"):   # of builds that died
             leftover.unlink(missing_ok=True)
         stem = f".{key}.{os.getpid()}"
         gen = ca.CodeGenerator("pursuit_functions.c", {"with_header": False})
@@ -171,44 +181,31 @@ def _build(functions, key: str) -> bool:
         source = folder / f"{stem}.c"
         source.write_text(gen.dump())
         binary = folder / f"{stem}.so.tmp"
-        # The compiler outlives this process if need be: it installs the entry
-        # (rename), then removes its source and the lock.
+        # The compiler outlives this process if need be (it holds the lock), installs
+        # the entry by renaming, then removes its source.
         script = (f"{shlex.quote(_compiler())} {' '.join(FLAGS)} -o {shlex.quote(str(binary))} "
                   f"{shlex.quote(str(source))} && mv -f {shlex.quote(str(binary))} "
                   f"{shlex.quote(str(path))}; rm -f {shlex.quote(str(source))} "
-                  f"{shlex.quote(str(binary))} {shlex.quote(str(lock))}")
-        proc = subprocess.Popen(["sh", "-c", script], start_new_session=True,
+                  f"{shlex.quote(str(binary))}")
+        proc = subprocess.Popen(["sh", "-c", script], start_new_session=True, pass_fds=(fd,),
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        lock.write_text(str(proc.pid))  # the build's owner from now on
         proc.wait(COMPILE_TIMEOUT_S)
         return path.exists()
-    except (OSError, subprocess.SubprocessError):
+    except (OSError, RuntimeError, subprocess.SubprocessError):
         return False
+    finally:
+        os.close(fd)                    # our hold ends; a running compiler keeps its own
 
 
-def _alive(lock: Path) -> bool:
-    """Whether the build holding ``lock`` (its owner's pid inside) may still finish."""
-    try:
-        if time.time() - lock.stat().st_mtime > STALE_LOCK_S:
-            return False
-        pid = int(lock.read_text() or 0)
-    except (OSError, ValueError):       # gone (finished) or being written: wait for it
-        return lock.exists()
-    if pid <= 0:
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:             # alive, someone else's
-        return True
-    return True
-
-
-def _await(path: Path) -> bool:
-    """Wait for another process's build of ``path``."""
-    lock = path.with_suffix(".building")
+def _await(fd: int, path: Path) -> bool:
+    """Wait (polling) until no build holds the lock on ``fd``; True when the entry is there."""
     deadline = time.time() + COMPILE_TIMEOUT_S
-    while lock.exists() and _alive(lock) and time.time() < deadline:
-        time.sleep(0.2)
-    return path.exists()
+    while time.time() < deadline:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            time.sleep(0.2)
+            continue
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return path.exists()
+    return False

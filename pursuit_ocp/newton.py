@@ -26,12 +26,13 @@ active set (:mod:`pursuit_ocp.standstill` merges the nodes of standing
 intervals): an interval the search drives to a standstill is made to stand,
 and one that would rather move is released (:func:`~pursuit_ocp.standstill.releases`,
 the subgradient test of the kink). A guess outside the domain (through an
-obstacle) is entered by continuation in the margins (:meth:`CondensedNewton._enter`).
+obstacle, faster than the barrier) is entered by continuation in the margins
+and the velocity barrier (:meth:`CondensedNewton._enter`).
 
 What it cannot do, it reports as non-convergence and the planner fails over
-to IPOPT: guesses it cannot enter (faster than the barrier allows, or crawling
-through a margin), optima where a node presses its margin bound (the nodes'
-margins are bounds without a barrier), and searches that stall.
+to IPOPT: guesses it cannot enter (crawling just above a standstill), optima
+where a node presses its margin bound (the nodes' margins are bounds without a
+barrier), and searches that stall.
 """
 from __future__ import annotations
 
@@ -78,6 +79,8 @@ ACTIVE_SET_CHANGES, SPLIT = 12, 0.05
 #: Margin continuation: each round closes this fraction of the gap between the
 #: margin in force and the path's clearance, for at most this many rounds.
 MARGIN_GROWTH, MARGIN_ROUNDS = 0.8, 40
+#: A raised velocity barrier that falls by less than this fraction in a round is stalling.
+MIN_SPEED_DROP = 0.05
 
 
 class CondensedNewton:
@@ -288,6 +291,7 @@ class CondensedNewton:
         with self._lock:
             t_start = time.perf_counter()
             self._par[:] = self._parameters(data, ref)
+            self._v_true = data.v_max       # the continuation raises the barrier in _par
             X, standing, status, converged, it = self._active_set(X0, data, ref)
             self._x[:] = X[:, 1:-1].ravel(order="F")
             if not converged:     # report cost and the rest at the returned point
@@ -344,10 +348,13 @@ class CondensedNewton:
             total += it
             X = np.column_stack([X[:, 0], P.reshape(2, N - 1, order="F"), X[:, -1]])
             if total >= self.max_iter and not converged:
-                return X, standing, "max_iter", False, total
+                return X, standing, status, False, total
             if status == "standstill coming":
                 speed = np.hypot(*np.diff(X, axis=1)) / unit
-                standing = standing | (speed < STANDSTILL)
+                more = standing | (speed < STANDSTILL)
+                if not (more & ~standing).any():
+                    return X, standing, "standstill coming, nothing to stop", False, total
+                standing = more
                 X = merged(X, standing)
                 continue
             if not converged:
@@ -355,9 +362,10 @@ class CondensedNewton:
             release = releases(self._out[2:2 + P.size], standing, data.w_v / data.v_max)
             if not release:
                 return X, standing, status, True, total
+            before = standing.copy()      # each split measured on the round's runs
             for k, direction in release:
+                X = split(X, before, k, direction * SPLIT * unit)
                 standing[k] = False
-                X = split(X, standing, k, direction * SPLIT * unit)
         return X, standing, "active set did not settle", False, total
 
     def _set_standing(self, standing: np.ndarray) -> None:
@@ -420,11 +428,15 @@ class CondensedNewton:
             Y = nodes(P)
             gap = clearance(Y) - floor - margin_sq
             margin_sq = np.minimum(true_sq, margin_sq + MARGIN_GROWTH * np.maximum(gap, 0.0))
-            v_cur = max(v_true, v_cur - MARGIN_GROWTH * (v_cur - fastest(Y) / SIGMA_MAX))
+            v_next = max(v_true, v_cur - MARGIN_GROWTH * (v_cur - fastest(Y) / SIGMA_MAX))
+            if v_next > v_true and v_next > (1 - MIN_SPEED_DROP) * v_cur:
+                status = "the barrier continuation stalls"    # the path will not slow down
+                break
+            v_cur = v_next
         self._par[self._margin_slots] = data.margins
         self._par[self._v_max_slot] = v_true
-        if done or not converged:
-            return P, status, converged, total
+        if done or not converged or status.startswith("the barrier"):
+            return P, status, converged and done, total
         return P, ("max_iter" if total >= budget else "continuation did not finish"), False, total
 
     def _iterate(self, P: np.ndarray, *, tolerance: float | None = None,
@@ -448,7 +460,9 @@ class CondensedNewton:
             return x.copy(), "guess outside the domain", False, 0
         groups = self._groups
         if groups is not None and groups.n_groups == 0:    # every node tied to an end
-            return x.copy(), "every interval standing", False, 0
+            if groups.standing.all():                        # p_0 = p_N: not this path's case
+                return x.copy(), "every interval standing", False, 0
+            return x.copy(), "converged", True, 0            # nothing free; releases decide
         shift, damped, pinned = 0.0, 0, 0
         start_room = out[1]
         for it in range(max_iter + 1):
@@ -523,7 +537,7 @@ class CondensedNewton:
 
     def _slowest(self, P: np.ndarray) -> float:
         """The slowest moving interval's speed through interior nodes ``P`` / v_max."""
-        start, end, h, v_max = self._par[0:2], self._par[2:4], self._par[4], self._par[7]
+        start, end, h, v_max = self._par[0:2], self._par[2:4], self._par[4], self._v_true
         Y = np.column_stack([start, P.reshape(2, -1, order="F"), end])
         speed = np.hypot(*np.diff(Y, axis=1))[self._par[self._moving_slots] > 0.5]
         return float(speed.min() / (h * v_max)) if speed.size else np.inf

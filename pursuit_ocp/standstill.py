@@ -160,9 +160,11 @@ def releases(grad: np.ndarray, standing: np.ndarray, threshold: float, per_run: 
 
 
 def split(X: np.ndarray, standing: np.ndarray, k: int, delta: np.ndarray) -> np.ndarray:
-    """Release interval k: move the nodes on its free side (see :func:`_releases`) by δ.
+    """Release interval k: move the nodes on its free side (see :func:`releases`) by δ.
 
-    ``delta`` is the displacement of p_k+1 relative to p_k.
+    ``delta`` is the displacement of p_k+1 relative to p_k. Several releases of
+    one round are applied one after the other with the same ``standing``
+    (the round's, before any of them): each then opens its interval by its own δ.
     """
     X = X.copy()
     N = standing.size

@@ -256,7 +256,8 @@ def test_on_plan_hears_every_plan_in_force_and_only_those():
         planner if d.t0 < 0.1 else failing)(d, initial_guesses=initial_guesses),
         on_plan=lambda ref, cap: heard.append((ref, cap)))
     adopted = [r for r in mission.replans if not r["fallback"]]
-    assert len(heard) == 1 + len(adopted) == 1 + len(mission.plans)
+    assert sum(r["fallback"] for r in mission.replans if r["t"] >= 1.5) >= 2   # some not heard
+    assert len(heard) == 1 + len(adopted)
     assert heard[0][1] == 0.0 and np.all(heard[0][0].v == 0.0)      # holding position
     for (ref, cap), entry in zip(heard[1:], adopted):
         assert ref.t[0] == pytest.approx(entry["t"]) and cap == pytest.approx(entry["v_max"])

@@ -1,5 +1,6 @@
 """The Newton fast path against IPOPT on the same transcription, and its own guarantees."""
 import dataclasses
+import time
 from pathlib import Path
 
 import numpy as np
@@ -194,7 +195,11 @@ def test_compilation_can_be_turned_off(tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir())
 
 
-def test_a_build_lock_left_by_a_dead_process_does_not_block(tmp_path, monkeypatch):
+def test_a_dead_build_leaves_nothing_that_blocks_the_next(tmp_path, monkeypatch):
+    """A lock file and a half-written source of a build that died, then a build that
+    fails before its compiler starts: the next build still runs and cleans up."""
+    import casadi as ca
+
     from pursuit_ocp import jit
     from pursuit_ocp.newton import _cache_key
 
@@ -202,13 +207,22 @@ def test_a_build_lock_left_by_a_dead_process_does_not_block(tmp_path, monkeypatc
     monkeypatch.setenv("PURSUIT_OCP_JIT", "1")
     if not jit.enabled():
         pytest.skip("no C compiler")
-    dead = 2 ** 22 + 12345           # above Linux's default pid_max: no such process
     key = _cache_key(0, 8, 1e-4)
-    (tmp_path / f"{key}.building").write_text(str(dead))
-    (tmp_path / f".{key}.{dead}.c").write_text("half a source file")   # its leftover
+    (tmp_path / f"{key}.lock").write_text("")                          # nobody holds it
+    (tmp_path / f".{key}.99999.c").write_text("half a source file")     # a dead build's
     solver = CondensedNewton(0, 8)
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("injected code generation failure")
+    monkeypatch.setattr(ca, "CodeGenerator", broken)
+    assert not solver.compile(wait=True)
+    monkeypatch.undo()
+    monkeypatch.setenv("PURSUIT_OCP_CACHE", str(tmp_path))
+    monkeypatch.setenv("PURSUIT_OCP_JIT", "1")
+    t = time.perf_counter()
     assert solver.compile(wait=True)
-    assert not list(tmp_path.glob("*.building")) and not list(tmp_path.glob(".*"))
+    assert time.perf_counter() - t < 60                  # not waiting out a timeout
+    assert not list(tmp_path.glob(".*"))                 # leftovers removed
 
 
 def perturbed_costs(solver, data, X, rng, n=40, size=1e-6):

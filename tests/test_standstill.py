@@ -8,7 +8,7 @@ from pursuit_ocp.direct import get_transcription
 from pursuit_ocp.motion import Linear, Static
 from pursuit_ocp.planner import plan_direct
 from pursuit_ocp.problem import ProblemData
-from pursuit_ocp.standstill import Grouping, headings, releases
+from pursuit_ocp.standstill import Grouping, headings, releases, split
 
 
 def dense_band(H: np.ndarray) -> np.ndarray:
@@ -102,3 +102,25 @@ def test_standing_intervals_face_the_next_motion():
     theta = headings(dX, standing)
     np.testing.assert_allclose(theta[1:4], theta[4])
     assert abs(theta[4] - np.pi) < 1e-12 or abs(theta[4] + np.pi) < 1e-12
+
+
+@pytest.mark.parametrize("tied_to_end", [False, True])
+def test_several_releases_of_one_run_open_each_interval_by_its_own_step(tied_to_end):
+    """Releases k1 < k2 < k3 of one run, applied in turn with the round's standing set:
+    each released interval's length is its own δ, the others stay shut."""
+    N = 10
+    standing = np.zeros(N, dtype=bool)
+    first, last = (5, N - 1) if tied_to_end else (3, 7)
+    standing[first:last + 1] = True
+    X = np.vstack([np.linspace(0, 9, N + 1), np.zeros(N + 1)])
+    X[:, first:last + 2] = X[:, [first]] if not tied_to_end else X[:, [N]]
+    before = standing.copy()
+    released = {first + 1: np.array([0.05, 0.0]), first + 2: np.array([0.0, 0.05]),
+                last: np.array([0.03, 0.04])}
+    for k, delta in released.items():
+        X = split(X, before, k, delta)
+    steps = np.diff(X, axis=1)
+    for k in range(first, last + 1):
+        expected = released.get(k, np.zeros(2))
+        np.testing.assert_allclose(steps[:, k], expected, atol=1e-15)
+    assert np.allclose(X[:, 0], 0.0) and np.allclose(X[:, -1], [9.0, 0.0])   # ends fixed

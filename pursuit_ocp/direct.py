@@ -131,9 +131,8 @@ class DirectTranscription:
         opti.minimize(h * ca.sum2(prob.stage_cost_lifted.map(N)(
             mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N))))
 
-        def margins(P, cols):  # g at positions P (2, n) against the obstacles at ref columns
-            obstacles = ca.reshape(ref[2:, cols], 2, m * P.shape[1])
-            return prob.margins.map(P.shape[1])(P, obstacles, ca.repmat(d, 1, P.shape[1]))
+        def margins(P, cols):  # g (m, n) at positions P (2, n), obstacles at ref columns
+            return prob.margins_along(P, ref[2:, cols], d)
 
         gap = X_next - X - h * step
         lifted = S - margins(mid, slice(1, 2 * N, 2)) if m else ca.MX(0, N)

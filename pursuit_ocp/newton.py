@@ -141,10 +141,8 @@ class CondensedNewton:
         speed = ca.sqrt(ca.sum1(step * step) + (1 - moving)) * moving / h
         mid = 0.5 * (X[:, :-1] + X[:, 1:])
 
-        def margins(P, cols):  # g (m, n) at positions P (2, n) against obstacles at ref columns
-            n = P.shape[1]
-            obstacles = ca.reshape(ref[2:, cols], 2, m * n)
-            return prob.margins.map(n)(P, obstacles, ca.repmat(d, 1, n))
+        def margins(P, cols):  # g (m, n) at positions P (2, n), obstacles at ref columns
+            return prob.margins_along(P, ref[2:, cols], d)
 
         g_mid = margins(mid, slice(1, 2 * N, 2)) if m else ca.SX(0, N)
         g_node = margins(X[:, 1:], slice(2, 2 * N + 1, 2)) if m else ca.SX(0, N)

@@ -95,6 +95,25 @@ class PursuitProblem:
             "H", [p, lam, u, p_tar, p_obs, d, w], [running + ca.dot(lam, f)],
             ["p", "lam", "u", "p_tar", "P_obs", "d", "w"], ["H"])
 
+    def margins_along(self, P, obstacle_rows, d):
+        """Margins ``g`` at a sequence of positions, symbolically (transcriptions use this).
+
+        Parameters
+        ----------
+        P : casadi SX or MX, shape (2, n)
+            Positions, m.
+        obstacle_rows : casadi SX or MX, shape (2m, n)
+            Obstacle i's position at rows 2i, 2i+1, one column per position, m.
+        d : casadi SX or MX, shape (m,)
+            Margins, m.
+
+        Returns
+        -------
+        shape (m, n), m^2.
+        """
+        n, m = P.shape[1], self.n_obstacles
+        return self.margins.map(n)(P, ca.reshape(obstacle_rows, 2, m * n), ca.repmat(d, 1, n))
+
 
 @dataclass(frozen=True)
 class ProblemData:

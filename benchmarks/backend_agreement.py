@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from pursuit_ocp import load_scenario, plan_direct, problem_from_scenario
-from pursuit_ocp.planner import solver_kwargs
+from pursuit_ocp.planning.multistart import solver_kwargs
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -31,10 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from pursuit_ocp import compute_metrics, load_scenario
-from pursuit_ocp.baselines import METHODS, make_planner
+from pursuit_ocp.planning.baselines import METHODS, make_planner
 from pursuit_ocp.compare import closed_loop_scenario, comfort_metrics, compare
-from pursuit_ocp.controller import run_mission
-from pursuit_ocp.problem import problem_from_scenario
+from pursuit_ocp.mission.loop import run_mission
+from pursuit_ocp.model.problem import problem_from_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 LB, APF, DP, RG, ICQO = METHODS

@@ -23,7 +23,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from random_missions import random_mission  # noqa: E402
 
-from pursuit_ocp.controller import run_mission  # noqa: E402
+from pursuit_ocp.mission.loop import run_mission  # noqa: E402
 
 
 def main() -> None:

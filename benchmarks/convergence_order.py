@@ -38,10 +38,10 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
 
 from pursuit_ocp import load_scenario  # noqa: E402
-from pursuit_ocp.indirect import solve_indirect  # noqa: E402
-from pursuit_ocp.initial import guess_from_path  # noqa: E402
-from pursuit_ocp.planner import plan_direct  # noqa: E402
-from pursuit_ocp.problem import ProblemData, problem_from_scenario  # noqa: E402
+from pursuit_ocp.solvers.bvp import solve_indirect  # noqa: E402
+from pursuit_ocp.planning.initial import guess_from_path  # noqa: E402
+from pursuit_ocp.planning.multistart import plan_direct  # noqa: E402
+from pursuit_ocp.model.problem import ProblemData, problem_from_scenario  # noqa: E402
 
 from random_scenarios import random_scenario  # noqa: E402
 

@@ -16,9 +16,9 @@ import math
 
 import numpy as np
 
-from pursuit_ocp.config import IntentConfig
-from pursuit_ocp.intent import predict
-from pursuit_ocp.motion import Arc
+from pursuit_ocp.scenario.config import IntentConfig
+from pursuit_ocp.mission.intent import predict
+from pursuit_ocp.scenario.motion import Arc
 
 LOOKAHEADS = (0.4, 0.8, 1.6, 3.2, 6.4, 12.8)
 CONFIGS = {

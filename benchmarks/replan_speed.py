@@ -12,7 +12,7 @@ Measures, on the paper's Ex. 2a (N = 50, one obstacle):
 * scipy ``solve_bvp`` on the PMP system, seeded from the direct solution;
 
 Ours is measured twice: with the Newton path's functions in CasADi's virtual
-machine (a fresh machine's first run) and compiled (``pursuit_ocp.jit``: built
+machine (a fresh machine's first run) and compiled (``pursuit_ocp.solvers.jit``: built
 once per machine, then loaded from the cache). Then the scaling of the
 open-loop plan time (virtual machine) in N (25 ... 800) and in the
 number of obstacles m (1 ... 32, the extra ones far from the route), each
@@ -41,10 +41,10 @@ import yaml
 
 from pursuit_ocp import ProblemData, load_scenario, plan_direct, problem_from_scenario, \
     scenario_from_dict
-from pursuit_ocp.controller import _warm_guess, run_mission
-from pursuit_ocp.direct import DirectTranscription, _cached
-from pursuit_ocp.indirect import solve_indirect
-from pursuit_ocp.newton import CondensedNewton
+from pursuit_ocp.mission.loop import _warm_guess, run_mission
+from pursuit_ocp.solvers.transcription import DirectTranscription, _cached
+from pursuit_ocp.solvers.bvp import solve_indirect
+from pursuit_ocp.solvers.newton import CondensedNewton
 
 ROOT = Path(__file__).resolve().parents[1]
 EX2A = ROOT / "scenarios" / "ex2a-transverse.yaml"

@@ -21,8 +21,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from pursuit_ocp.sweep import load_sweep
-from pursuit_ocp.sweep_run import run_sweep
+from pursuit_ocp.sweeps.spec import load_sweep
+from pursuit_ocp.sweeps.runner import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 METRICS = ("rmste", "ce", "pv", "final_miss")

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from pursuit_ocp import compute_metrics, load_scenario, plan
-from pursuit_ocp.controller import run_mission
+from pursuit_ocp.mission.loop import run_mission
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 BARRIERS = (("18", 1.8), ("12", 1.2), ("08", 0.8))

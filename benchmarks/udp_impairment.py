@@ -192,7 +192,7 @@ def _stop(proc, timeout: float = 10.0) -> None:
 def flight(name: str, scenario: Path, key: Path, tmp: Path, seed: int, outage: float = 0.0,
            flood_count: int = 0) -> dict:
     log, stats, out = tmp / f"{name}-robot.json", tmp / f"{name}-proxy.json", tmp / f"{name}.json"
-    robot = subprocess.Popen(_command("pursuit-robot-sim", "pursuit_ocp.bridge_cli") + [
+    robot = subprocess.Popen(_command("pursuit-robot-sim", "pursuit_ocp.cli.robot_sim") + [
         "--listen", f"{LOOPBACK}:0", "--key-file", str(key), "--scenario", str(scenario),
         "--log", str(log)], stdout=subprocess.PIPE, text=True)
     try:
@@ -296,7 +296,7 @@ def main() -> int:
 
     import yaml
 
-    from pursuit_ocp.loader import load_scenario
+    from pursuit_ocp.scenario.loader import load_scenario
 
     with tempfile.TemporaryDirectory() as td:
         tmp = Path(td)

@@ -9,7 +9,7 @@ Paper, Sec. 5.1:
 
 For each scenario, each weight is swept alone (the others at the scenario's
 values) over a factor of 16 either way on a log grid, open loop, through
-:func:`pursuit_ocp.sweep_run.run_sweep`; a trend agrees when the sign of the
+:func:`pursuit_ocp.sweeps.runner.run_sweep`; a trend agrees when the sign of the
 Spearman rank correlation over the sweep is the stated one. The ratio claim
 is checked on a w_d x w_v grid: |rho(CE, w_d / w_v)| against |rho(CE, w_d)|
 and |rho(CE, w_v)|.
@@ -26,9 +26,9 @@ from pathlib import Path
 
 from scipy.stats import spearmanr
 
-from pursuit_ocp.sweep import sweep_from_dict
-from pursuit_ocp.sweep_run import run_sweep
-from pursuit_ocp.sweep_store import sweep_rows
+from pursuit_ocp.sweeps.spec import sweep_from_dict
+from pursuit_ocp.sweeps.runner import run_sweep
+from pursuit_ocp.sweeps.store import sweep_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 FACTORS = (1 / 16, 1 / 8, 1 / 4, 1 / 2, 1, 2, 4, 8, 16)

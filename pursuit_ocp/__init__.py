@@ -17,25 +17,44 @@ predicted trajectories) solved by :func:`plan_direct`; the symbolic
 :class:`PursuitProblem` that both solvers use; :func:`predict` (intent from
 measurements) and the :class:`Robot` interface with its simulation
 :class:`SimulatedUnicycle`.
+
+The package is layered; each layer imports only the layers before it::
+
+    errors -> scenario -> model -> evaluation -> solvers -> planning -> mission
+           -> bridge -> app -> sweeps, compare -> plotting -> testing -> cli
+
+(``tests/test_layers.py`` reads the imports from the source and enforces it.)
+This module only re-exports.
 """
-from .config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains, Pursuer,
-                     RobotConfig, ScheduleEntry, Scenario, SolverConfig, Target, Weights)
-from .controller import MissionResult, run_mission
-from .intent import Prediction, predict
-from .loader import ScenarioError, check_feasible, load_scenario, scenario_from_dict
-from .metrics import Metrics, compute_metrics, plan_cost
-from .motion import Arc, Linear, MotionLaw, Phases, Static, Waypoints
-from .planner import plan, plan_direct
-from .problem import ProblemData, PursuitProblem, problem_from_scenario
-from .robot import Robot, SimulatedUnicycle
-from .results import outcome_of, result_to_dict, write_result_json
-from .solution import PlanResult, SolverStats, Trajectory
+from .errors import (ClusterError, KeyFileError, LinkError, LocatedError, PursuitError,
+                     ScenarioError, SolverError, StoreError, SweepError)
+from .scenario.config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains,
+                              Pursuer, RobotConfig, ScheduleEntry, Scenario, SolverConfig,
+                              Target, Weights)
+from .scenario.loader import check_feasible, load_scenario, scenario_from_dict
+from .scenario.motion import Arc, Linear, MotionLaw, Phases, Static, Waypoints
+from .model.problem import ProblemData, PursuitProblem, problem_from_scenario
+from .model.solution import PlanResult, SolverStats, Trajectory
+from .evaluation.metrics import Metrics, compute_metrics, plan_cost
+from .evaluation.results import outcome_of, result_to_dict, write_result_json
+from .planning.multistart import plan, plan_direct
+from .mission.intent import Prediction, predict
+from .mission.robot import Robot, SimulatedUnicycle
+from .mission.loop import MissionResult, run_mission
+from . import bridge  # noqa: F401  (registers robot.kind 'udp')
+from .sweeps.spec import load_sweep, sweep_from_dict
+from .sweeps.store import ResultStore, pareto_front, sweep_rows, write_csv
+from .sweeps.runner import run_point, run_sweep
+from .plotting import plot_pareto, plot_sweep_guideline
 
 __version__ = "0.1.0"
 
 __all__ = [
+    # errors
+    "PursuitError", "LocatedError", "ScenarioError", "SweepError", "StoreError", "SolverError",
+    "LinkError", "KeyFileError", "ClusterError",
     # scenario
-    "load_scenario", "scenario_from_dict", "check_feasible", "ScenarioError",
+    "load_scenario", "scenario_from_dict", "check_feasible",
     "Scenario", "Mission", "Pursuer", "Weights", "Target", "Obstacle", "SolverConfig",
     "ControllerConfig", "IntentConfig", "RobotConfig", "ScheduleEntry", "PIDGains",
     # motion laws
@@ -47,4 +66,7 @@ __all__ = [
     "outcome_of", "result_to_dict", "write_result_json",
     # closed loop
     "run_mission", "MissionResult", "predict", "Prediction", "Robot", "SimulatedUnicycle",
+    # sweeps
+    "load_sweep", "sweep_from_dict", "run_sweep", "run_point", "ResultStore", "sweep_rows",
+    "write_csv", "pareto_front", "plot_sweep_guideline", "plot_pareto",
 ]

@@ -1,4 +1,4 @@
 """``python -m pursuit_ocp`` runs ``pursuit-solve``."""
-from .cli import entry_point
+from .cli.solve import entry_point
 
 entry_point()

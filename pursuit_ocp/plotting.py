@@ -12,9 +12,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .config import Scenario
-from .metrics import Metrics, compute_metrics, dense_time_grid
-from .solution import Trajectory
+from .scenario.config import Scenario
+from .evaluation.metrics import Metrics, compute_metrics, dense_time_grid
+from .model.solution import Trajectory
 
 __all__ = ["plot_plan", "plot_mission", "animate_mission", "plot_comparison"]
 
@@ -641,7 +641,7 @@ def plot_pareto(rows: Sequence[dict], keys: Sequence[str], path, *,
     """
     from matplotlib.figure import Figure
 
-    from .sweep_store import pareto_front
+    from .sweeps.store import pareto_front
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

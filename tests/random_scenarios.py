@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 
 from pursuit_ocp import Scenario, scenario_from_dict
-from pursuit_ocp.initial import guess_from_path
-from pursuit_ocp.problem import ProblemData
+from pursuit_ocp.planning.initial import guess_from_path
+from pursuit_ocp.model.problem import ProblemData
 
 
 def random_scenario(rng: np.random.Generator, n_obstacles: int | None = None,

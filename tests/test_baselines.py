@@ -12,13 +12,14 @@ import numpy as np
 import pytest
 
 from pursuit_ocp import scenario_from_dict
-from pursuit_ocp.baselines import (METHODS, ArtificialPotentialField, DeviatedPursuit,
+from pursuit_ocp.planning.baselines import (METHODS, ArtificialPotentialField, DeviatedPursuit,
                                    ICQOPlanner, RendezvousGuidance, Situation, collision_cones,
                                    make_planner)
-from pursuit_ocp.compare import compare, comfort_metrics, main
-from pursuit_ocp.motion import Linear, Static
-from pursuit_ocp.planner import plan_direct
-from pursuit_ocp.problem import ProblemData
+from pursuit_ocp.cli.compare import main
+from pursuit_ocp.compare import compare, comfort_metrics
+from pursuit_ocp.scenario.motion import Linear, Static
+from pursuit_ocp.planning.multistart import plan_direct
+from pursuit_ocp.model.problem import ProblemData
 
 
 def problem(start=(0.0, 0.0), target=(4.0, 3.0), obstacles=(), margins=(), *, t0=0.0,

@@ -10,13 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pursuit_ocp import bridge_cli, cli
-from pursuit_ocp.bridge import BridgeError, UdpRobot, fly_mission, parse_robot_url
-from pursuit_ocp.bridge_server import RobotServer
-from pursuit_ocp.config import RobotConfig
-from pursuit_ocp.loader import load_scenario
-from pursuit_ocp.protocol import ClientEndpoint, Mode, MsgType, Plan, RobotEndpoint
-from pursuit_ocp.solution import Trajectory
+from pursuit_ocp.cli import robot_sim as bridge_cli, solve as cli
+from pursuit_ocp import LinkError
+from pursuit_ocp.bridge.client import UdpRobot, fly_mission, parse_robot_url
+from pursuit_ocp.bridge.server import RobotServer
+from pursuit_ocp.scenario.config import RobotConfig
+from pursuit_ocp.scenario.loader import load_scenario
+from pursuit_ocp.bridge.protocol import ClientEndpoint, Mode, MsgType, Plan, RobotEndpoint
+from pursuit_ocp.model.solution import Trajectory
 
 KEY = bytes(range(32))
 WALL = 1.8e9
@@ -126,7 +127,7 @@ def test_a_silent_robot_is_reported():
         load_scenario(EX2A).controller, mode="shrinking"))
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as mute:
         mute.bind(("127.0.0.1", 0))
-        with pytest.raises(BridgeError, match="no valid answer"):
+        with pytest.raises(LinkError, match="no valid answer"):
             fly_mission(scenario, mute.getsockname(), KEY, connect_timeout=0.4)
 
 

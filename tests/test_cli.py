@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from pursuit_ocp.cli import main
+from pursuit_ocp.cli.solve import main
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))

@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 
 from pursuit_ocp import scenario_from_dict
-from pursuit_ocp.config import PIDGains, RobotConfig
-from pursuit_ocp.controller import default_planner, run_mission
-from pursuit_ocp.loader import ScenarioError, load_scenario
-from pursuit_ocp.motion import Linear, Static
-from pursuit_ocp.robot import PIDTracker, SimulatedUnicycle
-from pursuit_ocp.rules import adapt_settings, classify_encounter, scheduled_settings, Settings
-from pursuit_ocp.solution import PlanResult, SolverStats, Trajectory
+from pursuit_ocp.scenario.config import PIDGains, RobotConfig
+from pursuit_ocp.mission.loop import default_planner, run_mission
+from pursuit_ocp.scenario.loader import ScenarioError, load_scenario
+from pursuit_ocp.scenario.motion import Linear, Static
+from pursuit_ocp.mission.robot import PIDTracker, SimulatedUnicycle
+from pursuit_ocp.mission.rules import (adapt_settings, classify_encounter, scheduled_settings,
+                                       Settings)
+from pursuit_ocp.model.solution import PlanResult, SolverStats, Trajectory
 
 from random_missions import random_mission
 
@@ -315,8 +316,8 @@ def test_ex3c_intercepts_with_one_replan_per_update_period():
 def test_cli_closed_loop_json_plot_and_animation(tmp_path):
     import yaml
 
-    from pursuit_ocp.cli import main
-    from pursuit_ocp.metrics import compute_metrics
+    from pursuit_ocp.cli.solve import main
+    from pursuit_ocp.evaluation.metrics import compute_metrics
 
     data = copy.deepcopy(SMALL)
     data["mission"]["t_int"] = 4.0

@@ -8,15 +8,15 @@ import time
 import numpy as np
 import pytest
 
-from pursuit_ocp.indirect import (_Problem, cross_check, pmp_system, seed_from_plan,
+from pursuit_ocp.solvers.bvp import (_Problem, cross_check, pmp_system, seed_from_plan,
                                   solve_indirect)
 from pathlib import Path
 
 from pursuit_ocp import load_scenario
-from pursuit_ocp.initial import guess_from_path
-from pursuit_ocp.motion import Linear, Static
-from pursuit_ocp.planner import plan_direct
-from pursuit_ocp.problem import ProblemData, problem_from_scenario
+from pursuit_ocp.planning.initial import guess_from_path
+from pursuit_ocp.scenario.motion import Linear, Static
+from pursuit_ocp.planning.multistart import plan_direct
+from pursuit_ocp.model.problem import ProblemData, problem_from_scenario
 
 from random_scenarios import random_scenario
 

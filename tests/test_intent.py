@@ -1,11 +1,11 @@
-"""Predictors of pursuit_ocp.intent against motion known in closed form."""
+"""Predictors of pursuit_ocp.mission.intent against motion known in closed form."""
 import math
 
 import numpy as np
 import pytest
 
-from pursuit_ocp.config import IntentConfig
-from pursuit_ocp.intent import (Prediction, kalman_prediction, least_squares_prediction,
+from pursuit_ocp.scenario.config import IntentConfig
+from pursuit_ocp.mission.intent import (Prediction, kalman_prediction, least_squares_prediction,
                                 neville, neville_prediction, predict)
 
 POLYNOMIAL = {"neville": neville_prediction, "least-squares": least_squares_prediction}

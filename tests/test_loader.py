@@ -1,4 +1,4 @@
-"""Tests of pursuit_ocp.loader: bad input is one clear ScenarioError; good input
+"""Tests of pursuit_ocp.scenario.loader: bad input is one clear ScenarioError; good input
 becomes the right dataclasses and motion laws."""
 import copy
 import math
@@ -9,9 +9,9 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from pursuit_ocp.config import Scenario
-from pursuit_ocp.loader import ScenarioError, check_feasible, load_scenario, scenario_from_dict
-from pursuit_ocp.motion import Arc, Linear, Phases, Static, Waypoints
+from pursuit_ocp.scenario.config import Scenario
+from pursuit_ocp.scenario.loader import ScenarioError, check_feasible, load_scenario, scenario_from_dict
+from pursuit_ocp.scenario.motion import Arc, Linear, Phases, Static, Waypoints
 
 BASE = {
     "name": "example-2a-transverse",

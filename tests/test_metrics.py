@@ -1,4 +1,4 @@
-"""Closed-form checks of pursuit_ocp.metrics and a smoke test of pursuit_ocp.plotting."""
+"""Closed-form checks of pursuit_ocp.evaluation.metrics and a smoke test of pursuit_ocp.plotting."""
 from __future__ import annotations
 
 import json
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from pursuit_ocp.config import Mission, Obstacle, Pursuer, Scenario, Target, Weights
-from pursuit_ocp.metrics import (Metrics, compute_metrics, dense_time_grid, plan_cost,
+from pursuit_ocp.scenario.config import Mission, Obstacle, Pursuer, Scenario, Target, Weights
+from pursuit_ocp.evaluation.metrics import (Metrics, compute_metrics, dense_time_grid, plan_cost,
                                  plan_cost_terms)
-from pursuit_ocp.motion import Arc, Linear, Static
-from pursuit_ocp.solution import Trajectory
+from pursuit_ocp.scenario.motion import Arc, Linear, Static
+from pursuit_ocp.model.solution import Trajectory
 
 CONTRACT_KEYS = {"rmste", "ce", "pv", "msm", "margin_violations", "final_miss",
                  "intercepted", "t_intercept"}
@@ -281,6 +281,6 @@ def test_importing_metrics_does_not_import_matplotlib():
     import subprocess
     import sys
 
-    code = ("import sys, pursuit_ocp.metrics, pursuit_ocp.plotting; "
+    code = ("import sys, pursuit_ocp.evaluation.metrics, pursuit_ocp.plotting; "
             "sys.exit(1 if 'matplotlib' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0

@@ -8,13 +8,13 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from pursuit_ocp import load_scenario, problem_from_scenario
-from pursuit_ocp.controller import _warm_guess
-from pursuit_ocp.direct import get_transcription
-from pursuit_ocp.initial import guess_from_path, homotopy_guesses
-from pursuit_ocp.motion import Linear, Static
-from pursuit_ocp.newton import CondensedNewton
-from pursuit_ocp.planner import plan_direct
-from pursuit_ocp.problem import ProblemData
+from pursuit_ocp.mission import warm_guess
+from pursuit_ocp.solvers.transcription import get_transcription
+from pursuit_ocp.planning.initial import guess_from_path, homotopy_guesses
+from pursuit_ocp.scenario.motion import Linear, Static
+from pursuit_ocp.solvers.newton import CondensedNewton
+from pursuit_ocp.planning.multistart import plan_direct
+from pursuit_ocp.model.problem import ProblemData
 
 from random_scenarios import exhaustive_guesses, random_scenario
 
@@ -77,7 +77,7 @@ def test_warm_replan_converges_quadratically():
     data = ex2a()
     first = plan_direct(data, nodes=50)
     moved = dataclasses.replace(data, start=data.start + np.array([0.01, 0.0]))
-    guess = _warm_guess(first.trajectory, moved, 50)
+    guess = warm_guess(first.trajectory, moved, 50)
     solver, _ = get_transcription(1, 50, solver="newton")
     raw = solver.solve(moved, guess.X)
     assert raw.success and raw.iterations <= 3, (raw.status, raw.iterations)
@@ -156,7 +156,7 @@ def test_misuse_is_an_error_naming_the_argument():
 
 def test_compiled_functions_give_the_same_solves_and_are_cached(tmp_path, monkeypatch):
     """Compiled C twins: identical results, loaded from the disk cache by a new solver."""
-    from pursuit_ocp import jit
+    from pursuit_ocp.solvers import jit
 
     monkeypatch.setenv("PURSUIT_OCP_CACHE", str(tmp_path))
     monkeypatch.setenv("PURSUIT_OCP_JIT", "1")
@@ -178,7 +178,7 @@ def test_compiled_functions_give_the_same_solves_and_are_cached(tmp_path, monkey
     assert again.compiled
     assert again.solve(data, g.X).cost == pytest.approx(vm.cost, rel=1e-14)
     # A damaged entry is not loaded (and removed); compiling rebuilds it.
-    from pursuit_ocp.newton import _cache_key
+    from pursuit_ocp.solvers.newton import _cache_key
 
     entry = tmp_path / f"{_cache_key(1, 12, 1e-4)}.so"
     entry.write_bytes(b"not a library")
@@ -200,8 +200,8 @@ def test_a_dead_build_leaves_nothing_that_blocks_the_next(tmp_path, monkeypatch)
     fails before its compiler starts: the next build still runs and cleans up."""
     import casadi as ca
 
-    from pursuit_ocp import jit
-    from pursuit_ocp.newton import _cache_key
+    from pursuit_ocp.solvers import jit
+    from pursuit_ocp.solvers.newton import _cache_key
 
     monkeypatch.setenv("PURSUIT_OCP_CACHE", str(tmp_path))
     monkeypatch.setenv("PURSUIT_OCP_JIT", "1")

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from pursuit_ocp import plan, plan_cost, compute_metrics, problem_from_scenario, scenario_from_dict
-from pursuit_ocp.planner import plan_direct
+from pursuit_ocp.planning.multistart import plan_direct
 
 from random_scenarios import exhaustive_guesses, random_scenario
 

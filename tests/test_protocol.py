@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pursuit_ocp.protocol import (HEADER, KEY_SIZE, MAC_SIZE, MAGIC, MAX_SAMPLES, REASONS,
+from pursuit_ocp.bridge.protocol import (HEADER, KEY_SIZE, MAC_SIZE, MAGIC, MAX_SAMPLES, REASONS,
                                   VERSION, ClientEndpoint, Feedback, KeyFileError, Mode,
                                   MsgType, Plan, RobotEndpoint, Stop, direction_keys,
                                   load_key, session_keys)

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from pursuit_ocp.direct import get_transcription
-from pursuit_ocp.motion import Linear, Static
-from pursuit_ocp.planner import plan_direct
-from pursuit_ocp.problem import ProblemData
-from pursuit_ocp.standstill import Grouping, headings, releases, split
+from pursuit_ocp.solvers.transcription import get_transcription
+from pursuit_ocp.scenario.motion import Linear, Static
+from pursuit_ocp.planning.multistart import plan_direct
+from pursuit_ocp.model.problem import ProblemData
+from pursuit_ocp.solvers.standstill import Grouping, headings, releases, split
 
 
 def dense_band(H: np.ndarray) -> np.ndarray:

@@ -13,10 +13,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pursuit_ocp.sweep import load_sweep
-from pursuit_ocp.sweep_cli import main
-from pursuit_ocp.sweep_run import run_point, run_sweep
-from pursuit_ocp.sweep_store import (MAX_ATTEMPTS, ResultStore, StoreError, metric_columns,
+from pursuit_ocp.sweeps.spec import load_sweep
+from pursuit_ocp import StoreError
+from pursuit_ocp.cli.sweep import main
+from pursuit_ocp.sweeps.runner import run_point, run_sweep
+from pursuit_ocp.sweeps.store import (MAX_ATTEMPTS, ResultStore, metric_columns,
                                      pareto_front, sweep_rows)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -232,7 +233,7 @@ def test_resume_after_sigkill(closed_base, tmp_path):
     assert full.done == n
 
     store = tmp_path / "killed.sqlite"
-    proc = subprocess.Popen([sys.executable, "-m", "pursuit_ocp.sweep_cli", str(sweep_path),
+    proc = subprocess.Popen([sys.executable, "-m", "pursuit_ocp.cli.sweep", str(sweep_path),
                              "--store", str(store), "--workers", "1", "-q"],
                             start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)

@@ -1,0 +1,201 @@
+"""``pursuit-solve``: plan a scenario, print a summary, write JSON and a plot.
+
+The only module that prints and sets exit codes (contract section 3):
+0 ok, 1 margin violated or missed, 2 bad input or usage, 3 solver failed.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Optional, Sequence
+
+from .common import OneLineParser, fail
+from ..errors import KeyFileError, LinkError, ScenarioError
+from ..scenario.loader import load_scenario
+from ..evaluation.metrics import compute_metrics
+from ..planning.multistart import plan
+from ..evaluation.results import EXIT_CODES, outcome_of, result_to_dict, write_result_json
+
+
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = OneLineParser(prog="pursuit-solve", description=(
+        "Plan an intent-aware interception with the log-barrier optimal control "
+        "problem and report its metrics."))
+    p.add_argument("scenario", help="scenario YAML file (see SCENARIO-SPEC)")
+    p.add_argument("--json", metavar="OUT.json", help="write the result JSON here")
+    p.add_argument("--plot", metavar="OUT.png", help="draw the plan here")
+    p.add_argument("--method", choices=("direct", "indirect", "both"),
+                   help="direct NLP, indirect PMP boundary-value problem, or both "
+                        "(direct plan cross-checked by the indirect one); default: "
+                        "the scenario's solver.method")
+    p.add_argument("--nodes", type=int, metavar="N", help="override solver.nodes")
+    p.add_argument("--animate", metavar="OUT.gif",
+                   help="closed loop: write an animated replay of the mission here")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="closed loop: print the whole mission log")
+    p.add_argument("--robot", metavar="udp://HOST:PORT",
+                   help="closed loop: fly against the robot server there (pursuit-robot-sim)")
+    p.add_argument("--key-file", metavar="FILE",
+                   help="with --robot: the 32-byte pre-shared key of the link")
+    return p
+
+
+def _fail(message: str) -> int:
+    return fail("pursuit-solve", message)
+
+
+def _summary(scenario, plan_result, metrics, outcome, cross) -> str:
+    st = plan_result.stats
+    lines = [f"{scenario.name}: {outcome}",
+             f"  solver  {plan_result.method}/{st.name} {st.status}: {plan_result.message}; "
+             f"{st.iterations} iterations, solve {st.solve_time_s * 1e3:.1f} ms, "
+             f"build {st.build_time_s * 1e3:.1f} ms"]
+    if plan_result.trajectory is not None:
+        lines.append(f"  cost    J = {plan_result.cost:.6g}")
+    if metrics is not None:
+        msm = ", ".join(f"{k} {v:.3f} m" for k, v in metrics.msm.items()) or "no obstacles"
+        lines.append(f"  metrics RMSTE {metrics.rmste:.3f} m, CE {metrics.ce:.3f} m^2/s, "
+                     f"PV {metrics.pv:.3f} m/s, final miss {metrics.final_miss:.2e} m")
+        lines.append(f"  margins {msm}" + (f"; VIOLATED: {', '.join(metrics.margin_violations)}"
+                                           if metrics.margin_violations else ""))
+    if cross is not None:
+        lines.append(f"  indirect {cross['indirect_status']} "
+                     f"(vs direct at N = {cross.get('direct_nodes')}): max |dp| "
+                     f"{cross['max_position_diff']:.2e} m, cost rel diff "
+                     f"{cross['cost_rel_diff']:.2e}")
+    return "\n".join(lines)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run ``pursuit-solve``; returns the exit code."""
+    args = _parser().parse_args(argv)
+    if args.nodes is not None and args.nodes < 4:
+        return _fail(f"--nodes: expected an integer >= 4, got {args.nodes}")
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        return _fail(str(exc))
+    if args.robot and not scenario.closed_loop:
+        return _fail(f"{args.scenario}: --robot flies the closed loop; the scenario needs "
+                     "controller: {mode: shrinking}")
+    if scenario.closed_loop:
+        return _closed_loop(args, scenario)
+    method = args.method or scenario.solver.method
+    result = plan(scenario, method="indirect" if method == "indirect" else "direct",
+                  nodes=args.nodes)
+    cross = None
+    if method == "both" and result.trajectory is not None:
+        from ..solvers.bvp import certify
+        from ..model.problem import problem_from_scenario
+
+        cross = certify(problem_from_scenario(scenario), result)
+    metrics = (compute_metrics(result.trajectory, scenario)
+               if result.trajectory is not None else None)
+    outcome = outcome_of(result, metrics)
+    print(_summary(scenario, result, metrics, outcome, cross))
+    try:
+        if args.json:
+            write_result_json(result_to_dict(scenario, result, metrics, cross_check=cross),
+                              args.json)
+        if args.plot and result.trajectory is not None:
+            from ..plotting import plot_plan
+
+            plot_plan(scenario, result.trajectory, metrics, args.plot,
+                      title=f"{scenario.name}: {outcome}")
+    except OSError as exc:
+        return _fail(f"cannot write output: {exc}")
+    return EXIT_CODES[outcome]
+
+
+def _mission_summary(scenario, mission, verbose: bool) -> str:
+    m, rp = mission.metrics, mission.replans
+    times = [r["solve_time_s"] for r in rp]
+    lines = [f"{scenario.name}: {mission.outcome} (closed loop, shrinking horizon, direct method)",
+             f"  mission {len(rp)} replans, {sum(r['fallback'] for r in rp)} fallbacks; solve "
+             f"time total {sum(times):.2f} s, max {max(times, default=0.0) * 1e3:.0f} ms; "
+             f"ended at t = {mission.executed.t[-1]:.2f} s"]
+    msm = ", ".join(f"{k} {v:.3f} m" for k, v in m.msm.items()) or "no obstacles"
+    lines.append(f"  metrics RMSTE {m.rmste:.3f} m, CE {m.ce:.3f} m^2/s, PV {m.pv:.3f} m/s, "
+                 f"final miss {m.final_miss:.3f} m (executed, against the ground truth)")
+    lines.append(f"  margins {msm}" + (f"; VIOLATED: {', '.join(m.margin_violations)}"
+                                       if m.margin_violations else ""))
+    events = mission.log if verbose else [e for e in mission.log if "adopted" not in e
+                                          and "rules:" not in e]
+    lines += [f"  | {e}" for e in events]
+    return "\n".join(lines)
+
+
+def _closed_loop(args, scenario) -> int:
+    """Fly the mission (contract: ``executed`` + ``replans``, metrics on executed)."""
+    from ..mission.loop import run_mission
+
+    if args.robot or scenario.robot.kind == "udp":
+        mission = _fly(args, scenario)
+        if isinstance(mission, int):
+            return mission
+    else:
+        mission = run_mission(scenario, nodes=args.nodes)
+    print(_mission_summary(scenario, mission, args.verbose))
+    try:
+        if args.json:
+            out = result_to_dict(scenario, mission.plan, mission.metrics,
+                                 executed=mission.executed, replans=mission.replans)
+            out["outcome"] = mission.outcome
+            out["log"] = list(mission.log)
+            write_result_json(out, args.json)
+        if args.plot:
+            from ..plotting import plot_mission
+
+            plot_mission(scenario, mission, args.plot)
+        if args.animate:
+            from ..plotting import animate_mission
+
+            animate_mission(scenario, mission, args.animate)
+    except OSError as exc:
+        return _fail(f"cannot write output: {exc}")
+    return EXIT_CODES[mission.outcome]
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:3.0f}%" if x == x else "  ?%"
+
+
+def _fly(args, scenario):
+    """``--robot``: fly against a robot server; the MissionResult, or an exit code."""
+    from ..bridge.client import fly_mission, parse_robot_url
+    from ..bridge.protocol import load_key
+
+    if not args.robot:
+        return _fail(f"{args.scenario}: robot.kind 'udp' needs --robot udp://HOST:PORT "
+                     "and --key-file FILE")
+    try:
+        address, key = parse_robot_url(args.robot), load_key(args.key_file)
+    except (ValueError, KeyFileError) as exc:
+        return _fail(str(exc))
+
+    def progress(s):
+        late = f"  no feedback for {s.feedback_age:.1f} s" if s.feedback_age > 0.5 else ""
+        print(f"  t={s.t:6.2f} s  distance {s.distance:5.2f} m  loss up {_pct(s.loss_up)} "
+              f"down {_pct(s.loss_down)}  RTT {s.rtt * 1e3:5.1f} ms  robot "
+              f"{s.robot_mode.lower()}{late}", flush=True)
+    try:
+        flight = fly_mission(scenario, address, key, nodes=args.nodes, progress=progress)
+    except LinkError as exc:
+        return _fail(str(exc))
+    ln = flight.link
+
+    def rej(d):
+        return ", ".join(f"{k} {v}" for k, v in d.items() if v) or "none"
+    print(f"  link   {ln.sessions} session(s), loss up {_pct(ln.loss_up)} down "
+          f"{_pct(ln.loss_down)}, RTT {ln.rtt * 1e3:.1f} ms; dropped here: {rej(ln.rejects)}; "
+          f"by the robot: {rej(ln.robot_rejects)}")
+    for e in flight.events:
+        print(f"  | {e}")
+    return flight.mission
+
+
+def entry_point() -> None:
+    """Console-script entry: ``sys.exit(main())``."""
+    sys.exit(main())

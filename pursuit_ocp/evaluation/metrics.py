@@ -1,0 +1,412 @@
+"""Evaluation of trajectories against the ground truth (contract section 3).
+
+Two independent evaluations live here, and neither shares code with a solver:
+
+* :func:`compute_metrics` -- the contract's ``metrics`` object (rmste, ce, pv,
+  msm, margin_violations, final_miss, intercepted, t_intercept) of a
+  pursuer :class:`~pursuit_ocp.solution.Trajectory`, read as a polyline and
+  resampled densely, against the scenario's true target and obstacle laws.
+* :func:`plan_cost` -- the cost J of eq. (5) of a plan, evaluated from its
+  ``t, x, y`` arrays alone by exact integration of the velocity term and
+  composite Gauss--Legendre quadrature of the tracking and barrier terms.
+  Tests use it to check a solver's reported cost.
+
+Units are SI throughout: metres, seconds.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping, Optional, Sequence
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from ..scenario.config import Scenario, Weights
+from ..model.solution import Trajectory
+
+__all__ = [
+    "Metrics",
+    "compute_metrics",
+    "dense_time_grid",
+    "plan_cost",
+    "plan_cost_terms",
+    "DEFAULT_SAMPLES_PER_INTERVAL",
+    "DEFAULT_DENSE_DT",
+    "MAX_DENSE_POINTS",
+]
+
+#: Default minimum number of dense sub-steps in every trajectory interval.
+DEFAULT_SAMPLES_PER_INTERVAL = 20
+#: Default maximum dense step, s.
+DEFAULT_DENSE_DT = 0.005
+#: Cap on the number of points of the dense grid.
+MAX_DENSE_POINTS = 200_000
+#: How many of the smallest local minima of each obstacle distance are refined.
+_MAX_REFINED_MINIMA = 32
+
+
+def _frozen_map(m: Mapping) -> Mapping:
+    return MappingProxyType(dict(m))
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """The contract's metrics of one trajectory (contract section 3).
+
+    Attributes
+    ----------
+    rmste : float
+        Root-mean-square tracking error ``sqrt(mean_t |p - p_tar|^2)``, m.
+    ce : float
+        Control effort ``integral v^2 dt``, m^2/s.
+    pv : float
+        Peak velocity ``max v``, m/s.
+    msm : Mapping[str, float]
+        Obstacle name -> minimum centre distance over the trajectory, m
+        (read-only mapping, in the scenario's obstacle order).
+    margin_violations : tuple of str
+        Names whose ``msm`` is strictly below their margin.
+    final_miss : float
+        ``|p(t_end) - p_tar(t_end)|``, m.
+    intercepted : bool
+        ``final_miss <= mission.intercept_radius``.
+    t_intercept : float or None
+        The time of the trajectory's last sample when intercepted, else None, s.
+    closest_approach : Mapping[str, float]
+        Obstacle name -> time at which ``msm`` is attained, s (not part of
+        the JSON contract; used by plotting).
+    t_start, t_end : float
+        The trajectory's time span, s (not part of the JSON contract).
+    """
+
+    rmste: float
+    ce: float
+    pv: float
+    msm: Mapping[str, float] = field(default_factory=dict, hash=False)
+    margin_violations: tuple[str, ...] = ()
+    final_miss: float = 0.0
+    intercepted: bool = False
+    t_intercept: Optional[float] = None
+    closest_approach: Mapping[str, float] = field(default_factory=dict, hash=False)
+    t_start: float = 0.0
+    t_end: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "msm",
+                           _frozen_map({str(k): float(v) for k, v in self.msm.items()}))
+        object.__setattr__(self, "closest_approach", _frozen_map(
+            {str(k): float(v) for k, v in self.closest_approach.items()}))
+        object.__setattr__(self, "margin_violations", tuple(str(n) for n in self.margin_violations))
+
+    @property
+    def msm_dict(self) -> dict:
+        """A plain (mutable) copy of :attr:`msm`."""
+        return dict(self.msm)
+
+    def to_dict(self) -> dict:
+        """The contract's ``metrics`` JSON object.
+
+        Returns
+        -------
+        dict
+            Exactly the keys ``rmste, ce, pv, msm, margin_violations,
+            final_miss, intercepted, t_intercept`` with plain Python
+            floats, a dict, a list, a bool and a float or None.
+        """
+        return {
+            "rmste": float(self.rmste),
+            "ce": float(self.ce),
+            "pv": float(self.pv),
+            "msm": {k: float(v) for k, v in self.msm.items()},
+            "margin_violations": list(self.margin_violations),
+            "final_miss": float(self.final_miss),
+            "intercepted": bool(self.intercepted),
+            "t_intercept": None if self.t_intercept is None else float(self.t_intercept),
+        }
+
+
+# ---------------------------------------------------------------------------
+# dense resampling
+
+def dense_time_grid(t, *, samples_per_interval: Optional[int] = None,
+                    dense_dt: Optional[float] = None,
+                    max_points: int = MAX_DENSE_POINTS) -> np.ndarray:
+    """A dense time grid that contains every original sample time.
+
+    Interval ``[t[k], t[k+1]]`` is split into ``m_k`` equal steps with
+    ``m_k = max(samples_per_interval, ceil((t[k+1] - t[k]) / dense_dt))``
+    (the finer of the two rules). With both arguments None the defaults
+    :data:`DEFAULT_SAMPLES_PER_INTERVAL` and :data:`DEFAULT_DENSE_DT` apply;
+    with one given only that rule applies. If the grid would exceed
+    ``max_points`` the counts are scaled down (each interval keeps >= 1 step).
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Strictly increasing sample times, s.
+    samples_per_interval : int, optional
+    dense_dt : float, optional
+        Maximum dense step, s.
+    max_points : int
+
+    Returns
+    -------
+    ndarray, shape (M,)
+        Strictly increasing times, s, with ``t`` as a subset.
+    """
+    t = np.asarray(t, dtype=float)
+    dt = np.diff(t)
+    if samples_per_interval is None and dense_dt is None:
+        samples_per_interval, dense_dt = DEFAULT_SAMPLES_PER_INTERVAL, DEFAULT_DENSE_DT
+    sub = np.ones(dt.shape, dtype=np.int64)
+    if samples_per_interval is not None:
+        sub = np.maximum(sub, int(samples_per_interval))
+    if dense_dt is not None:
+        if not dense_dt > 0:
+            raise ValueError(f"dense_dt must be > 0, got {dense_dt}")
+        sub = np.maximum(sub, np.ceil(dt / dense_dt - 1e-9).astype(np.int64))
+    total = int(sub.sum())
+    if total + 1 > max_points:
+        sub = np.maximum(1, np.floor(sub * (max_points - 1) / total).astype(np.int64))
+        total = int(sub.sum())
+    first = np.concatenate([[0], np.cumsum(sub)[:-1]])
+    local = np.arange(total) - np.repeat(first, sub)
+    grid = np.repeat(t[:-1], sub) + np.repeat(dt, sub) * local / np.repeat(sub, sub)
+    return np.append(grid, t[-1])
+
+
+def _trapezoid(y: np.ndarray, x: np.ndarray) -> float:
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
+
+
+def _control_effort(traj: Trajectory) -> float:
+    """``integral v^2 dt`` under the trajectory's control semantics, m^2/s."""
+    dt = np.diff(traj.t)
+    if traj.piecewise_constant_controls:
+        vk = traj.v[:-1]
+        return float(np.sum(vk * vk * dt))
+    # v linear between samples a -> b: integral of v^2 is dt (a^2 + ab + b^2) / 3 exactly.
+    a, b = traj.v[:-1], traj.v[1:]
+    return float(np.sum(dt * (a * a + a * b + b * b) / 3.0))
+
+
+def _min_distance(traj: Trajectory, motion, grid: np.ndarray, p_dense: np.ndarray):
+    """Minimum centre distance between the pursuer polyline and ``motion``.
+
+    Returns ``(d_min, t_min)``. The dense grid gives candidates; the smallest
+    local minima are refined by a bounded scalar minimisation on their
+    bracketing dense interval.
+    """
+    d = np.linalg.norm(p_dense - motion.position(grid), axis=1)
+    i_best = int(np.argmin(d))
+    best_d, best_t = float(d[i_best]), float(grid[i_best])
+    if d.size < 3:
+        return best_d, best_t
+    interior = np.arange(1, d.size - 1)
+    is_min = (d[1:-1] < d[:-2]) & (d[1:-1] <= d[2:])
+    cand = interior[is_min]
+    if cand.size > _MAX_REFINED_MINIMA:
+        cand = cand[np.argsort(d[cand])[:_MAX_REFINED_MINIMA]]
+    tt, xx, yy = traj.t, traj.x, traj.y
+
+    def dist(s: float) -> float:
+        q = motion.position(np.array([s]))[0]
+        return math.hypot(np.interp(s, tt, xx) - q[0], np.interp(s, tt, yy) - q[1])
+
+    for i in cand:
+        lo, hi = float(grid[i - 1]), float(grid[i + 1])
+        res = minimize_scalar(dist, bounds=(lo, hi), method="bounded",
+                              options={"xatol": 1e-12, "maxiter": 500})
+        if res.fun < best_d:
+            best_d, best_t = float(res.fun), float(res.x)
+    return best_d, best_t
+
+
+def compute_metrics(trajectory: Trajectory, scenario: Scenario, *,
+                    samples_per_interval: Optional[int] = None,
+                    dense_dt: Optional[float] = None) -> Metrics:
+    """Contract metrics of a pursuer trajectory against the ground truth.
+
+    The pursuer is read as a polyline in ``(t, x, y)``; target and
+    obstacles are evaluated from their true motion laws
+    (``scenario.target.motion``, ``scenario.obstacles[i].motion``) at
+    absolute times. Both are compared on a dense grid
+    (:func:`dense_time_grid`) that contains every sample time.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        Samples ``t, x, y, v`` of shape (n,): s, m, m, m/s.
+    scenario : Scenario
+    samples_per_interval : int, optional
+        Minimum dense steps per trajectory interval (default 20).
+    dense_dt : float, optional
+        Maximum dense step, s (default 0.005).
+
+    Returns
+    -------
+    Metrics
+        ``rmste`` (m) is ``sqrt`` of the trapezoidal time-average of
+        ``|p - p_tar|^2`` on the dense grid; ``ce`` (m^2/s) is the exact
+        integral of ``v^2`` under :meth:`Trajectory.sample`'s semantics
+        (held on each interval for a plan, linear otherwise); ``pv`` (m/s)
+        the maximum of the ``v`` samples; ``msm[name]`` (m) the minimum
+        centre distance, refined between dense points to ~1e-9 s by
+        bounded scalar minimisation; ``margin_violations`` the names with
+        ``msm < margin``; ``final_miss`` (m) the distance at the last
+        sample; ``intercepted`` whether ``final_miss <= intercept_radius``;
+        ``t_intercept`` (s) the last sample time when intercepted, else None.
+    """
+    traj = trajectory
+    grid = dense_time_grid(traj.t, samples_per_interval=samples_per_interval, dense_dt=dense_dt)
+    p = np.column_stack([np.interp(grid, traj.t, traj.x), np.interp(grid, traj.t, traj.y)])
+    duration = float(traj.t[-1] - traj.t[0])
+
+    err2 = np.sum((p - scenario.target.motion.position(grid)) ** 2, axis=1)
+    rmste = math.sqrt(max(_trapezoid(err2, grid) / duration, 0.0))
+
+    ce = _control_effort(traj)
+    pv = float(np.max(traj.v))
+
+    msm, t_ca, violations = {}, {}, []
+    for obs in scenario.obstacles:
+        dmin, tmin = _min_distance(traj, obs.motion, grid, p)
+        msm[obs.name], t_ca[obs.name] = dmin, tmin
+        if dmin < obs.margin:
+            violations.append(obs.name)
+
+    t_end = float(traj.t[-1])
+    p_end = np.array([traj.x[-1], traj.y[-1]])
+    p_tar_end = scenario.target.motion.position(np.array([t_end]))[0]
+    final_miss = float(np.linalg.norm(p_end - p_tar_end))
+    intercepted = bool(final_miss <= scenario.mission.intercept_radius)
+    return Metrics(
+        rmste=rmste, ce=ce, pv=pv, msm=msm, margin_violations=tuple(violations),
+        final_miss=final_miss, intercepted=intercepted,
+        t_intercept=t_end if intercepted else None,
+        closest_approach=t_ca, t_start=float(traj.t[0]), t_end=t_end,
+    )
+
+
+# ---------------------------------------------------------------------------
+# independent evaluation of eq. (5)
+
+def plan_cost_terms(t, x, y, scenario: Scenario, *, v_max: Optional[float] = None,
+                    weights: Optional[Weights] = None,
+                    obstacle_w_b: Optional[Sequence[float]] = None,
+                    gauss_points: int = 8, subintervals: int = 8) -> dict:
+    """The terms of J (eq. 5) of a plan, evaluated independently of any solver.
+
+    The plan is read as straight segments between its nodes travelled at
+    constant speed ``v_k = |p[k+1] - p[k]| / (t[k+1] - t[k])``. The velocity
+    term ``-w_v ln(v_max - v_k) dt_k`` is integrated exactly; the tracking
+    term ``w_d |p - p_tar|^2`` and each barrier term
+    ``-w_b,i ln(|p - p_obs,i|^2 - d_i^2)`` by composite Gauss--Legendre
+    quadrature (``gauss_points`` nodes on each of ``subintervals`` equal
+    pieces of every interval) against the ground-truth motion laws.
+
+    Parameters
+    ----------
+    t, x, y : array_like, shape (n,)
+        Node times (s, strictly increasing, absolute) and positions (m).
+    scenario : Scenario
+        Supplies target and obstacle laws, ``d_i = obstacles[i].margin`` and,
+        unless overridden, ``v_max`` and the weights.
+    v_max : float, optional
+        Velocity barrier, m/s (default ``scenario.pursuer.v_max``).
+    weights : Weights, optional
+        Supplies ``w_d`` and ``w_v`` (default ``scenario.weights``). The
+        barrier weights are the per-obstacle ``obstacles[i].w_b``.
+    obstacle_w_b : sequence of float, optional
+        Per-obstacle barrier weights overriding ``obstacles[i].w_b``.
+    gauss_points, subintervals : int
+
+    Returns
+    -------
+    dict
+        ``{'velocity': float, 'tracking': float, 'barrier': {name: float},
+        'total': float, 'feasible': bool, 'speeds': ndarray (n-1,)}``.
+        ``total`` is +inf (and ``feasible`` False) when some ``v_k >= v_max``
+        or some barrier argument is <= 0 at a node or quadrature point.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.ndim != 1 or t.shape != x.shape or t.shape != y.shape or t.size < 2:
+        raise ValueError("t, x, y must be 1-D arrays of equal length >= 2")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        raise ValueError("t must be strictly increasing")
+    v_max = float(scenario.pursuer.v_max if v_max is None else v_max)
+    w = scenario.weights if weights is None else weights
+    w_b = ([o.w_b for o in scenario.obstacles] if obstacle_w_b is None
+           else [float(b) for b in obstacle_w_b])
+    if len(w_b) != len(scenario.obstacles):
+        raise ValueError("obstacle_w_b must have one entry per obstacle")
+
+    speeds = np.hypot(np.diff(x), np.diff(y)) / dt
+    out = {"velocity": math.inf, "tracking": 0.0, "barrier": {}, "total": math.inf,
+           "feasible": False, "speeds": speeds}
+
+    # Quadrature points: for interval k, piece j, node q.
+    xi, wq = np.polynomial.legendre.leggauss(int(gauss_points))
+    m = int(subintervals)
+    frac = ((np.arange(m)[:, None] + 0.5 * (xi[None, :] + 1.0)) / m).ravel()   # (m*Q,) in (0,1)
+    wfrac = np.tile(0.5 * wq / m, m)                                            # sums to 1
+    tq = (t[:-1, None] + dt[:, None] * frac[None, :]).ravel()
+    xq = (x[:-1, None] + np.diff(x)[:, None] * frac[None, :]).ravel()
+    yq = (y[:-1, None] + np.diff(y)[:, None] * frac[None, :]).ravel()
+    wt = (dt[:, None] * wfrac[None, :]).ravel()                                 # dt weights
+
+    feasible = bool(np.all(speeds < v_max))
+    if feasible:
+        out["velocity"] = float(np.sum(-w.w_v * np.log(v_max - speeds) * dt))
+
+    tar = scenario.target.motion.position(tq)
+    out["tracking"] = float(w.w_d * np.sum(wt * ((xq - tar[:, 0]) ** 2 + (yq - tar[:, 1]) ** 2)))
+
+    for obs, wb in zip(scenario.obstacles, w_b):
+        q = obs.motion.position(tq)
+        arg = (xq - q[:, 0]) ** 2 + (yq - q[:, 1]) ** 2 - obs.margin ** 2
+        qn = obs.motion.position(t)
+        arg_nodes = (x - qn[:, 0]) ** 2 + (y - qn[:, 1]) ** 2 - obs.margin ** 2
+        if np.any(arg <= 0) or np.any(arg_nodes <= 0):
+            feasible = False
+            out["barrier"][obs.name] = math.inf
+        else:
+            out["barrier"][obs.name] = float(-wb * np.sum(wt * np.log(arg)))
+
+    out["feasible"] = feasible
+    if feasible:
+        out["total"] = out["velocity"] + out["tracking"] + sum(out["barrier"].values())
+    return out
+
+
+def plan_cost(t, x, y, scenario: Scenario, *, v_max: Optional[float] = None,
+              weights: Optional[Weights] = None, **kwargs) -> float:
+    """J of eq. (5) of a plan from its ``t, x, y`` arrays alone.
+
+    J = integral over [t[0], t[-1]] of
+    ``-w_v ln(v_max - v) - sum_i w_b,i ln(|p - p_obs,i|^2 - d_i^2) + w_d |p - p_tar|^2``.
+    See :func:`plan_cost_terms` for the discretisation and the keyword
+    arguments.
+
+    Parameters
+    ----------
+    t, x, y : array_like, shape (n,)
+        Node times, s, and positions, m.
+    scenario : Scenario
+    v_max : float, optional
+        m/s; default ``scenario.pursuer.v_max``.
+    weights : Weights, optional
+        ``w_d``, ``w_v``; default ``scenario.weights``.
+
+    Returns
+    -------
+    float
+        J (dimensionless weights times seconds), or +inf when the plan
+        reaches ``v >= v_max`` or enters an obstacle's margin.
+    """
+    return plan_cost_terms(t, x, y, scenario, v_max=v_max, weights=weights, **kwargs)["total"]

@@ -1,0 +1,287 @@
+"""Intent: predicted trajectories of target and obstacles from measured histories.
+
+A predictor turns one object's measurement history -- capture times ``(k,)``
+(s) and positions ``(k, 2)`` (m) -- into a :class:`Prediction`, a callable
+``t (n,) -> (n, 2)`` that the planner reads exactly like a motion law
+(:data:`pursuit_ocp.problem.TrajectoryFn`). Three predictors:
+
+* :func:`neville_prediction` -- the paper's choice (Sec. 3.2, App. B): the
+  interpolating polynomial through ``degree + 1`` samples spread over the
+  last ``window`` samples, evaluated by Neville--Aitken's recursive scheme.
+* :func:`least_squares_prediction` -- a least-squares polynomial of
+  ``degree`` fitted to the last ``window`` samples (smooths noise).
+* :func:`kalman_prediction` -- a constant-velocity Kalman filter over the
+  whole history, extrapolated at its final velocity.
+
+Guards against polynomial blow-up (documented behaviour):
+
+* the degree is clamped to ``min(degree, n_samples - 1)``: one sample gives
+  a static prediction, two a straight line;
+* beyond ``horizon`` seconds past the last sample (and before the first)
+  the polynomial is not used: the prediction continues *linearly* from the
+  polynomial's position and velocity at ``t_last + horizon``. Far-out
+  extrapolation of a degree >= 2 polynomial grows like ``t^degree`` with a
+  noise-amplified leading coefficient; the linear continuation keeps the
+  error at most linear in the look-ahead. ``horizon=inf`` disables it.
+
+Within its guard horizon a polynomial predictor reproduces polynomial motion
+of degree <= ``degree`` exactly (to rounding); the Kalman filter, started
+from two points, reproduces straight constant-velocity motion exactly.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..scenario import registry
+from ..scenario.config import IntentConfig
+
+__all__ = ["Prediction", "neville", "neville_prediction", "least_squares_prediction",
+           "kalman_prediction", "predict", "PREDICTORS"]
+
+
+def neville(t_nodes, y_nodes, t, *, derivative: bool = False):
+    """Evaluate the interpolating polynomial through the nodes by Neville's scheme.
+
+    ``P[i, i+j](t) = ((t - t_{i+j}) P[i, i+j-1](t) + (t_i - t) P[i+1, i+j](t))
+    / (t_i - t_{i+j})``, vectorised over the query times; with ``derivative``
+    the same recursion differentiated gives ``dP/dt``.
+
+    Parameters
+    ----------
+    t_nodes : array_like, shape (k,)
+        Distinct node times, s.
+    y_nodes : array_like, shape (k, d)
+        Node values (e.g. d = 2 positions, m).
+    t : array_like, shape (n,)
+        Query times, s.
+    derivative : bool
+        Also return the time derivative.
+
+    Returns
+    -------
+    values : ndarray, shape (n, d)
+    rates : ndarray, shape (n, d)
+        Only with ``derivative``; units of ``y`` per second.
+    """
+    tn = np.asarray(t_nodes, dtype=float)
+    y = np.asarray(y_nodes, dtype=float)
+    tq = np.asarray(t, dtype=float)[None, :, None]               # (1, n, 1)
+    P = np.broadcast_to(y[:, None, :], (tn.size, tq.shape[1], y.shape[1])).copy()
+    D = np.zeros_like(P)
+    for j in range(1, tn.size):
+        lo, hi = tn[:-j, None, None], tn[j:, None, None]          # t_i, t_{i+j}
+        a, b = tq - hi, lo - tq
+        if derivative:
+            D = (P[:-1] - P[1:] + a * D[:-1] + b * D[1:]) / (lo - hi)
+        P = (a * P[:-1] + b * P[1:]) / (lo - hi)
+    return (P[0], D[0]) if derivative else P[0]
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """A predicted trajectory ``t (n,) -> (n, 2)`` (s -> m).
+
+    Inside ``[t_lo, t_hi]`` it is ``evaluate``; outside it continues linearly
+    from the state at the nearer end (the extrapolation guard).
+
+    Attributes
+    ----------
+    evaluate : callable
+        ``t (n,) -> (positions (n, 2), velocities (n, 2))``.
+    t_lo, t_hi : float
+        Where the guard takes over, s (may be infinite).
+    method : str
+        Which predictor made it.
+    t_last : float
+        Capture time of the newest sample used, s.
+    n_samples : int
+        How many samples it was made from.
+    """
+
+    evaluate: Callable
+    t_lo: float
+    t_hi: float
+    method: str
+    t_last: float
+    n_samples: int
+
+    def __call__(self, t) -> np.ndarray:
+        """Predicted positions at times ``t`` (n,), shape (n, 2) ((2,) for a scalar), m."""
+        t = np.asarray(t, dtype=float)
+        tq = np.atleast_1d(t)
+        inside = np.clip(tq, self.t_lo, self.t_hi)
+        p, v = self.evaluate(inside)
+        out = p + v * (tq - inside)[:, None]
+        return out[0] if t.ndim == 0 else out
+
+    def velocity(self, t) -> np.ndarray:
+        """Predicted velocities at ``t`` (n,), shape (n, 2), m/s."""
+        tq = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), self.t_lo, self.t_hi)
+        return self.evaluate(tq)[1]
+
+
+def _history(times, positions):
+    t = np.asarray(times, dtype=float).ravel()
+    p = np.asarray(positions, dtype=float).reshape(-1, 2)
+    if t.size == 0 or t.size != p.shape[0]:
+        raise ValueError(f"need k >= 1 times and (k, 2) positions, got {t.shape}, {p.shape}")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("measurement times must be strictly increasing")
+    return t, p
+
+
+def _static(t, p, method):
+    p0 = p[-1].copy()
+    return Prediction(lambda tq: (np.tile(p0, (tq.size, 1)), np.zeros((tq.size, 2))),
+                      -math.inf, math.inf, method, float(t[-1]), t.size)
+
+
+def _guarded(evaluate, t, horizon, method, n):
+    return Prediction(evaluate, float(t[0]) - horizon, float(t[-1]) + horizon, method,
+                      float(t[-1]), n)
+
+
+def neville_prediction(times, positions, *, degree: int = 2, window: int = 4,
+                       horizon: float = 1.0) -> Prediction:
+    """Neville--Aitken polynomial extrapolation (the paper's intent estimator).
+
+    The nodes are ``min(degree, k - 1) + 1`` samples spread evenly (by index)
+    over the last ``window`` samples, always including the newest and the
+    oldest of the window: a longer baseline for the same degree amplifies
+    measurement noise less.
+
+    Parameters
+    ----------
+    times : array_like, shape (k,)
+        Strictly increasing capture times, s.
+    positions : array_like, shape (k, 2)
+        Measured positions, m.
+    degree : int
+        Polynomial degree (clamped to ``k - 1``).
+    window : int
+        How many of the newest samples the nodes are chosen from (>= degree + 1).
+    horizon : float
+        Guard horizon past the newest sample, s (see the module docstring).
+
+    Returns
+    -------
+    Prediction
+    """
+    t, p = _history(times, positions)
+    t, p = t[-window:], p[-window:]
+    d = min(int(degree), t.size - 1)
+    if d == 0:
+        return _static(t, p, "neville")
+    idx = np.unique(np.floor(np.linspace(0, t.size - 1, d + 1) + 0.5).astype(int))
+    tn, yn = t[idx] - t[-1], p[idx]               # time relative to the newest sample
+    t_ref = t[-1]
+    return _guarded(lambda tq: neville(tn, yn, tq - t_ref, derivative=True), t, horizon,
+                    "neville", t.size)
+
+
+def least_squares_prediction(times, positions, *, degree: int = 2, window: int = 8,
+                             horizon: float = 1.0) -> Prediction:
+    """Least-squares polynomial of ``min(degree, k - 1)`` over the last ``window`` samples.
+
+    Parameters and return as :func:`neville_prediction`; time is centred and
+    scaled over the window before fitting, for conditioning.
+    """
+    t, p = _history(times, positions)
+    t, p = t[-window:], p[-window:]
+    d = min(int(degree), t.size - 1)
+    if d == 0:
+        return _static(t, p, "least-squares")
+    centre, scale = 0.5 * (t[0] + t[-1]), max(0.5 * (t[-1] - t[0]), 1e-12)
+    P = np.polynomial.polynomial
+    coef = P.polyfit((t - centre) / scale, p, d)                 # (d+1, 2)
+    dcoef = P.polyder(coef) / scale
+
+    def evaluate(tq):
+        s = (tq - centre) / scale
+        return P.polyval(s, coef).T, P.polyval(s, dcoef).T.reshape(tq.size, 2)
+
+    return _guarded(evaluate, t, horizon, "least-squares", t.size)
+
+
+def kalman_prediction(times, positions, *, process_noise: float = 0.05,
+                      measurement_noise: float = 0.01) -> Prediction:
+    """Constant-velocity Kalman filter over the whole history.
+
+    State ``(p, v)`` per axis; process noise is white acceleration of power
+    spectral density ``process_noise`` (m^2/s^3), measurement noise has std
+    ``measurement_noise`` (m). The filter starts from the first two samples
+    (two-point initialisation, so straight constant-velocity motion is
+    reproduced exactly) and predicts ``p_k + v_k (t - t_k)`` from the last
+    update. One sample gives a static prediction.
+
+    Parameters
+    ----------
+    times : array_like, shape (k,)
+        Strictly increasing capture times, s.
+    positions : array_like, shape (k, 2)
+        Measured positions, m.
+    process_noise, measurement_noise : float
+        See above.
+
+    Returns
+    -------
+    Prediction
+        Linear for all t (no guard is needed).
+    """
+    t, z = _history(times, positions)
+    if t.size == 1:
+        return _static(t, z, "kalman")
+    q, r = float(process_noise), float(measurement_noise) ** 2
+    dt0 = t[1] - t[0]
+    x = np.vstack([z[1], (z[1] - z[0]) / dt0])                   # (2 [p, v], 2 axes)
+    P = np.array([[r, r / dt0], [r / dt0, 2 * r / dt0 ** 2]])    # same for both axes
+    H = np.array([1.0, 0.0])
+    for k in range(2, t.size):
+        dt = t[k] - t[k - 1]
+        F = np.array([[1.0, dt], [0.0, 1.0]])
+        Q = q * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]])
+        x = F @ x
+        P = F @ P @ F.T + Q
+        S = H @ P @ H + r
+        K = P @ H / S                                            # (2,)
+        x = x + np.outer(K, z[k] - x[0])
+        P = P - np.outer(K, H @ P)
+    p_k, v_k, t_k = x[0].copy(), x[1].copy(), t[-1]
+
+    def evaluate(tq):
+        return p_k + np.outer(tq - t_k, v_k), np.tile(v_k, (tq.size, 1))
+
+    return Prediction(evaluate, -math.inf, math.inf, "kalman", float(t_k), t.size)
+
+
+def predict(times, positions, intent: IntentConfig) -> Prediction:
+    """The prediction ``intent.method`` makes from one object's history.
+
+    Parameters
+    ----------
+    times : array_like, shape (k,)
+        Capture times, s.
+    positions : array_like, shape (k, 2)
+        Measured positions, m.
+    intent : IntentConfig
+
+    Returns
+    -------
+    Prediction
+    """
+    if intent.method == "kalman":
+        return kalman_prediction(times, positions, process_noise=intent.process_noise,
+                                 measurement_noise=intent.measurement_noise)
+    fn = PREDICTORS[intent.method]
+    return fn(times, positions, degree=intent.degree, window=intent.window,
+              horizon=intent.horizon)
+
+
+#: method name -> predictor function
+PREDICTORS = {"neville": neville_prediction, "least-squares": least_squares_prediction,
+              "kalman": kalman_prediction}
+registry.register("controller.intent.method", PREDICTORS)

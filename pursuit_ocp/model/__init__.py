@@ -1,0 +1,1 @@
+"""The problem definition (PursuitProblem, ProblemData) and what solvers hand back (Trajectory, PlanResult)."""

@@ -1,0 +1,1 @@
+"""Planning: initial guesses, the multi-start search, plan/certify, and the baseline planners."""

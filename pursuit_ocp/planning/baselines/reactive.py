@@ -1,0 +1,358 @@
+"""Reactive baselines as planners: a law, forward-simulated over the horizon.
+
+A reactive law maps the current situation -- where the pursuer is, where the
+(predicted) target and obstacles are and how they move, how much time is left
+-- to a desired velocity vector ``u`` (m/s). :class:`ReactivePlanner` turns any
+such law into a :data:`~pursuit_ocp.controller.Planner`: given the
+:class:`~pursuit_ocp.problem.ProblemData` of one replan it simulates the
+unicycle ``p' = v (cos theta, sin theta)`` under the law on a fine grid of
+``[t0, T_int]`` (step ``h`` <= :attr:`ReactivePlanner.step`, 0.05 s), with the controls
+held on each step, against the *predicted* target and obstacle trajectories of
+that replan, and returns the result as a plan. The shrinking-horizon loop then
+tracks it with the same robot and PID as the log-barrier plan, and re-runs
+the law from the robot's pose at the next replan.
+
+Two shared layers sit between the law and the step (both reported in
+``PlanResult.extras``):
+
+* **Safety guard.** If the step would end closer than ``d_i + guard_buffer`` (5 cm)
+  to a predicted obstacle, the heading nearest to the law's that does not is
+  taken (5 deg candidates, then half speed, then a stop, then full speed); the
+  loop rejects plans that enter a margin, so a law without it would fall back
+  on old plans rather than show its own behaviour.
+* **Terminal homing.** The loop needs every plan to end at the predicted
+  target end ``e = q(T_int)`` at ``T_int`` (the fixed-time interception of
+  eq. (2)). Once the law's next step would leave a required speed
+  ``|e - p| / t_go >= homing_ratio * v_max`` (or at the last step), the plan
+  switches to ``u = (e - p) / t_go`` for the rest of the horizon: a straight
+  line at constant speed below ``v_max`` that lands on ``e`` exactly.
+
+Speeds are clipped to ``v_max (1 - 1e-6)`` (the barrier of eq. (4)).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from ...model.problem import ProblemData
+from ...model.solution import PlanResult, SolverStats, Trajectory
+
+__all__ = ["Situation", "ReactivePlanner", "collision_cones", "nearest_admissible",
+           "heading_reversals"]
+
+#: Fraction of v_max that speeds are clipped to (the plan must stay below the barrier).
+SPEED_CAP = 1.0 - 1e-6
+#: Heading offsets tried by the guard and the collision-cone search, nearest first, rad.
+_OFFSETS = np.radians(np.concatenate([[0.0], np.repeat(np.arange(5, 181, 5), 2)
+                                      * np.tile([1, -1], 36)]))
+
+
+class Situation(NamedTuple):
+    """What a reactive law sees at one instant (all SI: s, m, m/s).
+
+    Attributes
+    ----------
+    t, t_go : float
+        Time, and time left to T_int.
+    p : ndarray, shape (2,)
+        Pursuer position.
+    q, q_dot : ndarray, shape (2,)
+        Predicted target position and velocity at ``t``.
+    q_end : ndarray, shape (2,)
+        Predicted target position at T_int (the rendezvous point).
+    obstacles, obstacle_vel : ndarray, shape (m, 2)
+        Predicted obstacle positions and velocities at ``t``.
+    margins : ndarray, shape (m,)
+        d_i.
+    v_max : float
+        The velocity barrier.
+    """
+
+    t: float
+    t_go: float
+    p: np.ndarray
+    q: np.ndarray
+    q_dot: np.ndarray
+    q_end: np.ndarray
+    obstacles: np.ndarray
+    obstacle_vel: np.ndarray
+    margins: np.ndarray
+    v_max: float
+
+
+def collision_cones(s: Situation, u: np.ndarray, rho0: float, buffer: float,
+                    relative: bool = True) -> np.ndarray:
+    """Which obstacles' collision cones contain the velocity ``u`` (or candidates).
+
+    After Chakravarthy & Ghose (1998), "Obstacle avoidance in a dynamic
+    environment: a collision cone approach", IEEE Trans. SMC-A 28(5). With
+    ``r_i = o_i - p`` and ``w = u - o_dot_i`` (``w = u`` when ``relative`` is
+    False), obstacle i threatens when it is inside the region of influence
+    (``|r_i| - d_i <= rho0``), ``w`` closes on it (``w . r_i > 0``) and ``w``
+    lies inside the cone of half-angle ``alpha_i = asin(min(1, (d_i + buffer) / |r_i|))``
+    around ``r_i``: ``angle(w, r_i) < alpha_i``.
+
+    Parameters
+    ----------
+    s : Situation
+    u : ndarray, shape (2,) or (n, 2)
+        Candidate pursuer velocities, m/s.
+    rho0, buffer : float
+        Region of influence (clearance beyond the margin) and extra cone radius, m.
+    relative : bool
+        Use the relative velocity (moving obstacles) or ``u`` itself.
+
+    Returns
+    -------
+    bool, or ndarray of bool, shape (n,)
+        True where ``u`` is inside at least one cone.
+    """
+    u = np.asarray(u, dtype=float)
+    if u.ndim == 1:                          # one velocity: plain floats (the hot path)
+        ux, uy = float(u[0]), float(u[1])
+        px, py = float(s.p[0]), float(s.p[1])
+        for (ox, oy), (vx, vy), d in zip(s.obstacles.tolist(), s.obstacle_vel.tolist(),
+                                         s.margins.tolist()):
+            rx, ry = ox - px, oy - py
+            dist = math.hypot(rx, ry)
+            if dist - d > rho0 or dist < 1e-12:
+                continue
+            wx, wy = (ux - vx, uy - vy) if relative else (ux, uy)
+            wn = math.hypot(wx, wy)
+            alpha = math.asin(min(1.0, (d + buffer) / dist))
+            if wn > 1e-9 and (wx * rx + wy * ry) / (wn * dist) > math.cos(alpha):
+                return True
+        return False
+    hit = np.zeros(u.shape[0], dtype=bool)
+    for o, od, d in zip(s.obstacles, s.obstacle_vel, s.margins):
+        r = o - s.p
+        dist = math.hypot(r[0], r[1])
+        if dist - d > rho0 or dist < 1e-12:
+            continue
+        alpha = math.asin(min(1.0, (d + buffer) / dist))
+        w = u - od if relative else u
+        wn = np.hypot(w[:, 0], w[:, 1])
+        cos_ang = (w @ r) / np.maximum(wn * dist, 1e-12)
+        hit |= (wn > 1e-9) & (cos_ang > math.cos(alpha))
+    return hit
+
+
+def nearest_admissible(s: Situation, u: np.ndarray, rho0: float, buffer: float,
+                       relative: bool = True) -> tuple[np.ndarray, bool]:
+    """The velocity outside every collision cone with the heading nearest to ``u``'s.
+
+    Candidates keep the speed ``|u|``: for each threatening cone, the two
+    velocities whose relative velocity runs along a cone edge (solving
+    ``|o_dot_i + l e(beta_i +- alpha_i)| = |u|`` for ``l > 0``); the admissible
+    one nearest in heading is taken. If none is admissible, 5 deg steps at
+    ``|u|``, ``|u| / 2`` and ``v_max`` are tried, then a stop. Returns
+    ``(velocity, changed)``.
+    """
+    speed = math.hypot(u[0], u[1])
+    if speed < 1e-12 or not collision_cones(s, u, rho0, buffer, relative):
+        return u, False
+    cands = []
+    for o, od, d in zip(s.obstacles, s.obstacle_vel, s.margins):
+        r = o - s.p
+        dist = math.hypot(r[0], r[1])
+        if dist - d > rho0 or dist < 1e-12:
+            continue
+        beta = math.atan2(r[1], r[0])
+        alpha = math.asin(min(1.0, (d + buffer) / dist)) + 1e-6
+        od = od if relative else np.zeros(2)
+        for edge in (beta + alpha, beta - alpha):
+            e = np.array([math.cos(edge), math.sin(edge)])
+            b = float(od @ e)
+            disc = b * b - float(od @ od) + speed * speed
+            if disc >= 0 and -b + math.sqrt(disc) > 0:
+                cands.append(od + (-b + math.sqrt(disc)) * e)
+    theta_u = math.atan2(u[1], u[0])
+    if cands:
+        cands = np.array(cands)
+        ok = ~collision_cones(s, cands, rho0, buffer, relative)
+        if ok.any():
+            turn = np.abs((np.arctan2(cands[:, 1], cands[:, 0]) - theta_u + math.pi)
+                          % (2 * math.pi) - math.pi)
+            turn[~ok] = np.inf
+            return cands[int(np.argmin(turn))], True
+    theta = theta_u + _OFFSETS
+    for v in (speed, 0.5 * speed, s.v_max * SPEED_CAP):
+        grid = v * np.column_stack([np.cos(theta), np.sin(theta)])
+        ok = ~collision_cones(s, grid, rho0, buffer, relative)
+        if ok.any():
+            return grid[int(np.argmax(ok))], True
+    return np.zeros(2), True
+
+
+def heading_reversals(t: np.ndarray, theta: np.ndarray, threshold: float = 0.1) -> int:
+    """Sign changes of the turn rate ``d theta / dt`` among samples with ``|rate| > threshold``.
+
+    Parameters
+    ----------
+    t, theta : ndarray, shape (n,)
+        Times (s) and headings (rad; unwrapped here).
+    threshold : float
+        Turn rates at or below it (rad/s) are ignored (noise, straight running).
+    """
+    rate = np.diff(np.unwrap(np.asarray(theta, float))) / np.diff(np.asarray(t, float))
+    sig = np.sign(rate[np.abs(rate) > threshold])
+    return int(np.count_nonzero(sig[1:] != sig[:-1]))
+
+
+def _guard(p, u, h, obstacles, margins, buffer, v_cap):
+    """The step velocity nearest to ``u`` that ends outside every ``d_i + buffer``."""
+    if not len(margins):
+        return u, False
+    need = margins + buffer
+    nx, ny = float(p[0] + h * u[0]), float(p[1] + h * u[1])
+    if all(math.hypot(nx - ox, ny - oy) >= r for (ox, oy), r in zip(obstacles.tolist(),
+                                                                     need.tolist())):
+        return u, False                      # the usual case, in plain floats
+
+    def ok(cand):
+        nxt = p + h * cand
+        gaps = np.hypot(nxt[:, None, 0] - obstacles[None, :, 0],
+                        nxt[:, None, 1] - obstacles[None, :, 1]) - need[None, :]
+        return np.all(gaps >= 0, axis=1), gaps.min(axis=1)
+
+    speed = math.hypot(u[0], u[1])
+    theta = (math.atan2(u[1], u[0]) if speed > 1e-12 else 0.0) + _OFFSETS
+    ring = np.column_stack([np.cos(theta), np.sin(theta)])
+    for v in (speed, 0.5 * speed, 0.0, v_cap):
+        cand = v * ring if v > 0 else np.zeros((1, 2))
+        good, gaps = ok(cand)
+        if good.any():
+            return cand[int(np.argmax(good))], True
+    good, gaps = ok(v_cap * ring)          # nothing keeps the margin: flee (largest gap)
+    return v_cap * ring[int(np.argmax(gaps))], True
+
+
+@dataclass(frozen=True)
+class ReactivePlanner:
+    """Base of the reactive baselines: a law forward-simulated into a plan.
+
+    Subclasses set :attr:`method` and implement :meth:`velocity`. An instance
+    is a :data:`~pursuit_ocp.controller.Planner`: ``planner(data,
+    initial_guesses=None) -> PlanResult`` (the guesses are ignored).
+
+    Parameters
+    ----------
+    step : float
+        Largest simulation step h, s (default 0.05: a 20 Hz reactive controller).
+    guard_buffer : float
+        Clearance beyond the margin the safety guard keeps at every step, m
+        (default 0.05, the hard-margin buffer of ICQO: room for the robot's
+        tracking error and the prediction error).
+    homing_ratio : float
+        Terminal homing starts when the required speed reaches this fraction of v_max.
+    reversal_threshold : float
+        Turn rate below which a heading change is not counted as a reversal, rad/s.
+    """
+
+    step: float = 0.05
+    guard_buffer: float = 0.05
+    homing_ratio: float = 0.9
+    reversal_threshold: float = 0.1
+    method = "reactive"
+
+    def velocity(self, s: Situation) -> np.ndarray:
+        """The law: desired velocity vector (2,), m/s (its norm is clipped to v_max)."""
+        raise NotImplementedError
+
+    def __call__(self, data: ProblemData, initial_guesses=None) -> PlanResult:
+        """Simulate the law over ``[data.t0, data.t_final]`` and return the plan.
+
+        Returns
+        -------
+        PlanResult
+            ``success`` True, ``status`` 'simulated', ``method`` the law's name,
+            piecewise-constant controls on the simulation grid; ``cost`` is the
+            plan's control effort ``sum v_k^2 h`` (a reactive law has no
+            objective of its own); ``extras`` holds ``guard_steps``,
+            ``homing_from`` (s or None), ``heading_reversals``, ``stuck_time``
+            (s spent in 1-s windows with less than 5 cm net motion while more
+            than 0.5 m from the target), ``law_steps`` and ``oscillating``.
+        """
+        wall = time.perf_counter()
+        t0, T = float(data.t0), float(data.t_final)
+        K = max(2, int(math.ceil((T - t0) / self.step - 1e-9)))
+        t = np.linspace(t0, T, K + 1)
+        h = (T - t0) / K
+        q = np.asarray(data.target(t), dtype=float)
+        q_dot = np.gradient(q, t, axis=0)
+        obs = data.obstacle_positions(t)
+        obs_vel = np.gradient(obs, t, axis=1) if data.n_obstacles else obs
+        e = data.target_end()
+        d = np.asarray(data.margins, dtype=float)
+        v_cap = SPEED_CAP * data.v_max
+
+        P = np.empty((K + 1, 2))
+        P[0] = data.start
+        V, TH = np.zeros(K), np.zeros(K)
+        heading, homing_from, guarded = 0.0, None, 0
+        for k in range(K):
+            p = P[k]
+            t_go = T - t[k]
+            if homing_from is None:
+                s = Situation(t[k], t_go, p, q[k], q_dot[k], e, obs[:, k], obs_vel[:, k], d,
+                              data.v_max)
+                u = np.asarray(self.velocity(s), dtype=float)
+                u = u if math.isfinite(u[0]) and math.isfinite(u[1]) else np.zeros(2)
+                u, hit = _guard(p, _clip(u, v_cap), h, obs[:, k + 1], d, self.guard_buffer, v_cap)
+                gap = math.hypot(e[0] - p[0] - h * u[0], e[1] - p[1] - h * u[1])
+                if k + 1 == K or gap >= self.homing_ratio * v_cap * (T - t[k + 1]):
+                    homing_from = float(t[k])    # the law would leave too little time
+                else:
+                    guarded += hit
+            if homing_from is not None:
+                u, hit = _guard(p, _clip((e - p) / t_go, v_cap), h, obs[:, k + 1], d,
+                                self.guard_buffer, v_cap)
+                guarded += hit
+            speed = math.hypot(u[0], u[1])
+            if speed > 1e-12:
+                heading = math.atan2(u[1], u[0])
+            V[k], TH[k] = speed, heading
+            P[k + 1] = p + h * u
+        if np.hypot(*(P[-1] - e)) < 1e-9:
+            P[-1] = e
+        TH = np.unwrap(TH)
+        traj = Trajectory(t=t, x=P[:, 0], y=P[:, 1], v=np.append(V, V[-1]),
+                          theta=np.append(TH, TH[-1]), piecewise_constant_controls=True)
+        extras = self._diagnose(t, P, TH, q, homing_from, guarded, K)
+        message = (f"{self.method}: {K} steps of {h * 1e3:.0f} ms"
+                   + (f", homing from t = {homing_from:.2f} s" if homing_from is not None else "")
+                   + (f", guard active on {guarded} steps" if guarded else "")
+                   + (f", {extras['heading_reversals']} heading reversals" +
+                      (" (OSCILLATING)" if extras["oscillating"] else ""))
+                   + (f", STUCK for {extras['stuck_time']:.1f} s" if extras["stuck_time"] else ""))
+        elapsed = time.perf_counter() - wall
+        return PlanResult(True, "simulated", message, self.method, traj,
+                          float(np.sum(V * V) * h),
+                          SolverStats(self.method, "simulated", K, elapsed, 0.0), extras=extras)
+
+    def _diagnose(self, t, P, TH, q, homing_from, guarded, K) -> dict:
+        """Oscillation and stuck detection on the simulated plan (see :meth:`__call__`)."""
+        h = t[1] - t[0]
+        n_law = K if homing_from is None else int(round((homing_from - t[0]) / h))
+        rev = heading_reversals(t[:n_law + 1], np.append(TH[:n_law], TH[max(n_law - 1, 0)]),
+                                self.reversal_threshold) if n_law > 2 else 0
+        w = max(1, int(round(1.0 / h)))
+        stuck = 0.0
+        if n_law > w:
+            net = np.hypot(*(P[w:n_law + 1] - P[:n_law + 1 - w]).T)
+            far = np.hypot(*(P[w:n_law + 1] - q[w:n_law + 1]).T) > 0.5
+            stuck = float(np.count_nonzero((net < 0.05) & far) * h)
+        duration = max(n_law * h, 1e-9)
+        return {"guard_steps": int(guarded), "homing_from": homing_from,
+                "heading_reversals": rev, "stuck_time": stuck, "law_steps": n_law,
+                "oscillating": bool(rev >= 3 and rev / duration > 0.5)}
+
+
+def _clip(u: np.ndarray, v_cap: float) -> np.ndarray:
+    """``u`` with its norm clipped to ``v_cap``."""
+    n = math.hypot(u[0], u[1])
+    return u * (v_cap / n) if n > v_cap else u

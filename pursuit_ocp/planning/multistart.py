@@ -1,0 +1,277 @@
+"""Planning with the direct method: a multi-start search that keeps the best optimum.
+
+:func:`plan_direct` solves one :class:`~pursuit_ocp.problem.ProblemData` from
+every guess of :func:`~pursuit_ocp.initial.homotopy_guesses` (or from a given
+warm start), groups the converged solutions into distinct local optima and
+returns the cheapest as a :class:`~pursuit_ocp.solution.PlanResult`.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..scenario import registry
+from ..solvers.transcription import SOLVERS, RawSolution, get_transcription
+from .initial import Guess, guess_from_path, homotopy_guesses
+from ..model.problem import ProblemData
+from ..model.solution import PlanResult, SolverStats, Trajectory
+
+__all__ = ["plan", "plan_direct", "solver_kwargs", "trajectory_from_raw", "distinct_optima",
+           "AUTO_BACKEND", "BACKENDS"]
+
+
+def trajectory_from_raw(raw: RawSolution, data: ProblemData) -> Trajectory:
+    """The plan of one NLP solution on its node grid (N+1 samples).
+
+    Controls are piecewise constant: ``v[k]`` holds on ``[t_k, t_k+1)`` and
+    the last sample repeats the last interval's value.
+    """
+    N = raw.V.size
+    t = np.linspace(data.t0, data.t_final, N + 1)
+    return Trajectory(t=t, x=raw.X[0], y=raw.X[1], v=np.append(raw.V, raw.V[-1]),
+                      theta=np.append(raw.Theta, raw.Theta[-1]),
+                      piecewise_constant_controls=True)
+
+
+def distinct_optima(solutions: list[RawSolution], *, cost_rtol: float = 1e-4,
+                    position_atol: float = 5e-2) -> list[RawSolution]:
+    """Converged solutions with duplicates removed, cheapest first.
+
+    Two solutions are the same optimum when their costs agree to
+    ``cost_rtol`` (relative, floored at 1) and their paths to ``position_atol`` m.
+    """
+    kept: list[RawSolution] = []
+    for sol in sorted((s for s in solutions if s.success), key=lambda s: s.cost):
+        same = any(abs(sol.cost - k.cost) <= cost_rtol * max(1.0, abs(k.cost))
+                   and np.max(np.abs(sol.X - k.X)) <= position_atol for k in kept)
+        if not same:
+            kept.append(sol)
+    return kept
+
+
+#: Every back end: the condensed Newton fast path and the NLP solvers.
+BACKENDS = ("newton", *SOLVERS)
+#: The back end ``backend='auto'`` uses: Newton on the condensed problem
+#: (:mod:`pursuit_ocp.newton`) is 5-20x faster than IPOPT from the same guesses
+#: (benchmarks/replan_speed.py) and reaches the same optimum; a guess it cannot
+#: take (a standstill, a stall) is solved by IPOPT. fatrop, also faster than
+#: IPOPT, was seen to never return from some cold random guesses.
+AUTO_BACKEND = "newton"
+registry.register("solver.backend", ("auto", *BACKENDS))
+#: Intervals of the coarse grid the multi-start search classifies on.
+COARSE_NODES = 12
+#: Coarse optima within this relative cost window of the best are refined ...
+REFINE_WINDOW = 0.05
+#: ... at most this many.
+MAX_REFINED = 3
+#: ``solver.method``: direct NLP, indirect PMP BVP (seeded by a direct plan), or both
+#: (the direct plan, certified by the indirect one).
+METHODS = ("direct", "indirect", "both")
+registry.register("solver.method", METHODS)
+
+
+def solver_kwargs(cfg) -> dict:
+    """The keyword arguments of :func:`plan_direct` that a ``SolverConfig`` sets."""
+    return {"nodes": cfg.nodes, "max_starts": cfg.max_starts, "backend": cfg.backend,
+            "safety_epsilon": cfg.safety_epsilon, "tolerance": cfg.tolerance}
+
+
+def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
+                safety_epsilon: float = 1e-4, tolerance: float = 1e-8, backend: str = "auto",
+                initial_guesses: tuple[Guess, ...] | None = None) -> PlanResult:
+    """Plan by direct transcription, searching the homotopy classes.
+
+    Parameters
+    ----------
+    data : ProblemData
+        The instance to solve.
+    nodes : int
+        N, the number of intervals.
+    max_starts : int
+        Most guesses tried when ``initial_guesses`` is not given.
+    safety_epsilon, tolerance : float
+        See :class:`~pursuit_ocp.direct.DirectTranscription`.
+    backend : {'auto', 'newton', 'ipopt', 'fatrop', 'sqp'}
+        Solver ('auto': :data:`AUTO_BACKEND`). A start that Newton's method
+        does not converge from is solved by IPOPT, the reference solver; with
+        the NLP back ends, when no start converges every start is tried again
+        with IPOPT.
+    initial_guesses : tuple of Guess, optional
+        Solve from these only (e.g. a warm start from the previous plan)
+        instead of the multi-start search.
+
+    Returns
+    -------
+    PlanResult
+        ``success`` is False when no start converged; ``trajectory`` is then
+        the least-bad iterate, or None when every solve produced non-finite values.
+        ``extras``: ``raw`` (the chosen :class:`~pursuit_ocp.direct.RawSolution`),
+        ``labels`` (of the guesses solved last), ``starts`` (every solve, coarse
+        ones included, with its ``solver`` and ``failover``).
+    """
+    for name, value in (("nodes", nodes), ("max_starts", max_starts)):
+        if not isinstance(value, (int, np.integer)) or value < (2 if name == "nodes" else 1):
+            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if backend != "auto" and backend not in BACKENDS:
+        raise ValueError(f"backend must be 'auto' or one of {list(BACKENDS)}, got {backend!r}")
+    if not data.t_final > data.t0:
+        raise ValueError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
+    primary = AUTO_BACKEND if backend == "auto" else backend
+    opts = dict(primary=primary, safety_epsilon=safety_epsilon, tolerance=tolerance)
+    coarse_optima = []
+    if initial_guesses:
+        guesses = list(initial_guesses)
+        raws, build_time = _solve_all(data, guesses, nodes, **opts)
+    elif nodes >= 2 * COARSE_NODES:
+        # Classify the homotopy classes cheaply on a coarse grid, then polish
+        # the few cheapest at full resolution.
+        coarse, build_time = _solve_all(
+            data, homotopy_guesses(data, COARSE_NODES, max_starts=max_starts), COARSE_NODES,
+            **opts)
+        coarse_optima = distinct_optima(coarse)
+        guesses = [_refined(o, data, nodes) for o in coarse_optima
+                   if o.cost <= coarse_optima[0].cost + REFINE_WINDOW * max(
+                       1.0, abs(coarse_optima[0].cost))][:MAX_REFINED]
+        raws, built = _solve_all(data, guesses, nodes, **opts)
+        build_time += built
+        raws = coarse + raws
+        if not any(r.success and r.X.shape[1] == nodes + 1 for r in raws):
+            guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
+            more, built = _solve_all(data, guesses, nodes, **opts)
+            raws, build_time = raws + more, build_time + built
+    else:
+        guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
+        raws, build_time = _solve_all(data, guesses, nodes, **opts)
+    n_coarse = sum(r.X.shape[1] != nodes + 1 for r in raws)
+    fine = [r for r in raws if r.X.shape[1] == nodes + 1]
+    solve_time = sum(r.solve_time_s for r in raws)
+    iterations = sum(max(r.iterations, 0) for r in raws)
+    optima = distinct_optima(fine)
+    if optima:
+        best = _unstick(optima[0], data, safety_epsilon=safety_epsilon, tolerance=tolerance)
+        if best is not optima[0]:
+            raws.append(best)
+            solve_time += best.solve_time_s
+            iterations += max(best.iterations, 0)
+        message = f"best of {len(optima)} local optima from {len(fine)} starts"
+        if n_coarse:
+            message = (f"{len(coarse_optima)} local optima from {n_coarse} starts on a "
+                       f"{COARSE_NODES}-interval grid; best {len(fine)} refined")
+    else:
+        finite = [r for r in fine if np.all(np.isfinite(r.X)) and np.isfinite(r.cost)]
+        best = min(finite, key=lambda r: r.cost) if finite else None
+        message = (f"no start converged ({len(raws)} tried; statuses: "
+                   + ", ".join(sorted({r.status for r in raws})) + ")")
+    stats = SolverStats(
+        name=best.solver if best else primary, status=best.status if best else raws[0].status,
+        iterations=iterations, solve_time_s=solve_time, build_time_s=build_time,
+        n_starts=len(raws), n_local_optima=max(len(optima), len(coarse_optima)),
+        local_optima_costs=tuple(o.cost for o in optima))
+    return PlanResult(
+        success=bool(optima), status=stats.status, message=message, method="direct",
+        trajectory=trajectory_from_raw(best, data) if best else None,
+        cost=best.cost if best else float("nan"), stats=stats,
+        extras={"raw": best, "labels": tuple(g.label for g in guesses), "starts": tuple(raws)})
+
+
+def _solve_all(data, guesses, nodes, *, primary, safety_epsilon, tolerance):
+    """Solve every guess with ``primary``, failing over to IPOPT.
+
+    Newton's method fails over start by start (the IPOPT solve then carries the
+    time of both and Newton's status in ``failover``); an NLP back end fails
+    over when no start converged.
+    """
+    raws, build_time = [], 0.0
+
+    def solver(name):
+        nonlocal build_time
+        tr, built = get_transcription(data.n_obstacles, nodes, safety_epsilon=safety_epsilon,
+                                      tolerance=tolerance, solver=name)
+        build_time += built
+        return tr
+
+    if primary == "newton":
+        newton = solver("newton")
+        ref = newton.reference(data)
+        for g in guesses:
+            raw = newton.solve(data, g.X, reference=ref)
+            if not raw.success:
+                again = solver("ipopt").solve(data, g.X, g.V, g.Theta, reference=ref)
+                raw = dataclasses.replace(again, solve_time_s=again.solve_time_s
+                                          + raw.solve_time_s, failover=f"newton: {raw.status}")
+            raws.append(raw)
+        return raws, build_time
+    for name in dict.fromkeys((primary, "ipopt")):
+        tr = solver(name)
+        ref = tr.reference(data)
+        raws += [tr.solve(data, g.X, g.V, g.Theta, reference=ref) for g in guesses]
+        if any(r.success for r in raws):
+            break
+    return raws, build_time
+
+
+def _unstick(raw: RawSolution, data: ProblemData, **opts) -> RawSolution:
+    """Re-solve once when the plan stands still on some interval.
+
+    With controls (v >= 0, theta) a standing interval facing the wrong way is
+    a KKT point (its heading has no gradient at v = 0), so a solver can stop
+    there although turning and moving on is cheaper. Point every standing
+    interval along the path's next motion and solve again; keep the result
+    only if it is cheaper. Genuine waiting survives unchanged.
+    """
+    still = np.flatnonzero(raw.V < 1e-4 * data.v_max)
+    if still.size == 0 or raw.solver == "newton":   # its standing intervals face ahead
+        return raw
+    X, Theta, V = raw.X, raw.Theta.copy(), raw.V.copy()
+    for k in still:
+        ahead = X[:, k + 1:] - X[:, [k]]
+        moving = np.flatnonzero(np.hypot(*ahead) > 1e-6)
+        if moving.size:
+            Theta[k] = np.arctan2(ahead[1, moving[0]], ahead[0, moving[0]])
+        V[k] = 0.02 * data.v_max
+    tr, _ = get_transcription(data.n_obstacles, raw.V.size, solver="ipopt", **opts)
+    again = tr.solve(data, X, V, Theta)
+    better = again.success and again.cost < raw.cost - 1e-9 * max(1.0, abs(raw.cost))
+    return again if better else raw
+
+
+def _refined(coarse: RawSolution, data: ProblemData, nodes: int) -> Guess:
+    """A coarse solution's path on the fine grid (exact: the path is a polyline)."""
+    tau_c = np.linspace(0.0, 1.0, coarse.X.shape[1])
+    tau = np.linspace(0.0, 1.0, nodes + 1)
+    X = np.vstack([np.interp(tau, tau_c, coarse.X[j]) for j in range(2)])
+    return guess_from_path(X, (data.t_final - data.t0) / nodes, "refined")
+
+
+def plan(scenario, *, method: str | None = None, nodes: int | None = None) -> PlanResult:
+    """Plan a scenario open loop (true target and obstacle laws).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    method : {'direct', 'indirect'}, optional
+        Default: the scenario's ``solver.method`` ('both' plans directly).
+    nodes : int, optional
+        Override of ``solver.nodes``.
+
+    Returns
+    -------
+    PlanResult
+    """
+    from ..model.problem import problem_from_scenario
+
+    cfg = scenario.solver
+    method = method or ("direct" if cfg.method == "both" else cfg.method)
+    if method not in ("direct", "indirect"):
+        raise ValueError(f"method must be 'direct' or 'indirect', got {method!r}")
+    data = problem_from_scenario(scenario)
+    kwargs = solver_kwargs(cfg)
+    if nodes is not None:
+        kwargs["nodes"] = nodes
+    direct = plan_direct(data, **kwargs)
+    if method == "indirect":
+        from ..solvers.bvp import solve_indirect
+
+        return solve_indirect(data, seed=direct)
+    return direct

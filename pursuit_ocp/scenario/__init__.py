@@ -1,0 +1,1 @@
+"""Scenarios: the frozen configuration records, motion laws, the loader (the one reader of YAML) and the registry of allowed names."""

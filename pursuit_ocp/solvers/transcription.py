@@ -1,0 +1,287 @@
+"""Direct method: the OCP transcribed with CasADi's Opti stack.
+
+Transcription. Controls ``(v, theta)`` are constant on each of N equal
+intervals, so the unicycle's motion over an interval is exactly a straight
+segment, ``p_{k+1} = p_k + h v_k (cos theta_k, sin theta_k)``. The running cost
+is integrated by the midpoint rule (second order). The obstacle barriers are
+written on lifted variables ``s_k = g(p_mid,k) >= eps`` and the speed as
+``v = v_max * sigma`` with ``0 <= sigma <= 1 - 1e-6``: both are simple bounds,
+which interior-point and SQP solvers keep satisfied at every iterate, so the
+logarithms are defined from any initial guess (a straight line through an
+obstacle included) and no relaxed phase is needed. Explicit margin
+constraints ``g >= eps`` also hold at every node.
+
+Layout. Variables and constraints are created stage by stage (x_0, u_0,
+x_1, u_1, ...; each stage's dynamics gap, then its path constraints), where
+stage k's control is ``(sigma_k, theta_k, s_k)``. IPOPT does not care; fatrop's
+structure detection needs exactly this.
+
+The NLP is built once per (m obstacles, N, solver) with everything that
+changes between solves as parameters — start, step, weights, v_max, margins
+and the sampled target/obstacle trajectories — and cached, so replans and
+weight sweeps re-solve without rebuilding.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from ..model.problem import ProblemData, PursuitProblem
+
+__all__ = ["DirectTranscription", "get_transcription", "RawSolution", "SOLVERS"]
+
+SIGMA_MAX = 1.0 - 1e-6
+
+#: Solver back ends: (CasADi plugin, plugin options given the tolerance and iteration cap).
+SOLVERS = {
+    "ipopt": lambda tol, it: ("ipopt", {"detect_simple_bounds": True}, {
+        "print_level": 0, "sb": "yes", "tol": tol, "max_iter": it, "mu_strategy": "adaptive"}),
+    "fatrop": lambda tol, it: ("fatrop", {"structure_detection": "auto", "fatrop": {
+        "print_level": 0, "tol": tol, "max_iter": it}}, {}),
+    "sqp": lambda tol, it: ("sqpmethod", {
+        "qpsol": "qrqp", "convexify_strategy": "regularize", "max_iter": it,
+        "tol_pr": tol, "tol_du": tol, "print_header": False, "print_iteration": False,
+        "print_status": False, "detect_simple_bounds": True,
+        "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}},
+        {}),
+}
+
+
+@dataclass(frozen=True)
+class RawSolution:
+    """One NLP solve. Arrays: ``X`` (2, N+1) m; ``V``, ``Theta`` (N,);
+    ``S`` (m, N) m^2; ``lam_dyn`` (2, N), multipliers of the dynamics
+    constraints ``p_{k+1} - p_k - h f_k = 0``; ``lam_g``, all constraint
+    multipliers (for warm starts); ``failover``, when not empty, why the
+    fast path handed this start to this solver."""
+
+    X: np.ndarray
+    V: np.ndarray
+    Theta: np.ndarray
+    S: np.ndarray
+    cost: float
+    lam_dyn: np.ndarray
+    lam_g: np.ndarray
+    status: str
+    success: bool
+    iterations: int
+    solve_time_s: float
+    solver: str = "ipopt"
+    failover: str = ""
+
+
+class DirectTranscription:
+    """A built, parametric NLP for ``n_obstacles`` obstacles and ``nodes`` intervals.
+
+    Parameters
+    ----------
+    n_obstacles : int
+        m.
+    nodes : int
+        N, the number of intervals.
+    safety_epsilon : float
+        ε of the margin constraints, m^2.
+    tolerance : float
+        Convergence tolerance of the solver.
+    max_iter : int
+        Iteration limit.
+    solver : {'ipopt', 'fatrop', 'sqp'}
+        Back end (see :data:`SOLVERS`).
+    """
+
+    def __init__(self, n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
+                 tolerance: float = 1e-8, max_iter: int = 500, solver: str = "ipopt"):
+        if nodes < 2:
+            raise ValueError(f"nodes must be >= 2, got {nodes}")
+        if solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {sorted(SOLVERS)}, got {solver!r}")
+        t_build = time.perf_counter()
+        self.n_obstacles = m = n_obstacles
+        self.nodes = N = nodes
+        self.safety_epsilon = eps = safety_epsilon
+        self.solver = solver
+        self.problem = prob = PursuitProblem(m)
+
+        opti = ca.Opti()
+        p0 = opti.parameter(2)
+        h = opti.parameter()
+        w = opti.parameter(3 + m)
+        d = opti.parameter(m)
+        # Rows: target (2), then obstacle i at rows 2+2i, 3+2i; columns: the
+        # half-grid t0 + j h / 2, j = 0..2N (even j: nodes, odd j: midpoints).
+        ref = opti.parameter(2 * (1 + m), 2 * N + 1)
+
+        # One decision vector, stage by stage: (x_k, sigma_k, theta_k, s_k) for
+        # k < N, then x_N. Column k of Z is stage k.
+        nz = 4 + m
+        z = opti.variable(N * nz + 2)
+        Z = ca.reshape(z[:N * nz], nz, N)
+        x_last = z[N * nz:]
+        X = Z[0:2, :]
+        X_next = ca.horzcat(Z[0:2, 1:], x_last)
+        sigma, theta, S = Z[2, :], Z[3, :], Z[4:, :]
+        U = ca.vertcat(w[2] * sigma, theta)
+
+        step = prob.dynamics.map(N)(X, U)
+        mid = X + 0.5 * h * step
+        opti.minimize(h * ca.sum2(prob.stage_cost_lifted.map(N)(
+            mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N))))
+
+        def margins(P, cols):  # g (m, n) at positions P (2, n), obstacles at ref columns
+            return prob.margins_along(P, ref[2:, cols], d)
+
+        gap = X_next - X - h * step
+        lifted = S - margins(mid, slice(1, 2 * N, 2)) if m else ca.MX(0, N)
+        at_nodes = margins(X[:, 1:], slice(2, 2 * N, 2)) if m else ca.MX(0, N - 1)
+        # Each stage's dynamics gap first, then its path constraints (fatrop's layout).
+        blocks = [  # (expression, lower, upper)
+            (gap[:, 0], 0, 0), (X[:, 0] - p0, 0, 0), (sigma[0], 0, SIGMA_MAX),
+            (lifted[:, 0], 0, 0), (S[:, 0], eps, ca.inf)]
+        body = ca.vertcat(gap[:, 1:], sigma[1:], lifted[:, 1:], S[:, 1:], at_nodes)
+        body_lb = np.concatenate([[0, 0, 0], np.zeros(m), np.full(2 * m, eps)])
+        body_ub = np.concatenate([[0, 0, SIGMA_MAX], np.zeros(m), np.full(2 * m, np.inf)])
+        blocks.append((ca.vec(body), np.tile(body_lb, N - 1), np.tile(body_ub, N - 1)))
+        blocks.append((x_last - ref[0:2, 2 * N], 0, 0))
+        if m:
+            blocks.append((margins(x_last, slice(2 * N, 2 * N + 1)), eps, ca.inf))
+        g = ca.vertcat(*[b[0] for b in blocks])
+        sizes = [b[0].shape[0] for b in blocks]
+        lbg = np.concatenate([np.broadcast_to(np.asarray(b[1], float), (n,))
+                              for b, n in zip(blocks, sizes)])
+        ubg = np.concatenate([np.broadcast_to(np.asarray(b[2], float), (n,))
+                              for b, n in zip(blocks, sizes)])
+        opti.subject_to(opti.bounded(lbg, g, ubg))
+        # Rows of the dynamics gaps, for their multipliers: stage 0, then the body's.
+        body_rows = 3 + 3 * m
+        self._gap_rows = np.concatenate([[0, 1], 5 + 2 * m + np.add.outer(
+            body_rows * np.arange(N - 1), [0, 1]).ravel()]).astype(int)
+
+        plugin, options, plugin_options = SOLVERS[solver](tolerance, max_iter)
+        if plugin == "fatrop":
+            options = {**options, "equality": (lbg == ubg).tolist()}
+        opti.solver(plugin, {"expand": True, "print_time": False, "error_on_fail": False,
+                             **options}, plugin_options)
+        self.n_constraints = g.shape[0]
+        self._fn = opti.to_function("pursuit_direct", [p0, h, w, d, ref, z, opti.lam_g],
+                                    [z, opti.f, opti.lam_g])
+        self.build_time_s = time.perf_counter() - t_build
+
+    def reference(self, data: ProblemData) -> np.ndarray:
+        """Target and obstacle positions on the half-grid, shape (2(1+m), 2N+1), m."""
+        return reference_samples(data, self.nodes)
+
+    def solve(self, data: ProblemData, X0: np.ndarray, V0: np.ndarray, Theta0: np.ndarray,
+              *, reference: np.ndarray | None = None, lam_g: np.ndarray | None = None
+              ) -> RawSolution:
+        """Solve from an initial guess.
+
+        Parameters
+        ----------
+        data : ProblemData
+            Must have ``n_obstacles == self.n_obstacles``.
+        X0 : ndarray, shape (2, N+1)
+            Position guess, m.
+        V0, Theta0 : ndarray, shape (N,)
+            Speed (m/s) and heading (rad) guesses; speeds are clipped into
+            ``[0, 0.95 v_max]``.
+        reference : ndarray, optional
+            Precomputed :meth:`reference` (saves re-evaluating the laws).
+        lam_g : ndarray, shape (n_constraints,), optional
+            Constraint multipliers of a previous solution: a warm start (the
+            lifted margins then start at their exact values).
+        """
+        m, N = self.n_obstacles, self.nodes
+        if data.n_obstacles != m:
+            raise ValueError(f"data has {data.n_obstacles} obstacles, this transcription {m}")
+        ref = self.reference(data) if reference is None else reference
+        h = (data.t_final - data.t0) / N
+        sigma0 = np.clip(np.asarray(V0, float) / data.v_max, 0.0, 0.95)
+        S0 = np.zeros((m, N))
+        mid = 0.5 * (X0[:, :-1] + X0[:, 1:])
+        for i in range(m):
+            rel = mid - ref[2 + 2 * i:4 + 2 * i, 1::2]
+            g = np.sum(rel * rel, axis=0) - data.margins[i] ** 2
+            floor = 10 * self.safety_epsilon if lam_g is not None else 0.05 * data.margins[i] ** 2
+            S0[i] = np.maximum(g, max(floor, 10 * self.safety_epsilon))
+        z0 = np.concatenate([np.vstack([X0[:, :-1], sigma0, np.asarray(Theta0, float), S0]
+                                       ).ravel(order="F"), X0[:, -1]])
+        t = time.perf_counter()
+        try:
+            out = self._fn(data.start, h, data.weights, data.margins, ref, z0,
+                           np.zeros(self.n_constraints) if lam_g is None else lam_g)
+        except RuntimeError as exc:  # an evaluation error inside the solver: data, not a crash
+            return RawSolution(
+                X=np.asarray(X0, float), V=np.asarray(V0, float),
+                Theta=np.asarray(Theta0, float), S=S0, cost=float("nan"),
+                lam_dyn=np.zeros((2, N)), lam_g=np.zeros(self.n_constraints),
+                status="evaluation_failed: " + str(exc).strip().splitlines()[-1][-100:],
+                success=False, iterations=-1, solve_time_s=time.perf_counter() - t,
+                solver=self.solver)
+        elapsed = time.perf_counter() - t
+        stats = self._fn.stats()
+        z, f, lam_g = (np.array(o, dtype=float).ravel() for o in out)
+        Z = z[:N * (4 + m)].reshape(4 + m, N, order="F")
+        X = np.column_stack([Z[0:2], z[N * (4 + m):]])
+        status = str(stats.get("return_status", "unknown"))
+        finite = bool(np.all(np.isfinite(z)) and np.isfinite(f).all())
+        return RawSolution(
+            X=X, V=data.v_max * Z[2], Theta=Z[3], S=Z[4:], cost=float(f[0]),
+            lam_dyn=lam_g[self._gap_rows].reshape(2, N, order="F"), lam_g=lam_g,
+            status=status, success=bool(stats.get("success", False)) and finite,
+            iterations=int(stats.get("iter_count", -1)), solve_time_s=elapsed,
+            solver=self.solver)
+
+
+def reference_samples(data: ProblemData, nodes: int) -> np.ndarray:
+    """Target and obstacle positions on the half-grid ``t0 + j h / 2``, j = 0..2N.
+
+    Returns
+    -------
+    ndarray, shape (2(1+m), 2N+1)
+        Rows: target x, y, then obstacle i at rows 2+2i, 3+2i (m); even
+        columns are the nodes, odd ones the interval midpoints.
+    """
+    tg = np.linspace(data.t0, data.t_final, 2 * nodes + 1)
+    rows = [np.asarray(data.target(tg)).T]
+    rows += [o.T for o in data.obstacle_positions(tg)]
+    return np.vstack(rows)
+
+
+@lru_cache(maxsize=32)
+def _cached(n_obstacles: int, nodes: int, safety_epsilon: float, tolerance: float, solver: str):
+    if solver == "newton":
+        from .newton import CondensedNewton
+
+        return CondensedNewton(n_obstacles, nodes, safety_epsilon=safety_epsilon,
+                               tolerance=tolerance)
+    return DirectTranscription(n_obstacles, nodes, safety_epsilon=safety_epsilon,
+                               tolerance=tolerance, solver=solver)
+
+
+def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
+                      tolerance: float = 1e-8, solver: str = "ipopt"):
+    """A built solver of the transcription, from the cache when one exists.
+
+    Parameters
+    ----------
+    n_obstacles, nodes : int
+        m and N.
+    safety_epsilon, tolerance : float
+        See :class:`DirectTranscription`.
+    solver : {'ipopt', 'fatrop', 'sqp', 'newton'}
+        An NLP back end of :data:`SOLVERS`, or 'newton' for the condensed fast
+        path (:class:`~pursuit_ocp.newton.CondensedNewton`, same ``solve``).
+
+    Returns
+    -------
+    transcription : DirectTranscription or CondensedNewton
+    build_time_s : float
+        Time spent building for this call: 0 when it came from the cache.
+    """
+    hits = _cached.cache_info().hits
+    tr = _cached(int(n_obstacles), int(nodes), float(safety_epsilon), float(tolerance), solver)
+    return tr, (0.0 if _cached.cache_info().hits > hits else tr.build_time_s)

@@ -1,0 +1,433 @@
+"""Weight sweeps: the sweep file, its grid points and their validation.
+
+A sweep file (YAML) names a base scenario and the keys to vary::
+
+    name: ex2a-weights                    # optional, default: the file name
+    description: free text                # optional
+    base: ../scenarios/ex2a-transverse.yaml   # required, relative to the sweep file
+    grid:                                 # dotted key -> values; the grid is their product
+      weights.w_d: [0.1, 0.2, 0.4]
+      obstacles.crosser.w_b: [0.4, 0.8]
+    cases:                                # optional explicit configurations (Table III)
+      - {pursuer.v_max: 1.2, obstacles.o1.w_b: 2.0}
+      - {pursuer.v_max: 1.8, obstacles.o1.w_b: 0.2}
+    random:                               # optional random sampling of ranges
+      n: 100                              # samples
+      seed: 0                             # optional, default 0
+      ranges: {weights.w_v: [0.5, 2.0], robot.seed: [0, 999]}   # ints: integers, inclusive
+
+The points are every case x every grid combination x every random sample (a
+missing section counts as one empty configuration). A dotted key walks the
+base scenario's mappings; ``obstacles.<name>`` picks the obstacle of that
+name and a number indexes any other list (``pursuer.start.0``). Every value is
+applied to the base scenario's data and re-validated by
+:func:`~pursuit_ocp.loader.scenario_from_dict`, so a bad value gets the
+loader's reason, here prefixed with the sweep file and the sweep key.
+
+Each point's :attr:`SweepPoint.key` is a stable hash of its parameters and the
+base scenario's content: the store (:mod:`pursuit_ocp.sweep_store`) uses it to
+resume. All points share the obstacle count and the solver settings, so the
+solvers built once per worker serve every point.
+"""
+from __future__ import annotations
+
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import random
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Optional, Union
+
+from ..scenario.config import Scenario
+# Sweep files read and report exactly like scenario files (duplicate keys, YAML positions,
+# short renderings of found values).
+from ..errors import ScenarioError, SweepError
+from ..scenario.loader import read_yaml, scenario_from_dict, show_value
+
+__all__ = ["Sweep", "SweepPoint", "load_sweep", "sweep_from_dict", "MAX_POINTS"]
+
+PathLike = Union[str, Path]
+
+#: Most points one sweep may have.
+MAX_POINTS = 10_000
+_SECTIONS = ("name", "description", "base", "grid", "cases", "random")
+_RANDOM = ("n", "seed", "ranges")
+#: Solver settings every point must share with the base (one built solver per worker).
+_STRUCTURE = ("nodes", "safety_epsilon", "tolerance", "backend")
+
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One point of a sweep.
+
+    Attributes
+    ----------
+    index : int
+        Position in the sweep (cases, then grid, then random samples vary fastest).
+    key : str
+        Hex digest of the parameters and the base scenario's content.
+    params : Mapping[str, Any]
+        Dotted key -> value, in the order of the sweep file (read-only).
+    """
+
+    index: int
+    key: str
+    params: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep.
+
+    Attributes
+    ----------
+    name : str
+    description : str
+    source : Path or None
+        The sweep file.
+    base_path : Path
+        The base scenario file.
+    base : Scenario
+        The base scenario, validated.
+    keys : tuple of str
+        Every varied dotted key, as written in the sweep file (grid, cases, random).
+    points : tuple of SweepPoint
+        Unique points (a point drawn twice is run once).
+    """
+
+    name: str
+    description: str
+    source: Optional[Path]
+    base_path: Path
+    base: Scenario
+    keys: tuple[str, ...]
+    points: tuple[SweepPoint, ...]
+    _base_json: str = field(repr=False, compare=False, default="{}")
+
+    @property
+    def obstacle_names(self) -> tuple[str, ...]:
+        """Obstacle names of the base scenario (shared by every point)."""
+        return tuple(o.name for o in self.base.obstacles)
+
+    def scenario_data(self, point: SweepPoint) -> dict:
+        """The point's scenario as plain data (a fresh copy of the base with its values)."""
+        data = json.loads(self._base_json)
+        for key, value in point.params.items():
+            _assign(data, key, value)
+        return data
+
+    def scenario(self, point: SweepPoint) -> Scenario:
+        """The point's validated :class:`~pursuit_ocp.config.Scenario`."""
+        return scenario_from_dict(self.scenario_data(point), source=self.base_path)
+
+
+# ------------------------------------------------------------------ reading
+
+def load_sweep(path: PathLike) -> Sweep:
+    """Read and validate a sweep file and its base scenario.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Sweep
+
+    Raises
+    ------
+    ScenarioError
+        A :class:`SweepError` naming the sweep file for a problem of the sweep
+        file or of a point; a ScenarioError naming the base file for a base
+        scenario that is invalid by itself.
+    """
+    return sweep_from_dict(read_yaml(path, "a YAML sweep file", error=SweepError), source=path)
+
+
+def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
+                    base_dir: Optional[PathLike] = None) -> Sweep:
+    """Validate a sweep given as plain data (e.g. parsed YAML).
+
+    Parameters
+    ----------
+    data : Mapping
+        The keys of a sweep file (see the module docstring).
+    source : str or Path, optional
+        The sweep file, for messages; ``base`` is relative to its folder.
+    base_dir : str or Path, optional
+        Folder ``base`` is relative to when ``source`` is None (default: the
+        current directory).
+
+    Returns
+    -------
+    Sweep
+
+    Raises
+    ------
+    ScenarioError
+        See :func:`load_sweep`.
+    """
+    def fail(path, reason):
+        raise SweepError(source, path, reason)
+
+    if not isinstance(data, Mapping):
+        fail("", f"expected a mapping with keys {', '.join(_SECTIONS)}, got {show_value(data)}")
+    _known(data, "", _SECTIONS, fail)
+    name = data.get("name", _default_name(source))
+    if not isinstance(name, str) or not re.fullmatch(r"[a-z0-9_-]+", name):
+        fail("name", f"expected a name matching [a-z0-9_-]+, got {show_value(name)}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        fail("description", f"expected a string, got {show_value(description)}")
+    if "base" not in data:
+        fail("base", "missing required key, expected the base scenario file (relative to "
+                     "the sweep file)")
+    if not isinstance(data["base"], str) or not data["base"].strip():
+        fail("base", f"expected a file name, got {show_value(data['base'])}")
+    folder = Path(source).parent if source not in (None, "") else Path(base_dir or ".")
+    base_path = folder / data["base"]
+    if not base_path.is_file():
+        fail("base", f"no such file: {base_path}")
+    base_data = read_yaml(base_path, "a YAML scenario file", "a mapping of scenario keys")
+    base = scenario_from_dict(base_data, source=base_path)
+    base_json = json.dumps(base_data, sort_keys=True, separators=(",", ":"), default=str)
+
+    if base.closed_loop and base.robot.kind != "unicycle":
+        fail("base", f"the base scenario flies robot.kind {base.robot.kind!r}; a sweep runs "
+                     "the simulated robot (unicycle)")
+    sections = {"grid": _grid(data.get("grid"), fail), "cases": _cases(data.get("cases"), fail),
+                "random": _random(data.get("random"), fail)}
+    keys: list[str] = []
+    for section, (section_keys, _, _) in sections.items():
+        for key in section_keys:
+            if key in keys:
+                where = {"grid": "grid", "cases": "cases[0]", "random": "random.ranges"}
+                fail(f"{where[section]}.{key}", "this key is varied twice (in two of grid, "
+                                                "cases, random)")
+            keys.append(key)
+    if not keys:
+        fail("grid", "nothing to vary: give grid, cases or random")
+    count = math.prod(len(configs) for _, configs, _ in sections.values())
+    if count > MAX_POINTS:
+        fail("grid", f"{count} points, more than the {MAX_POINTS} a sweep may have")
+
+    checker = _Checker(base, base_path, base_json, fail)
+    for _, _, singles in sections.values():     # every value alone: a bad one named exactly
+        for where, key, value in singles:
+            checker.check({key: value}, where, key)
+    points, seen = [], set()
+    for combo in itertools.product(*(configs for _, configs, _ in sections.values())):
+        params = {k: v for part in combo for k, v in part.items()}
+        params = {k: params[k] for k in keys}
+        if len(keys) > 1 or sections["random"][0]:  # combinations (v_max x t_int), draws
+            checker.check(params, f"point {len(points)}")
+        digest = _digest(base_json, params)
+        if digest not in seen:
+            seen.add(digest)
+            points.append(SweepPoint(len(points), digest, MappingProxyType(params)))
+    return Sweep(name=name, description=description,
+                 source=None if source in (None, "") else Path(source), base_path=base_path,
+                 base=base, keys=tuple(keys), points=tuple(points), _base_json=base_json)
+
+
+def _default_name(source) -> str:
+    stem = Path(source).stem.lower() if source not in (None, "") else "sweep"
+    return re.sub(r"[^a-z0-9_-]+", "-", stem) or "sweep"
+
+
+def _known(data: Mapping, path: str, allowed, fail) -> None:
+    for key in data:
+        if key not in allowed:
+            hint = difflib.get_close_matches(str(key), allowed, n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            fail(f"{path}.{key}" if path else str(key),
+                 f"unknown key{tip} (allowed: {', '.join(allowed)})")
+
+
+_KEY = re.compile(r"[^.\s][^.]*(\.[^.\s][^.]*)*")
+
+
+def _dotted(key, path, fail) -> str:
+    if not isinstance(key, str) or not _KEY.fullmatch(key) or key != key.strip():
+        fail(path, f"expected a dotted scenario key such as 'weights.w_d', got {show_value(key)}")
+    return key
+
+
+def _values(value, path, fail) -> list:
+    if not isinstance(value, (list, tuple)) or not value:
+        fail(path, f"expected a non-empty list of values, got {show_value(value)}")
+    texts = [json.dumps(v, sort_keys=True, default=str) for v in value]
+    for i, text in enumerate(texts):
+        if text in texts[:i]:
+            fail(f"{path}[{i}]", f"duplicate value {show_value(value[i])} (also "
+                                 f"{path}[{texts.index(text)}])")
+    return list(value)
+
+
+def _grid(grid, fail) -> tuple[list, list, list]:
+    """(keys, configurations, singles) of the grid: the product of every key's values;
+    singles are ``(where, key, value)`` for each value."""
+    if grid is None:
+        return [], [{}], []
+    if not isinstance(grid, Mapping) or not grid:
+        fail("grid", f"expected a mapping {{dotted key: [values]}}, got {show_value(grid)}")
+    keys = [_dotted(k, f"grid.{k}", fail) for k in grid]
+    lists = [_values(grid[k], f"grid.{k}", fail) for k in keys]
+    singles = [(f"grid.{k}[{i}]", k, v) for k, values in zip(keys, lists)
+               for i, v in enumerate(values)]
+    return keys, [dict(zip(keys, combo)) for combo in itertools.product(*lists)], singles
+
+
+def _cases(cases, fail) -> tuple[list, list, list]:
+    """(keys, configurations, singles): explicit configurations, all with the same keys."""
+    if cases is None:
+        return [], [{}], []
+    if not isinstance(cases, (list, tuple)) or not cases:
+        fail("cases", f"expected a non-empty list of {{dotted key: value}} mappings, "
+                      f"got {show_value(cases)}")
+    keys: list = []
+    for i, case in enumerate(cases):
+        if not isinstance(case, Mapping) or not case:
+            fail(f"cases[{i}]", f"expected a mapping {{dotted key: value}}, got {show_value(case)}")
+        mine = [_dotted(k, f"cases[{i}].{k}", fail) for k in case]
+        if i == 0:
+            keys = mine
+        elif set(mine) != set(keys):
+            fail(f"cases[{i}]", f"sets {', '.join(mine)} but cases[0] sets "
+                                f"{', '.join(keys)}: every case must set the same keys")
+    texts = [json.dumps({k: c[k] for k in keys}, sort_keys=True, default=str) for c in cases]
+    for i, text in enumerate(texts):
+        if text in texts[:i]:
+            fail(f"cases[{i}]", f"duplicate case (same as cases[{texts.index(text)}])")
+    configs = [{k: c[k] for k in keys} for c in cases]
+    return keys, configs, [(f"cases[{i}].{k}", k, c[k]) for i, c in enumerate(configs)
+                           for k in keys]
+
+
+def _random(spec, fail) -> tuple[list, list, list]:
+    """(keys, samples, singles): ``n`` draws, uniform in each range (integers when both
+    ends are); the singles are both ends of every range."""
+    if spec is None:
+        return [], [{}], []
+    if not isinstance(spec, Mapping):
+        fail("random", f"expected a mapping with keys n, seed, ranges, got {show_value(spec)}")
+    _known(spec, "random", _RANDOM, fail)
+    for key, lo in (("n", 1), ("seed", 0)):
+        if key in spec and (isinstance(spec[key], bool) or not isinstance(spec[key], int)
+                            or spec[key] < lo):
+            fail(f"random.{key}", f"expected an integer >= {lo}, got {show_value(spec[key])}")
+    for key in ("n", "ranges"):
+        if key not in spec:
+            fail(f"random.{key}", "missing required key")
+    ranges = spec["ranges"]
+    if not isinstance(ranges, Mapping) or not ranges:
+        fail("random.ranges",
+             f"expected a mapping {{dotted key: [lo, hi]}}, got {show_value(ranges)}")
+    keys = [_dotted(k, f"random.ranges.{k}", fail) for k in ranges]
+    for key in keys:
+        r = ranges[key]
+        ok = isinstance(r, (list, tuple)) and len(r) == 2 and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+            for x in r)
+        if not ok or not r[0] < r[1]:
+            fail(f"random.ranges.{key}", f"expected [lo, hi], two finite numbers with lo < hi, "
+                                         f"got {show_value(r)}")
+    rng = random.Random(spec.get("seed", 0))    # stable across Python versions
+    samples = []
+    for _ in range(spec["n"]):
+        sample = {}
+        for key in keys:
+            lo, hi = ranges[key]
+            sample[key] = rng.randint(lo, hi) if isinstance(lo, int) and isinstance(hi, int) \
+                else lo + (hi - lo) * rng.random()
+        samples.append(sample)
+    return keys, samples, [(f"random.ranges.{k}[{j}]", k, ranges[k][j]) for k in keys
+                           for j in (0, 1)]
+
+
+# ----------------------------------------------------------- dotted keys
+
+class _KeyProblem(Exception):
+    """A dotted key that does not fit the base scenario's data."""
+
+
+def _assign(data: dict, key: str, value: Any) -> None:
+    """Set ``key`` in ``data`` (in place); missing mappings on the way are created."""
+    node, parts, walked = data, key.split("."), []
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        where = ".".join(walked) or "the scenario"
+        if isinstance(node, Mapping):
+            if last:
+                node[part] = value
+            else:
+                node = node.setdefault(part, {})
+        elif isinstance(node, list):
+            if walked == ["obstacles"]:
+                names = [o.get("name") for o in node if isinstance(o, Mapping)]
+                if part not in names:
+                    raise _KeyProblem(f"no obstacle named {part!r} in the base scenario "
+                                      f"(obstacles: {', '.join(map(str, names)) or 'none'})")
+                index = names.index(part)
+            else:
+                if not re.fullmatch(r"\d+", part) or int(part) >= len(node):
+                    raise _KeyProblem(f"{where} is a list of {len(node)} in the base scenario: "
+                                      f"expected an index 0..{len(node) - 1}, got {part!r}")
+                index = int(part)
+            if last:
+                node[index] = value
+            else:
+                node = node[index]
+        else:
+            raise _KeyProblem(f"{where} is {show_value(node)} in the base scenario, not a mapping "
+                              f"or list, so it has no {part!r}")
+        walked.append(part)
+
+
+def _digest(base_json: str, params: Mapping) -> str:
+    text = json.dumps({"base": base_json, "params": params}, sort_keys=True,
+                      separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+class _Checker:
+    """Applies values to the base and re-validates, translating errors to the sweep file."""
+
+    def __init__(self, base: Scenario, base_path: Path, base_json: str, fail):
+        self.base_path, self.base_json, self.fail = base_path, base_json, fail
+        self.shape = _shape(base)
+
+    def check(self, params: Mapping, where: str, key: Optional[str] = None) -> None:
+        data = json.loads(self.base_json)
+        try:
+            for k, value in params.items():
+                _assign(data, k, value)
+        except _KeyProblem as exc:
+            self.fail(where, str(exc))
+        what = f"{show_value(params[key])}" if key is not None else \
+            "{" + ", ".join(f"{k}: {show_value(v)}" for k, v in params.items()) + "}"
+        try:
+            scenario = scenario_from_dict(data)
+        except ScenarioError as exc:
+            at = f"{exc.key_path}: " if exc.key_path else ""
+            self.fail(where, f"{what} makes the base scenario ({self.base_path}) invalid: "
+                             f"{at}{exc.reason}")
+        names = ("obstacles", *(f"solver.{s}" for s in _STRUCTURE), "robot.kind")
+        for name, mine, theirs in zip(names, _shape(scenario), self.shape):
+            if mine != theirs:
+                self.fail(where, f"{what} changes {name} ({theirs} -> {mine}); every point "
+                                 "of a sweep shares the obstacles and the solver settings "
+                                 "(one built solver per worker) and runs the simulated robot")
+
+
+def _shape(scenario: Scenario) -> tuple:
+    kind = scenario.robot.kind if scenario.closed_loop else "unicycle"
+    return (tuple(o.name for o in scenario.obstacles),
+            *(getattr(scenario.solver, s) for s in _STRUCTURE), kind)

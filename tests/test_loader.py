@@ -10,7 +10,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from pursuit_ocp.scenario.config import Scenario
-from pursuit_ocp.scenario.loader import ScenarioError, check_feasible, load_scenario, scenario_from_dict
+from pursuit_ocp import ScenarioError, check_feasible, load_scenario, scenario_from_dict
 from pursuit_ocp.scenario.motion import Arc, Linear, Phases, Static, Waypoints
 
 BASE = {

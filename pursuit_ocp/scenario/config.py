@@ -1,8 +1,9 @@
 """Frozen configuration records of a scenario.
 
-These are plain data. They are built and validated by :mod:`pursuit_ocp.loader`
-(from a YAML file or a dict), so code that receives a :class:`Scenario` can
-trust every field; no defaults are mutable and nothing here reads files.
+These are plain data. They are built and validated by
+:mod:`pursuit_ocp.scenario.loader` (from a YAML file or a dict), so code that
+receives a :class:`Scenario` can trust every field; no defaults are mutable
+and nothing here reads files.
 """
 from __future__ import annotations
 
@@ -82,8 +83,9 @@ class SolverConfig:
         The NLP solver's convergence tolerance.
     backend : {'auto', 'newton', 'ipopt', 'fatrop', 'sqp'}
         Solver of the direct method; 'auto' is the one chosen by measurement
-        (Newton on the condensed problem, see :mod:`pursuit_ocp.newton`); every
-        back end fails over to IPOPT (:func:`pursuit_ocp.planner.plan_direct`).
+        (Newton on the condensed problem, see :mod:`pursuit_ocp.solvers.newton`);
+        every back end fails over to IPOPT
+        (:func:`pursuit_ocp.planning.multistart.plan_direct`).
     """
 
     nodes: int = 50
@@ -96,7 +98,9 @@ class SolverConfig:
 
 @dataclass(frozen=True)
 class IntentConfig:
-    """How target and obstacle motion is predicted from measurements (:mod:`.intent`).
+    """How target and obstacle motion is predicted from measurements.
+
+    See :mod:`pursuit_ocp.mission.intent`.
 
     Attributes
     ----------
@@ -181,7 +185,7 @@ class ControllerConfig:
 
 @dataclass(frozen=True)
 class PIDGains:
-    """Gains of the low-level reference tracker (:class:`pursuit_ocp.robot.PIDTracker`).
+    """Gains of the low-level reference tracker (:class:`pursuit_ocp.mission.robot.PIDTracker`).
 
     Speed: ``v = v_ref cos(e_theta) + kp_v e_x + ki_v int e_x + kd_v de_x/dt`` with
     ``e_x`` the along-track error (m). Turn rate: a PID on the heading error
@@ -199,7 +203,7 @@ class PIDGains:
 
 @dataclass(frozen=True)
 class RobotConfig:
-    """The robot that executes the plan in closed loop (see :mod:`pursuit_ocp.robot`).
+    """The robot that executes the plan in closed loop (see :mod:`pursuit_ocp.mission.robot`).
 
     Attributes
     ----------

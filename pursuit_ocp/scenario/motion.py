@@ -1,16 +1,16 @@
 """Motion laws p(t) of targets and obstacles (contract section 1.1).
 
 Every law is frozen data with one method, :meth:`MotionLaw.position`, that
-evaluates the same formula on NumPy arrays and on CasADi symbols, so the
-numeric checks (metrics, feasibility) and the symbolic problem share one
-definition of each law.
+evaluates it on NumPy times. The problem samples the laws numerically
+(:class:`pursuit_ocp.model.problem.ProblemData` holds ``position``), so the
+metrics, the feasibility checks and every solver share one definition of
+each law. Laws are built and validated by :mod:`pursuit_ocp.scenario.laws`.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 __all__ = [
@@ -21,25 +21,6 @@ __all__ = [
     "Waypoints",
     "Phases",
 ]
-
-
-def _is_symbolic(t) -> bool:
-    return isinstance(t, (ca.SX, ca.MX, ca.DM))
-
-
-def _clip(t, lo: float, hi: float):
-    """``min(max(t, lo), hi)`` for NumPy arrays and CasADi symbols alike."""
-    if _is_symbolic(t):
-        return ca.fmin(ca.fmax(t, lo), hi)
-    return np.clip(t, lo, hi)
-
-
-def _sin(t):
-    return ca.sin(t) if _is_symbolic(t) else np.sin(t)
-
-
-def _cos(t):
-    return ca.cos(t) if _is_symbolic(t) else np.cos(t)
 
 
 class MotionLaw:
@@ -57,12 +38,12 @@ class MotionLaw:
 
         Parameters
         ----------
-        t : ndarray, shape (n,), or casadi.SX/MX scalar
+        t : ndarray, shape (n,)
             Time since the law's own time origin, s.
 
         Returns
         -------
-        tuple of two arrays (each shape (n,)) or two CasADi scalars
+        tuple of two arrays, each shape (n,)
             The x and y offsets, m.
         """
         raise NotImplementedError
@@ -72,17 +53,14 @@ class MotionLaw:
 
         Parameters
         ----------
-        t : float, array_like of shape (n,), or casadi.SX/MX scalar
+        t : float or array_like of shape (n,)
             Time, s.
 
         Returns
         -------
-        ndarray of shape (n, 2) (shape (2,) for a scalar ``t``), or a 2x1
-        CasADi expression when ``t`` is symbolic. Metres.
+        ndarray of shape (n, 2) (shape (2,) for a scalar ``t``)
+            Metres.
         """
-        if _is_symbolic(t):
-            dx, dy = self.displacement(t)
-            return ca.vertcat(self.start[0] + dx, self.start[1] + dy)
         t_arr = np.asarray(t, dtype=float)
         dx, dy = self.displacement(np.atleast_1d(t_arr))
         n = np.atleast_1d(t_arr).shape[0]
@@ -94,7 +72,7 @@ class MotionLaw:
     def velocity_at(self, t, dt: float = 1e-6):
         """Velocity by central difference (one-sided at t = 0), m/s.
 
-        Same shapes as :meth:`position`; NumPy only.
+        Same shapes as :meth:`position`.
         """
         t = np.asarray(t, dtype=float)
         lo = np.maximum(t - dt, 0.0)
@@ -151,8 +129,8 @@ class Arc(MotionLaw):
         if w == 0.0:
             return s * math.cos(h0) * t, s * math.sin(h0) * t
         r = s / w
-        return (r * (_sin(h0 + w * t) - math.sin(h0)),
-                r * (math.cos(h0) - _cos(h0 + w * t)))
+        return (r * (np.sin(h0 + w * t) - math.sin(h0)),
+                r * (math.cos(h0) - np.cos(h0 + w * t)))
 
 
 @dataclass(frozen=True)
@@ -169,11 +147,11 @@ class Waypoints(MotionLaw):
         return (self.points[0][1], self.points[0][2])
 
     def displacement(self, t):
-        # Sum of clipped ramps: the same expression in NumPy and CasADi.
+        # Sum of clipped ramps, one per leg: each leg adds its slope times the time spent on it.
         dx = 0.0 * t
         dy = 0.0 * t
         for (t0, x0, y0), (t1, x1, y1) in zip(self.points[:-1], self.points[1:]):
-            ramp = _clip(t, t0, t1) - t0
+            ramp = np.clip(t, t0, t1) - t0
             dx = dx + (x1 - x0) / (t1 - t0) * ramp
             dy = dy + (y1 - y0) / (t1 - t0) * ramp
         return dx, dy
@@ -204,7 +182,7 @@ class Phases(MotionLaw):
         t_begin = 0.0
         for k, seg in enumerate(self.segments):
             last = k == len(self.segments) - 1
-            tau = _clip(t - t_begin, 0.0, math.inf if last else seg.duration)
+            tau = np.clip(t - t_begin, 0.0, math.inf if last else seg.duration)
             sx, sy = seg.motion.displacement(tau)
             dx = dx + sx
             dy = dy + sy

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from pursuit_ocp import load_scenario, plan_direct, problem_from_scenario
-from pursuit_ocp.planning.multistart import solver_kwargs
+from pursuit_ocp.planning.plan import solver_kwargs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -46,7 +46,7 @@ def main() -> None:
         worst = max(worst, rel)
         totals[0] += t_fast
         totals[1] += t_ref
-        for raw in fast.extras["starts"]:
+        for raw in fast.starts:
             how[raw.failover or f"solved by {raw.solver}"] += 1
         print(f"{path.stem:32s} {args.backend} {fast.cost:12.6f} {1e3 * t_fast:7.1f} ms | "
               f"{args.reference} {ref.cost:12.6f} {1e3 * t_ref:7.1f} ms | rel diff {rel:.1e}")

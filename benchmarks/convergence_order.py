@@ -35,15 +35,13 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
-
 from pursuit_ocp import load_scenario  # noqa: E402
 from pursuit_ocp.solvers.bvp import solve_indirect  # noqa: E402
 from pursuit_ocp.planning.initial import guess_from_path  # noqa: E402
 from pursuit_ocp.planning.multistart import plan_direct  # noqa: E402
 from pursuit_ocp.model.problem import ProblemData, problem_from_scenario  # noqa: E402
 
-from random_scenarios import random_scenario  # noqa: E402
+from pursuit_ocp.testing import random_scenario  # noqa: E402
 
 NODES = (25, 50, 100, 200, 400, 800)
 #: NLP back end of the direct plans (``--backend``; "auto" is plan_direct's default).
@@ -85,7 +83,7 @@ def orders(errors: np.ndarray, hs: np.ndarray):
 def study(name: str, data: ProblemData, nodes):
     t0 = time.perf_counter()
     ref = reference(data)
-    sol = ref.extras["sol"]
+    sol = ref.bvp
     span = data.t_final - data.t0
     t_dense = np.linspace(data.t0, data.t_final, 20001)
     tr = ref.trajectory
@@ -107,7 +105,7 @@ def study(name: str, data: ProblemData, nodes):
         # Spurious stops: v_k = 0 (heading free) where the reference still moves.
         tm = 0.5 * (tn[1:] + tn[:-1])
         v_ref = np.interp(tm, tr.t, tr.v)
-        stops = int(np.sum((plan.extras["raw"].V < 1e-6) & (v_ref > 1e-3)))
+        stops = int(np.sum((plan.raw.V < 1e-6) & (v_ref > 1e-3)))
         rows.append((N, span / N, dense, at_nodes, abs(plan.cost - ref.cost), plan.cost, stops))
     return {"name": name, "ref": ref, "rows": rows, "waiting": waiting,
             "time_s": time.perf_counter() - t0}
@@ -119,7 +117,7 @@ def print_table(res) -> None:
     hs = np.array([r[1] for r in rows])
     cols = {"pos_dense": 2, "pos_nodes": 3, "|dJ|": 4}
     print(f"\n== {res['name']}: J_ref = {ref.cost:.10f} (indirect, tol 1e-8, "
-          f"{ref.extras['mesh'].size} mesh nodes); waits (v = 0) on {100 * res['waiting']:.0f} % "
+          f"{ref.mesh.size} mesh nodes); waits (v = 0) on {100 * res['waiting']:.0f} % "
           f"of the horizon; {res['time_s']:.1f} s")
     print(f"{'N':>5} {'h':>8} | {'pos_dense':>10} {'ord':>5} | {'pos_nodes':>10} {'ord':>5} | "
           f"{'|dJ|':>10} {'ord':>5} | {'J_N':>14} {'stops':>5}")

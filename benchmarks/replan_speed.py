@@ -41,8 +41,10 @@ import yaml
 
 from pursuit_ocp import ProblemData, load_scenario, plan_direct, problem_from_scenario, \
     scenario_from_dict
-from pursuit_ocp.mission.loop import _warm_guess, run_mission
-from pursuit_ocp.solvers.transcription import DirectTranscription, _cached
+from pursuit_ocp.mission.loop import run_mission
+from pursuit_ocp.mission.replan import warm_guess
+from pursuit_ocp.solvers.backends import clear_transcriptions
+from pursuit_ocp.solvers.transcription import DirectTranscription
 from pursuit_ocp.solvers.bvp import solve_indirect
 from pursuit_ocp.solvers.newton import CondensedNewton
 
@@ -65,16 +67,16 @@ def functions(compiled: bool, nodes=(12, 50)):
     needed) or in CasADi's virtual machine; the solver cache is emptied on entry and exit."""
     before = os.environ.get("PURSUIT_OCP_JIT")
     os.environ["PURSUIT_OCP_JIT"] = "1" if compiled else "0"
-    _cached.cache_clear()
+    clear_transcriptions()
     try:
         if compiled:
             for n in nodes:
                 if not CondensedNewton(1, n).compile(wait=True):
                     raise SystemExit("no C compiler: cannot measure the compiled functions")
-            _cached.cache_clear()
+            clear_transcriptions()
         yield
     finally:
-        _cached.cache_clear()
+        clear_transcriptions()
         if before is None:
             os.environ.pop("PURSUIT_OCP_JIT")
         else:
@@ -96,7 +98,7 @@ def ours(data: ProblemData, reps: int) -> dict:
         with functions(compiled):
             first = plan_direct(data, nodes=50)               # builds (cached) and searches
             out[f"open_loop_plan{tag}_ms"] = median_ms(lambda: plan_direct(data, nodes=50), reps)
-            guess = (_warm_guess(first.trajectory, moved, 50),)
+            guess = (warm_guess(first.trajectory, moved, 50),)
             for backend in ("newton", "ipopt", "fatrop") if not compiled else ("newton",):
                 res = plan_direct(moved, nodes=50, backend=backend, initial_guesses=guess)
                 out[f"warm_{backend}{tag}_ms"] = median_ms(lambda b=backend: plan_direct(

@@ -35,7 +35,7 @@ def problem(start=(0.0, 0.0), target=(4.0, 3.0), obstacles=(), margins=(), *, t0
 
 def law_part(result):
     """Indices of the plan's intervals driven by the law (before terminal homing)."""
-    return slice(0, result.extras["law_steps"])
+    return slice(0, result.diagnostics.law_steps)
 
 
 # ------------------------------------------------------------------ laws, known answers
@@ -63,7 +63,7 @@ def test_deviated_pursuit_keeps_the_deviation_angle():
     res = DeviatedPursuit(delta=delta)(data)
     tr = res.trajectory
     k = law_part(res)
-    assert res.extras["law_steps"] > 50
+    assert res.diagnostics.law_steps > 50
     los = np.arctan2(0.0 - tr.y[k], 3.0 - tr.x[k])
     dev = (tr.theta[k] - los + np.pi) % (2 * np.pi) - np.pi
     assert np.allclose(dev, delta, atol=1e-9)
@@ -135,7 +135,7 @@ def test_apf_local_minimum_is_reported_not_hung():
     data = problem(start=(0.0, 0.0), target=(4.0, 0.0), obstacles=[(2.0, 0.0)], margins=[0.5],
                    t_final=10.0, v_max=1.0)
     res = ArtificialPotentialField()(data)
-    assert res.extras["stuck_time"] > 2.0 and "STUCK" in res.message
+    assert res.diagnostics.stuck_time > 2.0 and "STUCK" in res.message
 
 
 def test_collision_cone_uses_relative_velocity():

@@ -8,8 +8,10 @@ import time
 import numpy as np
 import pytest
 
-from pursuit_ocp.solvers.bvp import (_Problem, cross_check, pmp_system, seed_from_plan,
-                                  solve_indirect)
+from pursuit_ocp.planning.certify import cross_check
+from pursuit_ocp.solvers.bvp import solve_indirect
+from pursuit_ocp.solvers.seeds import seed_from_plan
+from pursuit_ocp.solvers.pmp import BvpInstance, pmp_system
 from pathlib import Path
 
 from pursuit_ocp import load_scenario
@@ -18,7 +20,7 @@ from pursuit_ocp.scenario.motion import Linear, Static
 from pursuit_ocp.planning.multistart import plan_direct
 from pursuit_ocp.model.problem import ProblemData, problem_from_scenario
 
-from random_scenarios import random_scenario
+from pursuit_ocp.testing import random_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -172,7 +174,7 @@ def test_fun_jac_layout_matches_finite_differences():
     t = np.linspace(0, 5, 7)
     z = np.vstack([3 + rng.normal(0, 1, (2, 7)), rng.normal(0, 1.5, (2, 7))])
     for eps in (0.0, 0.1):
-        prob = _Problem(data, sysm, data.weights.astype(float), eps)
+        prob = BvpInstance(data, sysm, data.weights.astype(float), eps)
         J = prob.fun_jac(t, z)
         assert J.shape == (4, 4, 7)
         h = 1e-6
@@ -202,7 +204,7 @@ def test_indirect_agrees_with_direct(name):
     data, direct, indirect = solved(name)
     assert indirect.success, indirect.message
     assert indirect.status == "converged" and indirect.method == "indirect"
-    assert indirect.extras["eps"] == 0.0                 # the exact law, not a smoothed one
+    assert indirect.eps == 0.0                 # the exact law, not a smoothed one
     cc = cross_check(direct, indirect)
     assert cc["indirect_status"] == "converged"
     assert cc["max_position_diff"] <= 1e-3
@@ -218,7 +220,7 @@ def test_indirect_agrees_with_direct(name):
     # Speeds agree with the direct plan's piecewise-constant ones away from switches.
     td = direct.trajectory.t
     mid = 0.5 * (td[1:] + td[:-1])
-    v_i = np.asarray(indirect.extras["sol"].sol(mid))[2:4].T
+    v_i = np.asarray(indirect.bvp.sol(mid))[2:4].T
     dv = np.abs(paper_speed(v_i, data) - direct.trajectory.v[:-1])
     assert np.quantile(dv, 0.9) <= 1e-3
 
@@ -243,12 +245,12 @@ def test_seed_costates_from_nlp_multipliers():
     """lam(t_{k+1}) ~ lam_dyn[:, k] (paper sign, no 1/h): checked against the BVP solution."""
     data, direct, indirect = solved("ex2a")
     t, z = seed_from_plan(data, direct)
-    lam_bvp = np.asarray(indirect.extras["sol"].sol(t))[2:4]
+    lam_bvp = np.asarray(indirect.bvp.sol(t))[2:4]
     err = np.max(np.abs(z[2:4] - lam_bvp)[:, 1:])
     assert err <= 2e-3 * np.max(np.abs(lam_bvp))
     # The other candidates are clearly worse: midpoint assignment (O(h)) and the opposite sign.
     t_mid = 0.5 * (t[1:] + t[:-1])
-    lam_mid = np.asarray(indirect.extras["sol"].sol(t_mid))[2:4]
+    lam_mid = np.asarray(indirect.bvp.sol(t_mid))[2:4]
     assert np.max(np.abs(z[2:4, 1:] - lam_mid)) > 3 * err
     assert np.max(np.abs(-z[2:4] - lam_bvp)) > 1.0
 
@@ -269,7 +271,7 @@ def test_smoothing_continuation_reaches_the_exact_solution():
     data, direct, exact = solved("waiting")
     via = solve_indirect(data, seed=direct, exact_first=False)
     assert via.success, via.message
-    stages = via.extras["stages"]
+    stages = via.stages
     eps = [s["eps"] for s in stages]
     assert stages[0]["stage"] == "smooth" and stages[-1]["stage"] == "exact"
     assert all(a > b for a, b in zip(eps[:-2], eps[1:-1])) and eps[-1] == 0.0

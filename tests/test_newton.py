@@ -9,14 +9,14 @@ from hypothesis import given, settings, strategies as st
 
 from pursuit_ocp import load_scenario, problem_from_scenario
 from pursuit_ocp.mission import warm_guess
-from pursuit_ocp.solvers.transcription import get_transcription
+from pursuit_ocp.solvers.backends import get_transcription
 from pursuit_ocp.planning.initial import guess_from_path, homotopy_guesses
 from pursuit_ocp.scenario.motion import Linear, Static
 from pursuit_ocp.solvers.newton import CondensedNewton
 from pursuit_ocp.planning.multistart import plan_direct
 from pursuit_ocp.model.problem import ProblemData
 
-from random_scenarios import exhaustive_guesses, random_scenario
+from pursuit_ocp.testing import exhaustive_guesses, random_scenario
 
 EX2A = Path(__file__).resolve().parents[1] / "scenarios" / "ex2a-transverse.yaml"
 
@@ -54,7 +54,7 @@ def test_random_scenarios_same_best_optimum_as_ipopt(seed):
     assert fast.success and ref.success
     assert fast.cost == pytest.approx(ref.cost, rel=1e-6, abs=1e-6)
     # ... and the fast path did solve starts itself (failover alone would also pass).
-    assert sum(r.solver == "newton" and r.success for r in fast.extras["starts"]) >= 2
+    assert sum(r.solver == "newton" and r.success for r in fast.starts) >= 2
 
 
 def test_closed_form_free_flight_is_solved_exactly():
@@ -116,7 +116,7 @@ def test_waiting_optimum_by_the_standstill_active_set():
         margins=np.array([0.5]), w_b=np.array([2.0]), w_d=0.5, w_v=1.0, v_max=1.5)
     auto = plan_direct(data, nodes=50)
     ref = plan_direct(data, nodes=50, backend="ipopt")
-    fast, slow = auto.extras["raw"], ref.extras["raw"]
+    fast, slow = auto.raw, ref.raw
     assert fast.solver == "newton" and fast.success, fast.status
     standing = fast.V == 0.0
     assert standing.sum() >= 5
@@ -178,9 +178,9 @@ def test_compiled_functions_give_the_same_solves_and_are_cached(tmp_path, monkey
     assert again.compiled
     assert again.solve(data, g.X).cost == pytest.approx(vm.cost, rel=1e-14)
     # A damaged entry is not loaded (and removed); compiling rebuilds it.
-    from pursuit_ocp.solvers.newton import _cache_key
+    from pursuit_ocp.solvers.condensed import cache_key
 
-    entry = tmp_path / f"{_cache_key(1, 12, 1e-4)}.so"
+    entry = tmp_path / f"{cache_key(1, 12, 1e-4)}.so"
     entry.write_bytes(b"not a library")
     rebuilt = CondensedNewton(1, 12)
     assert not rebuilt.compiled and not entry.exists()
@@ -201,13 +201,13 @@ def test_a_dead_build_leaves_nothing_that_blocks_the_next(tmp_path, monkeypatch)
     import casadi as ca
 
     from pursuit_ocp.solvers import jit
-    from pursuit_ocp.solvers.newton import _cache_key
+    from pursuit_ocp.solvers.condensed import cache_key
 
     monkeypatch.setenv("PURSUIT_OCP_CACHE", str(tmp_path))
     monkeypatch.setenv("PURSUIT_OCP_JIT", "1")
     if not jit.enabled():
         pytest.skip("no C compiler")
-    key = _cache_key(0, 8, 1e-4)
+    key = cache_key(0, 8, 1e-4)
     (tmp_path / f"{key}.lock").write_text("")                          # nobody holds it
     (tmp_path / f".{key}.99999.c").write_text("half a source file")     # a dead build's
     solver = CondensedNewton(0, 8)
@@ -228,8 +228,6 @@ def test_a_dead_build_leaves_nothing_that_blocks_the_next(tmp_path, monkeypatch)
 def perturbed_costs(solver, data, X, rng, n=40, size=1e-6):
     """J (no interval standing: the true objective) at ``X`` and with one interior node
     moved by ``size`` m in a random direction (feasible moves only), ``n`` times."""
-    solver._par[:] = solver._parameters(data, solver.reference(data))
-    solver._set_standing(np.zeros(solver.nodes, dtype=bool))
     ref = solver.reference(data)
     obstacles = ref[2:].reshape(data.n_obstacles, 2, -1)[:, :, 2:-1:2]
 
@@ -238,9 +236,7 @@ def perturbed_costs(solver, data, X, rng, n=40, size=1e-6):
             c = np.sum((Y[None, :, 1:-1] - obstacles) ** 2, axis=1) - data.margins[:, None] ** 2
             if c.min() < solver.safety_epsilon:
                 return None                     # a node's margin bound: not a feasible point
-        solver._trial[:] = Y[:, 1:-1].ravel(order="F")
-        solver._eval_f()
-        value, room = solver._out_f
+        value, room = solver.objective(data, Y)
         return value if room > 0 else None
 
     base = cost(X)

@@ -5,7 +5,7 @@ import pytest
 from pursuit_ocp import plan, plan_cost, compute_metrics, problem_from_scenario, scenario_from_dict
 from pursuit_ocp.planning.multistart import plan_direct
 
-from random_scenarios import exhaustive_guesses, random_scenario
+from pursuit_ocp.testing import exhaustive_guesses, random_scenario
 
 
 def _free_scenario(w_d=0.0, t_int=6.0, v_max=1.5, target=(4.0, 3.0)):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from pursuit_ocp.solvers.transcription import get_transcription
+from pursuit_ocp.solvers.backends import get_transcription
 from pursuit_ocp.scenario.motion import Linear, Static
 from pursuit_ocp.planning.multistart import plan_direct
 from pursuit_ocp.model.problem import ProblemData
@@ -62,15 +62,11 @@ def test_release_threshold_is_the_one_sided_derivative_of_the_cost():
     order (finite differences of the solver's own cost); at the optimum no split pays."""
     data = waiting_case()
     plan = plan_direct(data, nodes=50)
-    raw = plan.extras["raw"]
+    raw = plan.raw
     standing = raw.V == 0.0
     assert raw.solver == "newton" and standing.sum() >= 5
     solver, _ = get_transcription(1, 50, solver="newton")
-    solver._par[:] = solver._parameters(data, solver.reference(data))
-    solver._set_standing(standing)
-    solver._x[:] = raw.X[:, 1:-1].ravel(order="F")
-    solver._eval_fgh()
-    grad = solver._out[2:2 + solver._n_free].copy()
+    grad = solver.gradient(data, raw.X, standing)
     threshold = data.w_v / data.v_max
     assert releases(grad, standing, threshold) == []        # KKT: nothing would rather move
     # Split the first run at its first interval k: nodes k+1..last+1 move by δ.
@@ -81,7 +77,6 @@ def test_release_threshold_is_the_one_sided_derivative_of_the_cost():
     assert last < standing.size - 1                   # a wait, not the arrival
     moving = standing.copy()
     moving[k] = False
-    solver._set_standing(moving)
     g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])   # nodes 0..N
     G = g[k + 1:last + 2].sum(axis=0)
     delta = 1e-7
@@ -89,9 +84,7 @@ def test_release_threshold_is_the_one_sided_derivative_of_the_cost():
         u = np.array([np.cos(angle), np.sin(angle)])
         Y = raw.X.copy()
         Y[:, k + 1:last + 2] += delta * u[:, None]
-        solver._trial[:] = Y[:, 1:-1].ravel(order="F")
-        solver._eval_f()
-        slope = (solver._out_f[0] - raw.cost) / delta
+        slope = (solver.objective(data, Y, moving)[0] - raw.cost) / delta
         assert slope == pytest.approx(float(G @ u) + threshold, rel=1e-4, abs=1e-5)
         assert slope > 0                               # every split costs more
 

@@ -1,1 +1,2 @@
-"""The problem definition (PursuitProblem, ProblemData) and what solvers hand back (Trajectory, PlanResult)."""
+"""The problem definition (PursuitProblem, ProblemData) and what solvers hand back
+(Trajectory, SolverStats, PlanResult)."""

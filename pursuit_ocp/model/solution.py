@@ -6,7 +6,7 @@ data (``success=False`` with ``status`` and ``message``), not an exception.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
@@ -127,8 +127,12 @@ class PlanResult:
     stats : SolverStats
     costates : ndarray, shape (n, 2), optional
         Costates λ1, λ2 on the trajectory's grid, when the method has them.
-    extras : dict
-        Method-specific data (e.g. NLP multipliers), read-only by convention.
+
+    Method-specific data are typed fields of subclasses:
+    :class:`~pursuit_ocp.solvers.base.DirectPlan`,
+    :class:`~pursuit_ocp.solvers.bvp.IndirectPlan`,
+    :class:`~pursuit_ocp.planning.baselines.reactive.ReactivePlan` and
+    :class:`~pursuit_ocp.planning.baselines.icqo.ICQOPlan`.
     """
 
     success: bool
@@ -139,7 +143,6 @@ class PlanResult:
     cost: float
     stats: SolverStats
     costates: Optional[np.ndarray] = None
-    extras: dict = field(default_factory=dict)
 
     def sample(self, t) -> dict:
         """Sample the plan; see :meth:`Trajectory.sample`."""

@@ -1,9 +1,9 @@
 """Planning with the direct method: a multi-start search that keeps the best optimum.
 
-:func:`plan_direct` solves one :class:`~pursuit_ocp.problem.ProblemData` from
-every guess of :func:`~pursuit_ocp.initial.homotopy_guesses` (or from a given
+:func:`plan_direct` solves one :class:`~pursuit_ocp.model.problem.ProblemData` from
+every guess of :func:`~pursuit_ocp.planning.initial.homotopy_guesses` (or from a given
 warm start), groups the converged solutions into distinct local optima and
-returns the cheapest as a :class:`~pursuit_ocp.solution.PlanResult`.
+returns the cheapest as a :class:`~pursuit_ocp.solvers.base.DirectPlan`.
 """
 from __future__ import annotations
 
@@ -11,14 +11,14 @@ import dataclasses
 
 import numpy as np
 
-from ..scenario import registry
-from ..solvers.transcription import SOLVERS, RawSolution, get_transcription
+from ..errors import SolverError
+from ..solvers.backends import AUTO_BACKEND, BACKENDS, get_transcription
+from ..solvers.base import DirectPlan, RawSolution
 from .initial import Guess, guess_from_path, homotopy_guesses
 from ..model.problem import ProblemData
-from ..model.solution import PlanResult, SolverStats, Trajectory
+from ..model.solution import SolverStats, Trajectory
 
-__all__ = ["plan", "plan_direct", "solver_kwargs", "trajectory_from_raw", "distinct_optima",
-           "AUTO_BACKEND", "BACKENDS"]
+__all__ = ["plan_direct", "trajectory_from_raw", "distinct_optima"]
 
 
 def trajectory_from_raw(raw: RawSolution, data: ProblemData) -> Trajectory:
@@ -50,36 +50,17 @@ def distinct_optima(solutions: list[RawSolution], *, cost_rtol: float = 1e-4,
     return kept
 
 
-#: Every back end: the condensed Newton fast path and the NLP solvers.
-BACKENDS = ("newton", *SOLVERS)
-#: The back end ``backend='auto'`` uses: Newton on the condensed problem
-#: (:mod:`pursuit_ocp.newton`) is 5-20x faster than IPOPT from the same guesses
-#: (benchmarks/replan_speed.py) and reaches the same optimum; a guess it cannot
-#: take (a standstill, a stall) is solved by IPOPT. fatrop, also faster than
-#: IPOPT, was seen to never return from some cold random guesses.
-AUTO_BACKEND = "newton"
-registry.register("solver.backend", ("auto", *BACKENDS))
 #: Intervals of the coarse grid the multi-start search classifies on.
 COARSE_NODES = 12
 #: Coarse optima within this relative cost window of the best are refined ...
 REFINE_WINDOW = 0.05
 #: ... at most this many.
 MAX_REFINED = 3
-#: ``solver.method``: direct NLP, indirect PMP BVP (seeded by a direct plan), or both
-#: (the direct plan, certified by the indirect one).
-METHODS = ("direct", "indirect", "both")
-registry.register("solver.method", METHODS)
-
-
-def solver_kwargs(cfg) -> dict:
-    """The keyword arguments of :func:`plan_direct` that a ``SolverConfig`` sets."""
-    return {"nodes": cfg.nodes, "max_starts": cfg.max_starts, "backend": cfg.backend,
-            "safety_epsilon": cfg.safety_epsilon, "tolerance": cfg.tolerance}
 
 
 def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
                 safety_epsilon: float = 1e-4, tolerance: float = 1e-8, backend: str = "auto",
-                initial_guesses: tuple[Guess, ...] | None = None) -> PlanResult:
+                initial_guesses: tuple[Guess, ...] | None = None) -> DirectPlan:
     """Plan by direct transcription, searching the homotopy classes.
 
     Parameters
@@ -91,58 +72,36 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     max_starts : int
         Most guesses tried when ``initial_guesses`` is not given.
     safety_epsilon, tolerance : float
-        See :class:`~pursuit_ocp.direct.DirectTranscription`.
+        See :class:`~pursuit_ocp.solvers.transcription.DirectTranscription`.
     backend : {'auto', 'newton', 'ipopt', 'fatrop', 'sqp'}
-        Solver ('auto': :data:`AUTO_BACKEND`). A start that Newton's method
-        does not converge from is solved by IPOPT, the reference solver; with
-        the NLP back ends, when no start converges every start is tried again
-        with IPOPT.
+        Solver ('auto': :data:`~pursuit_ocp.solvers.backends.AUTO_BACKEND`). A start
+        that Newton's method does not converge from is solved by IPOPT, the reference
+        solver; with the NLP back ends, when no start converges every start is tried
+        again with IPOPT.
     initial_guesses : tuple of Guess, optional
         Solve from these only (e.g. a warm start from the previous plan)
         instead of the multi-start search.
 
     Returns
     -------
-    PlanResult
+    DirectPlan
         ``success`` is False when no start converged; ``trajectory`` is then
         the least-bad iterate, or None when every solve produced non-finite values.
-        ``extras``: ``raw`` (the chosen :class:`~pursuit_ocp.direct.RawSolution`),
+        ``raw`` (the chosen :class:`~pursuit_ocp.solvers.base.RawSolution`),
         ``labels`` (of the guesses solved last), ``starts`` (every solve, coarse
         ones included, with its ``solver`` and ``failover``).
+
+    Raises
+    ------
+    SolverError
+        For ``nodes`` < 2, ``max_starts`` < 1 (or not integers), an unknown
+        ``backend`` or an empty horizon.
     """
-    for name, value in (("nodes", nodes), ("max_starts", max_starts)):
-        if not isinstance(value, (int, np.integer)) or value < (2 if name == "nodes" else 1):
-            raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    if backend != "auto" and backend not in BACKENDS:
-        raise ValueError(f"backend must be 'auto' or one of {list(BACKENDS)}, got {backend!r}")
-    if not data.t_final > data.t0:
-        raise ValueError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
+    _check_arguments(data, nodes, max_starts, backend)
     primary = AUTO_BACKEND if backend == "auto" else backend
     opts = dict(primary=primary, safety_epsilon=safety_epsilon, tolerance=tolerance)
-    coarse_optima = []
-    if initial_guesses:
-        guesses = list(initial_guesses)
-        raws, build_time = _solve_all(data, guesses, nodes, **opts)
-    elif nodes >= 2 * COARSE_NODES:
-        # Classify the homotopy classes cheaply on a coarse grid, then polish
-        # the few cheapest at full resolution.
-        coarse, build_time = _solve_all(
-            data, homotopy_guesses(data, COARSE_NODES, max_starts=max_starts), COARSE_NODES,
-            **opts)
-        coarse_optima = distinct_optima(coarse)
-        guesses = [_refined(o, data, nodes) for o in coarse_optima
-                   if o.cost <= coarse_optima[0].cost + REFINE_WINDOW * max(
-                       1.0, abs(coarse_optima[0].cost))][:MAX_REFINED]
-        raws, built = _solve_all(data, guesses, nodes, **opts)
-        build_time += built
-        raws = coarse + raws
-        if not any(r.success and r.X.shape[1] == nodes + 1 for r in raws):
-            guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
-            more, built = _solve_all(data, guesses, nodes, **opts)
-            raws, build_time = raws + more, build_time + built
-    else:
-        guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
-        raws, build_time = _solve_all(data, guesses, nodes, **opts)
+    guesses, raws, build_time, coarse_optima = _search(data, nodes, max_starts,
+                                                       initial_guesses, opts)
     n_coarse = sum(r.X.shape[1] != nodes + 1 for r in raws)
     fine = [r for r in raws if r.X.shape[1] == nodes + 1]
     solve_time = sum(r.solve_time_s for r in raws)
@@ -168,11 +127,53 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
         iterations=iterations, solve_time_s=solve_time, build_time_s=build_time,
         n_starts=len(raws), n_local_optima=max(len(optima), len(coarse_optima)),
         local_optima_costs=tuple(o.cost for o in optima))
-    return PlanResult(
+    return DirectPlan(
         success=bool(optima), status=stats.status, message=message, method="direct",
         trajectory=trajectory_from_raw(best, data) if best else None,
         cost=best.cost if best else float("nan"), stats=stats,
-        extras={"raw": best, "labels": tuple(g.label for g in guesses), "starts": tuple(raws)})
+        raw=best, labels=tuple(g.label for g in guesses), starts=tuple(raws))
+
+
+def _check_arguments(data: ProblemData, nodes, max_starts, backend) -> None:
+    """Raise :class:`~pursuit_ocp.errors.SolverError` naming a bad argument of plan_direct."""
+    for name, value in (("nodes", nodes), ("max_starts", max_starts)):
+        if not isinstance(value, (int, np.integer)) or value < (2 if name == "nodes" else 1):
+            raise SolverError(f"{name} must be a positive integer, got {value!r}")
+    if backend != "auto" and backend not in BACKENDS:
+        raise SolverError(f"backend must be 'auto' or one of {list(BACKENDS)}, got {backend!r}")
+    if not data.t_final > data.t0:
+        raise SolverError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
+
+
+def _search(data: ProblemData, nodes: int, max_starts: int, initial_guesses, opts: dict):
+    """Every solve of the search: the warm start, or the homotopy guesses (classified on
+    the coarse grid and refined when N is large enough). Returns the guesses solved last,
+    every solve, the build time (s) and the distinct coarse optima."""
+    coarse_optima = []
+    if initial_guesses:
+        guesses = list(initial_guesses)
+        raws, build_time = _solve_all(data, guesses, nodes, **opts)
+    elif nodes >= 2 * COARSE_NODES:
+        # Classify the homotopy classes cheaply on a coarse grid, then polish
+        # the few cheapest at full resolution.
+        coarse, build_time = _solve_all(
+            data, homotopy_guesses(data, COARSE_NODES, max_starts=max_starts), COARSE_NODES,
+            **opts)
+        coarse_optima = distinct_optima(coarse)
+        guesses = [_refined(o, data, nodes) for o in coarse_optima
+                   if o.cost <= coarse_optima[0].cost + REFINE_WINDOW * max(
+                       1.0, abs(coarse_optima[0].cost))][:MAX_REFINED]
+        raws, built = _solve_all(data, guesses, nodes, **opts)
+        build_time += built
+        raws = coarse + raws
+        if not any(r.success and r.X.shape[1] == nodes + 1 for r in raws):
+            guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
+            more, built = _solve_all(data, guesses, nodes, **opts)
+            raws, build_time = raws + more, build_time + built
+    else:
+        guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
+        raws, build_time = _solve_all(data, guesses, nodes, **opts)
+    return guesses, raws, build_time, coarse_optima
 
 
 def _solve_all(data, guesses, nodes, *, primary, safety_epsilon, tolerance):
@@ -242,36 +243,3 @@ def _refined(coarse: RawSolution, data: ProblemData, nodes: int) -> Guess:
     tau = np.linspace(0.0, 1.0, nodes + 1)
     X = np.vstack([np.interp(tau, tau_c, coarse.X[j]) for j in range(2)])
     return guess_from_path(X, (data.t_final - data.t0) / nodes, "refined")
-
-
-def plan(scenario, *, method: str | None = None, nodes: int | None = None) -> PlanResult:
-    """Plan a scenario open loop (true target and obstacle laws).
-
-    Parameters
-    ----------
-    scenario : Scenario
-    method : {'direct', 'indirect'}, optional
-        Default: the scenario's ``solver.method`` ('both' plans directly).
-    nodes : int, optional
-        Override of ``solver.nodes``.
-
-    Returns
-    -------
-    PlanResult
-    """
-    from ..model.problem import problem_from_scenario
-
-    cfg = scenario.solver
-    method = method or ("direct" if cfg.method == "both" else cfg.method)
-    if method not in ("direct", "indirect"):
-        raise ValueError(f"method must be 'direct' or 'indirect', got {method!r}")
-    data = problem_from_scenario(scenario)
-    kwargs = solver_kwargs(cfg)
-    if nodes is not None:
-        kwargs["nodes"] = nodes
-    direct = plan_direct(data, **kwargs)
-    if method == "indirect":
-        from ..solvers.bvp import solve_indirect
-
-        return solve_indirect(data, seed=direct)
-    return direct

@@ -1,1 +1,2 @@
-"""Solvers: the NLP transcription (CasADi + IPOPT), the Newton fast path and the PMP boundary-value solver."""
+"""Solvers: the NLP transcription (CasADi + IPOPT), the Newton fast path and the PMP
+boundary-value solver."""

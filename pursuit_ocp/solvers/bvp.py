@@ -1,37 +1,8 @@
 """Indirect method: Pontryagin's principle as a two-point BVP, solved by ``solve_bvp``.
 
-Everything is derived symbolically from :class:`~pursuit_ocp.problem.PursuitProblem`
-with CasADi; nothing of the model is retyped here.
-
-Costate convention
-    The paper's (maximum principle): ``H_pmp(p, lam, u) = -H(p, -lam, u)`` where ``H = L +
-    lam.f`` is :attr:`PursuitProblem.hamiltonian` (minimum principle). So the reported
-    ``lam`` is minus the minimum-principle multiplier, it points along the heading
-    (``theta = atan2(lam2, lam1)``) and obeys the paper's eq. (9),
-    ``lam' = -dH_pmp/dp`` (= ``+dH/dp``).
-
-Control law (from H's derivatives, verified when the functions are built)
-    * Heading: ``dH_pmp/dtheta`` is a sinusoid ``A cos(theta) + B sin(theta)`` (f is linear
-      in ``(cos, sin)``); ``A`` and ``B`` are read off it at ``theta = 0, pi/2`` (speed 1)
-      and the maximiser of H is ``theta* = atan2(A, -B)`` (the root where
-      ``d2H/dtheta2 < 0``).
-    * Speed: at ``theta*``, ``dH_pmp/dv`` is affine in ``r = 1/(v_max - v)``; writing it
-      as ``alpha + beta r`` (``beta = d/dr``) gives the stationary point
-      ``v_u = v_max + beta/alpha``, and since H is concave in v the maximiser over the
-      admissible ``[0, v_max)`` is ``v* = max(0, v_u)``. For eq. (5) these reduce to eq. (8),
-      ``v_u = v_max - w_v/|lam|``; the projection on ``v >= 0`` is the part eq. (8) leaves
-      out: where ``|lam| < w_v/v_max`` the optimal pursuer waits.
-    The structural assumptions (sinusoid in theta, affine in r, concave in v) are checked
-    numerically at random points when the functions are built, so a change of the model that
-    breaks them fails loudly instead of giving a wrong law.
-
-Augmented system
-    ``z = (x, y, lam1, lam2)``, ``z' = (f(p, u*), -dH_pmp/dp |_{u*})``, with
-    ``p(t0) = start`` and ``p(T) = p_tar(T)`` (the costates are free at both ends). The
-    CasADi functions take columns ``(z, p_tar, P_obs, d, w)`` and are mapped over the mesh
-    (``Function.map``); target and obstacle laws are evaluated numerically at the mesh
-    times. ``fun_jac`` (shape (4, 4, M)) and ``bc_jac`` are CasADi's exact Jacobians of the
-    composite (chain rule through the control law included).
+The optimality system (costate convention, control law, augmented system) is
+derived in :mod:`pursuit_ocp.solvers.pmp`; this module solves its boundary value
+problem from a seed.
 
 The kink at ``v = 0`` (choice and reason)
     The exact law ``max(0, v_u)`` makes the right-hand side Lipschitz but not differentiable
@@ -55,36 +26,26 @@ The kink at ``v = 0`` (choice and reason)
     passes through an obstacle is usually beyond repair, since ``1/g`` is singular on
     the margin and no continuation moves a path across it (seed from a direct plan then).
 
-Seeding
-    From a direct plan: states from the plan's nodes; costates from the NLP multipliers of
-    the dynamics constraints ``X_{k+1} - X_k - h f(X_k, u_k) = 0``. With CasADi's sign
-    (Lagrangian ``J + mu.g``) and the cost carrying the factor h, ``mu_k`` approximates the
-    paper-convention costate at the *end* of interval k, ``lam(t_{k+1}) ~ lam_dyn[:, k]``,
-    with no 1/h scaling. Measured on Ex. 2a against ``|lam| = w_v/(v_max - v_k)`` along
-    ``theta_k`` (valid at interval midpoints, O(h^2)): the error of ``lam(t_{k+1/2}) ~
-    lam_dyn_k`` is O(h) (0.069, 0.035, 0.017 at N = 50, 100, 200), that of ``lam(t_{k+1}) ~
-    lam_dyn_k`` O(h^2) (1.9e-3, 4.7e-4, 1.2e-4). ``lam(t_0)`` is extrapolated linearly.
-    Cold start: the paper's straight line at constant speed ``L/T`` with constant costates
-    pointing at the target, ``|lam| = w_v/(v_max - L/T)``.
+Seeds: :mod:`pursuit_ocp.solvers.seeds` (from a direct plan, or the paper's cold start).
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from functools import lru_cache
-from typing import Union
+from dataclasses import dataclass
+from typing import Any, Union
 
-import casadi as ca
 import numpy as np
 from scipy.integrate import solve_bvp
 
-from .transcription import RawSolution
-from ..model.problem import ProblemData, PursuitProblem
+from ..errors import SolverError
+from .base import RawSolution
+from .seeds import seed_from_plan, straight_line_seed
+from .pmp import BvpInstance, PMPSystem, mesh_reference, pmp_system
+from ..model.problem import ProblemData
 from ..model.solution import PlanResult, SolverStats, Trajectory
 
-__all__ = ["PMPSystem", "pmp_system", "solve_indirect", "cross_check", "certify",
-           "seed_from_plan", "straight_line_seed"]
+__all__ = ["IndirectPlan", "solve_indirect", "COSTATE_CONVENTION"]
 
 #: Smoothing continuation: first and last eps, as fractions of v_max.
 EPS_START, EPS_END = 0.3, 1e-4
@@ -94,299 +55,42 @@ BARRIER_START = 0.05
 _BVP_STATUS = {0: "converged", 1: "max_nodes", 2: "singular_jacobian", 3: "bc_tolerance"}
 #: Output grid: mesh intervals are subdivided to at most horizon / OUTPUT_SAMPLES.
 OUTPUT_SAMPLES = 400
+#: How to read :attr:`PlanResult.costates` of an indirect plan.
+COSTATE_CONVENTION = ("paper (maximum principle): heading = atan2(lam2, lam1), "
+                      "lam = -(multiplier of PursuitProblem.hamiltonian)")
 
 
-class PMPSystem:
-    """The optimality system of eq. (5) for ``n_obstacles`` obstacles, as CasADi functions.
-
-    All functions take columns (one time point) and are mapped over meshes by the solver.
-    ``w = (w_d, w_v, v_max, w_b_1..m)`` as in :class:`PursuitProblem`; costates in the
-    paper's convention (see the module docstring).
+@dataclass(frozen=True, kw_only=True)
+class IndirectPlan(PlanResult):
+    """A :class:`~pursuit_ocp.model.solution.PlanResult` of the indirect method
+    (``method='indirect'``), with what ``solve_bvp`` returned.
 
     Attributes
     ----------
-    problem : PursuitProblem
-    hamiltonian : casadi.Function
-        ``(p, lam, u, p_tar, P_obs, d, w) -> H_pmp``, the paper's eq. (7).
-    costate_rhs : casadi.Function
-        ``(p, lam, u, p_tar, P_obs, d, w) -> lam' = -dH_pmp/dp`` at a given control.
-    controls : casadi.Function
-        ``(lam, w) -> (v, theta)``, the exact law ``v = max(0, v_u)``.
-    controls_smooth : casadi.Function
-        ``(lam, w, eps) -> (v, theta)`` with the smooth maximum.
-    speed_unprojected : casadi.Function
-        ``(lam, w) -> v_u``, the stationary point of H in v (eq. (8), may be negative).
-    rhs, jac : casadi.Function
-        ``(z, p_tar, P_obs, d, w) -> z'`` (4,) and ``dz'/dz`` (4, 4), exact law.
-    rhs_smooth, jac_smooth : casadi.Function
-        Same with a trailing ``eps`` input.
-    bc, bc_jac : casadi.Function
-        ``(za, zb, p0, pT) -> residual`` (4,) and ``(d/dza, d/dzb)`` (4, 4) each.
-    build_time_s : float
+    bvp : scipy.optimize.OptimizeResult
+        scipy's result of the last counted solve: ``bvp.x`` the mesh (s), ``bvp.y`` the
+        augmented state ``(x, y, lam1, lam2)`` (4, M) (m, costates in the paper's
+        convention), ``bvp.sol`` the dense C1 interpolant.
+    mesh : ndarray, shape (M,)
+        The final mesh, s (``bvp.x``).
+    eps : float
+        The smoothing of the speed law in the reported solution, m/s (0 = the exact law).
+    stages : tuple of dict
+        The continuation log, one per ``solve_bvp`` call: ``stage`` ('exact', 'smooth',
+        'barrier'), ``eps`` (m/s), ``barrier_scale`` (of w_b, or None), ``status``,
+        ``message``, ``niter``, ``nodes``, ``success``, ``time_s`` (s).
+    seed_time_s : float
+        Seconds spent building the seed (mesh and costate guess).
+    costate_convention : str
+        How to read ``costates`` (:data:`COSTATE_CONVENTION`).
     """
 
-    def __init__(self, n_obstacles: int):
-        t_build = time.perf_counter()
-        m = self.n_obstacles = int(n_obstacles)
-        self.problem = prob = PursuitProblem(m)
-        p = ca.SX.sym("p", 2)
-        lam = ca.SX.sym("lam", 2)
-        u = ca.SX.sym("u", 2)
-        p_tar = ca.SX.sym("p_tar", 2)
-        P_obs = ca.SX.sym("P_obs", 2, m)
-        d = ca.SX.sym("d", m)
-        w = ca.SX.sym("w", 3 + m)
-        eps = ca.SX.sym("eps")
-        r = ca.SX.sym("r")
-        v, theta = u[0], u[1]
-        v_max = w[2]
-        data_in = [p_tar, P_obs, d, w]
-        data_names = ["p_tar", "P_obs", "d", "w"]
-
-        # Paper's Hamiltonian from the project's minimum-principle one.
-        H = -prob.hamiltonian(p, -lam, u, p_tar, P_obs, d, w)
-        self.hamiltonian = ca.Function("H_pmp", [p, lam, u] + data_in, [H],
-                                       ["p", "lam", "u"] + data_names, ["H"])
-        lam_dot_u = -ca.gradient(H, p)
-        self.costate_rhs = ca.Function("lam_dot", [p, lam, u] + data_in, [lam_dot_u],
-                                       ["p", "lam", "u"] + data_names, ["lam_dot"])
-
-        # Heading: dH/dtheta = A cos(theta) + B sin(theta)  ->  maximiser atan2(A, -B).
-        H_th = ca.gradient(H, theta)
-        A = ca.substitute(H_th, ca.vertcat(v, theta), ca.vertcat(1, 0))
-        B = ca.substitute(H_th, ca.vertcat(v, theta), ca.vertcat(1, math.pi / 2))
-        theta_star = ca.atan2(A, -B)
-        # Speed: dH/dv at theta*, as a function of r = 1/(v_max - v), is alpha + beta r.
-        H_v = ca.substitute(ca.gradient(H, v), theta, theta_star)
-        E = ca.substitute(H_v, v, v_max - 1 / r)
-        beta_r = ca.jacobian(E, r)
-        beta = ca.substitute(beta_r, r, 1)
-        alpha = ca.substitute(E - beta_r * r, r, 1)
-        v_u = v_max + beta / alpha           # root of alpha + beta / (v_max - v) = 0
-        v_exact = ca.fmax(0, v_u)
-        # Smooth max (v_u + sqrt(v_u^2 + eps^2)) / 2, without cancellation for v_u << 0.
-        s = ca.sqrt(v_u * v_u + eps * eps)
-        v_smooth = ca.if_else(v_u >= 0, 0.5 * (v_u + s), 0.5 * eps * eps / (s - v_u))
-
-        self._structure_fns = ca.Function(
-            "structure", [p, lam, u, r] + data_in,
-            [H_th, A, B, E, ca.jacobian(ca.gradient(H, v), v), ca.jacobian(H_th, theta)])
-        self.speed_unprojected = ca.Function("v_u", [lam, w], [v_u], ["lam", "w"], ["v_u"])
-        self.controls = ca.Function("u_star", [lam, w], [v_exact, theta_star],
-                                    ["lam", "w"], ["v", "theta"])
-        self.controls_smooth = ca.Function("u_star_eps", [lam, w, eps], [v_smooth, theta_star],
-                                           ["lam", "w", "eps"], ["v", "theta"])
-
-        z = ca.SX.sym("z", 4)
-        names = ["z"] + data_names
-        for suffix, v_star, extra, extra_names in (("", v_exact, [], []),
-                                                    ("_smooth", v_smooth, [eps], ["eps"])):
-            u_star = ca.vertcat(v_star, theta_star)
-            rhs = ca.vertcat(prob.dynamics(p, u_star),
-                             ca.substitute(lam_dot_u, u, u_star))
-            rhs = ca.substitute(rhs, ca.vertcat(p, lam), z)
-            args = [z] + data_in + extra
-            setattr(self, "rhs" + suffix,
-                    ca.Function("rhs" + suffix, args, [rhs], names + extra_names, ["z_dot"]))
-            setattr(self, "jac" + suffix,
-                    ca.Function("rhs_jac" + suffix, args, [ca.jacobian(rhs, z)],
-                                names + extra_names, ["dz_dot_dz"]))
-
-        za, zb = ca.SX.sym("za", 4), ca.SX.sym("zb", 4)
-        p0, pT = ca.SX.sym("p0", 2), ca.SX.sym("pT", 2)
-        res = ca.vertcat(za[0:2] - p0, prob.terminal(zb[0:2], pT))
-        self.bc = ca.Function("bc", [za, zb, p0, pT], [res], ["za", "zb", "p0", "pT"], ["res"])
-        self.bc_jac = ca.Function("bc_jac", [za, zb, p0, pT],
-                                  [ca.jacobian(res, za), ca.jacobian(res, zb)],
-                                  ["za", "zb", "p0", "pT"], ["dres_dza", "dres_dzb"])
-        self._maps: dict = {}
-        self._verify_structure()
-        self.build_time_s = time.perf_counter() - t_build
-
-    def _verify_structure(self, n_points: int = 8) -> None:
-        """Check the assumptions behind the closed-form maximiser at random points."""
-        rng = np.random.default_rng(12345)
-        m = self.n_obstacles
-        for _ in range(n_points):
-            p = rng.normal(0, 2, 2)
-            lam = rng.normal(0, 2, 2)
-            u = np.array([rng.uniform(0.1, 1.0), rng.uniform(-np.pi, np.pi)])
-            w = np.concatenate([[rng.uniform(0, 1), rng.uniform(0.5, 1.5), rng.uniform(1.2, 2)],
-                                rng.uniform(0.2, 1.5, m)])
-            u[0] *= w[2]
-            P = p[:, None] + rng.normal(0, 3, (2, m))
-            d = rng.uniform(0.1, 0.5, m)
-            args = [rng.normal(0, 2, 2), P, d, w]
-            outs = []
-            for rr in (0.5, 1.0, 2.0):
-                outs.append([float(np.asarray(o).item()) for o in
-                             self._structure_fns(p, lam, u, rr, *args)])
-            H_th, A, B, _, H_vv, H_thth = outs[0]
-            E = [o[3] for o in outs]
-            scale = 1 + abs(A) + abs(B)
-            ok = (abs(H_th - u[0] * (A * np.cos(u[1]) + B * np.sin(u[1]))) < 1e-9 * scale
-                  and abs((E[1] - E[0]) / 0.5 - (E[2] - E[1]) / 1.0) < 1e-9 * (1 + max(map(abs, E)))
-                  and H_vv < 0)
-            if not ok:
-                raise RuntimeError("the Hamiltonian of PursuitProblem no longer has the structure "
-                                   "the closed-form control law assumes (sinusoidal in theta, "
-                                   "dH/dv affine in 1/(v_max - v), concave in v)")
-
-    def mapped(self, name: str, n: int) -> ca.Function:
-        """``getattr(self, name).map(n)``, cached per mesh size."""
-        key = (name, n)
-        fn = self._maps.get(key)
-        if fn is None:
-            if len(self._maps) > 256:
-                self._maps.clear()
-            fn = self._maps[key] = getattr(self, name).map(n)
-        return fn
-
-
-@lru_cache(maxsize=16)
-def _cached_system(n_obstacles: int) -> PMPSystem:
-    return PMPSystem(n_obstacles)
-
-
-def pmp_system(n_obstacles: int) -> tuple[PMPSystem, float]:
-    """The built :class:`PMPSystem`, from a cache when one exists.
-
-    Returns
-    -------
-    system : PMPSystem
-    build_time_s : float
-        Time spent building for this call: 0 when it came from the cache.
-    """
-    hits = _cached_system.cache_info().hits
-    sysm = _cached_system(int(n_obstacles))
-    return sysm, (0.0 if _cached_system.cache_info().hits > hits else sysm.build_time_s)
-
-
-# ----------------------------------------------------------------------------- numerics
-
-def _reference(data: ProblemData, t: np.ndarray):
-    """Target (2, M) and obstacles (2, M*m) columns at times ``t`` (M,)."""
-    tar = np.asarray(data.target(t), dtype=float).T
-    m = data.n_obstacles
-    if m:
-        obs = data.obstacle_positions(t).transpose(2, 1, 0).reshape(2, t.size * m)
-    else:
-        obs = np.zeros((2, 0))
-    return tar, obs
-
-
-@dataclass
-class _Problem:
-    """One BVP instance: data, built system, weights (with barrier scale) and smoothing."""
-
-    data: ProblemData
-    system: PMPSystem
-    w: np.ndarray
-    eps: float = 0.0          # 0: exact law
-    p0: np.ndarray = field(init=False)
-    pT: np.ndarray = field(init=False)
-
-    def __post_init__(self):
-        self.p0 = np.asarray(self.data.start, float)
-        self.pT = self.data.target_end()
-
-    def _call(self, name: str, t: np.ndarray, y: np.ndarray):
-        smooth = self.eps > 0
-        fn = self.system.mapped(name + ("_smooth" if smooth else ""), t.size)
-        tar, obs = _reference(self.data, t)
-        args = [y, tar, obs, self.data.margins, self.w] + ([self.eps] if smooth else [])
-        return np.asarray(fn(*args))
-
-    def fun(self, t, y):
-        return self._call("rhs", t, y)
-
-    def fun_jac(self, t, y):
-        J = self._call("jac", t, y)
-        return J.reshape(4, t.size, 4).transpose(0, 2, 1)
-
-    def bc(self, ya, yb):
-        return np.asarray(self.system.bc(ya, yb, self.p0, self.pT)).ravel()
-
-    def bc_jac(self, ya, yb):
-        a, b = self.system.bc_jac(ya, yb, self.p0, self.pT)
-        return np.asarray(a), np.asarray(b)
-
-    def controls(self, y: np.ndarray):
-        M = y.shape[1]
-        if self.eps > 0:
-            v, th = self.system.mapped("controls_smooth", M)(y[2:4], self.w, self.eps)
-        else:
-            v, th = self.system.mapped("controls", M)(y[2:4], self.w)
-        return np.asarray(v).ravel(), np.asarray(th).ravel()
-
-
-def straight_line_seed(data: ProblemData, n: int = 51):
-    """The paper's cold start: straight line at speed L/T, constant costates to the target.
-
-    Returns
-    -------
-    t : ndarray (n,)
-    z : ndarray (4, n)
-        ``(x, y, lam1, lam2)``; ``|lam| = w_v / (v_max - L/T)`` along the chord.
-    """
-    t = np.linspace(data.t0, data.t_final, n)
-    p_end = data.target_end()
-    chord = p_end - data.start
-    L = float(np.hypot(*chord))
-    span = data.t_final - data.t0
-    speed = min(L / span, 0.95 * data.v_max)
-    direction = chord / L if L > 1e-12 else np.array([1.0, 0.0])
-    lam = data.w_v / (data.v_max - speed) * direction
-    tau = (t - data.t0) / span
-    X = data.start[:, None] + chord[:, None] * tau
-    return t, np.vstack([X, np.repeat(lam[:, None], n, axis=1)])
-
-
-def seed_from_plan(data: ProblemData, seed: Union[PlanResult, RawSolution], *,
-                   max_points: int = 401):
-    """Mesh and augmented-state guess from a direct (or earlier indirect) solution.
-
-    Costates: from ``lam_dyn`` of a :class:`RawSolution` (``lam(t_{k+1}) ~ lam_dyn[:, k]``,
-    see the module docstring); from ``PlanResult.costates`` when present (an indirect
-    plan); else ``w_v/(v_max - v)`` along the heading. The guess is resampled onto
-    ``[data.t0, data.t_final]`` when the seed's grid differs (a shifted horizon) or has
-    more than ``max_points`` points.
-
-    Returns
-    -------
-    t : ndarray (n,)
-    z : ndarray (4, n)
-    """
-    if isinstance(seed, PlanResult):
-        raw = seed.extras.get("raw") if seed.method == "direct" else None
-        if isinstance(raw, RawSolution):
-            seed = raw
-        elif seed.trajectory is None:
-            raise ValueError("the seed plan has no trajectory")
-    if isinstance(seed, RawSolution):
-        N = seed.V.size
-        t = np.linspace(data.t0, data.t_final, N + 1)
-        X = seed.X
-        lam = np.empty((2, N + 1))
-        lam[:, 1:] = seed.lam_dyn
-        lam[:, 0] = 2 * seed.lam_dyn[:, 0] - seed.lam_dyn[:, 1] if N > 1 else seed.lam_dyn[:, 0]
-        z = np.vstack([X, lam])
-    else:
-        tr = seed.trajectory
-        t = tr.t
-        if seed.costates is not None:
-            lam = np.asarray(seed.costates, float).T
-        else:
-            mag = data.w_v / (data.v_max - np.clip(tr.v, 0, 0.999 * data.v_max))
-            lam = mag * np.vstack([np.cos(tr.theta), np.sin(tr.theta)])
-        z = np.vstack([tr.x, tr.y, lam])
-    span_ok = abs(t[0] - data.t0) < 1e-9 and abs(t[-1] - data.t_final) < 1e-9
-    if not span_ok or t.size > max_points:
-        n = int(np.clip(t.size, 21, max_points))
-        tn = np.linspace(data.t0, data.t_final, n)
-        z = np.vstack([np.interp(tn, t, row) for row in z])
-        t = tn
-    return t, z
+    bvp: Any
+    mesh: np.ndarray
+    eps: float
+    stages: tuple
+    seed_time_s: float
+    costate_convention: str = COSTATE_CONVENTION
 
 
 def _output_grid(mesh: np.ndarray, span: float) -> np.ndarray:
@@ -402,7 +106,7 @@ def _output_grid(mesh: np.ndarray, span: float) -> np.ndarray:
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(5)
 
 
-def _cost_and_margins(prob: _Problem, sol, grid: np.ndarray):
+def _cost_and_margins(prob: BvpInstance, sol, grid: np.ndarray):
     """J by 5-point Gauss-Legendre on every interval of ``grid`` (dense solution
     ``sol.sol``), and the smallest margin value ``g`` seen on the same points."""
     a, b = grid[:-1], grid[1:]
@@ -413,7 +117,7 @@ def _cost_and_margins(prob: _Problem, sol, grid: np.ndarray):
     tt = np.concatenate([tq, grid])
     zq = sol.sol(tt)
     v, th = prob.controls(zq)
-    tar, obs = _reference(prob.data, tt)
+    tar, obs = mesh_reference(prob.data, tt)
     sysm, data = prob.system, prob.data
     n = tt.size
     L = np.asarray(sysm.problem.running_cost.map(n)(
@@ -434,7 +138,7 @@ class _Run:
         self.log: list = []
         self.last = None
 
-    def attempt(self, prob: _Problem, t, z, label: str, barrier_scale=None):
+    def attempt(self, prob: BvpInstance, t, z, label: str, barrier_scale=None):
         t_call = time.perf_counter()
         res = solve_bvp(prob.fun, prob.bc, t, z, fun_jac=prob.fun_jac, bc_jac=prob.bc_jac,
                         tol=self.tol, max_nodes=self.max_nodes)
@@ -443,23 +147,22 @@ class _Run:
                          "status": int(res.status), "message": str(res.message),
                          "niter": int(res.niter), "nodes": int(res.x.size), "success": ok,
                          "time_s": time.perf_counter() - t_call})
-        self.last = (res, _Problem(prob.data, prob.system, prob.w.copy(), prob.eps))
+        self.last = (res, BvpInstance(prob.data, prob.system, prob.w.copy(), prob.eps))
         return res, ok
 
 
 def solve_indirect(data: ProblemData, *, seed: Union[PlanResult, RawSolution, None] = None,
                    tol: float = 1e-6, max_nodes: int = 2000, cold: bool = False,
-                   continuation: bool = True, exact_first: bool = True,
-                   seed_nodes: int = 100) -> PlanResult:
+                   continuation: bool = True, exact_first: bool = True) -> IndirectPlan:
     """Solve the PMP boundary value problem of eq. (9) with ``scipy.integrate.solve_bvp``.
 
     Parameters
     ----------
     data : ProblemData
-    seed : PlanResult or RawSolution, optional
-        A direct plan (states and NLP multipliers) or an earlier indirect plan. When None
-        and ``cold`` is False, a direct plan with ``seed_nodes`` intervals is computed
-        first (:func:`~pursuit_ocp.planner.plan_direct`) and used.
+    seed : PlanResult or RawSolution
+        A direct plan (states and NLP multipliers, e.g. of
+        :func:`~pursuit_ocp.planning.multistart.plan_direct`) or an earlier indirect
+        plan; required unless ``cold``.
     tol : float
         ``solve_bvp`` tolerance (relative collocation residual; also the BC tolerance).
     max_nodes : int
@@ -472,52 +175,68 @@ def solve_indirect(data: ProblemData, *, seed: Union[PlanResult, RawSolution, No
     exact_first : bool
         Try the exact law from the seed before any continuation (default). False goes
         straight to the smoothing continuation (then the exact law), e.g. to test it.
-    seed_nodes : int
-        N of the direct plan computed when no seed is given.
 
     Returns
     -------
-    PlanResult
+    IndirectPlan
         ``method='indirect'``; ``trajectory`` on the final mesh, intervals subdivided to at
         most horizon/400 (instantaneous samples, not piecewise constant); ``costates``
         (n, 2) in the paper's convention on the same grid; ``cost`` J integrated densely
         (Gauss-Legendre on the dense solution); ``success`` when ``solve_bvp`` converged
         (status 0) with the exact law and the solution keeps every margin; ``status``
         'converged', or 'max_nodes', 'singular_jacobian', 'bc_tolerance',
-        'margin_violated', 'nonfinite'. ``extras``: 'sol' (scipy's result, ``sol.sol`` the
-        dense C1 interpolant), 'mesh', 'eps' (0 = exact law), 'stages' (the continuation
-        log), 'costate_convention'.
+        'margin_violated', 'smoothed_only', 'nonfinite'; ``bvp`` (scipy's result,
+        ``bvp.sol`` the dense C1 interpolant), ``mesh``, ``eps`` (0 = exact law),
+        ``stages`` (the continuation log).
+
+    Raises
+    ------
+    SolverError
+        For an empty horizon, or no ``seed`` without ``cold``.
     """
     if not data.t_final > data.t0:
-        raise ValueError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
+        raise SolverError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
+    if seed is None and not cold:
+        raise SolverError("seed is required unless cold=True (seed with a direct plan, "
+                          "pursuit_ocp.planning.multistart.plan_direct)")
     sysm, build_time = pmp_system(data.n_obstacles)
     t_seed = time.perf_counter()
     if cold:
         t, z = straight_line_seed(data)
         seed_kind = "straight line"
     else:
-        if seed is None:
-            from ..planning.multistart import plan_direct  # local: planner is a heavier import
-            seed = plan_direct(data, nodes=seed_nodes)
         t, z = seed_from_plan(data, seed)
         seed_kind = "seed"
     t_start = time.perf_counter()
     seed_time = t_start - t_seed
-    w_full = data.weights.astype(float)
     run = _Run(tol, max_nodes)
-    exact = _Problem(data, sysm, w_full.copy(), 0.0)
+    res, prob, ok, smoothed = _solve_stages(run, data, sysm, t, z, continuation=continuation,
+                                            exact_first=exact_first)
+    solve_time = time.perf_counter() - t_start
+    return _indirect_plan(run.log, res, prob, ok=ok, smoothed=smoothed is not None,
+                          seed_kind=seed_kind,
+                          times=(solve_time, build_time, seed_time))
+
+
+def _solve_stages(run: _Run, data: ProblemData, sysm: PMPSystem, t, z, *,
+                  continuation: bool, exact_first: bool):
+    """The exact law from the seed, then (if needed) the continuations and the exact law
+    from their end. Returns the result to report, its instance, whether the exact law
+    converged, and the last converged smoothed ``(result, instance)`` or None."""
+    w_full = data.weights.astype(float)
+    exact = BvpInstance(data, sysm, w_full.copy(), 0.0)
     res, ok, smoothed = None, False, None
     if exact_first or not continuation:
         res, ok = run.attempt(exact, t, z, "exact")
     if not ok and continuation:
-        prob = _Problem(data, sysm, w_full.copy(), EPS_START * data.v_max)
+        prob = BvpInstance(data, sysm, w_full.copy(), EPS_START * data.v_max)
         cur, ok_c = run.attempt(prob, t, z, "smooth")
         if not ok_c and data.n_obstacles:
             cur, ok_c = _ramp_barrier(run, prob, t, z, w_full)
         if ok_c:
             cur, ok_c = _ramp_eps(run, prob, cur, EPS_START * data.v_max, EPS_END * data.v_max)
         if ok_c:
-            smoothed = (cur, _Problem(data, sysm, w_full.copy(), prob.eps))
+            smoothed = (cur, BvpInstance(data, sysm, w_full.copy(), prob.eps))
             res, ok = run.attempt(exact, cur.x, cur.y, "exact")
     if ok:
         res, prob = res, exact
@@ -525,10 +244,16 @@ def solve_indirect(data: ProblemData, *, seed: Union[PlanResult, RawSolution, No
         res, prob = smoothed
     else:
         res, prob = run.last
-    solve_time = time.perf_counter() - t_start
-    log = run.log
-    iterations = sum(s["niter"] for s in log)
+    return res, prob, ok, smoothed
 
+
+def _indirect_plan(log: list, res, prob: BvpInstance, *, ok: bool, smoothed: bool,
+                   seed_kind: str, times: tuple) -> IndirectPlan:
+    """The plan of the reported ``solve_bvp`` result: trajectory on the output grid,
+    dense cost, status. ``times`` = (solve, build, seed) seconds."""
+    solve_time, build_time, seed_time = times
+    data = prob.data
+    iterations = sum(s["niter"] for s in log)
     if np.all(np.isfinite(res.y)):
         grid = _output_grid(res.x, data.t_final - data.t0)
         zg = res.sol(grid)
@@ -538,21 +263,34 @@ def solve_indirect(data: ProblemData, *, seed: Union[PlanResult, RawSolution, No
         costates = zg[2:4].T.copy()
     else:
         traj, cost, g_min, costates = None, float("nan"), -np.inf, None
+    status, success, message = _verdict(
+        log, res, prob, ok=ok, planned=traj is not None, smoothed=smoothed,
+        keeps_margins=g_min > 0 and np.isfinite(cost), seed_kind=seed_kind)
+    stats = SolverStats(name="solve_bvp", status=status, iterations=iterations,
+                        solve_time_s=solve_time, build_time_s=build_time)
+    return IndirectPlan(
+        success=success, status=status, message=message, method="indirect",
+        trajectory=traj, cost=cost, stats=stats, costates=costates,
+        bvp=res, mesh=res.x, eps=prob.eps, stages=tuple(log), seed_time_s=seed_time)
 
+
+def _verdict(log: list, res, prob: BvpInstance, *, ok: bool, planned: bool, smoothed: bool,
+             keeps_margins: bool, seed_kind: str) -> tuple[str, bool, str]:
+    """``(status, success, message)`` of an indirect solve."""
     success = False
     last = log[-1]
-    if ok and traj is not None and g_min > 0 and np.isfinite(cost):
+    if ok and planned and keeps_margins:
         status, success = "converged", True
         message = (f"solve_bvp converged from the {seed_kind} ({len(log)} stage(s), "
                    f"{res.x.size} mesh nodes, max rms residual {np.max(res.rms_residuals):.1e})")
-    elif ok and traj is not None:
+    elif ok and planned:
         status = "margin_violated"
         message = "the BVP solution enters an obstacle margin"
-    elif smoothed is not None:
+    elif smoothed:
         status = "smoothed_only"
         message = (f"only the smoothed law (eps = {prob.eps:.2g} m/s) converged; the exact "
                    f"law failed from it: {last['message']}")
-    elif traj is None:
+    elif not planned:
         status = "nonfinite"
         message = f"solve_bvp produced non-finite values from the {seed_kind}"
     else:
@@ -561,18 +299,10 @@ def solve_indirect(data: ProblemData, *, seed: Union[PlanResult, RawSolution, No
         message = (f"solve_bvp did not converge from the {seed_kind}: {last['message']} "
                    f"(last stage {last['stage']}, eps = {last['eps']:.2g}, "
                    f"barrier scale {last['barrier_scale'] or 1:.2g})")
-    stats = SolverStats(name="solve_bvp", status=status, iterations=iterations,
-                        solve_time_s=solve_time, build_time_s=build_time)
-    return PlanResult(
-        success=success, status=status, message=message, method="indirect",
-        trajectory=traj, cost=cost, stats=stats, costates=costates,
-        extras={"sol": res, "mesh": res.x, "eps": prob.eps, "stages": log,
-                "seed_time_s": seed_time,
-                "costate_convention": "paper (maximum principle): heading = atan2(lam2, lam1), "
-                                      "lam = -(multiplier of PursuitProblem.hamiltonian)"})
+    return status, success, message
 
 
-def _ramp_barrier(run: _Run, prob: _Problem, t, z, w_full, max_stages: int = 20):
+def _ramp_barrier(run: _Run, prob: BvpInstance, t, z, w_full, max_stages: int = 20):
     """Raise the obstacle weights from BARRIER_START * w_b to w_b (adaptive steps)."""
     m = prob.data.n_obstacles
 
@@ -605,7 +335,7 @@ def _ramp_barrier(run: _Run, prob: _Problem, t, z, w_full, max_stages: int = 20)
     return cur, ok and scale >= 1.0
 
 
-def _ramp_eps(run: _Run, prob: _Problem, cur, eps0, eps1, max_stages: int = 20):
+def _ramp_eps(run: _Run, prob: BvpInstance, cur, eps0, eps1, max_stages: int = 20):
     """Lower eps from eps0 to eps1 geometrically, shrinking the step on failure."""
     eps = eps0
     step = math.log(eps0 / eps1) / 3
@@ -625,91 +355,3 @@ def _ramp_eps(run: _Run, prob: _Problem, cur, eps0, eps1, max_stages: int = 20):
     return cur, eps <= eps1 * (1 + 1e-9)
 
 
-# ----------------------------------------------------------------------------- cross-check
-
-def _positions(plan: PlanResult, t: np.ndarray) -> np.ndarray:
-    sol = plan.extras.get("sol") if plan.method == "indirect" else None
-    if sol is not None and getattr(sol, "sol", None) is not None and np.all(np.isfinite(sol.y)):
-        return sol.sol(t)[0:2].T
-    s = plan.sample(t)
-    return np.column_stack([s["x"], s["y"]])
-
-
-def cross_check(direct: PlanResult, indirect: PlanResult, *, n_dense: int = 4001) -> dict:
-    """The contract's ``cross_check`` object comparing a direct and an indirect plan.
-
-    ``max_position_diff`` (m): max of ``|p_direct(t) - p_indirect(t)|`` over the union of
-    both grids and ``n_dense`` uniform times; the direct plan is read as its exact
-    straight segments, the indirect one through the solver's dense interpolant.
-    ``cost_rel_diff``: ``|J_direct - J_indirect| / max(|J_indirect|, 1e-12)``, each J as
-    its method evaluates it (direct: midpoint rule on its grid; indirect: dense
-    quadrature of the BVP solution). Both are None when either plan has no trajectory.
-    ``indirect`` holds the indirect solution on its own grid as plain lists (costates in
-    the paper's convention), or None.
-    """
-    out = {"indirect_status": indirect.status, "max_position_diff": None,
-           "cost_rel_diff": None, "indirect": None}
-    tr_i = indirect.trajectory
-    if tr_i is not None:
-        lam = (np.asarray(indirect.costates) if indirect.costates is not None
-               else np.full((tr_i.t.size, 2), np.nan))
-        out["indirect"] = {
-            "t": tr_i.t.tolist(), "x": tr_i.x.tolist(), "y": tr_i.y.tolist(),
-            "v": tr_i.v.tolist(), "theta": tr_i.theta.tolist(),
-            "lambda1": lam[:, 0].tolist(), "lambda2": lam[:, 1].tolist(),
-            "cost": float(indirect.cost)}
-    if tr_i is not None and direct.trajectory is not None:
-        tr_d = direct.trajectory
-        lo, hi = max(tr_d.t[0], tr_i.t[0]), min(tr_d.t[-1], tr_i.t[-1])
-        t = np.union1d(np.linspace(lo, hi, n_dense),
-                       np.concatenate([tr_d.t, tr_i.t]))
-        t = t[(t >= lo) & (t <= hi)]
-        diff = _positions(direct, t) - _positions(indirect, t)
-        out["max_position_diff"] = float(np.max(np.hypot(diff[:, 0], diff[:, 1])))
-        if np.isfinite(direct.cost) and np.isfinite(indirect.cost):
-            out["cost_rel_diff"] = float(abs(direct.cost - indirect.cost)
-                                         / max(abs(indirect.cost), 1e-12))
-    return out
-
-
-def certify(data: ProblemData, plan: PlanResult, *, refine: int = 4) -> dict:
-    """Cross-check a direct plan against the indirect method, at two resolutions.
-
-    The plan is re-solved at ``refine`` times its N, warm-started from itself
-    (so the same local optimum), and the indirect solution is seeded from that
-    finer plan. The contract's ``max_position_diff`` and ``cost_rel_diff``
-    compare the two *methods* (fine direct vs indirect); ``plan_max_position_diff``
-    and ``plan_cost_rel_diff`` compare the reported N-interval plan itself with
-    the indirect solution, i.e. its discretisation error.
-
-    Parameters
-    ----------
-    data : ProblemData
-    plan : PlanResult
-        A successful direct plan.
-    refine : int
-        Resolution factor of the fine direct solve.
-
-    Returns
-    -------
-    dict
-        :func:`cross_check`'s fields plus ``direct_nodes``,
-        ``plan_max_position_diff`` and ``plan_cost_rel_diff``.
-    """
-    from ..planning.initial import guess_from_path
-    from ..planning.multistart import plan_direct
-
-    nodes = refine * (plan.trajectory.t.size - 1)
-    t = np.linspace(data.t0, data.t_final, nodes + 1)
-    s = plan.trajectory.sample(t)
-    guess = guess_from_path(np.vstack([s["x"], s["y"]]), (data.t_final - data.t0) / nodes,
-                            "refine")
-    fine = plan_direct(data, nodes=nodes, initial_guesses=(guess,))
-    reference = fine if fine.success else plan
-    indirect = solve_indirect(data, seed=reference)
-    out = cross_check(reference, indirect)
-    at_plan = cross_check(plan, indirect)
-    out.update(direct_nodes=int(reference.trajectory.t.size - 1),
-               plan_max_position_diff=at_plan["max_position_diff"],
-               plan_cost_rel_diff=at_plan["cost_rel_diff"])
-    return out

@@ -1,4 +1,4 @@
-"""The standstill active set of the Newton path (:mod:`pursuit_ocp.newton`).
+"""The standstill active set of the Newton path (:mod:`pursuit_ocp.solvers.newton`).
 
 The condensed problem's variables are the interior nodes ``p_1 .. p_N-1``
 (2 each), its Hessian a symmetric band of half-width 3 (2x2 blocks on and

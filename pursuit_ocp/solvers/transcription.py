@@ -5,7 +5,8 @@ intervals, so the unicycle's motion over an interval is exactly a straight
 segment, ``p_{k+1} = p_k + h v_k (cos theta_k, sin theta_k)``. The running cost
 is integrated by the midpoint rule (second order). The obstacle barriers are
 written on lifted variables ``s_k = g(p_mid,k) >= eps`` and the speed as
-``v = v_max * sigma`` with ``0 <= sigma <= 1 - 1e-6``: both are simple bounds,
+``v = v_max * sigma`` with ``0 <= sigma <=``
+:data:`~pursuit_ocp.solvers.base.SIGMA_MAX`: both are simple bounds,
 which interior-point and SQP solvers keep satisfied at every iterate, so the
 logarithms are defined from any initial guess (a straight line through an
 obstacle included) and no relaxed phase is needed. Explicit margin
@@ -18,23 +19,22 @@ structure detection needs exactly this.
 
 The NLP is built once per (m obstacles, N, solver) with everything that
 changes between solves as parameters — start, step, weights, v_max, margins
-and the sampled target/obstacle trajectories — and cached, so replans and
-weight sweeps re-solve without rebuilding.
+and the sampled target/obstacle trajectories — and cached
+(:func:`~pursuit_ocp.solvers.backends.get_transcription`), so replans and weight
+sweeps re-solve without rebuilding.
 """
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from ..errors import SolverError
 from ..model.problem import ProblemData, PursuitProblem
+from .base import SIGMA_MAX, RawSolution, reference_samples
 
-__all__ = ["DirectTranscription", "get_transcription", "RawSolution", "SOLVERS"]
-
-SIGMA_MAX = 1.0 - 1e-6
+__all__ = ["DirectTranscription", "SOLVERS"]
 
 #: Solver back ends: (CasADi plugin, plugin options given the tolerance and iteration cap).
 SOLVERS = {
@@ -49,29 +49,6 @@ SOLVERS = {
         "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}},
         {}),
 }
-
-
-@dataclass(frozen=True)
-class RawSolution:
-    """One NLP solve. Arrays: ``X`` (2, N+1) m; ``V``, ``Theta`` (N,);
-    ``S`` (m, N) m^2; ``lam_dyn`` (2, N), multipliers of the dynamics
-    constraints ``p_{k+1} - p_k - h f_k = 0``; ``lam_g``, all constraint
-    multipliers (for warm starts); ``failover``, when not empty, why the
-    fast path handed this start to this solver."""
-
-    X: np.ndarray
-    V: np.ndarray
-    Theta: np.ndarray
-    S: np.ndarray
-    cost: float
-    lam_dyn: np.ndarray
-    lam_g: np.ndarray
-    status: str
-    success: bool
-    iterations: int
-    solve_time_s: float
-    solver: str = "ipopt"
-    failover: str = ""
 
 
 class DirectTranscription:
@@ -91,14 +68,19 @@ class DirectTranscription:
         Iteration limit.
     solver : {'ipopt', 'fatrop', 'sqp'}
         Back end (see :data:`SOLVERS`).
+
+    Raises
+    ------
+    SolverError
+        For ``nodes`` < 2 or an unknown ``solver``.
     """
 
     def __init__(self, n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
                  tolerance: float = 1e-8, max_iter: int = 500, solver: str = "ipopt"):
         if nodes < 2:
-            raise ValueError(f"nodes must be >= 2, got {nodes}")
+            raise SolverError(f"nodes must be >= 2, got {nodes}")
         if solver not in SOLVERS:
-            raise ValueError(f"solver must be one of {sorted(SOLVERS)}, got {solver!r}")
+            raise SolverError(f"solver must be one of {sorted(SOLVERS)}, got {solver!r}")
         t_build = time.perf_counter()
         self.n_obstacles = m = n_obstacles
         self.nodes = N = nodes
@@ -196,7 +178,7 @@ class DirectTranscription:
         """
         m, N = self.n_obstacles, self.nodes
         if data.n_obstacles != m:
-            raise ValueError(f"data has {data.n_obstacles} obstacles, this transcription {m}")
+            raise SolverError(f"data has {data.n_obstacles} obstacles, this transcription {m}")
         ref = self.reference(data) if reference is None else reference
         h = (data.t_final - data.t0) / N
         sigma0 = np.clip(np.asarray(V0, float) / data.v_max, 0.0, 0.95)
@@ -234,54 +216,3 @@ class DirectTranscription:
             status=status, success=bool(stats.get("success", False)) and finite,
             iterations=int(stats.get("iter_count", -1)), solve_time_s=elapsed,
             solver=self.solver)
-
-
-def reference_samples(data: ProblemData, nodes: int) -> np.ndarray:
-    """Target and obstacle positions on the half-grid ``t0 + j h / 2``, j = 0..2N.
-
-    Returns
-    -------
-    ndarray, shape (2(1+m), 2N+1)
-        Rows: target x, y, then obstacle i at rows 2+2i, 3+2i (m); even
-        columns are the nodes, odd ones the interval midpoints.
-    """
-    tg = np.linspace(data.t0, data.t_final, 2 * nodes + 1)
-    rows = [np.asarray(data.target(tg)).T]
-    rows += [o.T for o in data.obstacle_positions(tg)]
-    return np.vstack(rows)
-
-
-@lru_cache(maxsize=32)
-def _cached(n_obstacles: int, nodes: int, safety_epsilon: float, tolerance: float, solver: str):
-    if solver == "newton":
-        from .newton import CondensedNewton
-
-        return CondensedNewton(n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                               tolerance=tolerance)
-    return DirectTranscription(n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                               tolerance=tolerance, solver=solver)
-
-
-def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                      tolerance: float = 1e-8, solver: str = "ipopt"):
-    """A built solver of the transcription, from the cache when one exists.
-
-    Parameters
-    ----------
-    n_obstacles, nodes : int
-        m and N.
-    safety_epsilon, tolerance : float
-        See :class:`DirectTranscription`.
-    solver : {'ipopt', 'fatrop', 'sqp', 'newton'}
-        An NLP back end of :data:`SOLVERS`, or 'newton' for the condensed fast
-        path (:class:`~pursuit_ocp.newton.CondensedNewton`, same ``solve``).
-
-    Returns
-    -------
-    transcription : DirectTranscription or CondensedNewton
-    build_time_s : float
-        Time spent building for this call: 0 when it came from the cache.
-    """
-    hits = _cached.cache_info().hits
-    tr = _cached(int(n_obstacles), int(nodes), float(safety_epsilon), float(tolerance), solver)
-    return tr, (0.0 if _cached.cache_info().hits > hits else tr.build_time_s)

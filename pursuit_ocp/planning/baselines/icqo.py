@@ -16,7 +16,7 @@ as hard constraints at every node and midpoint, with a buffer ``b``
 checked points and the robot's tracking error stay outside ``d_i``. ``r_i = d_i + influence`` is the
 radius inside which the quadratic obstacle penalty acts (C^1, zero outside).
 
-Transcription as in :mod:`pursuit_ocp.direct` (written separately, compact):
+Transcription as in :mod:`pursuit_ocp.solvers.transcription` (written separately, compact):
 piecewise-constant ``(v, theta)`` on N equal intervals (exact straight
 segments), midpoint-rule cost, target/obstacle trajectories sampled on the half
 grid as parameters; the NLP is built once per (m, N) and cached; IPOPT solves it.
@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Optional
 
 import casadi as ca
@@ -34,10 +33,9 @@ import numpy as np
 from ..initial import Guess, homotopy_guesses
 from ...model.problem import ProblemData, PursuitProblem
 from ...model.solution import PlanResult, SolverStats, Trajectory
+from ...solvers.base import SIGMA_MAX, cached_build
 
-__all__ = ["ICQOTranscription", "ICQOPlanner"]
-
-_V_CAP = 1.0 - 1e-6
+__all__ = ["ICQOTranscription", "ICQOPlanner", "ICQOPlan"]
 
 
 class ICQOTranscription:
@@ -85,7 +83,7 @@ class ICQOTranscription:
         opti.subject_to(X[:, 0] == p0)
         opti.subject_to(X[:, 1:] == X[:, :-1] + h * step)
         opti.subject_to(X[:, N] == ref[0:2, 2 * N])
-        opti.subject_to(opti.bounded(0, V, _V_CAP * w[2]))
+        opti.subject_to(opti.bounded(0, V, SIGMA_MAX * w[2]))
         opti.solver("ipopt", {"expand": True, "print_time": False, "error_on_fail": False},
                     {"print_level": 0, "sb": "yes", "tol": tolerance, "max_iter": max_iter,
                      "mu_strategy": "adaptive"})
@@ -123,9 +121,25 @@ class ICQOTranscription:
                 "solve_time_s": time.perf_counter() - wall}
 
 
-@lru_cache(maxsize=16)
-def _cached(m: int, N: int, eps: float, tol: float) -> ICQOTranscription:
+@cached_build(maxsize=16)
+def _transcription(m: int, N: int, eps: float, tol: float) -> ICQOTranscription:
     return ICQOTranscription(m, N, safety_epsilon=eps, tolerance=tol)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ICQOPlan(PlanResult):
+    """The :class:`~pursuit_ocp.model.solution.PlanResult` of :class:`ICQOPlanner`.
+
+    Attributes
+    ----------
+    w_u : float
+        Weight of the quadratic effort ``v^2`` used, (cost units) s/m^2.
+    influence : float
+        ``r_i - d_i``, how far beyond the margin the obstacle penalty acted, m.
+    """
+
+    w_u: float
+    influence: float
 
 
 def _resample(guess: Guess, N: int):
@@ -142,13 +156,13 @@ def _resample(guess: Guess, N: int):
 
 @dataclass(frozen=True)
 class ICQOPlanner:
-    """ICQO as a :data:`~pursuit_ocp.controller.Planner` (see the module docstring).
+    """ICQO as a :data:`~pursuit_ocp.planning.plan.Planner` (see the module docstring).
 
     Parameters
     ----------
     nodes : int
         N, intervals of the transcription (the scenario's ``solver.nodes`` in
-        :func:`~pursuit_ocp.baselines.make_planner`).
+        :func:`~pursuit_ocp.planning.baselines.catalog.make_planner`).
     w_u : float, optional
         Weight of the quadratic effort ``v^2`` (default: the scenario's ``w_v``,
         the weight the log-barrier puts on its velocity term).
@@ -172,20 +186,17 @@ class ICQOPlanner:
     tolerance: float = 1e-6
     method = "icqo"
 
-    def __call__(self, data: ProblemData, initial_guesses=None) -> PlanResult:
+    def __call__(self, data: ProblemData, initial_guesses=None) -> ICQOPlan:
         """Plan from ``initial_guesses`` (a warm start) or a multi-start search.
 
         Returns
         -------
-        PlanResult
+        ICQOPlan
             The cheapest converged solution (``cost`` = J_Q, its own objective);
             ``success`` False with the least-bad iterate when none converged.
         """
-        t_build = time.perf_counter()
-        hit = _cached.cache_info().hits
-        tr = _cached(data.n_obstacles, int(self.nodes), float(self.safety_epsilon),
-                     float(self.tolerance))
-        build = 0.0 if _cached.cache_info().hits > hit else time.perf_counter() - t_build
+        tr, build = _transcription(data.n_obstacles, int(self.nodes),
+                                   float(self.safety_epsilon), float(self.tolerance))
         guesses = list(initial_guesses) if initial_guesses else homotopy_guesses(
             data, self.nodes, max_starts=self.max_starts)
         w_u = float(data.w_v if self.w_u is None else self.w_u)
@@ -210,6 +221,6 @@ class ICQOPlanner:
                             n_local_optima=len(good))
         message = (f"icqo: best of {len(good)} converged starts of {len(sols)}" if good else
                    f"icqo: no start converged ({', '.join(sorted({s['status'] for s in sols}))})")
-        return PlanResult(bool(good), best["status"], message, "icqo", traj,
-                          float(best["cost"]) if np.isfinite(best["cost"]) else float("nan"),
-                          stats, extras={"w_u": w_u, "influence": self.influence})
+        return ICQOPlan(bool(good), best["status"], message, "icqo", traj,
+                        float(best["cost"]) if np.isfinite(best["cost"]) else float("nan"),
+                        stats, w_u=w_u, influence=self.influence)

@@ -1,6 +1,6 @@
 """The three reactive benchmark laws of the paper's Sec. 5.3 (Example 6, Fig. 9).
 
-Each is a :class:`~pursuit_ocp.baselines.reactive.ReactivePlanner`: a law
+Each is a :class:`~pursuit_ocp.planning.baselines.reactive.ReactivePlanner`: a law
 ``Situation -> u`` (desired velocity, m/s) that the base class forward-simulates
 over the horizon against the replan's intent predictions, with the shared safety
 guard and terminal homing. Notation (all at the current time t, SI units):
@@ -89,7 +89,7 @@ class DeviatedPursuit(ReactivePlanner):
     ``alpha_i = asin((d_i + cone_buffer) / |p - o_i|)`` around the bearing of
     ``o_i``), the deviation switches -- in sign and magnitude -- to the
     nearest heading whose relative velocity runs along a cone edge
-    (:func:`~pursuit_ocp.baselines.reactive.nearest_admissible`).
+    (:func:`~pursuit_ocp.planning.baselines.reactive.nearest_admissible`).
 
     Parameters
     ----------
@@ -135,7 +135,7 @@ class RendezvousGuidance(ReactivePlanner):
     velocity relative to an obstacle within ``rho0`` lies in its collision
     cone (half-angle ``asin((d_i + cone_buffer) / |p - o_i|)``), the velocity
     of the same speed with the heading nearest to ``u``'s outside every cone is
-    taken (:func:`~pursuit_ocp.baselines.reactive.nearest_admissible`).
+    taken (:func:`~pursuit_ocp.planning.baselines.reactive.nearest_admissible`).
 
     Parameters
     ----------

@@ -3,8 +3,8 @@
 A reactive law maps the current situation -- where the pursuer is, where the
 (predicted) target and obstacles are and how they move, how much time is left
 -- to a desired velocity vector ``u`` (m/s). :class:`ReactivePlanner` turns any
-such law into a :data:`~pursuit_ocp.controller.Planner`: given the
-:class:`~pursuit_ocp.problem.ProblemData` of one replan it simulates the
+such law into a :data:`~pursuit_ocp.planning.plan.Planner`: given the
+:class:`~pursuit_ocp.model.problem.ProblemData` of one replan it simulates the
 unicycle ``p' = v (cos theta, sin theta)`` under the law on a fine grid of
 ``[t0, T_int]`` (step ``h`` <= :attr:`ReactivePlanner.step`, 0.05 s), with the controls
 held on each step, against the *predicted* target and obstacle trajectories of
@@ -13,7 +13,7 @@ tracks it with the same robot and PID as the log-barrier plan, and re-runs
 the law from the robot's pose at the next replan.
 
 Two shared layers sit between the law and the step (both reported in
-``PlanResult.extras``):
+:class:`ReactiveDiagnostics`, the ``diagnostics`` of the :class:`ReactivePlan`):
 
 * **Safety guard.** If the step would end closer than ``d_i + guard_buffer`` (5 cm)
   to a predicted obstacle, the heading nearest to the law's that does not is
@@ -27,28 +27,71 @@ Two shared layers sit between the law and the step (both reported in
   switches to ``u = (e - p) / t_go`` for the rest of the horizon: a straight
   line at constant speed below ``v_max`` that lands on ``e`` exactly.
 
-Speeds are clipped to ``v_max (1 - 1e-6)`` (the barrier of eq. (4)).
+Speeds are clipped to ``SIGMA_MAX v_max`` (the barrier of eq. (4);
+:data:`~pursuit_ocp.solvers.base.SIGMA_MAX`).
 """
 from __future__ import annotations
 
 import math
 import time
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 import numpy as np
 
 from ...model.problem import ProblemData
 from ...model.solution import PlanResult, SolverStats, Trajectory
+from ...solvers.base import SIGMA_MAX
 
-__all__ = ["Situation", "ReactivePlanner", "collision_cones", "nearest_admissible",
-           "heading_reversals"]
+__all__ = ["Situation", "ReactivePlanner", "ReactivePlan", "ReactiveDiagnostics",
+           "collision_cones", "nearest_admissible", "heading_reversals"]
 
-#: Fraction of v_max that speeds are clipped to (the plan must stay below the barrier).
-SPEED_CAP = 1.0 - 1e-6
 #: Heading offsets tried by the guard and the collision-cone search, nearest first, rad.
 _OFFSETS = np.radians(np.concatenate([[0.0], np.repeat(np.arange(5, 181, 5), 2)
                                       * np.tile([1, -1], 36)]))
+
+
+@dataclass(frozen=True)
+class ReactiveDiagnostics:
+    """How a reactive law behaved over one simulated plan.
+
+    Attributes
+    ----------
+    guard_steps : int
+        Steps on which the safety guard changed the law's velocity (before homing).
+    homing_from : float or None
+        Time the terminal homing took over, s (None: it never did).
+    heading_reversals : int
+        Reversals of the heading's turning direction while the law was in control
+        (:func:`heading_reversals`).
+    stuck_time : float
+        Time spent in 1-s windows with less than 5 cm net motion while more than 0.5 m
+        from the target, s.
+    law_steps : int
+        Steps the law was in control (before homing).
+    oscillating : bool
+        At least 3 heading reversals at more than 0.5 per second of law control.
+    """
+
+    guard_steps: int
+    homing_from: Optional[float]
+    heading_reversals: int
+    stuck_time: float
+    law_steps: int
+    oscillating: bool
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReactivePlan(PlanResult):
+    """The :class:`~pursuit_ocp.model.solution.PlanResult` of a reactive law.
+
+    Attributes
+    ----------
+    diagnostics : ReactiveDiagnostics
+        How the law behaved over the plan.
+    """
+
+    diagnostics: ReactiveDiagnostics
 
 
 class Situation(NamedTuple):
@@ -180,7 +223,7 @@ def nearest_admissible(s: Situation, u: np.ndarray, rho0: float, buffer: float,
             turn[~ok] = np.inf
             return cands[int(np.argmin(turn))], True
     theta = theta_u + _OFFSETS
-    for v in (speed, 0.5 * speed, s.v_max * SPEED_CAP):
+    for v in (speed, 0.5 * speed, s.v_max * SIGMA_MAX):
         grid = v * np.column_stack([np.cos(theta), np.sin(theta)])
         ok = ~collision_cones(s, grid, rho0, buffer, relative)
         if ok.any():
@@ -236,7 +279,7 @@ class ReactivePlanner:
     """Base of the reactive baselines: a law forward-simulated into a plan.
 
     Subclasses set :attr:`method` and implement :meth:`velocity`. An instance
-    is a :data:`~pursuit_ocp.controller.Planner`: ``planner(data,
+    is a :data:`~pursuit_ocp.planning.plan.Planner`: ``planner(data,
     initial_guesses=None) -> PlanResult`` (the guesses are ignored).
 
     Parameters
@@ -263,19 +306,16 @@ class ReactivePlanner:
         """The law: desired velocity vector (2,), m/s (its norm is clipped to v_max)."""
         raise NotImplementedError
 
-    def __call__(self, data: ProblemData, initial_guesses=None) -> PlanResult:
+    def __call__(self, data: ProblemData, initial_guesses=None) -> ReactivePlan:
         """Simulate the law over ``[data.t0, data.t_final]`` and return the plan.
 
         Returns
         -------
-        PlanResult
+        ReactivePlan
             ``success`` True, ``status`` 'simulated', ``method`` the law's name,
             piecewise-constant controls on the simulation grid; ``cost`` is the
             plan's control effort ``sum v_k^2 h`` (a reactive law has no
-            objective of its own); ``extras`` holds ``guard_steps``,
-            ``homing_from`` (s or None), ``heading_reversals``, ``stuck_time``
-            (s spent in 1-s windows with less than 5 cm net motion while more
-            than 0.5 m from the target), ``law_steps`` and ``oscillating``.
+            objective of its own); ``diagnostics`` (:class:`ReactiveDiagnostics`).
         """
         wall = time.perf_counter()
         t0, T = float(data.t0), float(data.t_final)
@@ -288,7 +328,7 @@ class ReactivePlanner:
         obs_vel = np.gradient(obs, t, axis=1) if data.n_obstacles else obs
         e = data.target_end()
         d = np.asarray(data.margins, dtype=float)
-        v_cap = SPEED_CAP * data.v_max
+        v_cap = SIGMA_MAX * data.v_max
 
         P = np.empty((K + 1, 2))
         P[0] = data.start
@@ -322,19 +362,20 @@ class ReactivePlanner:
         TH = np.unwrap(TH)
         traj = Trajectory(t=t, x=P[:, 0], y=P[:, 1], v=np.append(V, V[-1]),
                           theta=np.append(TH, TH[-1]), piecewise_constant_controls=True)
-        extras = self._diagnose(t, P, TH, q, homing_from, guarded, K)
+        found = self._diagnose(t, P, TH, q, homing_from, guarded, K)
         message = (f"{self.method}: {K} steps of {h * 1e3:.0f} ms"
                    + (f", homing from t = {homing_from:.2f} s" if homing_from is not None else "")
                    + (f", guard active on {guarded} steps" if guarded else "")
-                   + (f", {extras['heading_reversals']} heading reversals" +
-                      (" (OSCILLATING)" if extras["oscillating"] else ""))
-                   + (f", STUCK for {extras['stuck_time']:.1f} s" if extras["stuck_time"] else ""))
+                   + (f", {found.heading_reversals} heading reversals" +
+                      (" (OSCILLATING)" if found.oscillating else ""))
+                   + (f", STUCK for {found.stuck_time:.1f} s" if found.stuck_time else ""))
         elapsed = time.perf_counter() - wall
-        return PlanResult(True, "simulated", message, self.method, traj,
-                          float(np.sum(V * V) * h),
-                          SolverStats(self.method, "simulated", K, elapsed, 0.0), extras=extras)
+        return ReactivePlan(True, "simulated", message, self.method, traj,
+                            float(np.sum(V * V) * h),
+                            SolverStats(self.method, "simulated", K, elapsed, 0.0),
+                            diagnostics=found)
 
-    def _diagnose(self, t, P, TH, q, homing_from, guarded, K) -> dict:
+    def _diagnose(self, t, P, TH, q, homing_from, guarded, K) -> ReactiveDiagnostics:
         """Oscillation and stuck detection on the simulated plan (see :meth:`__call__`)."""
         h = t[1] - t[0]
         n_law = K if homing_from is None else int(round((homing_from - t[0]) / h))
@@ -347,9 +388,10 @@ class ReactivePlanner:
             far = np.hypot(*(P[w:n_law + 1] - q[w:n_law + 1]).T) > 0.5
             stuck = float(np.count_nonzero((net < 0.05) & far) * h)
         duration = max(n_law * h, 1e-9)
-        return {"guard_steps": int(guarded), "homing_from": homing_from,
-                "heading_reversals": rev, "stuck_time": stuck, "law_steps": n_law,
-                "oscillating": bool(rev >= 3 and rev / duration > 0.5)}
+        return ReactiveDiagnostics(
+            guard_steps=int(guarded), homing_from=homing_from, heading_reversals=rev,
+            stuck_time=stuck, law_steps=n_law,
+            oscillating=bool(rev >= 3 and rev / duration > 0.5))
 
 
 def _clip(u: np.ndarray, v_cap: float) -> np.ndarray:

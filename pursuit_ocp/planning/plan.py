@@ -1,0 +1,87 @@
+"""Planning a scenario: the one dispatch between the direct and the indirect method.
+
+:func:`plan` turns a :class:`~pursuit_ocp.scenario.config.Scenario` into its
+:class:`~pursuit_ocp.model.problem.ProblemData`, plans it directly
+(:func:`~pursuit_ocp.planning.multistart.plan_direct`) and, for
+``solver.method: indirect``, seeds the PMP boundary value problem
+(:func:`~pursuit_ocp.solvers.bvp.solve_indirect`) with that plan.
+:func:`default_planner` is the same direct planner as a :data:`Planner`, the
+callable the closed loop replans with.
+"""
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+from ..errors import SolverError
+from ..scenario import registry
+from ..scenario.config import Scenario
+from ..model.problem import ProblemData, problem_from_scenario
+from ..model.solution import PlanResult
+from ..solvers.bvp import solve_indirect
+from .multistart import plan_direct
+
+__all__ = ["plan", "solver_kwargs", "default_planner", "Planner", "METHODS"]
+
+#: ``planner(data, initial_guesses=None) -> PlanResult``; None guesses = multi-start.
+Planner = Callable[..., PlanResult]
+
+#: ``solver.method``: direct NLP, indirect PMP BVP (seeded by a direct plan), or both
+#: (the direct plan, certified by the indirect one).
+METHODS = ("direct", "indirect", "both")
+registry.register("solver.method", METHODS)
+
+
+def solver_kwargs(cfg) -> dict:
+    """The keyword arguments of :func:`~pursuit_ocp.planning.multistart.plan_direct` that a
+    ``SolverConfig`` sets."""
+    return {"nodes": cfg.nodes, "max_starts": cfg.max_starts, "backend": cfg.backend,
+            "safety_epsilon": cfg.safety_epsilon, "tolerance": cfg.tolerance}
+
+
+def default_planner(scenario: Scenario, nodes: Optional[int] = None) -> Planner:
+    """:func:`~pursuit_ocp.planning.multistart.plan_direct` with the scenario's solver settings
+    (``nodes`` overrides ``solver.nodes``)."""
+    kwargs = solver_kwargs(scenario.solver)
+    if nodes is not None:
+        kwargs["nodes"] = int(nodes)
+
+    def planner(data: ProblemData, initial_guesses=None) -> PlanResult:
+        return plan_direct(data, initial_guesses=initial_guesses, **kwargs)
+    return planner
+
+
+def plan(scenario: Scenario, *, method: str | None = None,
+         nodes: int | None = None) -> PlanResult:
+    """Plan a scenario open loop (true target and obstacle laws).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    method : {'direct', 'indirect'}, optional
+        Default: the scenario's ``solver.method`` ('both' plans directly).
+    nodes : int, optional
+        Override of ``solver.nodes``.
+
+    Returns
+    -------
+    PlanResult
+        A :class:`~pursuit_ocp.solvers.base.DirectPlan`, or for the indirect method an
+        :class:`~pursuit_ocp.solvers.bvp.IndirectPlan`.
+
+    Raises
+    ------
+    SolverError
+        For a ``method`` other than 'direct' or 'indirect'.
+    """
+    cfg = scenario.solver
+    method = method or ("direct" if cfg.method == "both" else cfg.method)
+    if method not in ("direct", "indirect"):
+        raise SolverError(f"method must be 'direct' or 'indirect', got {method!r}")
+    data = problem_from_scenario(scenario)
+    kwargs = solver_kwargs(cfg)
+    if nodes is not None:
+        kwargs["nodes"] = nodes
+    direct = plan_direct(data, **kwargs)
+    if method == "indirect":
+        return solve_indirect(data, seed=direct)
+    return direct

@@ -1,0 +1,145 @@
+"""Entering the domain of the condensed problem from a guess outside it.
+
+A guess through an obstacle, or faster than the velocity barrier, has no finite
+cost: Newton's method (:mod:`pursuit_ocp.solvers.newton`) cannot start there.
+:func:`enter_domain` solves it by continuation in the bounds instead, moving the
+margins and the barrier back to the true ones round by round.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .base import SIGMA_MAX
+from .condensed import CondensedFunctions
+from ..model.problem import ProblemData
+
+__all__ = ["enter_domain", "GUESS_SPEEDS", "MARGIN_GROWTH", "MARGIN_ROUNDS", "MIN_SPEED_DROP"]
+
+#: A guess outside the domain is entered by continuation only if it moves faster
+#: than the first fraction of v_max (slower may mean waiting); the continuation's
+#: velocity barrier starts with the guess's fastest interval at the second.
+GUESS_SPEEDS = (0.02, 0.9)
+#: Margin continuation: each round closes this fraction of the gap between the
+#: margin in force and the path's clearance, for at most this many rounds.
+MARGIN_GROWTH, MARGIN_ROUNDS = 0.8, 40
+#: A raised velocity barrier that falls by less than this fraction in a round is stalling.
+MIN_SPEED_DROP = 0.05
+
+
+def enter_domain(iterate: Callable, fns: CondensedFunctions, X0: np.ndarray,
+                 data: ProblemData, ref: np.ndarray, budget: int, safety_epsilon: float
+                 ) -> tuple[np.ndarray, str, bool, int]:
+    """Solve from a guess outside the domain, by continuation in the bounds.
+
+    Every margin is shrunk below the path's clearance of that obstacle
+    (nodes and midpoints) and the velocity barrier raised above its
+    fastest interval; the problem is solved loosely, and the bounds are
+    moved back towards the true ones (each round by :data:`MARGIN_GROWTH`
+    of the room the new path leaves) until they are the true ones. The
+    path deforms continuously, so it stays in the homotopy class of the
+    guess. A guess crawling slower than :data:`GUESS_SPEEDS` somewhere is
+    not taken (near the kink of a standstill).
+
+    Parameters
+    ----------
+    iterate : callable
+        ``iterate(P, tolerance=..., max_iter=...) -> (P, status, converged, steps)``,
+        damped Newton on ``fns`` from interior nodes P (2(N-1),) m
+        (:meth:`~pursuit_ocp.solvers.newton.CondensedNewton` uses its own).
+    fns : CondensedFunctions
+        Holds the instance in ``fns.par`` (the standing set included); its margins and
+        v_max are moved during the continuation and restored at the end.
+    X0 : ndarray, shape (2, N+1)
+        The guess, m.
+    data : ProblemData
+    ref : ndarray, shape (2(1+m), 2N+1)
+        The reference samples, m.
+    budget : int
+        Most Newton steps in all.
+    safety_epsilon : float
+        ε of the margin bounds, m^2.
+
+    Returns
+    -------
+    P : ndarray, shape (2(N-1),)
+    status : str
+    converged : bool
+    steps : int
+    """
+    m, N = data.n_obstacles, X0.shape[1] - 1
+    X = np.array(X0, dtype=float)
+    X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
+    path = _Path(data, ref[0:2, -1], fns.par[fns.moving_slots] > 0.5,
+                 (data.t_final - data.t0) / N, ref[2:].reshape(m, 2, 2 * N + 1))
+    speed = np.hypot(*np.diff(X, axis=1))[path.moving] / path.h / data.v_max
+    if speed.size and speed.min() < GUESS_SPEEDS[0]:
+        return X0[:, 1:-1].ravel(order="F"), "guess outside the domain", False, 0
+    floor = 2 * safety_epsilon
+    P = X[:, 1:-1].ravel(order="F")
+    margin_sq = np.minimum(data.margins ** 2, path.clearance(X) - floor)
+    v_cur = max(data.v_max, path.fastest(X) / GUESS_SPEEDS[1])
+    if np.any(margin_sq < 0) or not np.all(np.isfinite(margin_sq)):
+        return P, "guess outside the domain", False, 0
+    return _rounds(iterate, fns, path, P, margin_sq, v_cur, budget, floor)
+
+
+@dataclass(frozen=True)
+class _Path:
+    """What the continuation measures on a path: speeds and clearances."""
+
+    data: ProblemData
+    end: np.ndarray           # (2,) the target at t_final, m
+    moving: np.ndarray        # (N,) bool, the intervals that move
+    h: float                  # interval length, s
+    obstacles: np.ndarray     # (m, 2, 2N+1) obstacle positions on the half-grid, m
+
+    def fastest(self, Y: np.ndarray) -> float:
+        """The fastest moving interval of nodes Y (2, N+1), m/s."""
+        speed = np.hypot(*np.diff(Y, axis=1))[self.moving] / self.h
+        return float(speed.max()) if speed.size else 0.0
+
+    def nodes(self, P: np.ndarray) -> np.ndarray:
+        """All nodes (2, N+1) from the interior ones P (2(N-1),), m."""
+        return np.column_stack([self.data.start, P.reshape(2, -1, order="F"), self.end])
+
+    def clearance(self, Y: np.ndarray) -> np.ndarray:
+        """(m,) squared distance to each obstacle over nodes 1..N and midpoints, m^2."""
+        N = Y.shape[1] - 1
+        pts = np.empty((2, 2 * N + 1))
+        pts[:, 0::2], pts[:, 1::2] = Y, 0.5 * (Y[:, :-1] + Y[:, 1:])
+        return np.min(np.sum((pts[None, :, 1:] - self.obstacles[:, :, 1:]) ** 2, axis=1),
+                      axis=1)
+
+
+def _rounds(iterate: Callable, fns: CondensedFunctions, path: _Path, P: np.ndarray,
+            margin_sq: np.ndarray, v_cur: float, budget: int, floor: float):
+    """The continuation's rounds from margins ``margin_sq`` (m^2) and barrier ``v_cur``
+    (m/s) to the true ones; restores them in ``fns.par``. Returns as :func:`enter_domain`."""
+    data = path.data
+    true_sq, v_true = data.margins ** 2, data.v_max
+    total = 0
+    for _ in range(MARGIN_ROUNDS):
+        done = bool(np.all(margin_sq >= true_sq)) and v_cur <= v_true
+        fns.par[fns.margin_slots] = np.sqrt(np.minimum(margin_sq, true_sq))
+        fns.par[fns.v_max_slot] = v_cur
+        P, status, converged, it = iterate(
+            P, tolerance=None if done else 1.0, max_iter=budget - total)
+        total += it
+        if done or not converged or total >= budget:
+            break
+        Y = path.nodes(P)
+        gap = path.clearance(Y) - floor - margin_sq
+        margin_sq = np.minimum(true_sq, margin_sq + MARGIN_GROWTH * np.maximum(gap, 0.0))
+        v_next = max(v_true, v_cur - MARGIN_GROWTH * (v_cur - path.fastest(Y) / SIGMA_MAX))
+        if v_next > v_true and v_next > (1 - MIN_SPEED_DROP) * v_cur:
+            status = "the barrier continuation stalls"    # the path will not slow down
+            break
+        v_cur = v_next
+    fns.par[fns.margin_slots] = data.margins
+    fns.par[fns.v_max_slot] = v_true
+    if done or not converged or status.startswith("the barrier"):
+        return P, status, converged and done, total
+    return P, ("max_iter" if total >= budget else "continuation did not finish"), False, total

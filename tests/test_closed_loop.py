@@ -9,15 +9,15 @@ import pytest
 
 from pursuit_ocp import scenario_from_dict
 from pursuit_ocp.scenario.config import PIDGains, RobotConfig
-from pursuit_ocp.mission.loop import default_planner, run_mission
-from pursuit_ocp.scenario.loader import ScenarioError, load_scenario
+from pursuit_ocp.mission import (PIDTracker, Settings, SimulatedCamera, SimulatedUnicycle,
+                                 adapt_settings, classify_encounter, run_mission,
+                                 scheduled_settings)
+from pursuit_ocp.planning.plan import default_planner
+from pursuit_ocp import ScenarioError, load_scenario
 from pursuit_ocp.scenario.motion import Linear, Static
-from pursuit_ocp.mission.robot import PIDTracker, SimulatedUnicycle
-from pursuit_ocp.mission.rules import (adapt_settings, classify_encounter, scheduled_settings,
-                                       Settings)
 from pursuit_ocp.model.solution import PlanResult, SolverStats, Trajectory
 
-from random_missions import random_mission
+from pursuit_ocp.testing import random_mission
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 CONTRACT_REPLAN_KEYS = {"t", "solve_time_s", "status", "iterations", "fallback"}
@@ -105,6 +105,20 @@ def test_robot_saturates_and_is_reproducible():
     assert a.true_state()[3] == pytest.approx(1.0)
     # capture-time stamps: the target measured at 0.4 s is near its true position then
     assert np.hypot(*(ma[0].position - [0.08, 0.0])) < 5 * cfg.camera_std
+
+
+def test_camera_delivers_the_first_frame_at_zero_then_after_the_latency():
+    law = Linear(start=(1.0, 2.0), velocity=(0.5, 0.0))
+    camera = SimulatedCamera([("target", "", law)], period=0.4, std=0.0, latency=0.1,
+                             rng=np.random.default_rng(0))
+    assert camera.last_target is None
+    assert [m.t for m in camera.take(0.0)] == [0.0]
+    np.testing.assert_array_equal(camera.last_target, [1.0, 2.0])
+    assert camera.take(0.45) == []                              # captured at 0.4, not delivered
+    (m,) = camera.take(0.5)
+    assert (m.t, m.kind, m.name) == (0.4, "target", "")
+    np.testing.assert_allclose(m.position, [1.2, 2.0])
+    np.testing.assert_array_equal(camera.last_target, m.position)
 
 
 def test_pid_tracks_a_straight_reference():

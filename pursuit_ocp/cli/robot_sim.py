@@ -5,7 +5,7 @@
 SIGTERM, then writes the log (what the robot really did: ``t_wall`` (Unix s),
 ``t_mission``, ``x``, ``y``, ``theta``, ``v``, ``mode`` arrays, reject
 counters, events) and exits 0. Bad input or usage: one line on stderr, exit 2.
-Like :mod:`pursuit_ocp.cli`, this module is the only place of its command
+Like :mod:`pursuit_ocp.cli.solve`, this module is the only place of its command
 that prints.
 """
 from __future__ import annotations
@@ -19,7 +19,7 @@ from typing import Optional, Sequence
 
 from .common import OneLineParser, fail
 from ..scenario.config import RobotConfig
-from ..bridge.protocol import load_key
+from ..bridge.messages import load_key
 from ..errors import KeyFileError, ScenarioError
 
 DEFAULT_LISTEN = "127.0.0.1:47800"

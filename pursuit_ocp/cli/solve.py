@@ -6,15 +6,17 @@ The only module that prints and sets exit codes (contract section 3):
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from typing import Optional, Sequence
 
 from .common import OneLineParser, fail
 from ..errors import KeyFileError, LinkError, ScenarioError
+from ..app import ScenarioRun, run_scenario
 from ..scenario.loader import load_scenario
-from ..evaluation.metrics import compute_metrics
-from ..planning.multistart import plan
-from ..evaluation.results import EXIT_CODES, outcome_of, result_to_dict, write_result_json
+from ..scenario.schema import scenario_schema
+from ..evaluation.results import EXIT_CODES, write_result_json
+from ..planning.plan import METHODS
 
 
 
@@ -23,10 +25,13 @@ def _parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="pursuit-solve", description=(
         "Plan an intent-aware interception with the log-barrier optimal control "
         "problem and report its metrics."))
-    p.add_argument("scenario", help="scenario YAML file (see SCENARIO-SPEC)")
+    p.add_argument("scenario", nargs="?",
+                   help="scenario YAML file (see SCENARIO-SPEC); required unless --schema")
+    p.add_argument("--schema", action="store_true",
+                   help="print the JSON Schema (draft 2020-12) of scenario files and exit")
     p.add_argument("--json", metavar="OUT.json", help="write the result JSON here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the plan here")
-    p.add_argument("--method", choices=("direct", "indirect", "both"),
+    p.add_argument("--method", choices=METHODS,
                    help="direct NLP, indirect PMP boundary-value problem, or both "
                         "(direct plan cross-checked by the indirect one); default: "
                         "the scenario's solver.method")
@@ -70,7 +75,13 @@ def _summary(scenario, plan_result, metrics, outcome, cross) -> str:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run ``pursuit-solve``; returns the exit code."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.schema:
+        print(json.dumps(scenario_schema(), indent=2))
+        return 0
+    if args.scenario is None:   # optional only for --schema; the message argparse gave before
+        parser.error("the following arguments are required: scenario")
     if args.nodes is not None and args.nodes < 4:
         return _fail(f"--nodes: expected an integer >= 4, got {args.nodes}")
     try:
@@ -82,23 +93,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                      "controller: {mode: shrinking}")
     if scenario.closed_loop:
         return _closed_loop(args, scenario)
-    method = args.method or scenario.solver.method
-    result = plan(scenario, method="indirect" if method == "indirect" else "direct",
-                  nodes=args.nodes)
-    cross = None
-    if method == "both" and result.trajectory is not None:
-        from ..solvers.bvp import certify
-        from ..model.problem import problem_from_scenario
-
-        cross = certify(problem_from_scenario(scenario), result)
-    metrics = (compute_metrics(result.trajectory, scenario)
-               if result.trajectory is not None else None)
-    outcome = outcome_of(result, metrics)
-    print(_summary(scenario, result, metrics, outcome, cross))
+    run = run_scenario(scenario, method=args.method, nodes=args.nodes)
+    result, metrics, outcome = run.plan, run.metrics, run.outcome
+    print(_summary(scenario, result, metrics, outcome, run.cross_check))
     try:
         if args.json:
-            write_result_json(result_to_dict(scenario, result, metrics, cross_check=cross),
-                              args.json)
+            write_result_json(run.to_dict(), args.json)
         if args.plot and result.trajectory is not None:
             from ..plotting import plot_plan
 
@@ -129,22 +129,18 @@ def _mission_summary(scenario, mission, verbose: bool) -> str:
 
 def _closed_loop(args, scenario) -> int:
     """Fly the mission (contract: ``executed`` + ``replans``, metrics on executed)."""
-    from ..mission.loop import run_mission
-
     if args.robot or scenario.robot.kind == "udp":
         mission = _fly(args, scenario)
         if isinstance(mission, int):
             return mission
+        run = ScenarioRun.from_mission(scenario, mission)
     else:
-        mission = run_mission(scenario, nodes=args.nodes)
+        run = run_scenario(scenario, nodes=args.nodes)
+        mission = run.mission
     print(_mission_summary(scenario, mission, args.verbose))
     try:
         if args.json:
-            out = result_to_dict(scenario, mission.plan, mission.metrics,
-                                 executed=mission.executed, replans=mission.replans)
-            out["outcome"] = mission.outcome
-            out["log"] = list(mission.log)
-            write_result_json(out, args.json)
+            write_result_json(run.to_dict(), args.json)
         if args.plot:
             from ..plotting import plot_mission
 
@@ -165,7 +161,7 @@ def _pct(x: float) -> str:
 def _fly(args, scenario):
     """``--robot``: fly against a robot server; the MissionResult, or an exit code."""
     from ..bridge.client import fly_mission, parse_robot_url
-    from ..bridge.protocol import load_key
+    from ..bridge.messages import load_key
 
     if not args.robot:
         return _fail(f"{args.scenario}: robot.kind 'udp' needs --robot udp://HOST:PORT "

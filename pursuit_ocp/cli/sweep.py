@@ -27,7 +27,7 @@ def _parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="pursuit-sweep", description=(
         "Run every point of a weight sweep (a base scenario and a grid of keys to vary) "
         "and store one row per point; re-running on the same store resumes."))
-    p.add_argument("sweep", help="sweep YAML file (see README, 'Weight sweeps')")
+    p.add_argument("sweep", help="sweep YAML file (see docs/sweeps.md)")
     p.add_argument("--store", required=True, metavar="RESULTS.sqlite",
                    help="SQLite store of the results (created when missing)")
     p.add_argument("--workers", type=int, metavar="N",
@@ -117,7 +117,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return _fail(str(exc))
     finally:
         bar.close()
-    rows = sweep_rows(sweep, args.store)
+    try:
+        rows = sweep_rows(sweep, args.store)
+    except StoreError as exc:           # e.g. the store was removed during the run
+        return _fail(str(exc))
     print(_summary(sweep, run, rows))
     try:
         if args.csv:
@@ -129,6 +132,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             plot_sweep_guideline(rows, sweep.keys, plot, by=args.plot_by, title=sweep.name)
             plot_pareto(rows, sweep.keys, plot.with_name(f"{plot.stem}-pareto{plot.suffix}"),
                         title=sweep.name)
+    except StoreError as exc:
+        return _fail(str(exc))
     except OSError as exc:
         return _fail(f"cannot write output: {exc}")
     if run.interrupted:

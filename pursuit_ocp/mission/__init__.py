@@ -1,4 +1,22 @@
-"""The closed loop: intent prediction, the robot interface, the shrinking-horizon loop."""
-from .loop import MissionResult, run_mission, warm_guess
+"""The closed loop: intent prediction, the robot interface, the shrinking-horizon loop.
 
-__all__ = ["MissionResult", "run_mission", "warm_guess"]
+:mod:`.intent` (predictions from measurements), :mod:`.rules` (encounter rules),
+:mod:`.robot` (the Robot interface, PIDTracker), :mod:`.camera` (SimulatedCamera),
+:mod:`.plant` (SimulatedUnicycle), :mod:`.history` (measurement history),
+:mod:`.replan` (one replan and the replan policy), :mod:`.loop` (run_mission).
+"""
+from .camera import SimulatedCamera
+from .history import MeasurementHistory
+from .intent import PREDICTORS, Prediction, predict
+from .loop import MODES, MissionResult, run_mission
+from .plant import SimulatedUnicycle
+from .replan import (MARGIN_TOLERANCE, Replanner, check_plan, hold_plan, replan_problem,
+                     tracking_reference, warm_guess)
+from .robot import Measurement, PIDTracker, Robot, wrap_angle
+from .rules import Encounter, Settings, adapt_settings, classify_encounter, scheduled_settings
+
+__all__ = ["SimulatedCamera", "MeasurementHistory", "PREDICTORS", "Prediction", "predict",
+           "MODES", "MissionResult", "run_mission", "SimulatedUnicycle", "MARGIN_TOLERANCE",
+           "Replanner", "check_plan", "hold_plan", "replan_problem", "tracking_reference",
+           "warm_guess", "Measurement", "PIDTracker", "Robot", "wrap_angle", "Encounter",
+           "Settings", "adapt_settings", "classify_encounter", "scheduled_settings"]

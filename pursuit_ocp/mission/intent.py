@@ -3,7 +3,7 @@
 A predictor turns one object's measurement history -- capture times ``(k,)``
 (s) and positions ``(k, 2)`` (m) -- into a :class:`Prediction`, a callable
 ``t (n,) -> (n, 2)`` that the planner reads exactly like a motion law
-(:data:`pursuit_ocp.problem.TrajectoryFn`). Three predictors:
+(:data:`pursuit_ocp.model.problem.TrajectoryFn`). Three predictors:
 
 * :func:`neville_prediction` -- the paper's choice (Sec. 3.2, App. B): the
   interpolating polynomial through ``degree + 1`` samples spread over the

@@ -1,12 +1,14 @@
-"""The robot that executes plans in closed loop: an interface and a simulated unicycle.
+"""The robot interface of the closed loop and the low-level tracker.
 
 :class:`Robot` is what the shrinking-horizon controller talks to -- apply a
 velocity command ``(v, omega)``, read the pose estimate, advance time, collect
-camera measurements -- so a network bridge to a real or remote robot can stand
-in for :class:`SimulatedUnicycle` without the controller noticing.
-:class:`PIDTracker` is the low-level loop that turns the planned reference,
-sampled at the current time, into velocity commands (the paper's "server"
-side, Sec. 4.2); it runs in the controller's process at every control step.
+camera measurements -- so a network bridge to a real or remote robot
+(:class:`~pursuit_ocp.bridge.udp_robot.UdpRobot`) can stand in for the simulated
+:class:`~pursuit_ocp.mission.plant.SimulatedUnicycle` without the controller
+noticing. :class:`PIDTracker` is the low-level loop that turns the planned
+reference, sampled at the current time, into velocity commands (the paper's
+"server" side, Sec. 4.2); it runs in the controller's process at every control
+step.
 
 Units: m, s, rad; poses are ``(x, y, theta)``.
 """
@@ -14,19 +16,13 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections import deque
 from typing import NamedTuple, Optional
 
 import numpy as np
 
-from ..scenario import registry
-from ..scenario.config import PIDGains, RobotConfig, Scenario
-from ..scenario.motion import MotionLaw
+from ..scenario.config import PIDGains
 
-__all__ = ["Measurement", "Robot", "SimulatedUnicycle", "PIDTracker", "wrap_angle"]
-
-_EPS = 1e-9
-registry.register("robot.kind", ("unicycle",))     # SimulatedUnicycle
+__all__ = ["Measurement", "Robot", "PIDTracker", "wrap_angle"]
 
 
 def wrap_angle(a):
@@ -92,13 +88,11 @@ class Robot(ABC):
     def measurements(self) -> list[Measurement]:
         """Camera measurements delivered since the last call, oldest first."""
 
+    @abstractmethod
     def true_state(self) -> np.ndarray:
         """``(x, y, theta, v)``, shape (4,): ground truth where known (simulation),
-        else the robot's best estimate. Used to log what was executed; this default
-        reports the pose estimate with v = 0, so a bridge should override it with
-        the speed its robot reports."""
-        x, y, th = self.pose()
-        return np.array([x, y, th, 0.0])
+        else the robot's best estimate, with the speed the robot reports. Used to
+        log what was executed."""
 
     def saturate(self, v: float, omega: float) -> tuple[float, float]:
         """Clip a command into the limits; non-finite values become 0."""
@@ -106,110 +100,6 @@ class Robot(ABC):
         omega = float(omega) if math.isfinite(omega) else 0.0
         return (min(max(v, 0.0), self.max_speed),
                 min(max(omega, -self.max_turn_rate), self.max_turn_rate))
-
-
-class SimulatedUnicycle(Robot):
-    """A unicycle with saturation, an acceleration limit, noisy odometry and a camera.
-
-    Plant: ``x' = v cos(theta)``, ``y' = v sin(theta)``, ``theta' = omega``; the
-    speed moves towards the command by at most ``max_acceleration * dt`` per
-    step. Odometry integrates the speed and turn rate plus white noise
-    (stds ``odometry_speed_std`` m/s, ``odometry_turn_std`` rad/s per step)
-    into the pose estimate, which therefore drifts. The camera captures the
-    target and every obstacle at ``t = 0, T_s, 2 T_s, ...`` with Gaussian
-    noise (std ``camera_std`` m per axis); a frame is delivered
-    ``camera_latency`` s after its capture, except the first one, which the
-    mission waits for (delivered at t = 0). Every random draw comes from one
-    ``numpy.random.Generator`` seeded with ``config.seed``.
-
-    Parameters
-    ----------
-    start : array_like, shape (2,)
-        Initial position, m.
-    heading : float
-        Initial heading, rad.
-    config : RobotConfig
-    target : MotionLaw
-        The target's true motion (what the camera sees).
-    obstacles : sequence of (name, MotionLaw)
-    sample_period : float
-        Camera period, s.
-    """
-
-    def __init__(self, start, heading: float, config: RobotConfig, target: MotionLaw,
-                 obstacles=(), sample_period: float = 0.4):
-        self.config = config
-        self.max_speed = float(config.max_speed)
-        self.max_turn_rate = float(config.max_turn_rate)
-        self._rng = np.random.default_rng(config.seed)
-        self._state = np.array([*np.asarray(start, dtype=float), float(heading), 0.0])
-        self._estimate = self._state[:3].copy()
-        self._t = 0.0
-        self._cmd = (0.0, 0.0)
-        self._objects = [("target", "", target)] + [("obstacle", n, law) for n, law in obstacles]
-        self._period = float(sample_period)
-        self._n_captured = 0
-        self._pending: deque = deque()          # (delivery time, Measurement)
-        self._capture(0.0, delivery=0.0)
-
-    @classmethod
-    def from_scenario(cls, scenario: Scenario) -> "SimulatedUnicycle":
-        """The simulated robot of a scenario (its ``robot`` and ``controller`` sections)."""
-        return cls(scenario.pursuer.start, scenario.pursuer.heading, scenario.robot,
-                   scenario.target.motion, [(o.name, o.motion) for o in scenario.obstacles],
-                   sample_period=scenario.controller.sample_period)
-
-    # -- Robot interface ----------------------------------------------------
-    @property
-    def time(self) -> float:
-        return self._t
-
-    def pose(self) -> np.ndarray:
-        return self._estimate.copy()
-
-    def true_state(self) -> np.ndarray:
-        return self._state.copy()
-
-    def command(self, v: float, omega: float) -> tuple[float, float]:
-        self._cmd = self.saturate(v, omega)
-        return self._cmd
-
-    def advance(self, dt: float) -> None:
-        if not dt > 0:
-            return
-        cfg = self.config
-        x, y, th, v = self._state
-        v_cmd, w = self._cmd
-        dv = float(np.clip(v_cmd - v, -cfg.max_acceleration * dt, cfg.max_acceleration * dt))
-        v_new = v + dv
-        v_avg = 0.5 * (v + v_new)
-        self._state = np.array([x + v_avg * dt * math.cos(th + 0.5 * w * dt),
-                                y + v_avg * dt * math.sin(th + 0.5 * w * dt),
-                                float(wrap_angle(th + w * dt)), v_new])
-        v_odo = v_avg + cfg.odometry_speed_std * self._rng.standard_normal()
-        w_odo = w + cfg.odometry_turn_std * self._rng.standard_normal()
-        ex, ey, eth = self._estimate
-        self._estimate = np.array([ex + v_odo * dt * math.cos(eth + 0.5 * w_odo * dt),
-                                   ey + v_odo * dt * math.sin(eth + 0.5 * w_odo * dt),
-                                   float(wrap_angle(eth + w_odo * dt))])
-        self._t = round(self._t + dt, 12)     # no drift of the clock over many steps
-        while (self._n_captured * self._period) <= self._t + _EPS:
-            tc = self._n_captured * self._period
-            self._capture(tc, delivery=tc + cfg.camera_latency)
-
-    def measurements(self) -> list[Measurement]:
-        out = []
-        while self._pending and self._pending[0][0] <= self._t + _EPS:
-            out.append(self._pending.popleft()[1])
-        return out
-
-    # -- camera ---------------------------------------------------------------
-    def _capture(self, tc: float, delivery: float) -> None:
-        for kind, name, law in self._objects:
-            noise = self.config.camera_std * self._rng.standard_normal(2)
-            self._pending.append((delivery, Measurement(tc, kind, name,
-                                                        law.position(tc) + noise)))
-        self._n_captured += 1
 
 
 class PIDTracker:

@@ -1,0 +1,325 @@
+"""One replan of the shrinking-horizon loop: the problem, the attempts, the acceptance check.
+
+* :func:`replan_problem` -- pure: the :class:`~pursuit_ocp.model.problem.ProblemData`
+  from the robot's position to the predicted target at T_int, with the silent
+  problem repairs (the barrier capped at the saturation speed and raised when
+  the predicted target end is out of reach; a margin the start or the
+  predicted end already violates shrunk to 90 % of that distance; with
+  ``controller.adaptive_rules`` the encounter rules of
+  :mod:`~pursuit_ocp.mission.rules`) returned as log notes.
+* :func:`check_plan` -- why a plan must not be adopted.
+* :func:`warm_guess`, :func:`tracking_reference`, :func:`hold_plan` -- the
+  warm start, the reference the tracker follows, the stand-in without a plan.
+* :class:`Replanner` -- the replan policy: warm start from the plan in force,
+  then ``replan_max_starts`` homotopy guesses (the planner's full multi-start
+  search for the first plan); no attempt when the predicted target end is out
+  of reach; a rejected replan keeps the previous plan (``fallback``). It keeps
+  the plan in force and one ``replans`` entry per replan.
+
+Units: s, m, m/s.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Optional
+
+import numpy as np
+
+from ..evaluation.metrics import dense_time_grid
+from ..model.problem import ProblemData
+from ..model.solution import PlanResult, SolverStats, Trajectory
+from ..planning.initial import Guess, guess_from_path, homotopy_guesses
+from ..planning.plan import Planner
+from ..scenario.config import Scenario
+from .intent import Prediction
+from .rules import LOOKAHEAD, Settings, adapt_settings, classify_encounter, scheduled_settings
+
+__all__ = ["Replanner", "replan_problem", "check_plan", "warm_guess", "tracking_reference",
+           "hold_plan", "MARGIN_TOLERANCE"]
+
+#: A replan may dip below a (predicted) margin between nodes by at most this, m.
+MARGIN_TOLERANCE = 2e-3
+
+
+# -- the problem ----------------------------------------------------------------------
+def replan_problem(scenario: Scenario, t: float, start: np.ndarray, target: Prediction,
+                   obstacles: tuple, *, max_speed: float,
+                   current: Optional[Trajectory] = None) -> tuple[ProblemData, list[str]]:
+    """The problem of a replan at ``t`` from ``start`` to the predicted target at T_int.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Weights, margins, schedule and controller settings.
+    t : float
+        Replan time, s.
+    start : ndarray, shape (2,)
+        The robot's position estimate, m.
+    target : Prediction
+    obstacles : tuple of Prediction
+        In scenario order.
+    max_speed : float
+        The robot's saturation speed, m/s.
+    current : Trajectory, optional
+        The plan in force (the route the encounter rules judge); without one a
+        straight constant-speed route to the predicted target end is judged.
+
+    Returns
+    -------
+    data : ProblemData
+    notes : list of str
+        The repairs made, in order, one log line each (without the time stamp).
+    """
+    t_int = scenario.mission.t_int
+    ctl = scenario.controller
+    notes: list[str] = []
+    settings = scheduled_settings(scenario, t)
+    margins = np.array([o.margin for o in scenario.obstacles]) + ctl.margin_inflation
+    if ctl.adaptive_rules and scenario.obstacles:
+        settings = _adapted(scenario, t, start, target, obstacles, settings, margins,
+                            max_speed, current, notes)
+    end = np.asarray(target(np.array([t_int])))[0]
+    v_max = _speed_limit(settings.v_max, start, end, t_int - t, max_speed, notes)
+    _repair_margins(scenario, t, start, end, obstacles, margins, notes)
+    data = ProblemData(
+        start=np.asarray(start, dtype=float), t0=float(t), t_final=float(t_int),
+        target=target, obstacles=obstacles, margins=margins, w_b=settings.w_b,
+        w_d=float(scenario.weights.w_d), w_v=float(scenario.weights.w_v), v_max=float(v_max),
+        names=tuple(o.name for o in scenario.obstacles))
+    return data, notes
+
+
+def _adapted(scenario, t, start, target, obstacles, settings: Settings, margins, max_speed,
+             current, notes) -> Settings:
+    """The settings after the encounter rules, judged on the route over the lookahead."""
+    t_int = scenario.mission.t_int
+    tt = np.linspace(t, min(t_int, t + LOOKAHEAD), 61)
+    if current is not None:
+        s = current.sample(tt)
+        route = np.column_stack([s["x"], s["y"]])
+        vel = np.column_stack([s["v"] * np.cos(s["theta"]), s["v"] * np.sin(s["theta"])])
+    else:                               # straight constant-speed route to the target end
+        end = np.asarray(target(np.array([t_int])))[0]
+        u = (end - start) / (t_int - t)
+        route = start + np.outer(tt - t, u)
+        vel = np.tile(u, (tt.size, 1))
+    encounters = [classify_encounter(o.name, tt, route, vel, obs, margins[i])
+                  for i, (o, obs) in enumerate(zip(scenario.obstacles, obstacles))]
+    adapted, decisions = adapt_settings(settings, encounters, max_speed)
+    notes.extend("rules: " + line for line in decisions)
+    return adapted
+
+
+def _speed_limit(v_max: float, start, end, horizon: float, max_speed: float,
+                 notes: list) -> float:
+    """The barrier capped at the saturation speed, raised (up to it) when the end is far."""
+    if v_max > max_speed:
+        notes.append(f"v_max {v_max:.3g} capped at the saturation speed {max_speed:.3g} m/s")
+        v_max = max_speed
+    need = float(np.hypot(*(end - start))) / horizon
+    if need >= 0.95 * v_max:
+        raised = min(max_speed * 0.999, need / 0.9)
+        notes.append(f"predicted target end needs {need:.3g} m/s: v_max {v_max:.3g} -> "
+                     f"{max(raised, v_max):.3g} m/s")
+        v_max = max(raised, v_max)
+    return v_max
+
+
+def _repair_margins(scenario, t, start, end, obstacles, margins, notes) -> None:
+    """Shrink (in place) a margin the start or the predicted end already violates."""
+    t_int = scenario.mission.t_int
+    for i, obs in enumerate(obstacles):
+        name = scenario.obstacles[i].name
+        for when, p in ((t, start), (t_int, end)):
+            d = float(np.hypot(*(p - np.asarray(obs(np.array([when])))[0])))
+            if d <= margins[i] * 1.01:
+                what = "the start" if when == t else "the predicted target end"
+                notes.append(f"{what} is {d:.3f} m from predicted {name!r}: margin "
+                             f"{margins[i]:.3f} -> {0.9 * d:.3f} m for this replan")
+                margins[i] = 0.9 * d
+
+
+# -- plans ------------------------------------------------------------------------------
+def check_plan(result: PlanResult, data: ProblemData) -> Optional[str]:
+    """Why a plan must not be adopted for ``data``, or None if it may.
+
+    A plan is rejected when the solver failed, a value is not finite, a speed
+    is outside ``[0, v_max)``, its ends miss the start or the predicted target
+    end (1 mm, 1 us), or it enters a predicted margin by more than
+    :data:`MARGIN_TOLERANCE` (checked 8 times per interval).
+    """
+    traj = result.trajectory
+    if not result.success or traj is None:
+        return f"solver failed ({result.status})"
+    arrays = (traj.t, traj.x, traj.y, traj.v, traj.theta)
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        return "non-finite values in the plan"
+    if np.any(traj.v < -1e-6 * data.v_max) or np.any(traj.v >= data.v_max):
+        return "plan speed outside [0, v_max)"
+    ends = np.array([[traj.x[0], traj.y[0]], [traj.x[-1], traj.y[-1]]])
+    if np.max(np.hypot(*(ends - [data.start, data.target_end()]).T)) > 1e-3 or \
+            abs(traj.t[0] - data.t0) > 1e-6 or abs(traj.t[-1] - data.t_final) > 1e-6:
+        return "plan does not join the pose to the predicted target end"
+    if data.n_obstacles:
+        grid = dense_time_grid(traj.t, samples_per_interval=8)
+        p = np.column_stack([np.interp(grid, traj.t, traj.x), np.interp(grid, traj.t, traj.y)])
+        for i, pos in enumerate(data.obstacle_positions(grid)):
+            gap = np.min(np.hypot(*(p - pos).T)) - data.margins[i]
+            if gap < -MARGIN_TOLERANCE:
+                return f"plan enters the predicted margin of {data.names[i]!r} by {-gap:.3f} m"
+    return None
+
+
+def warm_guess(prev: Trajectory, data: ProblemData, nodes: int) -> Guess:
+    """The previous plan on the new grid of ``nodes`` intervals, shifted to the new start
+    and end (linearly blended along the horizon)."""
+    t = np.linspace(data.t0, data.t_final, nodes + 1)
+    s = prev.sample(t)
+    X = np.vstack([s["x"], s["y"]])
+    tau = (t - data.t0) / (data.t_final - data.t0)
+    X = X + np.outer(data.start - X[:, 0], 1 - tau) + np.outer(data.target_end() - X[:, -1], tau)
+    return guess_from_path(X, (data.t_final - data.t0) / nodes, "warm")
+
+
+def tracking_reference(traj: Trajectory) -> Trajectory:
+    """The plan as a tracking reference: where it stands still (v ~ 0) its heading is
+    arbitrary, so the heading of the next moving interval is used (no pointless turns)."""
+    moving = traj.v > 1e-3 * max(float(np.max(traj.v)), 1e-9)
+    if moving.all() or not moving.any():
+        return traj
+    idx = np.where(moving, np.arange(traj.v.size), traj.v.size)
+    nxt = np.minimum.accumulate(idx[::-1])[::-1]           # next moving index (or n)
+    last = int(np.flatnonzero(moving)[-1])
+    theta = traj.theta[np.where(nxt < traj.v.size, nxt, last)]
+    return Trajectory(t=traj.t, x=traj.x, y=traj.y, v=traj.v, theta=theta,
+                      piecewise_constant_controls=traj.piecewise_constant_controls)
+
+
+def hold_plan(p: np.ndarray, t0: float, t1: float) -> PlanResult:
+    """A stand-in when no plan exists yet: stay at ``p`` (m) from ``t0`` to ``t1`` (s);
+    not a success."""
+    traj = Trajectory(t=np.array([t0, t1]), x=np.full(2, p[0]), y=np.full(2, p[1]),
+                      v=np.zeros(2), theta=np.zeros(2), piecewise_constant_controls=True)
+    return PlanResult(False, "hold", "no plan yet: holding position", "none", traj, math.nan,
+                      SolverStats("none", "hold", 0, 0.0, 0.0, 0, 0))
+
+
+# -- the policy -------------------------------------------------------------------------
+class Replanner:
+    """The replan policy of one mission and the plan in force.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    planner : Planner
+        ``planner(data, initial_guesses=None) -> PlanResult``; an exception it
+        raises counts as a rejected attempt.
+    nodes : int
+        N of every plan and warm start.
+    max_speed : float
+        The robot's saturation speed, m/s.
+
+    Attributes
+    ----------
+    current : PlanResult or None
+        The plan in force (the hold stand-in until a plan is adopted).
+    reference : Trajectory or None
+        What the tracker follows (:func:`tracking_reference` of ``current``).
+    speed_cap : float
+        The barrier of the plan in force, m/s (inf before the first replan).
+    plans : list of PlanResult
+        Every adopted plan, in order.
+    first_success : PlanResult or None
+    replans : list of dict
+        One entry per replan (see :class:`~pursuit_ocp.mission.loop.MissionResult`).
+    """
+
+    def __init__(self, scenario: Scenario, planner: Planner, nodes: int, max_speed: float):
+        self.scenario, self.planner, self.nodes = scenario, planner, nodes
+        self.max_speed = max_speed
+        self.t_int = scenario.mission.t_int
+        self.current: Optional[PlanResult] = None
+        self.reference: Optional[Trajectory] = None
+        self.speed_cap = math.inf
+        self.plans: list[PlanResult] = []
+        self.first_success: Optional[PlanResult] = None
+        self.replans: list[dict] = []
+
+    def replan(self, t: float, start: np.ndarray, target: Prediction,
+               obstacles: tuple) -> list[str]:
+        """Replan at ``t`` s from ``start`` (m) against the predictions; adopt the plan or
+        fall back, append the ``replans`` entry. Returns the log notes, in order."""
+        current = self.current.trajectory if self.current is not None else None
+        data, notes = replan_problem(self.scenario, t, start, target, obstacles,
+                                     max_speed=self.max_speed, current=current)
+        entry = self._entry(t, data)
+        attempts = self._attempts(data)
+        need = float(np.hypot(*(data.target_end() - data.start))) / (data.t_final - data.t0)
+        if need >= data.v_max:              # no solve can succeed: do not spend the time
+            attempts = []
+            entry.update(status="unreachable", reason=f"the predicted target end needs "
+                                                      f"{need:.3g} m/s > v_max")
+            notes.append(f"replan skipped: {entry['reason']}")
+        adopted = self._solve(attempts, data, entry, notes)
+        if adopted is not None:
+            self._adopt(t, adopted, data, entry, notes)
+        elif self.current is None:
+            self.current, self.speed_cap = hold_plan(start, t, self.t_int), 0.0
+            self.reference = self.current.trajectory
+            notes.append("no plan could be produced: holding position")
+        else:
+            notes.append("keeping the previous plan (fallback)")
+        self.replans.append(entry)
+        return notes
+
+    def _entry(self, t: float, data: ProblemData) -> dict:
+        return {"t": float(t), "solve_time_s": 0.0, "status": "", "iterations": 0,
+                "fallback": True, "horizon_s": float(self.t_int - t), "warm_start": False,
+                "multistart": False, "cost": None, "v_max": float(data.v_max),
+                "w_b": {n: float(w) for n, w in zip(data.names, data.w_b)},
+                "margins": {n: float(d) for n, d in zip(data.names, data.margins)},
+                "target_end": data.target_end().tolist(), "reason": ""}
+
+    def _attempts(self, data: ProblemData) -> list:
+        """``(kind, () -> initial guesses)``, built lazily; None guesses = multi-start."""
+        nodes = self.nodes
+        if self.current is not None and self.current.success:
+            prev = self.current.trajectory
+            max_starts = self.scenario.controller.replan_max_starts
+            return [("warm", lambda: (warm_guess(prev, data, nodes),)),
+                    ("multistart", lambda: tuple(homotopy_guesses(
+                        data, nodes, max_starts=max_starts)))]
+        return [("multistart", lambda: None)]   # the planner's own (full) multi-start search
+
+    def _solve(self, attempts, data: ProblemData, entry: dict, notes: list):
+        """The first attempt whose plan passes :func:`check_plan` (None if none does)."""
+        for kind, guesses in attempts:
+            wall = time.perf_counter()
+            try:
+                result = self.planner(data, initial_guesses=guesses())
+                why = check_plan(result, data)
+            except Exception as exc:        # a broken planner must not end the mission
+                result, why = None, f"planner raised {type(exc).__name__}: {exc}"
+            entry["solve_time_s"] += (result.stats.solve_time_s if result is not None
+                                      else time.perf_counter() - wall)
+            entry["iterations"] += int(result.stats.iterations) if result is not None else 0
+            entry["status"] = result.status if result is not None else "exception"
+            entry["warm_start" if kind == "warm" else "multistart"] = True
+            if why is None:
+                return result
+            entry["reason"] = f"{kind}: {why}"
+            notes.append(f"replan ({kind}) rejected: {why}")
+        return None
+
+    def _adopt(self, t: float, adopted: PlanResult, data: ProblemData, entry: dict,
+               notes: list) -> None:
+        entry.update(fallback=False, cost=float(adopted.cost), reason="")
+        self.current, self.speed_cap = adopted, float(data.v_max)
+        self.reference = tracking_reference(adopted.trajectory)
+        self.plans.append(adopted)
+        if self.first_success is None:
+            self.first_success = adopted
+        notes.append(f"replan adopted ({'warm' if not entry['multistart'] else 'multi-start'}"
+                     f", {entry['iterations']} it, {entry['solve_time_s'] * 1e3:.0f} ms, "
+                     f"J {adopted.cost:.4g}, horizon {self.t_int - t:.2f} s)")

@@ -51,41 +51,48 @@ BIN = Path(sys.executable).parent
 
 # ------------------------------------------------------------------ the proxy process
 
-def run_proxy(a) -> int:
-    """Relay client <-> robot with impairments until SIGINT/SIGTERM or ``--duration``."""
-    rng = random.Random(a.seed)
-    front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    front.bind((LOOPBACK, 0))
-    back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    back.bind((LOOPBACK, 0))
-    spoof = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)   # replays come from here
-    spoof.bind((LOOPBACK, 0))
-    robot, client = (LOOPBACK, a.robot_port), None
-    stats = {d: Counter() for d in ("up", "down")}
-    history = {d: deque(maxlen=3000) for d in ("up", "down")}
-    delayed, window, n = [], None, 0
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.append(1))
-    print(f"proxy on {front.getsockname()[1]}", flush=True)
-    deadline = time.time() + a.duration
+class _Proxy:
+    """The relay's state: its sockets, the impairment draws and the per-direction counters.
 
+    Parameters
+    ----------
+    a : argparse.Namespace
+        The proxy's options (``--seed``, ``--loss``, ``--outage`` ...).
+    """
+
+    def __init__(self, a):
+        self.a, self.rng = a, random.Random(a.seed)
+        self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.front.bind((LOOPBACK, 0))
+        self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.back.bind((LOOPBACK, 0))
+        self.spoof = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)   # replays come from here
+        self.spoof.bind((LOOPBACK, 0))
+        self.robot, self.client = (LOOPBACK, a.robot_port), None
+        self.stats = {d: Counter() for d in ("up", "down")}
+        self.history = {d: deque(maxlen=3000) for d in ("up", "down")}
+        self.delayed, self.window, self.n = [], None, 0
+
+    @staticmethod
     def send(sock, data, dest):
+        """Send, ignoring errors (a peer not up yet)."""
         try:
             sock.sendto(data, dest)
         except OSError:
             pass
 
-    def relay(direction, data):
-        nonlocal window, n
-        now, st = time.time(), stats[direction]
+    def relay(self, direction, data):
+        """One datagram through the impairments: outage, loss, bit flip, duplicates,
+        reordering, and now and then an old datagram replayed from the spoof port."""
+        a, rng = self.a, self.rng
+        now, st = time.time(), self.stats[direction]
         st["in"] += 1
-        sock, dest = (back, robot) if direction == "up" else (front, client)
-        if direction == "up" and window is None and a.outage > 0 and len(data) > 5 \
+        sock, dest = (self.back, self.robot) if direction == "up" else (self.front, self.client)
+        if direction == "up" and self.window is None and a.outage > 0 and len(data) > 5 \
                 and data[5] == 3:                                  # the first PLAN
-            window = (now + a.outage_at, now + a.outage_at + a.outage)
-        history[direction].append((now, data))
-        if window is not None and window[0] <= now < window[1]:
+            self.window = (now + a.outage_at, now + a.outage_at + a.outage)
+        self.history[direction].append((now, data))
+        if self.window is not None and self.window[0] <= now < self.window[1]:
             st["outage"] += 1
             return
         if rng.random() < a.loss:
@@ -97,41 +104,61 @@ def run_proxy(a) -> int:
             buf[bit // 8] ^= 1 << (bit % 8)
             data = bytes(buf)
             st["corrupted"] += 1
-        copies = 2 if rng.random() < a.dup else 1
-        st["duplicated"] += copies - 1
-        for _ in range(copies):
-            if rng.random() < a.reorder:
-                n += 1
-                heapq.heappush(delayed, (now + rng.uniform(0.02, 0.08), n, sock, data, dest))
-                st["reordered"] += 1
-            else:
-                send(sock, data, dest)
-            st["out"] += 1
+        self.forward(sock, data, dest, st, now)
         if rng.random() < a.replay:
-            old = [d for t, d in history[direction] if now - t >= 0.5]
+            old = [d for t, d in self.history[direction] if now - t >= 0.5]
             if old:
-                send(spoof, rng.choice(old), dest)
+                self.send(self.spoof, rng.choice(old), dest)
                 st["replayed"] += 1
 
-    while not stop and time.time() < deadline and \
-            sum(s["in"] for s in stats.values()) < a.max_datagrams:
-        timeout = 0.05 if not delayed else max(0.0, min(0.05, delayed[0][0] - time.time()))
-        ready, _, _ = select.select([front, back, spoof], [], [], timeout)
-        for sock in ready:
-            try:
-                data, addr = sock.recvfrom(65536)
-            except OSError:
-                continue
-            if sock is front:
-                client = addr
-                relay("up", data)
-            elif sock is back and client is not None:
-                relay("down", data)
-        while delayed and delayed[0][0] <= time.time():
-            _, _, sock, data, dest = heapq.heappop(delayed)
-            send(sock, data, dest)
+    def forward(self, sock, data, dest, st, now):
+        """Send one datagram, perhaps twice, each copy perhaps held back 20-80 ms."""
+        rng = self.rng
+        copies = 2 if rng.random() < self.a.dup else 1
+        st["duplicated"] += copies - 1
+        for _ in range(copies):
+            if rng.random() < self.a.reorder:
+                self.n += 1
+                heapq.heappush(self.delayed, (now + rng.uniform(0.02, 0.08), self.n, sock,
+                                              data, dest))
+                st["reordered"] += 1
+            else:
+                self.send(sock, data, dest)
+            st["out"] += 1
+
+    def serve(self, stop, deadline):
+        """Relay until ``stop`` is non-empty, ``deadline`` (Unix s) or ``--max-datagrams``."""
+        front, back, delayed = self.front, self.back, self.delayed
+        while not stop and time.time() < deadline and \
+                sum(s["in"] for s in self.stats.values()) < self.a.max_datagrams:
+            timeout = 0.05 if not delayed else max(0.0, min(0.05, delayed[0][0] - time.time()))
+            ready, _, _ = select.select([front, back, self.spoof], [], [], timeout)
+            for sock in ready:
+                try:
+                    data, addr = sock.recvfrom(65536)
+                except OSError:
+                    continue
+                if sock is front:
+                    self.client = addr
+                    self.relay("up", data)
+                elif sock is back and self.client is not None:
+                    self.relay("down", data)
+            while delayed and delayed[0][0] <= time.time():
+                _, _, sock, data, dest = heapq.heappop(delayed)
+                self.send(sock, data, dest)
+
+
+def run_proxy(a) -> int:
+    """Relay client <-> robot with impairments until SIGINT/SIGTERM or ``--duration``."""
+    proxy = _Proxy(a)
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(1))
+    print(f"proxy on {proxy.front.getsockname()[1]}", flush=True)
+    proxy.serve(stop, time.time() + a.duration)
     with open(a.stats, "w", encoding="utf-8") as fh:
-        json.dump({"up": stats["up"], "down": stats["down"], "outage_window": window}, fh)
+        json.dump({"up": proxy.stats["up"], "down": proxy.stats["down"],
+                   "outage_window": proxy.window}, fh)
     return 0
 
 

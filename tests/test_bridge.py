@@ -12,11 +12,13 @@ import pytest
 
 from pursuit_ocp.cli import robot_sim as bridge_cli, solve as cli
 from pursuit_ocp import LinkError
-from pursuit_ocp.bridge.client import UdpRobot, fly_mission, parse_robot_url
+from pursuit_ocp.bridge.client import fly_mission, parse_robot_url
+from pursuit_ocp.bridge.messages import Mode, MsgType, Plan
+from pursuit_ocp.bridge.protocol import ClientEndpoint, RobotEndpoint
 from pursuit_ocp.bridge.server import RobotServer
+from pursuit_ocp.bridge.udp_robot import plan_piece
 from pursuit_ocp.scenario.config import RobotConfig
 from pursuit_ocp.scenario.loader import load_scenario
-from pursuit_ocp.bridge.protocol import ClientEndpoint, Mode, MsgType, Plan, RobotEndpoint
 from pursuit_ocp.model.solution import Trajectory
 
 KEY = bytes(range(32))
@@ -139,13 +141,12 @@ def test_plan_pieces_always_pass_the_robots_checks():
     client, robot = ClientEndpoint(KEY), RobotEndpoint(KEY)
     robot.open(client.hello(1.0, WALL), 1.0, WALL)
     client.open(robot.ack(1.0), 1.0)
-    with UdpRobot(scenario, ("127.0.0.1", 9), KEY) as udp:
-        udp._plans[1], udp._plan_id, udp._epoch = (ref, 1.8), 1, 0.0
-        for k, tm in enumerate((0.0, 0.03, 2.5, 4.95, 5.0, 5.0 + 1e-4, 7.0)):
-            piece = udp._piece(tm)
-            rx = robot.open(client.seal(piece, 1.1 + k * 1e-3), 1.1 + k * 1e-3, WALL)
-            assert rx is not None and np.all(rx.message.samples[:, 4] >= 0)
-            assert rx.message.samples[-1, 0] >= min(tm, 5.0) - 1e-6
+    cfg = scenario.robot
+    for k, tm in enumerate((0.0, 0.03, 2.5, 4.95, 5.0, 5.0 + 1e-4, 7.0)):
+        piece = plan_piece(1, ref, 1.8, tm, window=cfg.plan_window, max_speed=cfg.max_speed)
+        rx = robot.open(client.seal(piece, 1.1 + k * 1e-3), 1.1 + k * 1e-3, WALL)
+        assert rx is not None and np.all(rx.message.samples[:, 4] >= 0)
+        assert rx.message.samples[-1, 0] >= min(tm, 5.0) - 1e-6
 
 
 # ------------------------------------------------------------------ flights

@@ -8,10 +8,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pursuit_ocp.bridge.protocol import (HEADER, KEY_SIZE, MAC_SIZE, MAGIC, MAX_SAMPLES, REASONS,
-                                  VERSION, ClientEndpoint, Feedback, KeyFileError, Mode,
-                                  MsgType, Plan, RobotEndpoint, Stop, direction_keys,
-                                  load_key, session_keys)
+from pursuit_ocp.bridge.messages import (HEADER, KEY_SIZE, MAC_SIZE, MAGIC, MAX_SAMPLES,
+                                         REASONS, VERSION, Feedback, Mode, MsgType, Plan, Stop,
+                                         direction_keys, encode, load_key, seal_datagram,
+                                         session_keys)
+from pursuit_ocp.bridge.protocol import ClientEndpoint, RobotEndpoint
+from pursuit_ocp.errors import KeyFileError
 
 KEY = bytes(range(KEY_SIZE))
 WALL = 1.8e9
@@ -49,11 +51,10 @@ def _datagrams():
     hello = client.hello(now, WALL)
     out = [("hello", hello, RobotEndpoint(KEY), now)]
     robot.open(hello, now, WALL)
-    ack = robot.ack(now)
-    fresh = ClientEndpoint(KEY)
-    fresh._pending = client._pending              # a client waiting for exactly this ack
-    out.append(("ack", ack, fresh, now))
-    client.open(ack, now)
+    waiting, answering = ClientEndpoint(KEY), RobotEndpoint(KEY)
+    answering.open(waiting.hello(now, WALL), now, WALL)
+    out.append(("ack", answering.ack(now), waiting, now))   # a client waiting for this ack
+    client.open(robot.ack(now), now)
     out.append(("plan", client.seal(_plan(), now + 0.01), robot, now + 0.011))
     out.append(("stop", client.seal(Stop(), now + 0.01), robot, now + 0.011))
     out.append(("feedback", robot.seal(_feedback(robot, now), now + 0.02), client, now + 0.021))
@@ -137,7 +138,8 @@ def test_reflected_datagrams_are_rejected():
     assert client.open(plan, 100.2) is None
     assert robot.rejects["type"] == client.rejects["type"] == 1
     # a robot-keyed datagram with a client message type: the direction keys differ
-    forged = robot._seal(_plan(), 100.3, robot._send_key, robot.session)
+    mtype, payload = encode(_plan())
+    forged = seal_datagram(robot.send_key, mtype, robot.session, 3, 100.3, payload)
     assert robot.open(forged, 100.3, WALL) is None and robot.rejects["mac"] == 1
 
 
@@ -180,11 +182,11 @@ def test_authentic_nonsense_payloads_are_rejected():
     nan_cap = bytearray(client.seal(good, 100.1)[HEADER.size:-MAC_SIZE])
     nan_cap[4:8] = struct.pack("!f", float("nan"))
     for i, bad in enumerate((payload, nan_cap)):
-        forged = _forge(client._send_key, MsgType.PLAN, robot.session, 50 + i, bytes(bad))
+        forged = _forge(client.send_key, MsgType.PLAN, robot.session, 50 + i, bytes(bad))
         assert robot.open(forged, 100.1, WALL) is None
     fb = bytearray(robot.seal(_feedback(robot, 100.1), 100.1)[HEADER.size:-MAC_SIZE])
     fb[64] = 9                                              # no such mode
-    forged = _forge(robot._send_key, MsgType.FEEDBACK, robot.session, 50, bytes(fb))
+    forged = _forge(robot.send_key, MsgType.FEEDBACK, robot.session, 50, bytes(fb))
     assert client.open(forged, 100.1) is None
     assert robot.rejects["payload"] == 2 and client.rejects["payload"] == 1
 
@@ -290,10 +292,10 @@ def test_fuzz_authentic_random_payloads():
 
     def derive(p):
         cuts = sorted({0, 18, 109, len(p) // 3, len(p) // 2, max(len(p) - 28, 0), len(p)})
-        out = [_forge(robot._send_key, MsgType.FEEDBACK, client.session, 2 ** 63, p, 100.5),
-               _forge(client._send_key, MsgType.STOP, client.session, 2 ** 63, p, 100.5)]
-        out += [_forge(client._send_key, MsgType.PLAN, client.session, 2 ** 63, p[:c], 100.5)
+        out = [_forge(robot.send_key, MsgType.FEEDBACK, client.session, 2 ** 63, p, 100.5),
+               _forge(client.send_key, MsgType.STOP, client.session, 2 ** 63, p, 100.5)]
+        out += [_forge(client.send_key, MsgType.PLAN, client.session, 2 ** 63, p[:c], 100.5)
                 for c in cuts]
-        return out + [_forge(client._send_key, MsgType.PLAN, client.session, 2 ** 63, p,
+        return out + [_forge(client.send_key, MsgType.PLAN, client.session, 2 ** 63, p,
                              float("nan"))] * (10 - len(out))
     _fuzz(payloads, derive)

@@ -16,7 +16,8 @@ import yaml
 from pursuit_ocp.sweeps.spec import load_sweep
 from pursuit_ocp import StoreError
 from pursuit_ocp.cli.sweep import main
-from pursuit_ocp.sweeps.runner import run_point, run_sweep
+from pursuit_ocp.sweeps.runner import run_sweep
+from pursuit_ocp.sweeps.worker import run_point
 from pursuit_ocp.sweeps.store import (MAX_ATTEMPTS, ResultStore, metric_columns,
                                      pareto_front, sweep_rows)
 
@@ -106,6 +107,23 @@ def test_bad_usage_is_exit_2(tmp_path, capsys):
     assert main([str(sweep), "--store", str(tmp_path / "junk.sqlite"), "-q"]) == 2
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 4 and "not a usable sweep store" in lines[-1]
+
+
+def test_a_store_lost_after_the_run_is_one_line_exit_2(tmp_path, capsys, monkeypatch):
+    """A StoreError while reading the results back (after the run) is reported like any."""
+    from pursuit_ocp.cli import sweep as sweep_cli
+
+    sweep = open_sweep(tmp_path, **{"weights.w_d": [0.1]})
+    store = tmp_path / "lost.sqlite"
+
+    def run_then_lose_the_store(*args, **kwargs):
+        run = run_sweep(*args, **kwargs)
+        store.unlink()
+        return run
+    monkeypatch.setattr(sweep_cli, "run_sweep", run_then_lose_the_store)
+    assert main([str(sweep), "--store", str(store), "--workers", "1", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "lost.sqlite: no such file" in err
 
 
 def test_shipped_sweeps_load():

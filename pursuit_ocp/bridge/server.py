@@ -1,9 +1,9 @@
 """Robot side of the UDP bridge: the simulated unicycle as a real-time server.
 
-:class:`RobotServer` runs a :class:`~pursuit_ocp.robot.SimulatedUnicycle` in
+:class:`RobotServer` runs a :class:`~pursuit_ocp.mission.plant.SimulatedUnicycle` in
 real time (one step of ``robot.sim_step`` per tick, 50 Hz by default) behind
-a :class:`~pursuit_ocp.protocol.RobotEndpoint`. It tracks the received PLAN
-samples with the :class:`~pursuit_ocp.robot.PIDTracker` (the paper's
+a :class:`~pursuit_ocp.bridge.protocol.RobotEndpoint`. It tracks the received PLAN
+samples with the :class:`~pursuit_ocp.mission.robot.PIDTracker` (the paper's
 "server", Sec. 4.2) and reports FEEDBACK every 40 ms to the address of the
 last accepted datagram. Its watchdog runs on the monotonic clock: with no
 valid plan for ``watchdog_timeout`` s, or once the plan runs out, it ramps
@@ -32,8 +32,10 @@ import numpy as np
 
 from ..scenario.config import RobotConfig
 from ..scenario.motion import Static
-from .protocol import REASONS, Feedback, Mode, MsgType, RobotEndpoint
-from ..mission.robot import PIDTracker, SimulatedUnicycle
+from .messages import REASONS, Feedback, Mode, MsgType
+from .protocol import RobotEndpoint
+from ..mission.plant import SimulatedUnicycle
+from ..mission.robot import PIDTracker
 
 __all__ = ["RobotServer", "RobotLog", "FEEDBACK_PERIOD", "SESSION_IDLE"]
 
@@ -73,7 +75,7 @@ class RobotLog:
     x, y, theta, v : ndarray
         True state: m, m, rad, m/s.
     mode : ndarray of int
-        :class:`~pursuit_ocp.protocol.Mode` values.
+        :class:`~pursuit_ocp.bridge.messages.Mode` values.
     rejects, accepted : dict
         Dropped datagrams by reason; accepted ones by message type.
     events : tuple of dict

@@ -21,22 +21,20 @@ missing section counts as one empty configuration). A dotted key walks the
 base scenario's mappings; ``obstacles.<name>`` picks the obstacle of that
 name and a number indexes any other list (``pursuer.start.0``). Every value is
 applied to the base scenario's data and re-validated by
-:func:`~pursuit_ocp.loader.scenario_from_dict`, so a bad value gets the
+:func:`~pursuit_ocp.scenario.loader.scenario_from_dict`, so a bad value gets the
 loader's reason, here prefixed with the sweep file and the sweep key.
 
 Each point's :attr:`SweepPoint.key` is a stable hash of its parameters and the
-base scenario's content: the store (:mod:`pursuit_ocp.sweep_store`) uses it to
+base scenario's content: the store (:mod:`pursuit_ocp.sweeps.store`) uses it to
 resume. All points share the obstacle count and the solver settings, so the
 solvers built once per worker serve every point.
 """
 from __future__ import annotations
 
-import difflib
 import hashlib
 import itertools
 import json
 import math
-import random
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -48,7 +46,10 @@ from ..scenario.config import Scenario
 # Sweep files read and report exactly like scenario files (duplicate keys, YAML positions,
 # short renderings of found values).
 from ..errors import ScenarioError, SweepError
-from ..scenario.loader import read_yaml, scenario_from_dict, show_value
+from ..scenario.checks import show_value
+from ..scenario.loader import scenario_from_dict
+from ..scenario.yaml_io import read_yaml
+from .sections import known_keys, read_cases, read_grid, read_random
 
 __all__ = ["Sweep", "SweepPoint", "load_sweep", "sweep_from_dict", "MAX_POINTS"]
 
@@ -57,7 +58,6 @@ PathLike = Union[str, Path]
 #: Most points one sweep may have.
 MAX_POINTS = 10_000
 _SECTIONS = ("name", "description", "base", "grid", "cases", "random")
-_RANDOM = ("n", "seed", "ranges")
 #: Solver settings every point must share with the base (one built solver per worker).
 _STRUCTURE = ("nodes", "safety_epsilon", "tolerance", "backend")
 
@@ -124,7 +124,7 @@ class Sweep:
         return data
 
     def scenario(self, point: SweepPoint) -> Scenario:
-        """The point's validated :class:`~pursuit_ocp.config.Scenario`."""
+        """The point's validated :class:`~pursuit_ocp.scenario.config.Scenario`."""
         return scenario_from_dict(self.scenario_data(point), source=self.base_path)
 
 
@@ -177,15 +177,38 @@ def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
     def fail(path, reason):
         raise SweepError(source, path, reason)
 
+    name, description = _read_header(data, source, fail)
+    base_path, base, base_json = _read_base(data, source, base_dir, fail)
+    sections = {"grid": read_grid(data.get("grid"), fail),
+                "cases": read_cases(data.get("cases"), fail),
+                "random": read_random(data.get("random"), fail)}
+    keys = _varied_keys(sections, fail)
+    checker = _Checker(base, base_path, base_json, fail)
+    for _, _, singles in sections.values():     # every value alone: a bad one named exactly
+        for where, key, value in singles:
+            checker.check({key: value}, where, key)
+    points = _points(sections, keys, checker, base_json)
+    return Sweep(name=name, description=description,
+                 source=None if source in (None, "") else Path(source), base_path=base_path,
+                 base=base, keys=tuple(keys), points=tuple(points), _base_json=base_json)
+
+
+def _read_header(data: Any, source, fail) -> tuple[str, str]:
+    """``(name, description)``, after checking that ``data`` is a mapping of known keys."""
     if not isinstance(data, Mapping):
         fail("", f"expected a mapping with keys {', '.join(_SECTIONS)}, got {show_value(data)}")
-    _known(data, "", _SECTIONS, fail)
+    known_keys(data, "", _SECTIONS, fail)
     name = data.get("name", _default_name(source))
     if not isinstance(name, str) or not re.fullmatch(r"[a-z0-9_-]+", name):
         fail("name", f"expected a name matching [a-z0-9_-]+, got {show_value(name)}")
     description = data.get("description", "")
     if not isinstance(description, str):
         fail("description", f"expected a string, got {show_value(description)}")
+    return name, description
+
+
+def _read_base(data: Mapping, source, base_dir, fail) -> tuple[Path, Scenario, str]:
+    """The base scenario: its file, the validated scenario and its data as canonical JSON."""
     if "base" not in data:
         fail("base", "missing required key, expected the base scenario file (relative to "
                      "the sweep file)")
@@ -202,8 +225,11 @@ def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
     if base.closed_loop and base.robot.kind != "unicycle":
         fail("base", f"the base scenario flies robot.kind {base.robot.kind!r}; a sweep runs "
                      "the simulated robot (unicycle)")
-    sections = {"grid": _grid(data.get("grid"), fail), "cases": _cases(data.get("cases"), fail),
-                "random": _random(data.get("random"), fail)}
+    return base_path, base, base_json
+
+
+def _varied_keys(sections: dict, fail) -> list[str]:
+    """Every varied key once (grid, cases, random), and the point count within bounds."""
     keys: list[str] = []
     for section, (section_keys, _, _) in sections.items():
         for key in section_keys:
@@ -217,11 +243,11 @@ def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
     count = math.prod(len(configs) for _, configs, _ in sections.values())
     if count > MAX_POINTS:
         fail("grid", f"{count} points, more than the {MAX_POINTS} a sweep may have")
+    return keys
 
-    checker = _Checker(base, base_path, base_json, fail)
-    for _, _, singles in sections.values():     # every value alone: a bad one named exactly
-        for where, key, value in singles:
-            checker.check({key: value}, where, key)
+
+def _points(sections: dict, keys: list, checker: "_Checker", base_json: str) -> list:
+    """The unique points: every case x grid combination x random sample, checked."""
     points, seen = [], set()
     for combo in itertools.product(*(configs for _, configs, _ in sections.values())):
         params = {k: v for part in combo for k, v in part.items()}
@@ -232,124 +258,12 @@ def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
         if digest not in seen:
             seen.add(digest)
             points.append(SweepPoint(len(points), digest, MappingProxyType(params)))
-    return Sweep(name=name, description=description,
-                 source=None if source in (None, "") else Path(source), base_path=base_path,
-                 base=base, keys=tuple(keys), points=tuple(points), _base_json=base_json)
+    return points
 
 
 def _default_name(source) -> str:
     stem = Path(source).stem.lower() if source not in (None, "") else "sweep"
     return re.sub(r"[^a-z0-9_-]+", "-", stem) or "sweep"
-
-
-def _known(data: Mapping, path: str, allowed, fail) -> None:
-    for key in data:
-        if key not in allowed:
-            hint = difflib.get_close_matches(str(key), allowed, n=1)
-            tip = f"; did you mean {hint[0]!r}?" if hint else ""
-            fail(f"{path}.{key}" if path else str(key),
-                 f"unknown key{tip} (allowed: {', '.join(allowed)})")
-
-
-_KEY = re.compile(r"[^.\s][^.]*(\.[^.\s][^.]*)*")
-
-
-def _dotted(key, path, fail) -> str:
-    if not isinstance(key, str) or not _KEY.fullmatch(key) or key != key.strip():
-        fail(path, f"expected a dotted scenario key such as 'weights.w_d', got {show_value(key)}")
-    return key
-
-
-def _values(value, path, fail) -> list:
-    if not isinstance(value, (list, tuple)) or not value:
-        fail(path, f"expected a non-empty list of values, got {show_value(value)}")
-    texts = [json.dumps(v, sort_keys=True, default=str) for v in value]
-    for i, text in enumerate(texts):
-        if text in texts[:i]:
-            fail(f"{path}[{i}]", f"duplicate value {show_value(value[i])} (also "
-                                 f"{path}[{texts.index(text)}])")
-    return list(value)
-
-
-def _grid(grid, fail) -> tuple[list, list, list]:
-    """(keys, configurations, singles) of the grid: the product of every key's values;
-    singles are ``(where, key, value)`` for each value."""
-    if grid is None:
-        return [], [{}], []
-    if not isinstance(grid, Mapping) or not grid:
-        fail("grid", f"expected a mapping {{dotted key: [values]}}, got {show_value(grid)}")
-    keys = [_dotted(k, f"grid.{k}", fail) for k in grid]
-    lists = [_values(grid[k], f"grid.{k}", fail) for k in keys]
-    singles = [(f"grid.{k}[{i}]", k, v) for k, values in zip(keys, lists)
-               for i, v in enumerate(values)]
-    return keys, [dict(zip(keys, combo)) for combo in itertools.product(*lists)], singles
-
-
-def _cases(cases, fail) -> tuple[list, list, list]:
-    """(keys, configurations, singles): explicit configurations, all with the same keys."""
-    if cases is None:
-        return [], [{}], []
-    if not isinstance(cases, (list, tuple)) or not cases:
-        fail("cases", f"expected a non-empty list of {{dotted key: value}} mappings, "
-                      f"got {show_value(cases)}")
-    keys: list = []
-    for i, case in enumerate(cases):
-        if not isinstance(case, Mapping) or not case:
-            fail(f"cases[{i}]", f"expected a mapping {{dotted key: value}}, got {show_value(case)}")
-        mine = [_dotted(k, f"cases[{i}].{k}", fail) for k in case]
-        if i == 0:
-            keys = mine
-        elif set(mine) != set(keys):
-            fail(f"cases[{i}]", f"sets {', '.join(mine)} but cases[0] sets "
-                                f"{', '.join(keys)}: every case must set the same keys")
-    texts = [json.dumps({k: c[k] for k in keys}, sort_keys=True, default=str) for c in cases]
-    for i, text in enumerate(texts):
-        if text in texts[:i]:
-            fail(f"cases[{i}]", f"duplicate case (same as cases[{texts.index(text)}])")
-    configs = [{k: c[k] for k in keys} for c in cases]
-    return keys, configs, [(f"cases[{i}].{k}", k, c[k]) for i, c in enumerate(configs)
-                           for k in keys]
-
-
-def _random(spec, fail) -> tuple[list, list, list]:
-    """(keys, samples, singles): ``n`` draws, uniform in each range (integers when both
-    ends are); the singles are both ends of every range."""
-    if spec is None:
-        return [], [{}], []
-    if not isinstance(spec, Mapping):
-        fail("random", f"expected a mapping with keys n, seed, ranges, got {show_value(spec)}")
-    _known(spec, "random", _RANDOM, fail)
-    for key, lo in (("n", 1), ("seed", 0)):
-        if key in spec and (isinstance(spec[key], bool) or not isinstance(spec[key], int)
-                            or spec[key] < lo):
-            fail(f"random.{key}", f"expected an integer >= {lo}, got {show_value(spec[key])}")
-    for key in ("n", "ranges"):
-        if key not in spec:
-            fail(f"random.{key}", "missing required key")
-    ranges = spec["ranges"]
-    if not isinstance(ranges, Mapping) or not ranges:
-        fail("random.ranges",
-             f"expected a mapping {{dotted key: [lo, hi]}}, got {show_value(ranges)}")
-    keys = [_dotted(k, f"random.ranges.{k}", fail) for k in ranges]
-    for key in keys:
-        r = ranges[key]
-        ok = isinstance(r, (list, tuple)) and len(r) == 2 and all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-            for x in r)
-        if not ok or not r[0] < r[1]:
-            fail(f"random.ranges.{key}", f"expected [lo, hi], two finite numbers with lo < hi, "
-                                         f"got {show_value(r)}")
-    rng = random.Random(spec.get("seed", 0))    # stable across Python versions
-    samples = []
-    for _ in range(spec["n"]):
-        sample = {}
-        for key in keys:
-            lo, hi = ranges[key]
-            sample[key] = rng.randint(lo, hi) if isinstance(lo, int) and isinstance(hi, int) \
-                else lo + (hi - lo) * rng.random()
-        samples.append(sample)
-    return keys, samples, [(f"random.ranges.{k}[{j}]", k, ranges[k][j]) for k in keys
-                           for j in (0, 1)]
 
 
 # ----------------------------------------------------------- dotted keys

@@ -1,6 +1,6 @@
 """The SQLite store of a sweep: one row per point, written as each point finishes.
 
-Table ``points`` (one row per :attr:`~pursuit_ocp.sweep.SweepPoint.key`, the
+Table ``points`` (one row per :attr:`~pursuit_ocp.sweeps.spec.SweepPoint.key`, the
 primary key, so nothing is ever duplicated)::
 
     key, params (JSON), status ('pending' | 'running' | 'done' | 'failed'), attempts,
@@ -209,7 +209,7 @@ class ResultStore:
                                 [(k,) for k in keys])
 
     def record(self, key: str, result: dict) -> None:
-        """Write a finished point (``result`` from :func:`~pursuit_ocp.sweep_run.run_point`)."""
+        """Write a finished point (``result`` from :func:`~pursuit_ocp.sweeps.worker.run_point`)."""
         self.db.execute(
             "UPDATE points SET status = ?, outcome = ?, metrics = ?, solve_time_s = ?, "
             "build_time_s = ?, wall_time_s = ?, worker = ?, error = ?, finished = ? "

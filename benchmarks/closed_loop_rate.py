@@ -4,7 +4,7 @@ Usage: ``python benchmarks/closed_loop_rate.py [--n 50] [--seed 300] [--adaptive
 [--method neville|least-squares|kalman] [--degree 2] [--window 4] [--inflation 0.0]
 [--backend auto|newton|ipopt|...]``
 
-Missions come from ``tests/random_missions.py`` (turning targets; static, moving,
+Missions come from :func:`pursuit_ocp.testing.random_mission` (turning targets; static, moving,
 accelerating, stopping and starting obstacles; default sensor noise). Prints
 one line per mission (outcome, replans, fallbacks, final miss, smallest
 clearance msm - margin) and the share that ended ``ok`` (intercepted, no
@@ -14,16 +14,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from random_missions import random_mission  # noqa: E402
-
-from pursuit_ocp.mission.loop import run_mission  # noqa: E402
+from pursuit_ocp.mission.loop import run_mission
+from pursuit_ocp.testing import random_mission
 
 
 def main() -> None:

@@ -1,4 +1,4 @@
-"""Closed-form checks of pursuit_ocp.evaluation.metrics and a smoke test of pursuit_ocp.plotting."""
+"""Closed-form checks of pursuit_ocp.evaluation (metrics, plan cost); a smoke test of plotting."""
 from __future__ import annotations
 
 import json
@@ -9,8 +9,8 @@ import pytest
 from scipy.integrate import quad
 
 from pursuit_ocp.scenario.config import Mission, Obstacle, Pursuer, Scenario, Target, Weights
-from pursuit_ocp.evaluation.metrics import (Metrics, compute_metrics, dense_time_grid, plan_cost,
-                                 plan_cost_terms)
+from pursuit_ocp.evaluation.cost import plan_cost, plan_cost_terms
+from pursuit_ocp.evaluation.metrics import Metrics, compute_metrics, dense_time_grid
 from pursuit_ocp.scenario.motion import Arc, Linear, Static
 from pursuit_ocp.model.solution import Trajectory
 

@@ -1,15 +1,11 @@
 """Evaluation of trajectories against the ground truth (contract section 3).
 
-Two independent evaluations live here, and neither shares code with a solver:
-
-* :func:`compute_metrics` -- the contract's ``metrics`` object (rmste, ce, pv,
-  msm, margin_violations, final_miss, intercepted, t_intercept) of a
-  pursuer :class:`~pursuit_ocp.solution.Trajectory`, read as a polyline and
-  resampled densely, against the scenario's true target and obstacle laws.
-* :func:`plan_cost` -- the cost J of eq. (5) of a plan, evaluated from its
-  ``t, x, y`` arrays alone by exact integration of the velocity term and
-  composite Gauss--Legendre quadrature of the tracking and barrier terms.
-  Tests use it to check a solver's reported cost.
+:func:`compute_metrics` gives the contract's ``metrics`` object (rmste, ce,
+pv, msm, margin_violations, final_miss, intercepted, t_intercept) of a
+pursuer :class:`~pursuit_ocp.model.solution.Trajectory`, read as a polyline
+and resampled densely, against the scenario's true target and obstacle laws.
+It shares no code with a solver (nor does the other independent evaluation,
+:func:`pursuit_ocp.evaluation.cost.plan_cost`).
 
 Units are SI throughout: metres, seconds.
 """
@@ -18,20 +14,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Mapping, Optional, Sequence
+from typing import Mapping, Optional
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ..scenario.config import Scenario, Weights
+from ..scenario.config import Scenario
 from ..model.solution import Trajectory
 
 __all__ = [
     "Metrics",
     "compute_metrics",
     "dense_time_grid",
-    "plan_cost",
-    "plan_cost_terms",
     "DEFAULT_SAMPLES_PER_INTERVAL",
     "DEFAULT_DENSE_DT",
     "MAX_DENSE_POINTS",
@@ -288,125 +282,3 @@ def compute_metrics(trajectory: Trajectory, scenario: Scenario, *,
         t_intercept=t_end if intercepted else None,
         closest_approach=t_ca, t_start=float(traj.t[0]), t_end=t_end,
     )
-
-
-# ---------------------------------------------------------------------------
-# independent evaluation of eq. (5)
-
-def plan_cost_terms(t, x, y, scenario: Scenario, *, v_max: Optional[float] = None,
-                    weights: Optional[Weights] = None,
-                    obstacle_w_b: Optional[Sequence[float]] = None,
-                    gauss_points: int = 8, subintervals: int = 8) -> dict:
-    """The terms of J (eq. 5) of a plan, evaluated independently of any solver.
-
-    The plan is read as straight segments between its nodes travelled at
-    constant speed ``v_k = |p[k+1] - p[k]| / (t[k+1] - t[k])``. The velocity
-    term ``-w_v ln(v_max - v_k) dt_k`` is integrated exactly; the tracking
-    term ``w_d |p - p_tar|^2`` and each barrier term
-    ``-w_b,i ln(|p - p_obs,i|^2 - d_i^2)`` by composite Gauss--Legendre
-    quadrature (``gauss_points`` nodes on each of ``subintervals`` equal
-    pieces of every interval) against the ground-truth motion laws.
-
-    Parameters
-    ----------
-    t, x, y : array_like, shape (n,)
-        Node times (s, strictly increasing, absolute) and positions (m).
-    scenario : Scenario
-        Supplies target and obstacle laws, ``d_i = obstacles[i].margin`` and,
-        unless overridden, ``v_max`` and the weights.
-    v_max : float, optional
-        Velocity barrier, m/s (default ``scenario.pursuer.v_max``).
-    weights : Weights, optional
-        Supplies ``w_d`` and ``w_v`` (default ``scenario.weights``). The
-        barrier weights are the per-obstacle ``obstacles[i].w_b``.
-    obstacle_w_b : sequence of float, optional
-        Per-obstacle barrier weights overriding ``obstacles[i].w_b``.
-    gauss_points, subintervals : int
-
-    Returns
-    -------
-    dict
-        ``{'velocity': float, 'tracking': float, 'barrier': {name: float},
-        'total': float, 'feasible': bool, 'speeds': ndarray (n-1,)}``.
-        ``total`` is +inf (and ``feasible`` False) when some ``v_k >= v_max``
-        or some barrier argument is <= 0 at a node or quadrature point.
-    """
-    t = np.asarray(t, dtype=float)
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if t.ndim != 1 or t.shape != x.shape or t.shape != y.shape or t.size < 2:
-        raise ValueError("t, x, y must be 1-D arrays of equal length >= 2")
-    dt = np.diff(t)
-    if np.any(dt <= 0):
-        raise ValueError("t must be strictly increasing")
-    v_max = float(scenario.pursuer.v_max if v_max is None else v_max)
-    w = scenario.weights if weights is None else weights
-    w_b = ([o.w_b for o in scenario.obstacles] if obstacle_w_b is None
-           else [float(b) for b in obstacle_w_b])
-    if len(w_b) != len(scenario.obstacles):
-        raise ValueError("obstacle_w_b must have one entry per obstacle")
-
-    speeds = np.hypot(np.diff(x), np.diff(y)) / dt
-    out = {"velocity": math.inf, "tracking": 0.0, "barrier": {}, "total": math.inf,
-           "feasible": False, "speeds": speeds}
-
-    # Quadrature points: for interval k, piece j, node q.
-    xi, wq = np.polynomial.legendre.leggauss(int(gauss_points))
-    m = int(subintervals)
-    frac = ((np.arange(m)[:, None] + 0.5 * (xi[None, :] + 1.0)) / m).ravel()   # (m*Q,) in (0,1)
-    wfrac = np.tile(0.5 * wq / m, m)                                            # sums to 1
-    tq = (t[:-1, None] + dt[:, None] * frac[None, :]).ravel()
-    xq = (x[:-1, None] + np.diff(x)[:, None] * frac[None, :]).ravel()
-    yq = (y[:-1, None] + np.diff(y)[:, None] * frac[None, :]).ravel()
-    wt = (dt[:, None] * wfrac[None, :]).ravel()                                 # dt weights
-
-    feasible = bool(np.all(speeds < v_max))
-    if feasible:
-        out["velocity"] = float(np.sum(-w.w_v * np.log(v_max - speeds) * dt))
-
-    tar = scenario.target.motion.position(tq)
-    out["tracking"] = float(w.w_d * np.sum(wt * ((xq - tar[:, 0]) ** 2 + (yq - tar[:, 1]) ** 2)))
-
-    for obs, wb in zip(scenario.obstacles, w_b):
-        q = obs.motion.position(tq)
-        arg = (xq - q[:, 0]) ** 2 + (yq - q[:, 1]) ** 2 - obs.margin ** 2
-        qn = obs.motion.position(t)
-        arg_nodes = (x - qn[:, 0]) ** 2 + (y - qn[:, 1]) ** 2 - obs.margin ** 2
-        if np.any(arg <= 0) or np.any(arg_nodes <= 0):
-            feasible = False
-            out["barrier"][obs.name] = math.inf
-        else:
-            out["barrier"][obs.name] = float(-wb * np.sum(wt * np.log(arg)))
-
-    out["feasible"] = feasible
-    if feasible:
-        out["total"] = out["velocity"] + out["tracking"] + sum(out["barrier"].values())
-    return out
-
-
-def plan_cost(t, x, y, scenario: Scenario, *, v_max: Optional[float] = None,
-              weights: Optional[Weights] = None, **kwargs) -> float:
-    """J of eq. (5) of a plan from its ``t, x, y`` arrays alone.
-
-    J = integral over [t[0], t[-1]] of
-    ``-w_v ln(v_max - v) - sum_i w_b,i ln(|p - p_obs,i|^2 - d_i^2) + w_d |p - p_tar|^2``.
-    See :func:`plan_cost_terms` for the discretisation and the keyword
-    arguments.
-
-    Parameters
-    ----------
-    t, x, y : array_like, shape (n,)
-        Node times, s, and positions, m.
-    scenario : Scenario
-    v_max : float, optional
-        m/s; default ``scenario.pursuer.v_max``.
-    weights : Weights, optional
-        ``w_d``, ``w_v``; default ``scenario.weights``.
-
-    Returns
-    -------
-    float
-        J (dimensionless weights times seconds), or +inf when the plan
-        reaches ``v >= v_max`` or enters an obstacle's margin.
-    """
-    return plan_cost_terms(t, x, y, scenario, v_max=v_max, weights=weights, **kwargs)["total"]

@@ -76,7 +76,7 @@ def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Opti
     replans : sequence of dict, optional
         One entry per replan (closed loop).
     cross_check : dict, optional
-        From :func:`pursuit_ocp.indirect.cross_check`.
+        From :func:`pursuit_ocp.planning.certify.cross_check`.
     """
     out = {
         "contract": CONTRACT_VERSION,

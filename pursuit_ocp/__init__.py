@@ -35,16 +35,20 @@ from .scenario.loader import check_feasible, load_scenario, scenario_from_dict
 from .scenario.motion import Arc, Linear, MotionLaw, Phases, Static, Waypoints
 from .model.problem import ProblemData, PursuitProblem, problem_from_scenario
 from .model.solution import PlanResult, SolverStats, Trajectory
-from .evaluation.metrics import Metrics, compute_metrics, plan_cost
+from .evaluation.metrics import Metrics, compute_metrics
+from .evaluation.cost import plan_cost
 from .evaluation.results import outcome_of, result_to_dict, write_result_json
-from .planning.multistart import plan, plan_direct
+from .planning.multistart import plan_direct
+from .planning.plan import plan
 from .mission.intent import Prediction, predict
-from .mission.robot import Robot, SimulatedUnicycle
+from .mission.robot import Robot
+from .mission.plant import SimulatedUnicycle
 from .mission.loop import MissionResult, run_mission
 from . import bridge  # noqa: F401  (registers robot.kind 'udp')
 from .sweeps.spec import load_sweep, sweep_from_dict
 from .sweeps.store import ResultStore, pareto_front, sweep_rows, write_csv
-from .sweeps.runner import run_point, run_sweep
+from .sweeps.runner import run_sweep
+from .sweeps.worker import run_point
 from .plotting import plot_pareto, plot_sweep_guideline
 
 __version__ = "0.1.0"

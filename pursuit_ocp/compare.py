@@ -1,9 +1,9 @@
 """The log-barrier planner against the benchmarks of Sec. 5.3, closed loop.
 
 Every method flies the same scenario in the same shrinking-horizon loop
-(:func:`~pursuit_ocp.controller.run_mission`) with the same simulated robot and
+(:func:`~pursuit_ocp.mission.loop.run_mission`) with the same simulated robot and
 seed, hence the same camera measurements and intent predictions at the same
-replan times; only the planner differs (:mod:`pursuit_ocp.baselines`). An
+replan times; only the planner differs (:mod:`pursuit_ocp.planning.baselines`). An
 open-loop scenario is flown with ``controller.mode: shrinking`` and its other
 controller defaults, and with the robot's saturation speed raised to the
 scenario's ``v_max`` if it is lower (the scenario was written for an ideal
@@ -162,12 +162,12 @@ def compare(scenario: Scenario, methods: Sequence[str] = METHODS, *,
     scenario : Scenario
         Converted by :func:`closed_loop_scenario` first.
     methods : sequence of str
-        Names from :data:`~pursuit_ocp.baselines.METHODS`, or keys of ``planners``.
+        Names from :data:`~pursuit_ocp.planning.baselines.METHODS`, or keys of ``planners``.
     params : mapping, optional
-        ``method -> keyword arguments`` of :func:`~pursuit_ocp.baselines.make_planner`.
+        ``method -> keyword arguments`` of :func:`~pursuit_ocp.planning.baselines.make_planner`.
     planners : mapping, optional
         ``name -> planner``: your own planners (the
-        :data:`~pursuit_ocp.controller.Planner` interface), compared alongside.
+        :data:`~pursuit_ocp.planning.plan.Planner` interface), compared alongside.
 
     Returns
     -------

@@ -17,6 +17,8 @@ scenario. Scenarios are built as dicts and go through the public loader
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .model.problem import ProblemData
@@ -62,7 +64,7 @@ def random_scenario(rng: np.random.Generator, n_obstacles: int | None = None,
     dist = rng.uniform(0.3, 0.6) * v_max * T
     tar_v = rng.uniform(-0.3, 0.3, 2)
     tar_end = start + dist * np.array([np.cos(heading), np.sin(heading)])
-    obstacles = []
+    obstacles: list[dict[str, Any]] = []
     while len(obstacles) < m:
         s = rng.uniform(0.25, 0.75)
         margin = float(rng.uniform(0.3, 0.7))

@@ -161,7 +161,7 @@ class Feedback:
     plan_id: int
     mode: int
     n_received: int
-    rejects: tuple
+    rejects: tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -266,7 +266,8 @@ def decode(mtype: MsgType, payload: bytes) -> Optional[Message]:
         f = _FEEDBACK.unpack(payload)
         if not finite(*f[:10]) or f[11] not in _MODES:
             return None
-        return Feedback(*f[:13], rejects=tuple(f[13:]))
+        # f is tuple[Any, ...]: mypy cannot see that *f[:13] stops short of `rejects`
+        return Feedback(*f[:13], rejects=tuple(f[13:]))  # type: ignore[misc]
     return Stop()
 
 
@@ -323,7 +324,8 @@ def session_keys(psk: bytes, client_nonce: bytes, server_nonce: bytes,
                  session: int) -> tuple[bytes, bytes]:
     """``(c2r, r2c)`` keys of one session, bound to both nonces and the session id."""
     ctx = b"session" + client_nonce + server_nonce + struct.pack("!I", session)
-    return tuple(hmac.new(k, ctx, hashlib.sha256).digest() for k in direction_keys(psk))
+    c2r, r2c = (hmac.new(k, ctx, hashlib.sha256).digest() for k in direction_keys(psk))
+    return c2r, r2c
 
 
 def load_key(path) -> bytes:

@@ -160,9 +160,10 @@ class ClientEndpoint(_Endpoint):
 
     def seal(self, msg: Union[Plan, Stop], now: float) -> bytes:
         """A PLAN or STOP datagram of the current session (ValueError without one)."""
-        if not self.session or not isinstance(msg, (Plan, Stop)):
+        key = self._send_key              # set whenever a session is
+        if not self.session or key is None or not isinstance(msg, (Plan, Stop)):
             raise ValueError("PLAN and STOP need an established session")
-        return self._seal(msg, now, self._send_key, self.session)
+        return self._seal(msg, now, key, self.session)
 
     def _key_for(self, mtype, session):
         if mtype == MsgType.HELLO_ACK:
@@ -176,18 +177,21 @@ class ClientEndpoint(_Endpoint):
         """
         parsed = self._parse(data, self._key_for)
         if isinstance(parsed, str):
-            return self._drop(parsed)
+            self._drop(parsed)
+            return None
         mtype, session, seq, send_time, msg = parsed
         if mtype == MsgType.HELLO_ACK:
             if self._pending is None or not hmac.compare_digest(msg.client_nonce,
                                                                 self._pending):
-                return self._drop("replay")
+                self._drop("replay")
+                return None
             c2r, r2c = self._start_session(session, msg.client_nonce, msg.server_nonce)
             self._send_key, self._recv_key, self._pending = c2r, r2c, None
         else:
             why = self._fresh(seq, send_time, now)
             if why:
-                return self._drop(why)
+                self._drop(why)
+                return None
         return self._accept(parsed, now)
 
 
@@ -231,13 +235,16 @@ class RobotEndpoint(_Endpoint):
         """
         parsed = self._parse(data, self._key_for)
         if isinstance(parsed, str):
-            return self._drop(parsed)
+            self._drop(parsed)
+            return None
         mtype, session, seq, send_time, msg = parsed
         if mtype == MsgType.HELLO:
             if msg.client_nonce in self._seen_set:
-                return self._drop("replay")
+                self._drop("replay")
+                return None
             if abs(wall_time - msg.wall_time) > HELLO_MAX_SKEW:
-                return self._drop("stale")
+                self._drop("stale")
+                return None
             self._remember(msg.client_nonce)
             sid = self.session
             while sid in (0, self.session):
@@ -249,7 +256,8 @@ class RobotEndpoint(_Endpoint):
         else:
             why = self._fresh(seq, send_time, now)
             if why:
-                return self._drop(why)
+                self._drop(why)
+                return None
         return self._accept(parsed, now)
 
     def ack(self, now: float) -> bytes:
@@ -260,6 +268,7 @@ class RobotEndpoint(_Endpoint):
 
     def seal(self, msg: Feedback, now: float) -> bytes:
         """A FEEDBACK datagram of the current session (ValueError without one)."""
-        if not self.session or not isinstance(msg, Feedback):
+        key = self._send_key              # set whenever a session is
+        if not self.session or key is None or not isinstance(msg, Feedback):
             raise ValueError("FEEDBACK needs an established session")
-        return self._seal(msg, now, self._send_key, self.session)
+        return self._seal(msg, now, key, self.session)

@@ -26,13 +26,14 @@ import select
 import socket
 import time
 from dataclasses import dataclass, replace
-from typing import Callable, Optional
+from typing import Callable, Optional, cast
 
 import numpy as np
 
 from ..scenario.config import RobotConfig
 from ..scenario.motion import Static
-from .messages import REASONS, Feedback, Mode, MsgType
+from ..model.solution import FloatArray
+from .messages import REASONS, Feedback, Mode, MsgType, Plan
 from .protocol import RobotEndpoint
 from ..mission.plant import SimulatedUnicycle
 from ..mission.robot import PIDTracker
@@ -134,8 +135,8 @@ class RobotServer:
         self.plant.brake_deceleration = cfg.stop_deceleration
         self.pid = PIDTracker(cfg.pid, cfg.max_speed, cfg.max_turn_rate)
         self.mode = Mode.IDLE
-        self.plan = None                  # protocol.Plan being tracked
-        self._theta_unwrapped = None
+        self.plan: Optional[Plan] = None  # protocol.Plan being tracked
+        self._theta_unwrapped: Optional[FloatArray] = None
         self._offset = math.inf           # robot monotonic - client mission time, s
         self._new_clock = True            # the next plan sets the offset afresh
         self._last_plan = -math.inf       # monotonic time of the last accepted plan
@@ -173,7 +174,7 @@ class RobotServer:
                 self.mode = Mode.STOPPING
             self.plan = None
             return []
-        plan = rx.message
+        plan = cast(Plan, rx.message)     # a RobotEndpoint accepts only HELLO, PLAN, STOP
         offset = now - plan.t_base
         self._offset = offset if self._new_clock else min(self._offset, offset)
         self._new_clock = False
@@ -189,6 +190,7 @@ class RobotServer:
         return []
 
     def _reference(self, tm: float) -> dict:
+        assert self.plan is not None and self._theta_unwrapped is not None   # TRACKING
         s = self.plan.samples
         return {"x": np.interp(tm, s[:, 0], s[:, 1]), "y": np.interp(tm, s[:, 0], s[:, 2]),
                 "theta": np.interp(tm, s[:, 0], self._theta_unwrapped),
@@ -199,6 +201,7 @@ class RobotServer:
         cfg, plant = self.config, self.plant
         tm = self.mission_time(now)
         if self.mode == Mode.TRACKING:
+            assert self.plan is not None  # handle() sets it with TRACKING, STOP clears both
             if now - self._last_plan > cfg.watchdog_timeout:
                 self._event(now, f"watchdog: no valid plan for {cfg.watchdog_timeout:g} s, "
                                  "stopping")
@@ -214,6 +217,7 @@ class RobotServer:
             self._e_along = math.cos(thr) * dx + math.sin(thr) * dy
             self._e_lat = -math.sin(thr) * dx + math.cos(thr) * dy
             v, w = self.pid(plant.pose(), ref, dt)
+            assert self.plan is not None  # TRACKING (see above)
             v = min(v, self.plan.v_cap)
             plant.braking = False
         else:
@@ -264,6 +268,7 @@ class RobotServer:
         return self.sock.getsockname()
 
     def _send(self, data: bytes, addr) -> None:
+        assert self.sock is not None, "bind() first"
         try:
             self.sock.sendto(data, addr)
         except OSError:
@@ -275,6 +280,7 @@ class RobotServer:
         At most ``budget`` datagrams are read between two looks at the clock, so
         a flood cannot starve the control loop.
         """
+        assert self.sock is not None, "bind() first"
         dt = self.config.sim_step
         next_tick = next_fb = self.clock()
         while not should_stop():

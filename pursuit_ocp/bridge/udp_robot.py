@@ -35,7 +35,7 @@ import socket
 import time
 from collections import deque
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable, Optional, cast
 
 import numpy as np
 
@@ -45,7 +45,7 @@ from ..mission.robot import Robot
 from ..model.solution import Trajectory
 from ..scenario import registry
 from ..scenario.config import Scenario
-from .messages import MAX_SAMPLES, REASONS, Mode, MsgType, Plan, Stop
+from .messages import MAX_SAMPLES, REASONS, Feedback, Mode, MsgType, Plan, Stop
 from .protocol import ClientEndpoint
 
 __all__ = ["UdpRobot", "LinkStatus", "plan_piece", "HELLO_RETRY", "SAMPLE_SPACING"]
@@ -175,12 +175,12 @@ class UdpRobot(Robot):
         self._epoch: Optional[float] = None      # monotonic time of mission t = 0
         self._t = 0.0
         self._cmd = (0.0, 0.0)
-        self._fb = None
+        self._fb: Optional[Feedback] = None
         self._fb_mono = self._last_valid = -math.inf
         self._fb_seqs: deque = deque(maxlen=100)
         self._sent: list = []                    # send times of this session's datagrams
         self._rtts: deque = deque(maxlen=25)      # round-trip times, s
-        self._plans: dict = {}                   # plan id -> (reference, v_cap)
+        self._plans: dict[int, tuple[Trajectory, float]] = {}   # plan id -> (reference, v_cap)
         self._plan_id = 0
         self._next_resend = math.inf
         self._last_hello = -math.inf
@@ -222,9 +222,9 @@ class UdpRobot(Robot):
                 self._note(f"session {rx.session:#010x} established")
                 self._next_resend = mono         # the current plan goes out at once
             else:
-                self._fb, self._fb_mono = rx.message, mono
+                fb = cast(Feedback, rx.message)  # a ClientEndpoint accepts HELLO_ACK, FEEDBACK
+                self._fb, self._fb_mono = fb, mono
                 self._fb_seqs.append(rx.seq)
-                fb = rx.message
                 if fb.echo_time > 0:
                     self._rtts.append(max(0.0, mono - fb.echo_time - fb.echo_delay))
 
@@ -359,6 +359,7 @@ class UdpRobot(Robot):
         t_follow = tf
         if fb.mode == Mode.TRACKING and fb.plan_id in self._plans:
             ref = self._plans[fb.plan_id][0]
+            assert self._epoch is not None       # follow() set it before storing any plan
             trip = min(fb.echo_time - self._epoch + cfg.watchdog_timeout, ref.t[-1])
             t_follow = min(t, max(trip, tf))
             if t_follow > tf:

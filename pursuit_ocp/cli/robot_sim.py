@@ -62,7 +62,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         key = load_key(args.key_file)
     except (ValueError, KeyFileError) as exc:
         return _fail(str(exc))
-    config, start, heading = RobotConfig(), (0.0, 0.0), 0.0
+    config, heading = RobotConfig(), 0.0
+    start: tuple[float, ...] = (0.0, 0.0)
     if args.scenario:
         from ..scenario.loader import load_scenario
 

@@ -12,13 +12,16 @@ import collections
 import re
 import sys
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import TYPE_CHECKING, Any, Optional, Sequence
 
 from .common import OneLineParser, fail
 from ..errors import ClusterError, ScenarioError, StoreError
 from ..sweeps.spec import load_sweep
 from ..sweeps.runner import run_sweep
 from ..sweeps.store import sweep_rows, write_csv
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 EXIT_INTERRUPTED = 130
 
@@ -56,7 +59,8 @@ class _Bar:
     """The progress callback: a tqdm bar on stderr, made at the first call."""
 
     def __init__(self, name: str, enabled: bool):
-        self.name, self.enabled, self.bar = name, enabled, None
+        self.name, self.enabled = name, enabled
+        self.bar: Optional["tqdm[Any]"] = None
 
     def __call__(self, state) -> None:
         if not self.enabled:

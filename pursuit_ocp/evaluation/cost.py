@@ -11,19 +11,21 @@ Units are SI throughout: metres, seconds.
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
+from ..model.solution import FloatArray
 from ..scenario.config import Scenario, Weights
 
 __all__ = ["plan_cost", "plan_cost_terms"]
 
 
-def plan_cost_terms(t, x, y, scenario: Scenario, *, v_max: Optional[float] = None,
-                    weights: Optional[Weights] = None,
+def plan_cost_terms(t: npt.ArrayLike, x: npt.ArrayLike, y: npt.ArrayLike, scenario: Scenario, *,
+                    v_max: Optional[float] = None, weights: Optional[Weights] = None,
                     obstacle_w_b: Optional[Sequence[float]] = None,
-                    gauss_points: int = 8, subintervals: int = 8) -> dict:
+                    gauss_points: int = 8, subintervals: int = 8) -> dict[str, Any]:
     """The terms of J (eq. 5) of a plan, evaluated independently of any solver.
 
     The plan is read as straight segments between its nodes travelled at
@@ -74,8 +76,8 @@ def plan_cost_terms(t, x, y, scenario: Scenario, *, v_max: Optional[float] = Non
         raise ValueError("obstacle_w_b must have one entry per obstacle")
 
     speeds = np.hypot(np.diff(x), np.diff(y)) / dt
-    out = {"velocity": math.inf, "tracking": 0.0, "barrier": {}, "total": math.inf,
-           "feasible": False, "speeds": speeds}
+    out: dict[str, Any] = {"velocity": math.inf, "tracking": 0.0, "barrier": {},
+                           "total": math.inf, "feasible": False, "speeds": speeds}
 
     tq, xq, yq, wt = _quadrature_points(t, x, y, int(gauss_points), int(subintervals))
 
@@ -103,8 +105,9 @@ def plan_cost_terms(t, x, y, scenario: Scenario, *, v_max: Optional[float] = Non
     return out
 
 
-def plan_cost(t, x, y, scenario: Scenario, *, v_max: Optional[float] = None,
-              weights: Optional[Weights] = None, **kwargs) -> float:
+def plan_cost(t: npt.ArrayLike, x: npt.ArrayLike, y: npt.ArrayLike, scenario: Scenario, *,
+              v_max: Optional[float] = None, weights: Optional[Weights] = None,
+              **kwargs: Any) -> float:
     """J of eq. (5) of a plan from its ``t, x, y`` arrays alone.
 
     J = integral over [t[0], t[-1]] of
@@ -128,11 +131,13 @@ def plan_cost(t, x, y, scenario: Scenario, *, v_max: Optional[float] = None,
         J (dimensionless weights times seconds), or +inf when the plan
         reaches ``v >= v_max`` or enters an obstacle's margin.
     """
-    return plan_cost_terms(t, x, y, scenario, v_max=v_max, weights=weights, **kwargs)["total"]
+    total: float = plan_cost_terms(t, x, y, scenario, v_max=v_max, weights=weights,
+                                   **kwargs)["total"]
+    return total
 
 
-def _quadrature_points(t: np.ndarray, x: np.ndarray, y: np.ndarray, gauss_points: int,
-                       subintervals: int):
+def _quadrature_points(t: FloatArray, x: FloatArray, y: FloatArray, gauss_points: int,
+                       subintervals: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Composite Gauss--Legendre points of the plan's straight segments.
 
     Returns ``(tq, xq, yq, wt)``, each of shape ``((n-1) * subintervals *

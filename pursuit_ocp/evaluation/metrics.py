@@ -14,13 +14,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Mapping, Optional
+from typing import Any, Mapping, Optional
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import minimize_scalar
 
 from ..scenario.config import Scenario
-from ..model.solution import Trajectory
+from ..model.solution import FloatArray, Trajectory
+from ..scenario.motion import MotionLaw
 
 __all__ = [
     "Metrics",
@@ -41,7 +43,7 @@ MAX_DENSE_POINTS = 200_000
 _MAX_REFINED_MINIMA = 32
 
 
-def _frozen_map(m: Mapping) -> Mapping:
+def _frozen_map(m: Mapping[str, float]) -> Mapping[str, float]:
     return MappingProxyType(dict(m))
 
 
@@ -87,7 +89,7 @@ class Metrics:
     t_start: float = 0.0
     t_end: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "msm",
                            _frozen_map({str(k): float(v) for k, v in self.msm.items()}))
         object.__setattr__(self, "closest_approach", _frozen_map(
@@ -95,11 +97,11 @@ class Metrics:
         object.__setattr__(self, "margin_violations", tuple(str(n) for n in self.margin_violations))
 
     @property
-    def msm_dict(self) -> dict:
+    def msm_dict(self) -> dict[str, float]:
         """A plain (mutable) copy of :attr:`msm`."""
         return dict(self.msm)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The contract's ``metrics`` JSON object.
 
         Returns
@@ -124,9 +126,9 @@ class Metrics:
 # ---------------------------------------------------------------------------
 # dense resampling
 
-def dense_time_grid(t, *, samples_per_interval: Optional[int] = None,
+def dense_time_grid(t: npt.ArrayLike, *, samples_per_interval: Optional[int] = None,
                     dense_dt: Optional[float] = None,
-                    max_points: int = MAX_DENSE_POINTS) -> np.ndarray:
+                    max_points: int = MAX_DENSE_POINTS) -> FloatArray:
     """A dense time grid that contains every original sample time.
 
     Interval ``[t[k], t[k+1]]`` is split into ``m_k`` equal steps with
@@ -171,7 +173,7 @@ def dense_time_grid(t, *, samples_per_interval: Optional[int] = None,
     return np.append(grid, t[-1])
 
 
-def _trapezoid(y: np.ndarray, x: np.ndarray) -> float:
+def _trapezoid(y: FloatArray, x: FloatArray) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
 
 
@@ -186,7 +188,8 @@ def _control_effort(traj: Trajectory) -> float:
     return float(np.sum(dt * (a * a + a * b + b * b) / 3.0))
 
 
-def _min_distance(traj: Trajectory, motion, grid: np.ndarray, p_dense: np.ndarray):
+def _min_distance(traj: Trajectory, motion: MotionLaw, grid: FloatArray,
+                  p_dense: FloatArray) -> tuple[float, float]:
     """Minimum centre distance between the pursuer polyline and ``motion``.
 
     Returns ``(d_min, t_min)``. The dense grid gives candidates; the smallest

@@ -12,6 +12,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..model.solution import FloatArray
 from ..scenario.config import IntentConfig
 from .intent import Prediction, predict
 from .robot import Measurement
@@ -19,7 +20,7 @@ from .robot import Measurement
 __all__ = ["MeasurementHistory", "TARGET"]
 
 #: The history key ``(kind, name)`` of the target.
-TARGET = ("target", "")
+TARGET: tuple[str, str] = ("target", "")
 
 
 class MeasurementHistory:
@@ -33,7 +34,7 @@ class MeasurementHistory:
 
     def __init__(self, obstacle_names: Sequence[str]):
         self._obstacle_names = tuple(obstacle_names)
-        self._series: dict = {TARGET: []}
+        self._series: dict[tuple[str, str], list[tuple[float, FloatArray]]] = {TARGET: []}
         self._series.update({("obstacle", name): [] for name in self._obstacle_names})
 
     def collect(self, measurements: Iterable[Measurement]) -> None:
@@ -49,12 +50,12 @@ class MeasurementHistory:
 
     def predictions(self, intent: IntentConfig) -> tuple[Prediction, tuple[Prediction, ...]]:
         """The target's prediction and the obstacles' (in scenario order) from the history."""
-        def one(key):
+        def one(key: tuple[str, str]) -> Prediction:
             h = self._series[key]
             return predict([t for t, _ in h], [p for _, p in h], intent)
         return one(TARGET), tuple(one(("obstacle", name)) for name in self._obstacle_names)
 
-    def as_arrays(self) -> dict:
+    def as_arrays(self) -> dict[tuple[str, str], tuple[FloatArray, FloatArray]]:
         """``(kind, name) -> (times (k,), positions (k, 2))`` of everything collected, s and m."""
         return {k: (np.array([t for t, _ in h]), np.array([p for _, p in h]).reshape(-1, 2))
                 for k, h in self._series.items()}

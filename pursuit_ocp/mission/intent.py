@@ -32,18 +32,33 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Literal, Union, overload
 
 import numpy as np
+import numpy.typing as npt
 
+from ..model.solution import FloatArray
 from ..scenario import registry
 from ..scenario.config import IntentConfig
 
 __all__ = ["Prediction", "neville", "neville_prediction", "least_squares_prediction",
            "kalman_prediction", "predict", "PREDICTORS"]
 
+#: ``t (n,) -> (positions (n, 2), velocities (n, 2))``: what a predictor evaluates.
+_Evaluate = Callable[[FloatArray], tuple[FloatArray, FloatArray]]
 
-def neville(t_nodes, y_nodes, t, *, derivative: bool = False):
+
+@overload
+def neville(t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *,
+            derivative: Literal[False] = ...) -> FloatArray: ...
+@overload
+def neville(t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *,
+            derivative: Literal[True]) -> tuple[FloatArray, FloatArray]: ...
+@overload
+def neville(t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *,
+            derivative: bool) -> Union[FloatArray, tuple[FloatArray, FloatArray]]: ...
+def neville(t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *,
+            derivative: bool = False) -> Union[FloatArray, tuple[FloatArray, FloatArray]]:
     """Evaluate the interpolating polynomial through the nodes by Neville's scheme.
 
     ``P[i, i+j](t) = ((t - t_{i+j}) P[i, i+j-1](t) + (t_i - t) P[i+1, i+j](t))
@@ -102,29 +117,29 @@ class Prediction:
         How many samples it was made from.
     """
 
-    evaluate: Callable
+    evaluate: _Evaluate
     t_lo: float
     t_hi: float
     method: str
     t_last: float
     n_samples: int
 
-    def __call__(self, t) -> np.ndarray:
+    def __call__(self, t: npt.ArrayLike) -> FloatArray:
         """Predicted positions at times ``t`` (n,), shape (n, 2) ((2,) for a scalar), m."""
         t = np.asarray(t, dtype=float)
         tq = np.atleast_1d(t)
         inside = np.clip(tq, self.t_lo, self.t_hi)
         p, v = self.evaluate(inside)
         out = p + v * (tq - inside)[:, None]
-        return out[0] if t.ndim == 0 else out
+        return np.asarray(out[0]) if t.ndim == 0 else out   # (a row: asarray is a no-op)
 
-    def velocity(self, t) -> np.ndarray:
+    def velocity(self, t: npt.ArrayLike) -> FloatArray:
         """Predicted velocities at ``t`` (n,), shape (n, 2), m/s."""
         tq = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), self.t_lo, self.t_hi)
         return self.evaluate(tq)[1]
 
 
-def _history(times, positions):
+def _history(times: npt.ArrayLike, positions: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
     t = np.asarray(times, dtype=float).ravel()
     p = np.asarray(positions, dtype=float).reshape(-1, 2)
     if t.size == 0 or t.size != p.shape[0]:
@@ -134,19 +149,20 @@ def _history(times, positions):
     return t, p
 
 
-def _static(t, p, method):
+def _static(t: FloatArray, p: FloatArray, method: str) -> Prediction:
     p0 = p[-1].copy()
     return Prediction(lambda tq: (np.tile(p0, (tq.size, 1)), np.zeros((tq.size, 2))),
                       -math.inf, math.inf, method, float(t[-1]), t.size)
 
 
-def _guarded(evaluate, t, horizon, method, n):
+def _guarded(evaluate: _Evaluate, t: FloatArray, horizon: float, method: str,
+             n: int) -> Prediction:
     return Prediction(evaluate, float(t[0]) - horizon, float(t[-1]) + horizon, method,
                       float(t[-1]), n)
 
 
-def neville_prediction(times, positions, *, degree: int = 2, window: int = 4,
-                       horizon: float = 1.0) -> Prediction:
+def neville_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *, degree: int = 2,
+                       window: int = 4, horizon: float = 1.0) -> Prediction:
     """Neville--Aitken polynomial extrapolation (the paper's intent estimator).
 
     The nodes are ``min(degree, k - 1) + 1`` samples spread evenly (by index)
@@ -183,7 +199,8 @@ def neville_prediction(times, positions, *, degree: int = 2, window: int = 4,
                     "neville", t.size)
 
 
-def least_squares_prediction(times, positions, *, degree: int = 2, window: int = 8,
+def least_squares_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *,
+                             degree: int = 2, window: int = 8,
                              horizon: float = 1.0) -> Prediction:
     """Least-squares polynomial of ``min(degree, k - 1)`` over the last ``window`` samples.
 
@@ -200,14 +217,15 @@ def least_squares_prediction(times, positions, *, degree: int = 2, window: int =
     coef = P.polyfit((t - centre) / scale, p, d)                 # (d+1, 2)
     dcoef = P.polyder(coef) / scale
 
-    def evaluate(tq):
+    def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
         s = (tq - centre) / scale
         return P.polyval(s, coef).T, P.polyval(s, dcoef).T.reshape(tq.size, 2)
 
     return _guarded(evaluate, t, horizon, "least-squares", t.size)
 
 
-def kalman_prediction(times, positions, *, process_noise: float = 0.05,
+def kalman_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *,
+                      process_noise: float = 0.05,
                       measurement_noise: float = 0.01) -> Prediction:
     """Constant-velocity Kalman filter over the whole history.
 
@@ -252,13 +270,13 @@ def kalman_prediction(times, positions, *, process_noise: float = 0.05,
         P = P - np.outer(K, H @ P)
     p_k, v_k, t_k = x[0].copy(), x[1].copy(), t[-1]
 
-    def evaluate(tq):
+    def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
         return p_k + np.outer(tq - t_k, v_k), np.tile(v_k, (tq.size, 1))
 
     return Prediction(evaluate, -math.inf, math.inf, "kalman", float(t_k), t.size)
 
 
-def predict(times, positions, intent: IntentConfig) -> Prediction:
+def predict(times: npt.ArrayLike, positions: npt.ArrayLike, intent: IntentConfig) -> Prediction:
     """The prediction ``intent.method`` makes from one object's history.
 
     Parameters
@@ -282,6 +300,7 @@ def predict(times, positions, intent: IntentConfig) -> Prediction:
 
 
 #: method name -> predictor function
-PREDICTORS = {"neville": neville_prediction, "least-squares": least_squares_prediction,
-              "kalman": kalman_prediction}
+PREDICTORS: dict[str, Callable[..., Prediction]] = {
+    "neville": neville_prediction, "least-squares": least_squares_prediction,
+    "kalman": kalman_prediction}
 registry.register("controller.intent.method", PREDICTORS)

@@ -41,13 +41,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
 from ..evaluation.metrics import Metrics, compute_metrics
 from ..evaluation.results import outcome_of
-from ..model.solution import PlanResult, Trajectory
+from ..model.solution import FloatArray, PlanResult, Trajectory
 from ..planning.plan import Planner, default_planner
 from ..scenario import registry
 from ..scenario.config import Scenario
@@ -98,12 +98,12 @@ class MissionResult:
 
     executed: Trajectory
     plan: Optional[PlanResult]
-    plans: tuple
-    replans: tuple
-    log: tuple
-    commands: np.ndarray
-    estimated: np.ndarray
-    measurements: dict
+    plans: tuple[PlanResult, ...]
+    replans: tuple[dict[str, Any], ...]
+    log: tuple[str, ...]
+    commands: FloatArray
+    estimated: FloatArray
+    measurements: dict[tuple[str, str], tuple[FloatArray, FloatArray]]
     metrics: Metrics
     outcome: str
 
@@ -131,8 +131,9 @@ class _Mission:
         in_force = rp.reference
         for text in rp.replan(t, start, target, obstacles):
             self.note(t, text)
-        if self.on_plan is not None and rp.reference is not in_force:
-            self.on_plan(rp.reference, rp.speed_cap)
+        reference = rp.reference          # never None after a replan
+        if self.on_plan is not None and reference is not None and reference is not in_force:
+            self.on_plan(reference, rp.speed_cap)
 
     def replan_if_due(self, t: float, next_replan: float) -> float:
         """Replan when it is time (or early, at the second frame); the next replan time."""
@@ -165,6 +166,7 @@ class _Mission:
         while robot.time < self.t_int - _EPS:
             t = robot.time
             next_replan = self.replan_if_due(t, next_replan)
+            assert rp.reference is not None   # the first replan (at next_replan = t) set it
             ref = rp.reference.sample(t)
             v_cmd, w_cmd = tracker(robot.pose(), ref, dt)
             cmd = robot.command(min(v_cmd, rp.speed_cap), w_cmd)
@@ -185,7 +187,8 @@ class _Mission:
             self.note(robot.time, "reached T_int")
         return self.result(np.array(samples), np.array(estimated), np.array(commands))
 
-    def result(self, samples, estimated, commands) -> MissionResult:
+    def result(self, samples: FloatArray, estimated: FloatArray,
+               commands: FloatArray) -> MissionResult:
         rp = self.replanner
         keep = np.concatenate([[True], np.diff(samples[:, 0]) > _EPS])
         samples, estimated = samples[keep], estimated[keep]

@@ -7,9 +7,12 @@ the plant of the UDP robot server. Units: m, s, rad; poses are ``(x, y, theta)``
 from __future__ import annotations
 
 import math
+from typing import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
+from ..model.solution import FloatArray
 from ..scenario import registry
 from ..scenario.config import RobotConfig, Scenario
 from ..scenario.motion import MotionLaw
@@ -56,14 +59,16 @@ class SimulatedUnicycle(Robot):
         The robot's camera; :meth:`measurements` delivers its frames.
     """
 
-    def __init__(self, start, heading: float, config: RobotConfig, target: MotionLaw,
-                 obstacles=(), sample_period: float = 0.4):
+    def __init__(self, start: npt.ArrayLike, heading: float, config: RobotConfig,
+                 target: MotionLaw, obstacles: Sequence[tuple[str, MotionLaw]] = (),
+                 sample_period: float = 0.4):
         self.config = config
         self.max_speed = float(config.max_speed)
         self.max_turn_rate = float(config.max_turn_rate)
         self._rng = np.random.default_rng(config.seed)
-        self._state = np.array([*np.asarray(start, dtype=float), float(heading), 0.0])
-        self._estimate = self._state[:3].copy()
+        self._state: FloatArray = np.array([*np.asarray(start, dtype=float), float(heading),
+                                            0.0])
+        self._estimate: FloatArray = self._state[:3].copy()
         self._t = 0.0
         self._cmd = (0.0, 0.0)
         objects = [("target", "", target)] + [("obstacle", n, law) for n, law in obstacles]
@@ -83,11 +88,11 @@ class SimulatedUnicycle(Robot):
     def time(self) -> float:
         return self._t
 
-    def pose(self) -> np.ndarray:
-        return self._estimate.copy()
+    def pose(self) -> FloatArray:
+        return np.copy(self._estimate)   # (ndarray.copy() is Any to mypy for Python 3.10)
 
-    def true_state(self) -> np.ndarray:
-        return self._state.copy()
+    def true_state(self) -> FloatArray:
+        return np.copy(self._state)
 
     def command(self, v: float, omega: float) -> tuple[float, float]:
         self._cmd = self.saturate(v, omega)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -244,7 +244,7 @@ class Replanner:
         self.speed_cap = math.inf
         self.plans: list[PlanResult] = []
         self.first_success: Optional[PlanResult] = None
-        self.replans: list[dict] = []
+        self.replans: list[dict[str, Any]] = []
 
     def replan(self, t: float, start: np.ndarray, target: Prediction,
                obstacles: tuple) -> list[str]:
@@ -286,6 +286,7 @@ class Replanner:
         nodes = self.nodes
         if self.current is not None and self.current.success:
             prev = self.current.trajectory
+            assert prev is not None         # an adopted plan passed check_plan
             max_starts = self.scenario.controller.replan_max_starts
             return [("warm", lambda: (warm_guess(prev, data, nodes),)),
                     ("multistart", lambda: tuple(homotopy_guesses(
@@ -316,6 +317,7 @@ class Replanner:
                notes: list) -> None:
         entry.update(fallback=False, cost=float(adopted.cost), reason="")
         self.current, self.speed_cap = adopted, float(data.v_max)
+        assert adopted.trajectory is not None     # it passed check_plan
         self.reference = tracking_reference(adopted.trajectory)
         self.plans.append(adopted)
         if self.first_success is None:

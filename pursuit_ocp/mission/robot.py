@@ -16,16 +16,18 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import NamedTuple, Optional
+from typing import Iterable, Mapping, NamedTuple, Optional, SupportsFloat
 
 import numpy as np
+import numpy.typing as npt
 
+from ..model.solution import FloatArray
 from ..scenario.config import PIDGains
 
 __all__ = ["Measurement", "Robot", "PIDTracker", "wrap_angle"]
 
 
-def wrap_angle(a):
+def wrap_angle(a: npt.ArrayLike) -> FloatArray:
     """Angle(s) wrapped into ``[-pi, pi)``, rad."""
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
@@ -47,7 +49,7 @@ class Measurement(NamedTuple):
     t: float
     kind: str
     name: str
-    position: np.ndarray
+    position: FloatArray
 
 
 class Robot(ABC):
@@ -70,7 +72,7 @@ class Robot(ABC):
         """The robot's clock, s (0 at the start of the mission)."""
 
     @abstractmethod
-    def pose(self) -> np.ndarray:
+    def pose(self) -> FloatArray:
         """The robot's own pose estimate ``(x, y, theta)``, shape (3,)."""
 
     @abstractmethod
@@ -89,7 +91,7 @@ class Robot(ABC):
         """Camera measurements delivered since the last call, oldest first."""
 
     @abstractmethod
-    def true_state(self) -> np.ndarray:
+    def true_state(self) -> FloatArray:
         """``(x, y, theta, v)``, shape (4,): ground truth where known (simulation),
         else the robot's best estimate, with the speed the robot reports. Used to
         log what was executed."""
@@ -131,7 +133,8 @@ class PIDTracker:
         self._i_v = self._i_w = 0.0
         self._prev: Optional[tuple[float, float]] = None
 
-    def __call__(self, pose, ref: dict, dt: float) -> tuple[float, float]:
+    def __call__(self, pose: Iterable[SupportsFloat], ref: Mapping[str, SupportsFloat],
+                 dt: float) -> tuple[float, float]:
         """The command for the pose ``(x, y, theta)`` and a reference sample.
 
         Parameters

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal, Union
 
 import numpy as np
 
@@ -48,7 +49,8 @@ NEAR = 0.5
 #: How far ahead encounters are looked for, s.
 LOOKAHEAD = 3.0
 
-_RULES = {  # kind: (v_max factor or 'max', w_b factor)
+_RULES: dict[str, tuple[Union[float, Literal["max"]], float]] = {
+    # kind: (v_max factor or 'max', w_b factor)
     "clear": (1.0, 1.0), "static": (1.0, 1.5), "head-on": (0.75, 1.5),
     "crossing-fast": (0.8, 1.5), "crossing": (1.0, 1.5), "overtaking": ("max", 2.0),
     "following": (1.0, 1.0),

@@ -12,17 +12,22 @@ horizon, and the (true or predicted) trajectories of target and obstacles.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable, Optional, TypeVar
 
 import casadi as ca
 import numpy as np
+import numpy.typing as npt
 
 from ..scenario.config import Scenario
+from .solution import FloatArray
 
 __all__ = ["PursuitProblem", "ProblemData", "problem_from_scenario"]
 
 #: A trajectory ``t (n,) -> positions (n, 2)``, m; e.g. ``MotionLaw.position``.
-TrajectoryFn = Callable[[np.ndarray], np.ndarray]
+TrajectoryFn = Callable[[FloatArray], FloatArray]
+
+#: A CasADi symbolic expression: all arguments of a call are SX, or all are MX.
+_Sym = TypeVar("_Sym", ca.SX, ca.MX)
 
 
 class PursuitProblem:
@@ -54,7 +59,7 @@ class PursuitProblem:
         principle's convention; the paper's eq. (7) is ``-H``).
     """
 
-    def __init__(self, n_obstacles: int):
+    def __init__(self, n_obstacles: int) -> None:
         if not isinstance(n_obstacles, int) or n_obstacles < 0:
             raise ValueError(f"n_obstacles must be a non-negative int, got {n_obstacles!r}")
         m = self.n_obstacles = n_obstacles
@@ -95,7 +100,7 @@ class PursuitProblem:
             "H", [p, lam, u, p_tar, p_obs, d, w], [running + ca.dot(lam, f)],
             ["p", "lam", "u", "p_tar", "P_obs", "d", "w"], ["H"])
 
-    def margins_along(self, P, obstacle_rows, d):
+    def margins_along(self, P: _Sym, obstacle_rows: _Sym, d: _Sym) -> _Sym:
         """Margins ``g`` at a sequence of positions, symbolically (transcriptions use this).
 
         Parameters
@@ -139,17 +144,17 @@ class ProblemData:
         Obstacle names, for messages.
     """
 
-    start: np.ndarray
+    start: FloatArray
     t0: float
     t_final: float
     target: TrajectoryFn
-    obstacles: tuple
-    margins: np.ndarray
-    w_b: np.ndarray
+    obstacles: tuple[TrajectoryFn, ...]
+    margins: FloatArray
+    w_b: FloatArray
     w_d: float
     w_v: float
     v_max: float
-    names: tuple = ()
+    names: tuple[str, ...] = ()
 
     @property
     def n_obstacles(self) -> int:
@@ -157,15 +162,16 @@ class ProblemData:
         return len(self.obstacles)
 
     @property
-    def weights(self) -> np.ndarray:
+    def weights(self) -> FloatArray:
         """``(w_d, w_v, v_max, w_b_1..m)``, the ``w`` of :class:`PursuitProblem`."""
         return np.concatenate([[self.w_d, self.w_v, self.v_max], self.w_b])
 
-    def target_end(self) -> np.ndarray:
+    def target_end(self) -> FloatArray:
         """Target position at ``t_final``, shape (2,), m."""
-        return np.asarray(self.target(np.array([self.t_final])))[0]
+        end: FloatArray = np.asarray(self.target(np.array([self.t_final])))[0]
+        return end
 
-    def obstacle_positions(self, t: np.ndarray) -> np.ndarray:
+    def obstacle_positions(self, t: npt.ArrayLike) -> FloatArray:
         """Obstacle positions at times ``t`` (n,), shape (m, n, 2), m."""
         t = np.asarray(t, dtype=float)
         if not self.obstacles:
@@ -174,7 +180,7 @@ class ProblemData:
 
 
 def problem_from_scenario(scenario: Scenario, *, t0: float = 0.0,
-                          start: Optional[np.ndarray] = None,
+                          start: Optional[npt.ArrayLike] = None,
                           v_max: Optional[float] = None) -> ProblemData:
     """The open-loop problem of a scenario: the true laws of target and obstacles.
 

@@ -10,8 +10,13 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+import numpy.typing as npt
 
-__all__ = ["Trajectory", "SolverStats", "PlanResult"]
+__all__ = ["FloatArray", "Trajectory", "SolverStats", "PlanResult"]
+
+#: A float64 array: the type of every numeric array this package hands out
+#: (trajectory samples, costates, metric series). Import it from here.
+FloatArray = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -34,14 +39,14 @@ class Trajectory:
         when they are instantaneous samples read as a polyline (a robot log).
     """
 
-    t: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    v: np.ndarray
-    theta: np.ndarray
+    t: FloatArray
+    x: FloatArray
+    y: FloatArray
+    v: FloatArray
+    theta: FloatArray
     piecewise_constant_controls: bool = False
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         n = np.shape(self.t)[0]
         for name in ("t", "x", "y", "v", "theta"):
             arr = np.asarray(getattr(self, name), dtype=float)
@@ -52,11 +57,11 @@ class Trajectory:
             raise ValueError("Trajectory.t must hold at least 2 strictly increasing times")
 
     @property
-    def positions(self) -> np.ndarray:
+    def positions(self) -> FloatArray:
         """Positions, shape (n, 2), m."""
         return np.column_stack([self.x, self.y])
 
-    def sample(self, t) -> dict:
+    def sample(self, t: npt.ArrayLike) -> dict[str, FloatArray]:
         """State and control at arbitrary times within ``[t[0], t[-1]]``.
 
         Positions are interpolated linearly (exact for a plan, whose
@@ -142,9 +147,9 @@ class PlanResult:
     trajectory: Optional[Trajectory]
     cost: float
     stats: SolverStats
-    costates: Optional[np.ndarray] = None
+    costates: Optional[FloatArray] = None
 
-    def sample(self, t) -> dict:
+    def sample(self, t: npt.ArrayLike) -> dict[str, FloatArray]:
         """Sample the plan; see :meth:`Trajectory.sample`."""
         if self.trajectory is None:
             raise ValueError(f"no trajectory to sample: the solve ended with {self.status!r}")

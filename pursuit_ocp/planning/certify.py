@@ -7,10 +7,12 @@ contract's ``cross_check`` object (:func:`cross_check`) for ``solver.method: bot
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..model.problem import ProblemData
-from ..model.solution import PlanResult
+from ..model.solution import FloatArray, PlanResult
 from ..solvers.bvp import IndirectPlan, solve_indirect
 from .initial import guess_from_path
 from .multistart import plan_direct
@@ -18,7 +20,7 @@ from .multistart import plan_direct
 __all__ = ["certify", "cross_check"]
 
 
-def _positions(plan: PlanResult, t: np.ndarray) -> np.ndarray:
+def _positions(plan: PlanResult, t: FloatArray) -> FloatArray:
     """Positions (len(t), 2) m of a plan at times ``t`` (s): an indirect plan through
     ``solve_bvp``'s dense interpolant, any other as its trajectory."""
     sol = plan.bvp if isinstance(plan, IndirectPlan) and plan.method == "indirect" else None
@@ -28,7 +30,8 @@ def _positions(plan: PlanResult, t: np.ndarray) -> np.ndarray:
     return np.column_stack([s["x"], s["y"]])
 
 
-def cross_check(direct: PlanResult, indirect: PlanResult, *, n_dense: int = 4001) -> dict:
+def cross_check(direct: PlanResult, indirect: PlanResult, *,
+                n_dense: int = 4001) -> dict[str, Any]:
     """The contract's ``cross_check`` object comparing a direct and an indirect plan.
 
     ``max_position_diff`` (m): max of ``|p_direct(t) - p_indirect(t)|`` over the union of
@@ -40,8 +43,8 @@ def cross_check(direct: PlanResult, indirect: PlanResult, *, n_dense: int = 4001
     ``indirect`` holds the indirect solution on its own grid as plain lists (costates in
     the paper's convention), or None.
     """
-    out = {"indirect_status": indirect.status, "max_position_diff": None,
-           "cost_rel_diff": None, "indirect": None}
+    out: dict[str, Any] = {"indirect_status": indirect.status, "max_position_diff": None,
+                           "cost_rel_diff": None, "indirect": None}
     tr_i = indirect.trajectory
     if tr_i is not None:
         lam = (np.asarray(indirect.costates) if indirect.costates is not None
@@ -65,7 +68,7 @@ def cross_check(direct: PlanResult, indirect: PlanResult, *, n_dense: int = 4001
     return out
 
 
-def certify(data: ProblemData, plan: PlanResult, *, refine: int = 4) -> dict:
+def certify(data: ProblemData, plan: PlanResult, *, refine: int = 4) -> dict[str, Any]:
     """Cross-check a direct plan against the indirect method, at two resolutions.
 
     The plan is re-solved at ``refine`` times its N, warm-started from itself
@@ -89,9 +92,11 @@ def certify(data: ProblemData, plan: PlanResult, *, refine: int = 4) -> dict:
         :func:`cross_check`'s fields plus ``direct_nodes``,
         ``plan_max_position_diff`` and ``plan_cost_rel_diff``.
     """
-    nodes = refine * (plan.trajectory.t.size - 1)
+    plan_tr = plan.trajectory
+    assert plan_tr is not None          # a successful plan (the caller checks)
+    nodes = refine * (plan_tr.t.size - 1)
     t = np.linspace(data.t0, data.t_final, nodes + 1)
-    s = plan.trajectory.sample(t)
+    s = plan_tr.sample(t)
     guess = guess_from_path(np.vstack([s["x"], s["y"]]), (data.t_final - data.t0) / nodes,
                             "refine")
     fine = plan_direct(data, nodes=nodes, initial_guesses=(guess,))
@@ -99,6 +104,7 @@ def certify(data: ProblemData, plan: PlanResult, *, refine: int = 4) -> dict:
     indirect = solve_indirect(data, seed=reference)
     out = cross_check(reference, indirect)
     at_plan = cross_check(plan, indirect)
+    assert reference.trajectory is not None     # fine succeeded, or it is plan
     out.update(direct_nodes=int(reference.trajectory.t.size - 1),
                plan_max_position_diff=at_plan["max_position_diff"],
                plan_cost_rel_diff=at_plan["cost_rel_diff"])

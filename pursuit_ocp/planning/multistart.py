@@ -8,12 +8,14 @@ returns the cheapest as a :class:`~pursuit_ocp.solvers.base.DirectPlan`.
 from __future__ import annotations
 
 import dataclasses
+from typing import Any, Sequence, cast
 
 import numpy as np
 
 from ..errors import SolverError
 from ..solvers.backends import AUTO_BACKEND, BACKENDS, get_transcription
-from ..solvers.base import DirectPlan, RawSolution
+from ..solvers.base import DirectPlan, DirectSolver, RawSolution
+from ..solvers.newton import CondensedNewton
 from .initial import Guess, guess_from_path, homotopy_guesses
 from ..model.problem import ProblemData
 from ..model.solution import SolverStats, Trajectory
@@ -107,6 +109,7 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     solve_time = sum(r.solve_time_s for r in raws)
     iterations = sum(max(r.iterations, 0) for r in raws)
     optima = distinct_optima(fine)
+    best: RawSolution | None
     if optima:
         best = _unstick(optima[0], data, safety_epsilon=safety_epsilon, tolerance=tolerance)
         if best is not optima[0]:
@@ -134,7 +137,7 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
         raw=best, labels=tuple(g.label for g in guesses), starts=tuple(raws))
 
 
-def _check_arguments(data: ProblemData, nodes, max_starts, backend) -> None:
+def _check_arguments(data: ProblemData, nodes: object, max_starts: object, backend: str) -> None:
     """Raise :class:`~pursuit_ocp.errors.SolverError` naming a bad argument of plan_direct."""
     for name, value in (("nodes", nodes), ("max_starts", max_starts)):
         if not isinstance(value, (int, np.integer)) or value < (2 if name == "nodes" else 1):
@@ -145,11 +148,13 @@ def _check_arguments(data: ProblemData, nodes, max_starts, backend) -> None:
         raise SolverError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
 
 
-def _search(data: ProblemData, nodes: int, max_starts: int, initial_guesses, opts: dict):
+def _search(data: ProblemData, nodes: int, max_starts: int,
+            initial_guesses: tuple[Guess, ...] | None, opts: dict[str, Any]
+            ) -> tuple[list[Guess], list[RawSolution], float, list[RawSolution]]:
     """Every solve of the search: the warm start, or the homotopy guesses (classified on
     the coarse grid and refined when N is large enough). Returns the guesses solved last,
     every solve, the build time (s) and the distinct coarse optima."""
-    coarse_optima = []
+    coarse_optima: list[RawSolution] = []
     if initial_guesses:
         guesses = list(initial_guesses)
         raws, build_time = _solve_all(data, guesses, nodes, **opts)
@@ -176,16 +181,18 @@ def _search(data: ProblemData, nodes: int, max_starts: int, initial_guesses, opt
     return guesses, raws, build_time, coarse_optima
 
 
-def _solve_all(data, guesses, nodes, *, primary, safety_epsilon, tolerance):
+def _solve_all(data: ProblemData, guesses: Sequence[Guess], nodes: int, *, primary: str,
+               safety_epsilon: float, tolerance: float) -> tuple[list[RawSolution], float]:
     """Solve every guess with ``primary``, failing over to IPOPT.
 
     Newton's method fails over start by start (the IPOPT solve then carries the
     time of both and Newton's status in ``failover``); an NLP back end fails
     over when no start converged.
     """
-    raws, build_time = [], 0.0
+    raws: list[RawSolution] = []
+    build_time = 0.0
 
-    def solver(name):
+    def solver(name: str) -> DirectSolver:
         nonlocal build_time
         tr, built = get_transcription(data.n_obstacles, nodes, safety_epsilon=safety_epsilon,
                                       tolerance=tolerance, solver=name)
@@ -193,7 +200,7 @@ def _solve_all(data, guesses, nodes, *, primary, safety_epsilon, tolerance):
         return tr
 
     if primary == "newton":
-        newton = solver("newton")
+        newton = cast(CondensedNewton, solver("newton"))   # what 'newton' builds
         ref = newton.reference(data)
         for g in guesses:
             raw = newton.solve(data, g.X, reference=ref)
@@ -212,7 +219,7 @@ def _solve_all(data, guesses, nodes, *, primary, safety_epsilon, tolerance):
     return raws, build_time
 
 
-def _unstick(raw: RawSolution, data: ProblemData, **opts) -> RawSolution:
+def _unstick(raw: RawSolution, data: ProblemData, **opts: Any) -> RawSolution:
     """Re-solve once when the plan stands still on some interval.
 
     With controls (v >= 0, theta) a standing interval facing the wrong way is

@@ -10,14 +10,15 @@ callable the closed loop replans with.
 """
 from __future__ import annotations
 
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 from ..errors import SolverError
 from ..scenario import registry
-from ..scenario.config import Scenario
+from ..scenario.config import Scenario, SolverConfig
 from ..model.problem import ProblemData, problem_from_scenario
 from ..model.solution import PlanResult
 from ..solvers.bvp import solve_indirect
+from .initial import Guess
 from .multistart import plan_direct
 
 __all__ = ["plan", "solver_kwargs", "default_planner", "Planner", "METHODS"]
@@ -31,7 +32,7 @@ METHODS = ("direct", "indirect", "both")
 registry.register("solver.method", METHODS)
 
 
-def solver_kwargs(cfg) -> dict:
+def solver_kwargs(cfg: SolverConfig) -> dict[str, Any]:
     """The keyword arguments of :func:`~pursuit_ocp.planning.multistart.plan_direct` that a
     ``SolverConfig`` sets."""
     return {"nodes": cfg.nodes, "max_starts": cfg.max_starts, "backend": cfg.backend,
@@ -45,7 +46,8 @@ def default_planner(scenario: Scenario, nodes: Optional[int] = None) -> Planner:
     if nodes is not None:
         kwargs["nodes"] = int(nodes)
 
-    def planner(data: ProblemData, initial_guesses=None) -> PlanResult:
+    def planner(data: ProblemData,
+                initial_guesses: tuple[Guess, ...] | None = None) -> PlanResult:
         return plan_direct(data, initial_guesses=initial_guesses, **kwargs)
     return planner
 

@@ -6,12 +6,19 @@ module never imports matplotlib.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, Union
 
 import numpy as np
 
 from ..evaluation.metrics import dense_time_grid
-from ..model.solution import Trajectory
-from ..scenario.config import Scenario
+from ..model.solution import FloatArray, Trajectory
+from ..scenario.config import Obstacle, Scenario
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+PathLike = Union[str, Path]
 
 #: Colour of the pursuer (magenta).
 PURSUER = "#d000d0"
@@ -33,20 +40,21 @@ def extra_colour(j: int) -> str:
     return EXTRA_COLOURS[j % len(EXTRA_COLOURS)]
 
 
-def output_path(path) -> Path:
+def output_path(path: PathLike) -> Path:
     """``path`` as a :class:`~pathlib.Path`, with its parent directories created."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     return path
 
 
-def save_png(fig, path: Path) -> Path:
+def save_png(fig: Figure, path: Path) -> Path:
     """Write ``fig`` to ``path`` as PNG and return ``path``."""
     fig.savefig(path, format="png")
     return path
 
 
-def figure_with_panels(n_rows: int, *, figsize=(13.0, 7.5), xy_width: float = 1.45):
+def figure_with_panels(n_rows: int, *, figsize: tuple[float, float] = (13.0, 7.5),
+                       xy_width: float = 1.45) -> tuple[Figure, Axes, list[Axes]]:
     """A figure with the x-y plane on the left and ``n_rows`` time panels on the right.
 
     Parameters
@@ -73,7 +81,7 @@ def figure_with_panels(n_rows: int, *, figsize=(13.0, 7.5), xy_width: float = 1.
     return fig, ax_xy, [first] + rest
 
 
-def dense_grid(traj: Trajectory, n_min: int = 400) -> np.ndarray:
+def dense_grid(traj: Trajectory, n_min: int = 400) -> FloatArray:
     """Plotting times of ``traj``: its samples, refined, at least ``n_min`` points, s."""
     grid = dense_time_grid(traj.t, samples_per_interval=4, dense_dt=0.02, max_points=20_000)
     if grid.size < n_min:
@@ -81,7 +89,7 @@ def dense_grid(traj: Trajectory, n_min: int = 400) -> np.ndarray:
     return grid
 
 
-def tracking_error(scenario: Scenario, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+def tracking_error(scenario: Scenario, traj: Trajectory) -> tuple[FloatArray, FloatArray]:
     """``(g, |p - p_tar|)`` on :func:`dense_grid` times ``g`` against the true target, (s, m)."""
     g = dense_grid(traj)
     s = traj.sample(g)
@@ -89,7 +97,7 @@ def tracking_error(scenario: Scenario, traj: Trajectory) -> tuple[np.ndarray, np
     return g, np.hypot(s["x"] - ptar[:, 0], s["y"] - ptar[:, 1])
 
 
-def speed_line(ax, traj: Trajectory, **kw) -> None:
+def speed_line(ax: Axes, traj: Trajectory, **kw: Any) -> None:
     """Plot ``v`` against ``t``: steps for held controls, a polyline otherwise."""
     if traj.piecewise_constant_controls:
         ax.step(traj.t, traj.v, where="post", **kw)
@@ -97,44 +105,48 @@ def speed_line(ax, traj: Trajectory, **kw) -> None:
         ax.plot(traj.t, traj.v, **kw)
 
 
-def draw_obstacle_path(ax, obstacle, tt: np.ndarray, colour: str, **line) -> None:
+def draw_obstacle_path(ax: Axes, obstacle: Obstacle, tt: FloatArray, colour: str,
+                       **line: Any) -> None:
     """An obstacle's true path over times ``tt`` (s) and its start marker."""
     po = obstacle.motion.position(tt)
     ax.plot(po[:, 0], po[:, 1], color=colour, **line)
     ax.plot(po[0, 0], po[0, 1], "o", color=colour, ms=4)
 
 
-def draw_obstacle_at(ax, obstacle, centre, colour: str, *, violated: bool, lw: float,
-                     alpha: float) -> None:
+def draw_obstacle_at(ax: Axes, obstacle: Obstacle, centre: FloatArray, colour: str, *,
+                     violated: bool, lw: float, alpha: float) -> None:
     """An obstacle at ``centre`` (m): dashed margin circle (red if violated), filled body."""
     from matplotlib.patches import Circle
 
-    ax.add_patch(Circle(centre, obstacle.margin, fill=False, ls="--", lw=lw,
-                        color="red" if violated else colour))
-    ax.add_patch(Circle(centre, obstacle.radius, color=colour, alpha=alpha))
+    # Circle's stub says xy: tuple[float, float]; any 2-sequence (an (2,) array) works.
+    ax.add_patch(Circle(centre, obstacle.margin,  # type: ignore[arg-type]
+                        fill=False, ls="--", lw=lw, color="red" if violated else colour))
+    ax.add_patch(Circle(centre, obstacle.radius,  # type: ignore[arg-type]
+                        color=colour, alpha=alpha))
 
 
-def draw_target_path(ax, pt: np.ndarray, *, start_ms: float) -> None:
+def draw_target_path(ax: Axes, pt: FloatArray, *, start_ms: float) -> None:
     """The target's true path ``pt`` (n, 2), m, dashed, with its start marker."""
     ax.plot(pt[:, 0], pt[:, 1], "--", color=TARGET, lw=1.3, label="target")
     ax.plot(pt[0, 0], pt[0, 1], "o", color=TARGET, ms=start_ms)
 
 
-def draw_intercept_ball(ax, centre, radius: float) -> None:
+def draw_intercept_ball(ax: Axes, centre: FloatArray, radius: float) -> None:
     """The interception ball of ``radius`` (m) about the target's final position."""
     from matplotlib.patches import Circle
 
-    ax.add_patch(Circle(centre, radius, fill=False, color=TARGET, lw=0.8, ls=":"))
+    ax.add_patch(Circle(centre, radius,  # type: ignore[arg-type]  # stub: xy a tuple; (2,) array works
+                        fill=False, color=TARGET, lw=0.8, ls=":"))
 
 
-def draw_pursuer_path(ax, traj: Trajectory, *, label: str, end_ms: float) -> None:
+def draw_pursuer_path(ax: Axes, traj: Trajectory, *, label: str, end_ms: float) -> None:
     """The pursuer's path (thick magenta) with start (square) and end (star) markers."""
     ax.plot(traj.x, traj.y, color=PURSUER, lw=2.0, label=label)
     ax.plot(traj.x[0], traj.y[0], "s", color=PURSUER, ms=6)
     ax.plot(traj.x[-1], traj.y[-1], "*", color=PURSUER, ms=end_ms)
 
 
-def label_plane(ax, *, adjustable: str) -> None:
+def label_plane(ax: Axes, *, adjustable: Literal["box", "datalim"]) -> None:
     """Equal aspect and metre labels on the x-y axes."""
     ax.set_aspect("equal", adjustable=adjustable)
     ax.set_xlabel("x [m]")

@@ -3,14 +3,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
-from ..scenario.config import Scenario
+from ..scenario.config import Obstacle, Scenario
 from .drawing import (PURSUER, TARGET, draw_intercept_ball, draw_obstacle_at,
                       draw_obstacle_path, draw_pursuer_path, draw_target_path, figure_with_panels,
                       label_plane, obstacle_colour, output_path, save_png, tracking_error)
+
+if TYPE_CHECKING:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle
+    from matplotlib.text import Text
 
 __all__ = ["plot_mission", "animate_mission"]
 
@@ -149,13 +154,13 @@ def _default_title(scenario: Scenario, mission) -> str:
 class _ReplayArtists:
     """The artists a replay frame moves."""
 
-    trail: object
-    plan_line: object
-    pursuer: object
-    target: object
-    measurements: object
-    obstacles: list          # (obstacle, margin circle, body circle)
-    label: object
+    trail: Line2D
+    plan_line: Line2D
+    pursuer: Line2D
+    target: Line2D
+    measurements: Line2D
+    obstacles: list[tuple[Obstacle, Circle, Circle]]    # (obstacle, margin circle, body circle)
+    label: Text
 
 
 def animate_mission(scenario: Scenario, mission, path, *, fps: int = 10,
@@ -227,10 +232,11 @@ def _replay_figure(scenario: Scenario, mission):
     circles = []
     for j, obs in enumerate(scenario.obstacles):
         col = obstacle_colour(j)
-        circles.append((obs, ax.add_patch(Circle((0, 0), obs.margin, fill=False, ls="--",
-                                                 color=col)),
-                        ax.add_patch(Circle((0, 0), max(obs.radius, 0.03), color=col,
-                                            alpha=0.6))))
+        margin = Circle((0, 0), obs.margin, fill=False, ls="--", color=col)
+        ax.add_patch(margin)
+        body = Circle((0, 0), max(obs.radius, 0.03), color=col, alpha=0.6)
+        ax.add_patch(body)
+        circles.append((obs, margin, body))
     label = ax.set_title("")
     return fig, _ReplayArtists(trail, plan_line, me, tgt, meas, circles, label)
 

@@ -1,27 +1,37 @@
 """Figures of a weight sweep: the paper's Fig. 3 guideline, and the RMSTE-CE Pareto plot."""
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 
 import numpy as np
 
+from ..model.solution import FloatArray
 from .drawing import obstacle_colour, output_path, save_png
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 __all__ = ["plot_sweep_guideline", "plot_pareto"]
 
 #: The metrics every guideline shows (rows), with their axis labels.
 SWEEP_METRICS = {"rmste": "RMSTE [m]", "ce": "CE [m^2/s]", "pv": "PV [m/s]"}
 
+PathLike = Union[str, Path]
+#: A row of :func:`pursuit_ocp.sweeps.store.sweep_rows`.
+Row = Mapping[str, Any]
 
-def _numeric_keys(rows: Sequence[dict], keys: Sequence[str]) -> list[str]:
+
+def _numeric_keys(rows: Sequence[Row], keys: Sequence[str]) -> list[str]:
     """Sweep keys whose values are all real numbers (taking more than one value)."""
-    def real(v):
+    def real(v: Any) -> bool:
         return isinstance(v, (int, float)) and not isinstance(v, bool)
     return [k for k in keys if all(real(r[k]) for r in rows) and len({r[k] for r in rows}) > 1]
 
 
-def _grouped(x: np.ndarray, y: np.ndarray, max_levels: int = 12, bins: int = 8):
+def _grouped(x: FloatArray, y: FloatArray, max_levels: int = 12,
+             bins: int = 8) -> FloatArray:
     """(level, mean, min, max) of y per distinct x, or per equal-count x bin when x takes
     more than ``max_levels`` values (random sweeps)."""
     levels = np.unique(x)
@@ -35,7 +45,7 @@ def _grouped(x: np.ndarray, y: np.ndarray, max_levels: int = 12, bins: int = 8):
     return np.array([(lv, g.mean(), g.min(), g.max()) for lv, g in groups]).reshape(-1, 4)
 
 
-def plot_sweep_guideline(rows: Sequence[dict], keys: Sequence[str], path, *,
+def plot_sweep_guideline(rows: Sequence[Row], keys: Sequence[str], path: PathLike, *,
                          by: Optional[str] = None, title: Optional[str] = None) -> Path:
     """Write the paper's Fig. 3 guideline of a sweep: each metric against each swept key.
 
@@ -93,8 +103,8 @@ def plot_sweep_guideline(rows: Sequence[dict], keys: Sequence[str], path, *,
     return save_png(fig, path)
 
 
-def _draw_guideline_panel(ax, done: list, x_all: np.ndarray, metric: str, by: Optional[str],
-                          lines: list) -> None:
+def _draw_guideline_panel(ax: Axes, done: list[Row], x_all: FloatArray, metric: str,
+                          by: Optional[str], lines: list[Any]) -> None:
     """One metric against one key: points (crosses where a margin was violated), line(s)."""
     from matplotlib.ticker import NullFormatter
 
@@ -125,13 +135,13 @@ def _short_key(key: str) -> str:
     return key.split(".", 1)[1] if key.count(".") >= 2 else key.split(".")[-1]
 
 
-def _point_label(row: dict, keys: Sequence[str]) -> str:
+def _point_label(row: Row, keys: Sequence[str]) -> str:
     """``w_d=0.3, w_v=1`` of a sweep row: its swept parameters, floats to 3 digits."""
     return ", ".join(f"{_short_key(k)}={row[k]:.3g}" if isinstance(row[k], float)
                      else f"{_short_key(k)}={row[k]}" for k in keys)
 
 
-def plot_pareto(rows: Sequence[dict], keys: Sequence[str], path, *,
+def plot_pareto(rows: Sequence[Row], keys: Sequence[str], path: PathLike, *,
                 title: Optional[str] = None) -> Path:
     """Write the RMSTE-CE scatter of a sweep with the Pareto front of the points that
     kept every margin (see :func:`pursuit_ocp.sweeps.store.pareto_front`).
@@ -163,12 +173,13 @@ def plot_pareto(rows: Sequence[dict], keys: Sequence[str], path, *,
             and r.get("ce") is not None]
     fig = Figure(figsize=(7.5, 5.5), dpi=100, layout="constrained")
     ax = fig.add_subplot()
-    groups = (("kept margins, intercepted", lambda r: r["kept_margins"] and r["intercepted"],
-               dict(marker="o", color="#1f77b4", s=16)),
-              ("kept margins, missed", lambda r: r["kept_margins"] and not r["intercepted"],
-               dict(marker="o", facecolors="none", edgecolors="#1f77b4", s=16)),
-              ("margin violated", lambda r: not r["kept_margins"],
-               dict(marker="x", color="#d62728", s=18, lw=0.8)))
+    groups: tuple[tuple[str, Callable[[Row], Any], dict[str, Any]], ...] = (
+        ("kept margins, intercepted", lambda r: r["kept_margins"] and r["intercepted"],
+         dict(marker="o", color="#1f77b4", s=16)),
+        ("kept margins, missed", lambda r: r["kept_margins"] and not r["intercepted"],
+         dict(marker="o", facecolors="none", edgecolors="#1f77b4", s=16)),
+        ("margin violated", lambda r: not r["kept_margins"],
+         dict(marker="x", color="#d62728", s=18, lw=0.8)))
     for label, test, style in groups:
         sel = [r for r in done if test(r)]
         if sel:

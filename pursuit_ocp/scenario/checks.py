@@ -17,16 +17,16 @@ import math
 import numbers
 import re
 import reprlib
-from collections.abc import Mapping
-from typing import Any, Callable, NamedTuple, Optional
+from collections.abc import Iterable, Mapping
+from typing import Any, Callable, NamedTuple, Optional, Protocol, cast
 
 import numpy as np
 
 from . import registry
 
-__all__ = ["Invalid", "join", "show_value", "checker", "real", "integer", "choice",
-           "Registered", "text", "floats", "nonempty_list", "mapping", "known", "require",
-           "Key", "fields", "fields_schema", "section", "is_list",
+__all__ = ["Invalid", "Checker", "Schema", "described", "join", "show_value", "checker",
+           "real", "integer", "choice", "Registered", "text", "floats", "nonempty_list",
+           "mapping", "known", "require", "Key", "fields", "fields_schema", "section", "is_list",
            "POSITIVE", "NONNEG", "BOOL", "ANY_TEXT", "RADIANS", "RADIANS_POSITIVE",
            "RADIANS_NONNEG", "VEC2", "POINT", "ACCELERATION"]
 
@@ -42,9 +42,43 @@ class Invalid(Exception):
         What was expected and what was found (one line).
     """
 
-    def __init__(self, path: str, reason: str):
+    def __init__(self, path: str, reason: str) -> None:
         super().__init__(path, reason)
         self.path, self.reason = path, reason
+
+
+#: A JSON Schema fragment.
+Schema = dict[str, Any]
+
+
+class Checker(Protocol):
+    """What every checker is: ``check(value, path) -> converted value``, raising
+    :class:`Invalid`, with ``expected`` (message text) and ``schema()`` (JSON Schema)."""
+
+    @property
+    def expected(self) -> str:
+        """What is accepted, as the error messages say it."""
+        ...
+
+    def schema(self) -> Schema:
+        """The same rule as a JSON Schema fragment."""
+        ...
+
+    def __call__(self, value: Any, path: str) -> Any:
+        ...
+
+
+def described(expected: str, schema: Callable[[], Schema]
+              ) -> Callable[[Callable[[Any, str], Any]], Checker]:
+    """Decorator making a ``check(value, path)`` function a :class:`Checker`: it sets the
+    function's ``expected`` and ``schema`` attributes and returns the function itself."""
+    def attach(check: Callable[[Any, str], Any]) -> Checker:
+        # Functions take attributes; the type system cannot express adding them, hence
+        # setattr and the cast (the function now has what Checker declares).
+        setattr(check, "expected", expected)
+        setattr(check, "schema", schema)
+        return cast(Checker, check)
+    return attach
 
 
 def join(path: str, key: Any) -> str:
@@ -61,7 +95,9 @@ _REPR.maxstring, _REPR.maxother = 40, 40
 def show_value(value: Any) -> str:
     """A short one-line rendering of a found value, for error messages."""
     if value is None or isinstance(value, (bool, np.bool_)):
-        return {None: "null", True: "true (a boolean)", False: "false (a boolean)"}[value]
+        shown: dict[object, str] = {None: "null", True: "true (a boolean)",
+                                    False: "false (a boolean)"}
+        return shown[value]                 # np.bool_ hashes and compares as bool
     text = _REPR.repr(value)                # bounded, even for alias-bombed structures
     text = text if len(text) <= 80 else text[:77] + "..."
     if isinstance(value, str) and re.fullmatch(r"\s*[-+]?\d+[eE][-+]?\d+\s*", value):
@@ -69,7 +105,7 @@ def show_value(value: Any) -> str:
     return text
 
 
-def _finite(value) -> bool:
+def _finite(value: Any) -> bool:
     """A finite real number, not a bool (ints are accepted)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         return False
@@ -79,13 +115,14 @@ def _finite(value) -> bool:
         return False
 
 
-def is_list(value) -> bool:
+def is_list(value: Any) -> bool:
     """A list, a tuple or a 1-D array."""
     return isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray) and value.ndim == 1)
 
 
-def checker(expected: str, ok: Callable[[Any], Any], convert: Callable = lambda v: v,
-            options: tuple = (), schema: Optional[dict] = None):
+def checker(expected: str, ok: Callable[[Any], Any],
+            convert: Callable[[Any], Any] = lambda v: v,
+            options: tuple[str, ...] = (), schema: Optional[Schema] = None) -> Checker:
     """A checker accepting ``value`` when ``ok(value)``; ``options`` feed 'did you mean'.
 
     Parameters
@@ -101,18 +138,17 @@ def checker(expected: str, ok: Callable[[Any], Any], convert: Callable = lambda 
     schema : dict, optional
         The JSON Schema fragment of the same rule (default: ``{}``, anything).
     """
-    def check(value, path):
+    @described(expected, lambda: copy.deepcopy(schema or {}))
+    def check(value: Any, path: str) -> Any:
         if ok(value):
             return convert(value)
         hint = difflib.get_close_matches(str(value), options, n=1) if options else []
         tip = f"; did you mean {hint[0]!r}?" if hint else ""
         raise Invalid(path, f"expected {expected}, got {show_value(value)}{tip}")
-    check.expected = expected
-    check.schema = lambda: copy.deepcopy(schema or {})
     return check
 
 
-def real(op: str, bound: float):
+def real(op: str, bound: float) -> Checker:
     """A finite number ``op bound`` (``op`` is ``'>'`` or ``'>='``), as a float."""
     test = {">": lambda v: v > bound, ">=": lambda v: v >= bound}[op]
     limit = {">": "exclusiveMinimum", ">=": "minimum"}[op]
@@ -120,14 +156,14 @@ def real(op: str, bound: float):
                    schema={"type": "number", limit: bound})
 
 
-def integer(lo: int):
+def integer(lo: int) -> Checker:
     """An integer ``>= lo`` (not a bool), as an int."""
     return checker(f"an integer >= {lo}", lambda v: isinstance(v, numbers.Integral)
-                   and not isinstance(v, (bool, np.bool_)) and v >= lo, int,
+                   and not isinstance(v, (bool, np.bool_)) and int(v) >= lo, int,
                    schema={"type": "integer", "minimum": lo})
 
 
-def choice(*options: str):
+def choice(*options: str) -> Checker:
     """One of the strings ``options``."""
     return checker("one of " + ", ".join(map(repr, options)),
                    lambda v: isinstance(v, str) and v in options, options=options,
@@ -144,7 +180,7 @@ class Registered:
         One of :data:`.registry.REGISTERED_KEYS`.
     """
 
-    def __init__(self, key_path: str):
+    def __init__(self, key_path: str) -> None:
         self.key_path = key_path
 
     @property
@@ -152,21 +188,21 @@ class Registered:
         """``"one of 'a', 'b'"`` over the names registered now."""
         return "one of " + ", ".join(map(repr, registry.choices(self.key_path)))
 
-    def schema(self) -> dict:
+    def schema(self) -> Schema:
         """A string enum of the names registered now."""
         return {"type": "string", "enum": list(registry.choices(self.key_path))}
 
-    def __call__(self, value, path):
+    def __call__(self, value: Any, path: str) -> Any:
         return choice(*registry.choices(self.key_path))(value, path)
 
 
-def text(pattern: str, expected: str):
+def text(pattern: str, expected: str) -> Checker:
     """A string matching ``pattern`` in full (an ECMA-262-compatible regex)."""
     return checker(expected, lambda v: isinstance(v, str) and re.fullmatch(pattern, v),
                    schema={"type": "string", "pattern": f"^{pattern}$"})
 
 
-def floats(n: int, expected: str, alone: bool = False):
+def floats(n: int, expected: str, alone: bool = False) -> Checker:
     """n finite numbers as a tuple; with ``alone``, a single number is accepted too."""
     vector = {"type": "array", "items": {"type": "number"}, "minItems": n, "maxItems": n}
     return checker(expected, lambda v: (alone and _finite(v)) or (
@@ -175,18 +211,18 @@ def floats(n: int, expected: str, alone: bool = False):
         schema={"anyOf": [{"type": "number"}, vector]} if alone else vector)
 
 
-def nonempty_list(items: str, item: Callable):
+def nonempty_list(items: str, item: Checker) -> Checker:
     """A non-empty list (returned as is) of ``items``, each later checked by ``item``.
 
     ``item`` only describes the entries in the schema; the caller checks
     them one by one, to report each entry's own key path.
     """
     check = checker(f"a non-empty list of {items}", lambda v: is_list(v) and len(v) > 0)
-    check.schema = lambda: {"type": "array", "minItems": 1, "items": item.schema()}
-    return check
+    return described(check.expected,
+                     lambda: {"type": "array", "minItems": 1, "items": item.schema()})(check)
 
 
-def _degrees(expected: str, ok: Callable, schema: dict):
+def _degrees(expected: str, ok: Callable[[Any], Any], schema: Schema) -> Checker:
     return checker(expected, ok, lambda v: math.radians(float(v)), schema=schema)
 
 
@@ -205,14 +241,14 @@ ACCELERATION = floats(2, "[ax, ay], or a finite number along the initial directi
                          "motion", alone=True)
 
 
-def mapping(value, path: str, expected: str) -> Mapping:
+def mapping(value: Any, path: str, expected: str) -> Mapping[Any, Any]:
     """``value`` if it is a mapping, else :class:`Invalid` saying ``expected``."""
     if not isinstance(value, Mapping):
         raise Invalid(path, f"expected {expected}, got {show_value(value)}")
     return value
 
 
-def known(data: Mapping, path: str, allowed) -> None:
+def known(data: Mapping[Any, Any], path: str, allowed: Iterable[str]) -> None:
     """Reject keys not in ``allowed``, suggesting the closest allowed one."""
     allowed = list(allowed)
     for key in data:
@@ -223,7 +259,7 @@ def known(data: Mapping, path: str, allowed) -> None:
                           f"unknown key{tip} (allowed: {', '.join(allowed)})")
 
 
-def require(data: Mapping, path: str, key: str, check):
+def require(data: Mapping[Any, Any], path: str, key: str, check: Checker) -> Any:
     """``check(data[key])``; a missing key is :class:`Invalid` saying what was expected."""
     if key not in data:
         raise Invalid(join(path, key), f"missing required key, expected {check.expected}")
@@ -235,12 +271,12 @@ def require(data: Mapping, path: str, key: str, check):
 class Key(NamedTuple):
     """One key of a section: its checker, whether required, the field it fills."""
 
-    check: Callable
+    check: Checker
     required: bool = False
     attr: Optional[str] = None
 
 
-def fields(data, path: str, spec: dict) -> dict:
+def fields(data: Any, path: str, spec: Mapping[str, Key]) -> dict[str, Any]:
     """Validate a mapping against ``spec``; return the keys given, as field kwargs."""
     mapping(data, path, f"a mapping with keys {', '.join(spec)}")
     known(data, path, spec)
@@ -248,13 +284,13 @@ def fields(data, path: str, spec: dict) -> dict:
             for key, k in spec.items() if k.required or key in data}
 
 
-def fields_schema(spec: dict) -> dict:
+def fields_schema(spec: Mapping[str, Key]) -> Schema:
     """The JSON Schema of a mapping validated by :func:`fields` against ``spec``.
 
     Every key carries its checker's fragment and, as ``description``, its
     ``expected`` text; unknown keys are rejected (``additionalProperties: false``).
     """
-    schema = {"type": "object",
+    schema: Schema = {"type": "object",
               "properties": {key: {"description": k.check.expected, **k.check.schema()}
                              for key, k in spec.items()},
               "additionalProperties": False}
@@ -264,7 +300,8 @@ def fields_schema(spec: dict) -> dict:
     return schema
 
 
-def section(cls, spec: dict, post: Optional[Callable] = None):
+def section(cls: Callable[..., Any], spec: Mapping[str, Key],
+            post: Optional[Callable[[Any, str], None]] = None) -> Checker:
     """Checker building ``cls`` from a mapping validated against ``spec``.
 
     Parameters
@@ -275,11 +312,10 @@ def section(cls, spec: dict, post: Optional[Callable] = None):
     post : callable, optional
         ``post(obj, path)``, a cross-key check raising :class:`Invalid`.
     """
-    def check(value, path):
+    @described(f"a mapping with keys {', '.join(spec)}", lambda: fields_schema(spec))
+    def check(value: Any, path: str) -> Any:
         obj = cls(**fields(value, path, spec))
         if post is not None:
             post(obj, path)
         return obj
-    check.expected = f"a mapping with keys {', '.join(spec)}"
-    check.schema = lambda: fields_schema(spec)
     return check

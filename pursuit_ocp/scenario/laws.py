@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import Callable, NamedTuple
+from typing import Any, Callable, Mapping, NamedTuple, Optional, Union
 
-from .checks import (ACCELERATION, NONNEG, POINT, POSITIVE, RADIANS, VEC2, Invalid, Key, choice,
-                     join, known, mapping, nonempty_list, require, section, show_value)
+from .checks import (ACCELERATION, NONNEG, POINT, POSITIVE, RADIANS, VEC2, Checker, Invalid, Key,
+                     Schema, choice, described, join, known, mapping, nonempty_list, require,
+                     section, show_value)
 from .motion import Arc, Linear, MotionLaw, Phase, Phases, Static, Waypoints
 
 __all__ = ["Law", "LAWS", "MOTION", "SEGMENT_MOTION", "law_schema"]
@@ -22,15 +23,18 @@ __all__ = ["Law", "LAWS", "MOTION", "SEGMENT_MOTION", "law_schema"]
 _START_KEYS = ("start", "position")
 
 
-def _start(d, path, segment, key="start"):
+def _start(d: Mapping[Any, Any], path: str, segment: bool, key: str = "start"
+           ) -> tuple[float, float]:
     return (0.0, 0.0) if segment else require(d, path, key, VEC2)
 
 
-def _static(d, path, segment):
+def _static(d: Mapping[Any, Any], path: str, segment: bool) -> Static:
     return Static(start=_start(d, path, segment, "position"))
 
 
-def _linear_velocity(d, at, acc):
+def _linear_velocity(d: Mapping[Any, Any], at: Callable[[str], str],
+                     acc: Union[float, tuple[float, float]]
+                     ) -> tuple[tuple[float, float], Optional[float]]:
     """``(velocity, heading or None)`` from 'velocity' or 'speed' + 'heading_deg'."""
     heading = None
     if "velocity" in d:
@@ -56,7 +60,7 @@ def _linear_velocity(d, at, acc):
     return vel, heading
 
 
-def _linear(d, path, segment):
+def _linear(d: Mapping[Any, Any], path: str, segment: bool) -> Linear:
     at = lambda key: join(path, key)  # noqa: E731
     acc = ACCELERATION(d["acceleration"], at("acceleration")) if "acceleration" in d \
         else (0.0, 0.0)
@@ -72,13 +76,13 @@ def _linear(d, path, segment):
     return Linear(start=_start(d, path, segment), velocity=vel, acceleration=acc)
 
 
-def _arc(d, path, segment):
+def _arc(d: Mapping[Any, Any], path: str, segment: bool) -> Arc:
     return Arc(start=_start(d, path, segment), speed=require(d, path, "speed", NONNEG),
                heading=require(d, path, "heading_deg", RADIANS),
                turn_rate=require(d, path, "turn_rate_deg", RADIANS))
 
 
-def _waypoints(d, path, segment):
+def _waypoints(d: Mapping[Any, Any], path: str, segment: bool) -> Waypoints:
     at = join(path, "points")
     raw = require(d, path, "points", _POINTS)
     points = [POINT(p, f"{at}[{i}]") for i, p in enumerate(raw)]
@@ -94,14 +98,14 @@ def _waypoints(d, path, segment):
     return Waypoints(points=tuple(points))
 
 
-def _phases(d, path, segment):
+def _phases(d: Mapping[Any, Any], path: str, segment: bool) -> Phases:
     start = require(d, path, "start", VEC2)
     raw = require(d, path, "segments", _SEGMENTS)
     return Phases(start=start, segments=tuple(
         _PHASE(item, f"{join(path, 'segments')}[{i}]") for i, item in enumerate(raw)))
 
 
-def _motion_law(value, path: str, segment: bool) -> MotionLaw:
+def _motion_law(value: Any, path: str, segment: bool) -> MotionLaw:
     """Build a motion law; ``segment`` for a law inside ``phases``.
 
     Raises
@@ -125,13 +129,13 @@ def _motion_law(value, path: str, segment: bool) -> MotionLaw:
     return law.build(d, path, segment)
 
 
-def _motion_check(segment: bool):
-    def check(value, path):
-        return _motion_law(value, path, segment)
-    check.expected = ("a motion law without start/position" if segment else "a motion law") \
-        + ": a mapping with a 'type' key"
+def _motion_check(segment: bool) -> Checker:
     definition = "segment_motion" if segment else "motion"
-    check.schema = lambda: {"$ref": f"#/$defs/{definition}"}
+
+    @described(("a motion law without start/position" if segment else "a motion law")
+               + ": a mapping with a 'type' key", lambda: {"$ref": f"#/$defs/{definition}"})
+    def check(value: Any, path: str) -> MotionLaw:
+        return _motion_law(value, path, segment)
     return check
 
 
@@ -151,10 +155,10 @@ class Law(NamedTuple):
         give a velocity), ``{}`` if none.
     """
 
-    build: Callable
-    keys: dict
-    required: tuple = ()
-    schema: dict = {}
+    build: Callable[[Mapping[Any, Any], str, bool], MotionLaw]
+    keys: dict[str, Checker]
+    required: tuple[str, ...] = ()
+    schema: Schema = {}
 
 
 MOTION, SEGMENT_MOTION = _motion_check(False), _motion_check(True)
@@ -179,7 +183,7 @@ LAWS = {
 _TYPE = choice(*LAWS)
 
 
-def law_schema(segment: bool) -> dict:
+def law_schema(segment: bool) -> Schema:
     """The JSON Schema of a motion law: an if/then on ``type`` per entry of :data:`LAWS`.
 
     Parameters

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = [
     "MotionLaw",
@@ -33,7 +34,8 @@ class MotionLaw:
 
     start: tuple[float, float] = (0.0, 0.0)
 
-    def displacement(self, t):
+    def displacement(self, t: npt.NDArray[np.float64]
+                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Offset ``p(t) - p(0)``.
 
         Parameters
@@ -48,7 +50,7 @@ class MotionLaw:
         """
         raise NotImplementedError
 
-    def position(self, t):
+    def position(self, t: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Position at time ``t``.
 
         Parameters
@@ -69,7 +71,7 @@ class MotionLaw:
         out[:, 1] = self.start[1] + np.broadcast_to(dy, (n,))
         return out[0] if t_arr.ndim == 0 else out
 
-    def velocity_at(self, t, dt: float = 1e-6):
+    def velocity_at(self, t: npt.ArrayLike, dt: float = 1e-6) -> npt.NDArray[np.float64]:
         """Velocity by central difference (one-sided at t = 0), m/s.
 
         Same shapes as :meth:`position`.
@@ -86,7 +88,8 @@ class Static(MotionLaw):
 
     start: tuple[float, float] = (0.0, 0.0)
 
-    def displacement(self, t):
+    def displacement(self, t: npt.NDArray[np.float64]
+                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         zero = 0.0 * t
         return zero, zero
 
@@ -106,7 +109,8 @@ class Linear(MotionLaw):
     velocity: tuple[float, float] = (0.0, 0.0)
     acceleration: tuple[float, float] = (0.0, 0.0)
 
-    def displacement(self, t):
+    def displacement(self, t: npt.NDArray[np.float64]
+                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         (vx, vy), (ax, ay) = self.velocity, self.acceleration
         return vx * t + 0.5 * ax * t * t, vy * t + 0.5 * ay * t * t
 
@@ -124,7 +128,8 @@ class Arc(MotionLaw):
     heading: float = 0.0
     turn_rate: float = 0.0
 
-    def displacement(self, t):
+    def displacement(self, t: npt.NDArray[np.float64]
+                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         s, h0, w = self.speed, self.heading, self.turn_rate
         if w == 0.0:
             return s * math.cos(h0) * t, s * math.sin(h0) * t
@@ -142,11 +147,13 @@ class Waypoints(MotionLaw):
 
     points: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0),)
 
+    # read-only property over MotionLaw's plain attribute: start is derived from points
     @property
-    def start(self):  # type: ignore[override]
+    def start(self) -> tuple[float, float]:  # type: ignore[override]
         return (self.points[0][1], self.points[0][2])
 
-    def displacement(self, t):
+    def displacement(self, t: npt.NDArray[np.float64]
+                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         # Sum of clipped ramps, one per leg: each leg adds its slope times the time spent on it.
         dx = 0.0 * t
         dy = 0.0 * t
@@ -176,7 +183,8 @@ class Phases(MotionLaw):
     start: tuple[float, float] = (0.0, 0.0)
     segments: tuple[Phase, ...] = ()
 
-    def displacement(self, t):
+    def displacement(self, t: npt.NDArray[np.float64]
+                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         dx = 0.0 * t
         dy = 0.0 * t
         t_begin = 0.0

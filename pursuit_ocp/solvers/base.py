@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Callable, Optional, Protocol, TypeVar
+from typing import Callable, Hashable, Optional, Protocol, TypeVar, cast
 
 import numpy as np
 
@@ -118,11 +118,26 @@ def reference_samples(data: ProblemData, nodes: int) -> np.ndarray:
     return np.vstack(rows)
 
 
-Built = TypeVar("Built")
+class _HasBuildTime(Protocol):
+    @property
+    def build_time_s(self) -> float:
+        """Seconds the object's construction took."""
 
 
-def cached_build(maxsize: int) -> Callable[[Callable[..., Built]],
-                                           Callable[..., tuple[Built, float]]]:
+Built = TypeVar("Built", bound=_HasBuildTime)
+_Built_co = TypeVar("_Built_co", bound=_HasBuildTime, covariant=True)
+
+
+class CachedBuilder(Protocol[_Built_co]):
+    """What :func:`cached_build` makes of a builder: ``get(*args) -> (obj, build_time_s)``
+    with ``cache_clear()``."""
+
+    def __call__(self, *args: Hashable) -> tuple[_Built_co, float]: ...
+
+    def cache_clear(self) -> None: ...
+
+
+def cached_build(maxsize: int) -> Callable[[Callable[..., Built]], CachedBuilder[Built]]:
     """Decorate a builder so that it is cached and reports what building cost.
 
     The decorated ``build(*args)`` must return an object with a ``build_time_s``
@@ -140,14 +155,16 @@ def cached_build(maxsize: int) -> Callable[[Callable[..., Built]],
         build time when this call built it, 0 when it came from the cache. It has
         ``cache_clear()``.
     """
-    def decorate(build: Callable[..., Built]) -> Callable[..., tuple[Built, float]]:
+    def decorate(build: Callable[..., Built]) -> CachedBuilder[Built]:
         cached = functools.lru_cache(maxsize=maxsize)(build)
 
         @functools.wraps(build)
-        def get(*args) -> tuple[Built, float]:
+        def get(*args: Hashable) -> tuple[Built, float]:
             hits = cached.cache_info().hits
             built = cached(*args)
             return built, (0.0 if cached.cache_info().hits > hits else built.build_time_s)
-        get.cache_clear = cached.cache_clear
-        return get
+        # A function carrying an attribute: mypy knows no such callable, hence the
+        # ignore and the cast to the Protocol that describes it.
+        get.cache_clear = cached.cache_clear  # type: ignore[attr-defined]
+        return cast(CachedBuilder[Built], get)
     return decorate

@@ -136,7 +136,7 @@ class _Run:
     def __init__(self, tol: float, max_nodes: int):
         self.tol, self.max_nodes = tol, max_nodes
         self.log: list = []
-        self.last = None
+        self.last: tuple[Any, BvpInstance] | None = None   # (solve_bvp's result, instance)
 
     def attempt(self, prob: BvpInstance, t, z, label: str, barrier_scale=None):
         t_call = time.perf_counter()
@@ -205,6 +205,7 @@ def solve_indirect(data: ProblemData, *, seed: Union[PlanResult, RawSolution, No
         t, z = straight_line_seed(data)
         seed_kind = "straight line"
     else:
+        assert seed is not None         # checked above
         t, z = seed_from_plan(data, seed)
         seed_kind = "seed"
     t_start = time.perf_counter()
@@ -243,6 +244,7 @@ def _solve_stages(run: _Run, data: ProblemData, sysm: PMPSystem, t, z, *,
     elif smoothed is not None:
         res, prob = smoothed
     else:
+        assert run.last is not None     # an attempt always ran
         res, prob = run.last
     return res, prob, ok, smoothed
 

@@ -97,8 +97,9 @@ def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict):
     n = 2 * (N - 1)
     # Flat indices into LAPACK's lower band storage ab[i - j, j] = H[i, j].
     band_index = (rows - cols) * n + cols
+    # (CasADi's stubs leave SXElem, what SX.nonzeros() gives, out of vertcat's arguments.)
     fgh = ca.Function("newton_fgh", [free, par], [ca.vertcat(
-        cost, domain, grad, ca.vertcat(*lower.nonzeros()))], opts)
+        cost, domain, grad, ca.vertcat(*lower.nonzeros()))], opts)  # type: ignore[call-overload]
     f = ca.Function("newton_f", [free, par], [ca.vertcat(cost, domain)], opts)
     return fgh, f, band_index
 
@@ -250,8 +251,10 @@ def _bind(fn: ca.Function, args: tuple, result: np.ndarray):
     """``fn`` evaluated in place on ``args`` into ``result`` (CasADi's buffer API)."""
     buffer, evaluate = fn.buffer()
     for i, a in enumerate(args):
-        buffer.set_arg(i, memoryview(a))
-    buffer.set_res(0, memoryview(result))
+        buffer.set_arg(i, memoryview(a))  # type: ignore[call-arg]  # size: see below
+    # CasADi's stub lists a size the SWIG wrapper takes from the buffer itself; numpy's stubs
+    # declare ndarray's buffer protocol only for Python >= 3.12 (the config checks 3.10).
+    buffer.set_res(0, memoryview(result))  # type: ignore[call-arg, arg-type]
     evaluate.buffer = buffer  # keep the buffer alive with its trigger
     return evaluate
 

@@ -37,7 +37,7 @@ import casadi as ca
 try:
     import fcntl
 except ImportError:                     # not a POSIX system: nothing is compiled
-    fcntl = None
+    fcntl = None  # type: ignore[assignment]  # the optional-import idiom: None off POSIX
 
 __all__ = ["cache_dir", "enabled", "load", "compiled", "platform_tag", "FLAGS"]
 
@@ -61,7 +61,8 @@ def cache_dir() -> Path:
 
 def platform_tag() -> str:
     """What a binary depends on besides its source: system, machine, CasADi, flags."""
-    return f"{platform.system()}-{platform.machine()}-casadi{ca.__version__}-{' '.join(FLAGS)}"
+    version = ca.__version__  # type: ignore[attr-defined]  # CasADi's stubs omit __version__
+    return f"{platform.system()}-{platform.machine()}-casadi{version}-{' '.join(FLAGS)}"
 
 
 def _compiler() -> Optional[str]:
@@ -181,9 +182,12 @@ def _build(functions, key: str) -> bool:
         source = folder / f"{stem}.c"
         source.write_text(gen.dump())
         binary = folder / f"{stem}.so.tmp"
+        compiler = _compiler()
+        if compiler is None:            # gone since enabled() looked: no build
+            return False
         # The compiler outlives this process if need be (it holds the lock), installs
         # the entry by renaming, then removes its source.
-        script = (f"{shlex.quote(_compiler())} {' '.join(FLAGS)} -o {shlex.quote(str(binary))} "
+        script = (f"{shlex.quote(compiler)} {' '.join(FLAGS)} -o {shlex.quote(str(binary))} "
                   f"{shlex.quote(str(source))} && mv -f {shlex.quote(str(binary))} "
                   f"{shlex.quote(str(path))}; rm -f {shlex.quote(str(source))} "
                   f"{shlex.quote(str(binary))}")

@@ -117,7 +117,7 @@ class CondensedNewton:
         # The buffers the functions work in, in place (see CondensedFunctions).
         self._x, self._trial, self._par = fns.x, fns.trial, fns.par
         self._out, self._out_f, self._band = fns.out, fns.out_f, fns.band
-        self._groups = None
+        self._groups: Grouping | None = None
         self._seconds_solving = 0.0
         self._jit_after_s = JIT_AFTER * COMPILE_S_PER_INSTRUCTION * sum(
             f.n_instructions() for f in fns.functions)

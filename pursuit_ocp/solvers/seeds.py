@@ -79,6 +79,7 @@ def seed_from_plan(data: ProblemData, seed: Union[PlanResult, RawSolution], *,
         z = np.vstack([X, lam])
     else:
         tr = seed.trajectory
+        assert tr is not None           # checked above
         t = tr.t
         if seed.costates is not None:
             lam = np.asarray(seed.costates, float).T

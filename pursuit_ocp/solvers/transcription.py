@@ -26,9 +26,11 @@ sweeps re-solve without rebuilding.
 from __future__ import annotations
 
 import time
+from typing import Any, Callable
 
 import casadi as ca
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import SolverError
 from ..model.problem import ProblemData, PursuitProblem
@@ -37,7 +39,7 @@ from .base import SIGMA_MAX, RawSolution, reference_samples
 __all__ = ["DirectTranscription", "SOLVERS"]
 
 #: Solver back ends: (CasADi plugin, plugin options given the tolerance and iteration cap).
-SOLVERS = {
+SOLVERS: dict[str, Callable[[float, int], tuple[str, dict[str, Any], dict[str, Any]]]] = {
     "ipopt": lambda tol, it: ("ipopt", {"detect_simple_bounds": True}, {
         "print_level": 0, "sb": "yes", "tol": tol, "max_iter": it, "mu_strategy": "adaptive"}),
     "fatrop": lambda tol, it: ("fatrop", {"structure_detection": "auto", "fatrop": {
@@ -120,7 +122,7 @@ class DirectTranscription:
         lifted = S - margins(mid, slice(1, 2 * N, 2)) if m else ca.MX(0, N)
         at_nodes = margins(X[:, 1:], slice(2, 2 * N, 2)) if m else ca.MX(0, N - 1)
         # Each stage's dynamics gap first, then its path constraints (fatrop's layout).
-        blocks = [  # (expression, lower, upper)
+        blocks: list[tuple[ca.MX, npt.ArrayLike, npt.ArrayLike]] = [  # (expression, lower, upper)
             (gap[:, 0], 0, 0), (X[:, 0] - p0, 0, 0), (sigma[0], 0, SIGMA_MAX),
             (lifted[:, 0], 0, 0), (S[:, 0], eps, ca.inf)]
         body = ca.vertcat(gap[:, 1:], sigma[1:], lifted[:, 1:], S[:, 1:], at_nodes)

@@ -1,9 +1,9 @@
 """Where a sweep's points run: a local process pool, or a Dask cluster.
 
 Both back ends take points with ``submit`` (a future each), report finished
-ones with ``wait``, hand out ``window`` points at a time and ``close``; the
-``broken`` exceptions are those that mean the workers died, after which the
-run calls ``restart`` (only the local pool can break).
+ones with ``wait``, hand out ``window`` points at a time and ``close``. Only the
+local pool can break (``LocalPool.broken``: a worker died), and only it has a
+``restart``; Dask reschedules a lost worker's tasks by itself.
 
 Local pool: ``concurrent.futures.ProcessPoolExecutor`` with spawned workers
 whose solver chatter (stdout/stderr) is discarded, that ignore Ctrl-C (the
@@ -18,12 +18,16 @@ import concurrent.futures as cf
 import multiprocessing
 import os
 from concurrent.futures.process import BrokenProcessPool
-from typing import Optional
+from collections.abc import Iterable
+from typing import Any, Optional, Union
 
 from ..errors import ClusterError
-from .worker import init_pool_worker, run_point, warm_solvers
+from .worker import SolverSpec, init_pool_worker, run_point, warm_solvers
 
 __all__ = ["LocalPool", "DaskCluster", "result_of", "WINDOW_PER_WORKER"]
+
+#: A point's future in the local pool (Dask's futures, untyped, have the same ``result()``).
+PointFuture = cf.Future[dict[str, Any]]
 
 #: Points handed out per worker slot at a time (the rest wait in the parent, 'pending').
 WINDOW_PER_WORKER = 2
@@ -43,7 +47,7 @@ class LocalPool:
     #: A worker died: the pool is unusable until :meth:`restart`.
     broken = BrokenProcessPool
 
-    def __init__(self, workers: int, spec: tuple):
+    def __init__(self, workers: int, spec: SolverSpec):
         self.workers, self.spec = workers, spec
         self.window = WINDOW_PER_WORKER * workers
         self.name = f"local:{workers}"
@@ -54,11 +58,11 @@ class LocalPool:
             max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
             initializer=init_pool_worker, initargs=(self.spec, os.getpid()))
 
-    def submit(self, key: str, data: dict, timeout: Optional[float]):
+    def submit(self, key: str, data: dict[str, Any], timeout: Optional[float]) -> PointFuture:
         """Run :func:`~pursuit_ocp.sweeps.worker.run_point` on ``data``; a future."""
         return self.pool.submit(run_point, data, timeout)
 
-    def wait(self, futures):
+    def wait(self, futures: Iterable[PointFuture]) -> set[PointFuture]:
         """Block until one of ``futures`` is done; those done."""
         return cf.wait(list(futures), return_when=cf.FIRST_COMPLETED).done
 
@@ -78,8 +82,8 @@ class LocalPool:
 class DaskCluster:
     """A ``dask.distributed.Client`` on a running scheduler.
 
-    Dask reschedules the tasks of a worker that dies by itself, so a cluster is
-    never broken (``broken`` catches nothing) and has nothing to restart.
+    Dask reschedules the tasks of a worker that dies by itself, so a cluster
+    never breaks and has nothing to restart.
 
     Parameters
     ----------
@@ -94,9 +98,7 @@ class DaskCluster:
         Dask is missing or the scheduler cannot be reached.
     """
 
-    broken = ()
-
-    def __init__(self, address: str, spec: tuple):
+    def __init__(self, address: str, spec: SolverSpec):
         try:
             import distributed
         except ImportError:
@@ -116,7 +118,7 @@ class DaskCluster:
         except Exception:               # pragma: no cover - workers build on first use then
             pass
 
-    def submit(self, key: str, data: dict, timeout: Optional[float]):
+    def submit(self, key: str, data: dict[str, Any], timeout: Optional[float]) -> Any:
         """Run :func:`~pursuit_ocp.sweeps.worker.run_point` on ``data`` as task
         ``pursuit-point-<key>``; a future."""
         future = self.client.submit(run_point, data, timeout, key=f"pursuit-point-{key}",
@@ -124,7 +126,7 @@ class DaskCluster:
         self._done.add(future)
         return future
 
-    def wait(self, futures):
+    def wait(self, futures: Iterable[Any]) -> set[Any]:
         """Block until some submitted tasks are done; those done."""
         return set(self._done.next_batch(block=True))
 
@@ -133,7 +135,11 @@ class DaskCluster:
         self.client.close()
 
 
-def result_of(future) -> dict:
+#: Where a run's points go (both have the same interface).
+Backend = Union[LocalPool, DaskCluster]
+
+
+def result_of(future: PointFuture) -> dict[str, Any]:
     """The worker's result, or a failure record when the task itself raised."""
     try:
         return future.result()

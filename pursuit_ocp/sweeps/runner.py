@@ -16,10 +16,10 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional, Union
+from typing import Any, Callable, Optional, Union
 
-from .backends import DaskCluster, LocalPool, result_of
-from .spec import Sweep
+from .backends import Backend, DaskCluster, LocalPool, result_of
+from .spec import Sweep, SweepPoint
 from .store import ResultStore
 from .worker import solver_spec, worker_name
 
@@ -50,7 +50,7 @@ class SweepProgress:
     finished: int
     failed: int
     initial: int
-    last: Optional[dict] = None
+    last: Optional[dict[str, Any]] = None
 
 
 @dataclass(frozen=True)
@@ -138,16 +138,19 @@ def run_sweep(sweep: Sweep, store: PathLike, *, workers: Optional[int] = None,
     with ResultStore(store) as db:
         run = _Run(sweep, db, keys, retry_failed, progress)
         run.report()
-        interrupted, backend = False, None
+        interrupted = False
+        backend: Optional[Backend] = None
         try:
             if run.todo:
                 backend = _start_backend(sweep, scheduler, workers, len(run.todo))
             while run.todo or run.in_flight:
+                assert backend is not None      # started: there are points to run
                 try:
                     run.hand_out(backend, timeout)
                     run.collect(backend)
-                except backend.broken:  # a worker died: its points are redone (once)
+                except LocalPool.broken:    # a pool worker died: its points are redone (once)
                     run.requeue_lost()
+                    assert isinstance(backend, LocalPool)    # Dask reruns lost tasks itself
                     backend.restart()
         except KeyboardInterrupt:
             interrupted = True
@@ -165,7 +168,8 @@ def run_sweep(sweep: Sweep, store: PathLike, *, workers: Optional[int] = None,
                     wall_time_s=time.perf_counter() - wall, interrupted=interrupted)
 
 
-def _start_backend(sweep: Sweep, scheduler: Optional[str], workers: int, pending: int):
+def _start_backend(sweep: Sweep, scheduler: Optional[str], workers: int,
+                   pending: int) -> Backend:
     """The Dask cluster at ``scheduler``, or a local pool of at most ``pending`` workers."""
     spec = solver_spec(sweep)
     return DaskCluster(scheduler, spec) if scheduler else LocalPool(min(workers, pending), spec)
@@ -178,7 +182,7 @@ class _Run:
     left ``running``, and counts what is finished already.
     """
 
-    def __init__(self, sweep: Sweep, db: ResultStore, keys: list, retry_failed: bool,
+    def __init__(self, sweep: Sweep, db: ResultStore, keys: list[str], retry_failed: bool,
                  progress: Optional[Callable[[SweepProgress], None]]):
         self.sweep, self.db, self.progress, self.total = sweep, db, progress, len(keys)
         db.add(sweep)
@@ -188,16 +192,16 @@ class _Run:
         self.failed = sum(s == "failed" for s in status.values())
         self.initial = self.finished = len(keys) - len(self.todo)
         self.ran, self.run_id = 0, worker_name()
-        self.in_flight: dict = {}            # future -> point
-        self.handing = None                  # the point being submitted
+        self.in_flight: dict[Any, SweepPoint] = {}   # future (local or Dask) -> point
+        self.handing: Optional[SweepPoint] = None    # the point being submitted
 
-    def report(self, last: Optional[dict] = None) -> None:
+    def report(self, last: Optional[dict[str, Any]] = None) -> None:
         """Tell the ``progress`` callback (if any) where the run stands."""
         if self.progress is not None:
             self.progress(SweepProgress(self.total, self.finished, self.failed, self.initial,
                                         last))
 
-    def hand_out(self, backend, timeout: Optional[float]) -> None:
+    def hand_out(self, backend: Backend, timeout: Optional[float]) -> None:
         """Submit pending points until the back end's window is full."""
         while self.todo and len(self.in_flight) < backend.window:
             self.handing = self.todo.popleft()
@@ -206,7 +210,7 @@ class _Run:
             self.in_flight[backend.submit(self.handing.key, data, timeout)] = self.handing
             self.handing = None
 
-    def collect(self, backend) -> None:
+    def collect(self, backend: Backend) -> None:
         """Wait for finished points and record each (a broken pool raises here)."""
         for future in backend.wait(self.in_flight):
             result = result_of(future)
@@ -227,7 +231,7 @@ class _Run:
         self.in_flight.clear()
         self.handing = None
 
-    def unfinished_keys(self) -> list:
+    def unfinished_keys(self) -> list[str]:
         """Keys of the points in flight or being submitted (to unmark on Ctrl-C)."""
         return [p.key for p in self.in_flight.values()] + \
             ([self.handing.key] if self.handing else [])

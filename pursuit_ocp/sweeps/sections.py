@@ -14,7 +14,8 @@ import json
 import math
 import random
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, NoReturn
 
 from ..scenario.checks import show_value
 
@@ -22,8 +23,13 @@ __all__ = ["read_grid", "read_cases", "read_random", "known_keys", "dotted_key",
 
 _RANDOM = ("n", "seed", "ranges")
 
+#: ``fail(key_path, reason)``: raises the sweep file's error.
+Fail = Callable[[str, str], NoReturn]
+#: ``(keys, configurations, singles)`` of a section (see the module docstring).
+Section = tuple[list[str], list[dict[str, Any]], list[tuple[str, str, Any]]]
 
-def known_keys(data: Mapping, path: str, allowed, fail) -> None:
+
+def known_keys(data: Mapping[Any, Any], path: str, allowed: Sequence[str], fail: Fail) -> None:
     """``fail(path.key, reason)`` for the first key of ``data`` not in ``allowed`` (with a
     close match as a hint)."""
     for key in data:
@@ -37,14 +43,14 @@ def known_keys(data: Mapping, path: str, allowed, fail) -> None:
 _KEY = re.compile(r"[^.\s][^.]*(\.[^.\s][^.]*)*")
 
 
-def dotted_key(key, path, fail) -> str:
+def dotted_key(key: Any, path: str, fail: Fail) -> str:
     """``key`` if it is a dotted scenario key such as ``'weights.w_d'``, else ``fail``."""
     if not isinstance(key, str) or not _KEY.fullmatch(key) or key != key.strip():
         fail(path, f"expected a dotted scenario key such as 'weights.w_d', got {show_value(key)}")
     return key
 
 
-def value_list(value, path, fail) -> list:
+def value_list(value: Any, path: str, fail: Fail) -> list[Any]:
     """``value`` as a list if it is a non-empty list without duplicates, else ``fail``."""
     if not isinstance(value, (list, tuple)) or not value:
         fail(path, f"expected a non-empty list of values, got {show_value(value)}")
@@ -56,7 +62,7 @@ def value_list(value, path, fail) -> list:
     return list(value)
 
 
-def read_grid(grid, fail) -> tuple[list, list, list]:
+def read_grid(grid: Any, fail: Fail) -> Section:
     """(keys, configurations, singles) of the grid: the product of every key's values;
     singles are ``(where, key, value)`` for each value."""
     if grid is None:
@@ -70,14 +76,14 @@ def read_grid(grid, fail) -> tuple[list, list, list]:
     return keys, [dict(zip(keys, combo)) for combo in itertools.product(*lists)], singles
 
 
-def read_cases(cases, fail) -> tuple[list, list, list]:
+def read_cases(cases: Any, fail: Fail) -> Section:
     """(keys, configurations, singles): explicit configurations, all with the same keys."""
     if cases is None:
         return [], [{}], []
     if not isinstance(cases, (list, tuple)) or not cases:
         fail("cases", f"expected a non-empty list of {{dotted key: value}} mappings, "
                       f"got {show_value(cases)}")
-    keys: list = []
+    keys: list[str] = []
     for i, case in enumerate(cases):
         if not isinstance(case, Mapping) or not case:
             fail(f"cases[{i}]", f"expected a mapping {{dotted key: value}}, got {show_value(case)}")
@@ -96,7 +102,7 @@ def read_cases(cases, fail) -> tuple[list, list, list]:
                            for k in keys]
 
 
-def read_random(spec, fail) -> tuple[list, list, list]:
+def read_random(spec: Any, fail: Fail) -> Section:
     """(keys, samples, singles): ``n`` draws, uniform in each range (integers when both
     ends are); the singles are both ends of every range."""
     if spec is None:
@@ -127,7 +133,7 @@ def read_random(spec, fail) -> tuple[list, list, list]:
     rng = random.Random(spec.get("seed", 0))    # stable across Python versions
     samples = []
     for _ in range(spec["n"]):
-        sample = {}
+        sample: dict[str, Any] = {}
         for key in keys:
             lo, hi = ranges[key]
             sample[key] = rng.randint(lo, hi) if isinstance(lo, int) and isinstance(hi, int) \

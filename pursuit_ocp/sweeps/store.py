@@ -23,8 +23,9 @@ import json
 import math
 import sqlite3
 import time
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Iterable, Optional, Union
+from typing import IO, Any, Iterable, Optional, TypeVar, Union
 
 from ..errors import StoreError
 from .spec import Sweep
@@ -32,12 +33,13 @@ from .spec import Sweep
 try:                                    # POSIX; elsewhere runs are not locked
     import fcntl
 except ImportError:                     # pragma: no cover
-    fcntl = None
+    fcntl = None  # type: ignore[assignment]  # not on Windows: checked before use
 
 __all__ = ["ResultStore", "MAX_ATTEMPTS", "sweep_rows", "write_csv",
            "metric_columns", "pareto_front"]
 
 PathLike = Union[str, Path]
+_Row = TypeVar("_Row", bound=Mapping[str, Any])   # a row of sweep_rows (or any mapping like it)
 
 #: A point interrupted while running is redone until it has been started this often.
 MAX_ATTEMPTS = 2
@@ -59,7 +61,7 @@ CREATE TABLE IF NOT EXISTS points (
 
 
 
-def _clean(value):
+def _clean(value: Any) -> Any:
     """JSON-safe: non-finite floats become None, recursively."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
@@ -88,7 +90,7 @@ class ResultStore:
 
     def __init__(self, path: PathLike, *, lock: bool = True):
         self.path = Path(path)
-        self._lock_file = None
+        self._lock_file: Optional[IO[str]] = None
         try:
             if lock:
                 self._take_lock()
@@ -132,7 +134,7 @@ class ResultStore:
         db = getattr(self, "db", None)
         if db is not None:
             db.close()
-            self.db = None
+            self.db = None  # type: ignore[assignment]  # closed: not to be used again
         if self._lock_file is not None:
             self._lock_file.close()     # releases the flock
             self._lock_file = None
@@ -140,7 +142,7 @@ class ResultStore:
     def __enter__(self) -> "ResultStore":
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     # -- writing ----------------------------------------------------------------
@@ -208,7 +210,7 @@ class ResultStore:
                                 "MAX(attempts - 1, 0) WHERE key = ? AND status = 'running'",
                                 [(k,) for k in keys])
 
-    def record(self, key: str, result: dict) -> None:
+    def record(self, key: str, result: Mapping[str, Any]) -> None:
         """Write a finished point (``result`` from :func:`~pursuit_ocp.sweeps.worker.run_point`)."""
         self.db.execute(
             "UPDATE points SET status = ?, outcome = ?, metrics = ?, solve_time_s = ?, "
@@ -225,14 +227,14 @@ class ResultStore:
         rows = dict(self.db.execute("SELECT key, status FROM points"))
         return rows if keys is None else {k: rows[k] for k in keys if k in rows}
 
-    def rows(self, keys: Iterable[str]) -> dict[str, dict]:
+    def rows(self, keys: Iterable[str]) -> dict[str, dict[str, Any]]:
         """``key -> row`` as a dict (``params`` and ``metrics`` decoded)."""
         self.db.row_factory = sqlite3.Row
         try:
             found = {r["key"]: dict(r) for r in self.db.execute("SELECT * FROM points")}
         finally:
             self.db.row_factory = None
-        out = {}
+        out: dict[str, dict[str, Any]] = {}
         for key in keys:
             if key in found:
                 row = found[key]
@@ -251,7 +253,7 @@ def metric_columns(obstacle_names: Iterable[str]) -> list[str]:
                "wall_time_s", "status", "attempts"])
 
 
-def sweep_rows(sweep: Sweep, store: PathLike) -> list[dict]:
+def sweep_rows(sweep: Sweep, store: PathLike) -> list[dict[str, Any]]:
     """One flat row per point of ``sweep``, in sweep order: the point's value of every
     sweep key (named as in the sweep file), then :func:`metric_columns` (None where a
     point has no result yet).
@@ -270,7 +272,8 @@ def sweep_rows(sweep: Sweep, store: PathLike) -> list[dict]:
         raise StoreError(store, "", "no such file")
     with ResultStore(store, lock=False) as db:
         found = db.rows(p.key for p in sweep.points)
-    names, out = sweep.obstacle_names, []
+    names = sweep.obstacle_names
+    out: list[dict[str, Any]] = []
     for point in sweep.points:
         row = dict(point.params)
         rec = found.get(point.key, {})
@@ -292,6 +295,14 @@ def write_csv(sweep: Sweep, store: PathLike, path: PathLike) -> Path:
     """Export :func:`sweep_rows` as CSV: a column per sweep key (named exactly as in the
     sweep file) and per metric; list values as JSON, missing values empty.
 
+    Parameters
+    ----------
+    sweep : Sweep
+    store : str or Path
+        A store the sweep ran into (opened read-only; no lock is taken).
+    path : str or Path
+        The CSV file (overwritten).
+
     Returns
     -------
     Path
@@ -309,7 +320,7 @@ def write_csv(sweep: Sweep, store: PathLike, path: PathLike) -> Path:
 
 
 
-def pareto_front(rows: Iterable[dict]) -> list[dict]:
+def pareto_front(rows: Iterable[_Row]) -> list[_Row]:
     """The points no other point beats on both RMSTE and CE, among those that kept every
     margin (``kept_margins``), by increasing RMSTE.
 
@@ -324,7 +335,8 @@ def pareto_front(rows: Iterable[dict]) -> list[dict]:
     """
     kept = sorted((r for r in rows if r.get("kept_margins") and r.get("rmste") is not None
                    and r.get("ce") is not None), key=lambda r: (r["rmste"], r["ce"]))
-    front, best_ce = [], math.inf
+    front: list[_Row] = []
+    best_ce = math.inf
     for row in kept:
         if row["ce"] < best_ce:
             front.append(row)

@@ -17,11 +17,15 @@ import socket
 import sys
 import threading
 import time
-from typing import Optional
+from types import FrameType
+from typing import Any, Optional
 
 from .spec import Sweep
 
 __all__ = ["run_point", "warm_solvers", "init_pool_worker", "solver_spec", "worker_name"]
+
+#: ``(n_obstacles, nodes, safety_epsilon, tolerance, backend)``: what a worker builds.
+SolverSpec = tuple[int, int, float, float, str]
 
 _RUN_LOCK = threading.Lock()            # one point at a time per process (Dask threads)
 
@@ -31,14 +35,14 @@ def worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
-def solver_spec(sweep: Sweep) -> tuple:
+def solver_spec(sweep: Sweep) -> SolverSpec:
     """What :func:`warm_solvers` builds for ``sweep``: ``(n_obstacles, nodes,
     safety_epsilon, tolerance, backend)`` of its base (shared by every point)."""
     cfg = sweep.base.solver
     return (len(sweep.base.obstacles), cfg.nodes, cfg.safety_epsilon, cfg.tolerance, cfg.backend)
 
 
-def warm_solvers(spec: tuple) -> float:
+def warm_solvers(spec: SolverSpec) -> float:
     """Build (once per process) the transcriptions a sweep's points use.
 
     Parameters
@@ -68,7 +72,7 @@ def _watch_parent(parent: int) -> None:
             os._exit(1)
 
 
-def init_pool_worker(spec: tuple, parent: int) -> None:
+def init_pool_worker(spec: SolverSpec, parent: int) -> None:
     """Process-pool initializer: quiet, parent-bound, solvers built.
 
     Parameters
@@ -93,13 +97,13 @@ class _PointTimeout(BaseException):
 _ARMED = False
 
 
-def _expired(frame, event, arg):
+def _expired(frame: FrameType, event: str, arg: Any) -> None:
     """Trace function set once the time is up: raises at the next line of Python code."""
     if _ARMED:
         raise _PointTimeout()
 
 
-def _alarm(signum, frame):
+def _alarm(signum: int, frame: Optional[FrameType]) -> None:
     """The time is up. A raise that lands inside a solver call becomes a failed solve
     (CasADi checks signals), so the next line of Python code raises too (tracing)."""
     if not _ARMED:
@@ -131,7 +135,7 @@ def _disarm() -> None:
             continue
 
 
-def run_point(data: dict, timeout: Optional[float] = None) -> dict:
+def run_point(data: dict[str, Any], timeout: Optional[float] = None) -> dict[str, Any]:
     """Run one point: validate its scenario, plan it (open loop) or fly it (closed loop).
 
     Parameters
@@ -154,11 +158,13 @@ def run_point(data: dict, timeout: Optional[float] = None) -> dict:
     alarm = bool(timeout) and threading.current_thread() is threading.main_thread()
     with _RUN_LOCK:
         start = time.perf_counter()
-        out = {"status": "failed", "outcome": None, "metrics": None, "solve_time_s": None,
-               "build_time_s": None, "worker": worker_name(), "error": None}
+        out: dict[str, Any] = {
+            "status": "failed", "outcome": None, "metrics": None, "solve_time_s": None,
+            "build_time_s": None, "worker": worker_name(), "error": None}
         try:
             try:
                 if alarm:
+                    assert timeout is not None      # alarm needs a timeout
                     _arm(float(timeout))
                 out.update(_run(data), status="done")
             finally:
@@ -173,7 +179,7 @@ def run_point(data: dict, timeout: Optional[float] = None) -> dict:
         return out
 
 
-def _run(data: dict) -> dict:
+def _run(data: dict[str, Any]) -> dict[str, Any]:
     """The point's scenario run (:func:`~pursuit_ocp.app.run_scenario`, not certified) as
     the result fields of :func:`run_point`."""
     from ..app import run_scenario
@@ -183,6 +189,7 @@ def _run(data: dict) -> dict:
     metrics = run.metrics.to_dict() if run.metrics is not None else None
     if run.mission is not None:
         replans = run.mission.replans
+        assert metrics is not None          # a mission always has its metrics
         metrics = dict(metrics, replans=len(replans),
                        fallbacks=sum(bool(r["fallback"]) for r in replans))
     return {"outcome": run.outcome, "metrics": metrics, "solve_time_s": run.solve_time_s,

@@ -5,6 +5,8 @@ Every method is a :data:`~pursuit_ocp.planning.plan.Planner`; see
 """
 from __future__ import annotations
 
+from typing import Callable
+
 from ...errors import SolverError
 from ...scenario.config import Scenario
 from ..plan import Planner, default_planner
@@ -51,7 +53,7 @@ def make_planner(method: str, scenario: Scenario, **params) -> Planner:
     if method == "icqo":
         params = {"nodes": scenario.solver.nodes,
                   "max_starts": min(8, scenario.solver.max_starts), **params}
-        cls = ICQOPlanner
+        cls: Callable[..., Planner] = ICQOPlanner
     elif method in _REACTIVE:
         cls = _REACTIVE[method]
     else:

@@ -35,12 +35,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import NamedTuple, Optional
+from typing import NamedTuple, Optional, Union, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from ...model.problem import ProblemData
-from ...model.solution import PlanResult, SolverStats, Trajectory
+from ...model.solution import FloatArray, PlanResult, SolverStats, Trajectory
 from ...solvers.base import SIGMA_MAX
 
 __all__ = ["Situation", "ReactivePlanner", "ReactivePlan", "ReactiveDiagnostics",
@@ -127,8 +128,12 @@ class Situation(NamedTuple):
     v_max: float
 
 
-def collision_cones(s: Situation, u: np.ndarray, rho0: float, buffer: float,
-                    relative: bool = True) -> np.ndarray:
+#: What :func:`collision_cones` returns for candidates of shape (n, 2).
+_Hits = npt.NDArray[np.bool_]
+
+
+def collision_cones(s: Situation, u: npt.ArrayLike, rho0: float, buffer: float,
+                    relative: bool = True) -> Union[bool, _Hits]:
     """Which obstacles' collision cones contain the velocity ``u`` (or candidates).
 
     After Chakravarthy & Ghose (1998), "Obstacle avoidance in a dynamic
@@ -198,7 +203,7 @@ def nearest_admissible(s: Situation, u: np.ndarray, rho0: float, buffer: float,
     speed = math.hypot(u[0], u[1])
     if speed < 1e-12 or not collision_cones(s, u, rho0, buffer, relative):
         return u, False
-    cands = []
+    cands: list[FloatArray] = []
     for o, od, d in zip(s.obstacles, s.obstacle_vel, s.margins):
         r = o - s.p
         dist = math.hypot(r[0], r[1])
@@ -215,17 +220,17 @@ def nearest_admissible(s: Situation, u: np.ndarray, rho0: float, buffer: float,
                 cands.append(od + (-b + math.sqrt(disc)) * e)
     theta_u = math.atan2(u[1], u[0])
     if cands:
-        cands = np.array(cands)
-        ok = ~collision_cones(s, cands, rho0, buffer, relative)
+        stacked = np.array(cands)
+        ok = ~cast(_Hits, collision_cones(s, stacked, rho0, buffer, relative))  # (n, 2) in
         if ok.any():
-            turn = np.abs((np.arctan2(cands[:, 1], cands[:, 0]) - theta_u + math.pi)
+            turn = np.abs((np.arctan2(stacked[:, 1], stacked[:, 0]) - theta_u + math.pi)
                           % (2 * math.pi) - math.pi)
             turn[~ok] = np.inf
-            return cands[int(np.argmin(turn))], True
+            return stacked[int(np.argmin(turn))], True
     theta = theta_u + _OFFSETS
     for v in (speed, 0.5 * speed, s.v_max * SIGMA_MAX):
         grid = v * np.column_stack([np.cos(theta), np.sin(theta)])
-        ok = ~collision_cones(s, grid, rho0, buffer, relative)
+        ok = ~cast(_Hits, collision_cones(s, grid, rho0, buffer, relative))  # (n, 2) in
         if ok.any():
             return grid[int(np.argmax(ok))], True
     return np.zeros(2), True

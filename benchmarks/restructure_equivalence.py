@@ -53,7 +53,9 @@ import yaml
 
 #: Keys present only on the new side that are accepted. An entry matches a key by its
 #: name (``"foo"``) or by its path with list indices as ``[*]`` (``"replans[*].foo"``).
-ALLOWED_ADDITIONS: set = set()
+ALLOWED_ADDITIONS: set = {
+    "pursuit_ocp_version",      # issue 19: each result says what produced it
+}
 
 #: Keys whose values are wall-clock timings and so are not compared (their presence is).
 TIMING_KEYS = {"solve_time_s", "build_time_s", "wall_time_s", "replan_time_s"}

@@ -26,6 +26,7 @@ The package is layered; each layer imports only the layers before it::
 (``tests/test_layers.py`` reads the imports from the source and enforces it.)
 This module only re-exports.
 """
+from .version import __version__ as __version__
 from .errors import (ClusterError, KeyFileError, LinkError, LocatedError, PursuitError,
                      ScenarioError, SolverError, StoreError, SweepError)
 from .scenario.config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains,
@@ -51,7 +52,6 @@ from .sweeps.runner import run_sweep
 from .sweeps.worker import run_point
 from .plotting import plot_pareto, plot_sweep_guideline
 
-__version__ = "0.1.0"
 
 __all__ = [
     # errors

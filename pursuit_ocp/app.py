@@ -78,6 +78,7 @@ class ScenarioRun:
         """Solver time, s: of the plan (open loop), of every replan summed (closed loop)."""
         if self.mission is not None:
             return sum(r["solve_time_s"] for r in self.mission.replans)
+        assert self.plan is not None        # an open-loop run always has its plan
         return self.plan.stats.solve_time_s
 
     @property
@@ -85,6 +86,7 @@ class ScenarioRun:
         """Solver construction time, s: of the plan, or of every adopted plan summed."""
         if self.mission is not None:
             return sum(p.stats.build_time_s for p in self.mission.plans)
+        assert self.plan is not None        # an open-loop run always has its plan
         return self.plan.stats.build_time_s
 
     def to_dict(self) -> dict:

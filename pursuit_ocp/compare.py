@@ -25,6 +25,8 @@ from .scenario.config import Scenario
 from .mission.loop import MissionResult, run_mission
 from .evaluation.results import CONTRACT_VERSION, EXIT_CODES, trajectory_to_dict
 from .model.solution import Trajectory
+from .version import __version__
+from .planning.plan import Planner
 
 __all__ = ["Comfort", "comfort_metrics", "MethodRun", "Comparison", "closed_loop_scenario",
            "compare"]
@@ -114,8 +116,10 @@ class Comparison:
         return max((EXIT_CODES[r.mission.outcome] for r in self.runs.values()), default=0)
 
     def to_dict(self) -> dict:
-        """The ``--json`` object: ``{'contract', 'scenario', 'mode', 'robot_seed', 'methods'}``."""
-        return {"contract": CONTRACT_VERSION, "scenario": self.scenario.name,
+        """The ``--json`` object: ``{'contract', 'pursuit_ocp_version', 'scenario', 'mode',
+        'robot_seed', 'methods'}``."""
+        return {"contract": CONTRACT_VERSION, "pursuit_ocp_version": __version__,
+                "scenario": self.scenario.name,
                 "mode": self.scenario.controller.mode, "robot_seed": self.scenario.robot.seed,
                 "methods": {k: r.to_dict() for k, r in self.runs.items()}}
 
@@ -154,7 +158,7 @@ def closed_loop_scenario(scenario: Scenario, seed: Optional[int] = None) -> Scen
 
 def compare(scenario: Scenario, methods: Sequence[str] = METHODS, *,
             params: Optional[Mapping[str, dict]] = None,
-            planners: Optional[Mapping[str, object]] = None) -> Comparison:
+            planners: Optional[Mapping[str, Planner]] = None) -> Comparison:
     """Fly every method closed loop on the same scenario, robot seed and predictions.
 
     Parameters

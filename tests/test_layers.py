@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pursuit_ocp"
 
 #: Lowest first. A name is a subpackage or a top-level module of pursuit_ocp.
 LAYERS = (
-    ("errors",),
+    ("errors", "version", "examples"),
     ("scenario",),
     ("model",),
     ("evaluation",),

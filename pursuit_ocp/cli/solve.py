@@ -14,7 +14,9 @@ from .common import OneLineParser, fail
 from ..errors import KeyFileError, LinkError, ScenarioError
 from ..app import ScenarioRun, run_scenario
 from ..scenario.loader import load_scenario
+from ..scenario.examples import example_names
 from ..scenario.schema import scenario_schema
+from ..version import __version__
 from ..evaluation.results import EXIT_CODES, write_result_json
 from ..planning.plan import METHODS
 
@@ -26,9 +28,13 @@ def _parser() -> argparse.ArgumentParser:
         "Plan an intent-aware interception with the log-barrier optimal control "
         "problem and report its metrics."))
     p.add_argument("scenario", nargs="?",
-                   help="scenario YAML file (see SCENARIO-SPEC); required unless --schema")
+                   help="scenario YAML file (see SCENARIO-SPEC), or example:NAME for a shipped "
+                        "one (--list-examples); required unless --schema or --list-examples")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     p.add_argument("--schema", action="store_true",
                    help="print the JSON Schema (draft 2020-12) of scenario files and exit")
+    p.add_argument("--list-examples", action="store_true",
+                   help="list the shipped example scenarios (names for example:NAME) and exit")
     p.add_argument("--json", metavar="OUT.json", help="write the result JSON here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the plan here")
     p.add_argument("--method", choices=METHODS,
@@ -80,6 +86,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.schema:
         print(json.dumps(scenario_schema(), indent=2))
         return 0
+    if args.list_examples:
+        print("\n".join(example_names("scenarios")))
+        return 0
     if args.scenario is None:   # optional only for --schema; the message argparse gave before
         parser.error("the following arguments are required: scenario")
     if args.nodes is not None and args.nodes < 4:
@@ -95,6 +104,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return _closed_loop(args, scenario)
     run = run_scenario(scenario, method=args.method, nodes=args.nodes)
     result, metrics, outcome = run.plan, run.metrics, run.outcome
+    assert result is not None                # an open-loop run always has its plan
     print(_summary(scenario, result, metrics, outcome, run.cross_check))
     try:
         if args.json:

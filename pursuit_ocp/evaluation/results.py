@@ -4,11 +4,12 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence, Union
 
 import numpy as np
 
 from ..scenario.config import Scenario
+from ..version import __version__
 from .metrics import Metrics
 from ..model.solution import PlanResult, Trajectory
 
@@ -26,8 +27,21 @@ def _finite_or_none(value: float) -> Optional[float]:
 
 
 def outcome_of(plan: Optional[PlanResult], metrics: Optional[Metrics]) -> str:
-    """``solver_failed`` without a converged plan, else ``margin_violated``,
-    ``missed`` or ``ok`` from the metrics (violations take precedence)."""
+    """The outcome word of the contract for a plan and its metrics.
+
+    Parameters
+    ----------
+    plan : PlanResult or None
+        The (first full-horizon) plan; None when none was made.
+    metrics : Metrics or None
+        Of the plan, or of the executed path in closed loop.
+
+    Returns
+    -------
+    str
+        ``solver_failed`` without a converged plan, else ``margin_violated``,
+        ``missed`` or ``ok`` from the metrics (violations take precedence).
+    """
     if plan is None or not plan.success or metrics is None:
         return "solver_failed"
     if metrics.margin_violations:
@@ -37,17 +51,17 @@ def outcome_of(plan: Optional[PlanResult], metrics: Optional[Metrics]) -> str:
     return "ok"
 
 
-def trajectory_to_dict(traj: Trajectory) -> dict:
+def trajectory_to_dict(traj: Trajectory) -> dict[str, list[float]]:
     """``{'t', 'x', 'y', 'v', 'theta'}`` as lists of floats."""
     return {k: np.asarray(getattr(traj, k), dtype=float).tolist()
             for k in ("t", "x", "y", "v", "theta")}
 
 
-def _plan_dict(plan: PlanResult) -> dict:
+def _plan_dict(plan: PlanResult) -> dict[str, Any]:
     st = plan.stats
-    out = trajectory_to_dict(plan.trajectory) if plan.trajectory is not None else {
+    samples = trajectory_to_dict(plan.trajectory) if plan.trajectory is not None else {
         k: [] for k in ("t", "x", "y", "v", "theta")}
-    out = {"method": plan.method, **out, "cost": _finite_or_none(plan.cost)}
+    out: dict[str, Any] = {"method": plan.method, **samples, "cost": _finite_or_none(plan.cost)}
     out["solver"] = {
         "name": st.name, "status": st.status, "iterations": int(st.iterations),
         "solve_time_s": float(st.solve_time_s), "build_time_s": float(st.build_time_s),
@@ -60,8 +74,8 @@ def _plan_dict(plan: PlanResult) -> dict:
 
 def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Optional[Metrics], *,
                    executed: Optional[Trajectory] = None,
-                   replans: Optional[Sequence[dict]] = None,
-                   cross_check: Optional[dict] = None) -> dict:
+                   replans: Optional[Sequence[dict[str, Any]]] = None,
+                   cross_check: Optional[dict[str, Any]] = None) -> dict[str, Any]:
     """The contract's JSON object for one run.
 
     Parameters
@@ -78,8 +92,9 @@ def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Opti
     cross_check : dict, optional
         From :func:`pursuit_ocp.planning.certify.cross_check`.
     """
-    out = {
+    out: dict[str, Any] = {
         "contract": CONTRACT_VERSION,
+        "pursuit_ocp_version": __version__,
         "scenario": scenario.name,
         "mode": scenario.controller.mode,
         "outcome": outcome_of(plan, metrics),
@@ -93,8 +108,21 @@ def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Opti
     return out
 
 
-def write_result_json(result: dict, path) -> Path:
-    """Write ``result`` as JSON (strict: no NaN or infinity) and return the path."""
+def write_result_json(result: dict[str, Any], path: Union[str, Path]) -> Path:
+    """Write a result object as JSON (strict: no NaN or infinity).
+
+    Parameters
+    ----------
+    result : dict
+        From :func:`result_to_dict` (or any JSON-able mapping).
+    path : str or Path
+        The file to write.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     path.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
     return path

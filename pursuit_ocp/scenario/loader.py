@@ -15,17 +15,20 @@ from __future__ import annotations
 import difflib
 import math
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import Any, NoReturn, Optional, Union
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import ScenarioError
 from .checks import (ANY_TEXT, BOOL, NONNEG, POSITIVE, RADIANS, RADIANS_NONNEG,
-                     RADIANS_POSITIVE, VEC2, Invalid, Key, Registered, checker, fields, integer,
-                     fields_schema, is_list, join, mapping, section, text)
+                     RADIANS_POSITIVE, VEC2, Invalid, Key, Registered, checker, described, fields,
+                     integer, fields_schema, is_list, join, mapping, section, text)
 from .config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains, Pursuer,
                      RobotConfig, ScheduleEntry, Scenario, SolverConfig, Target, Weights)
 from .laws import MOTION
+from .motion import MotionLaw
+from .examples import resolve_example
 from .yaml_io import read_yaml
 
 __all__ = ["load_scenario", "scenario_from_dict", "check_feasible", "SCENARIO_KEYS"]
@@ -39,19 +42,22 @@ def load_scenario(path: PathLike) -> Scenario:
     Parameters
     ----------
     path : str or Path
-        A YAML file following contract section 1.
+        A YAML file following contract section 1, or ``example:NAME`` for a
+        shipped example (:func:`~pursuit_ocp.scenario.examples.example_names`).
 
     Returns
     -------
     Scenario
-        With ``source = Path(path)``.
+        With ``source = Path(path)`` (the example's file for ``example:NAME``).
 
     Raises
     ------
     ScenarioError
         If the file is missing, unreadable, empty or not YAML, or its
-        content is invalid or infeasible (see :func:`scenario_from_dict`).
+        content is invalid or infeasible (see :func:`scenario_from_dict`),
+        or ``example:NAME`` names no shipped example.
     """
+    path = resolve_example(path, "scenarios")
     return scenario_from_dict(read_yaml(path, "a YAML scenario file", "a mapping of scenario keys"),
                               source=path)
 
@@ -64,17 +70,17 @@ def _check_intent(intent: IntentConfig, path: str) -> None:
                                             f"for {intent.method}, got {intent.window}")
 
 
-def _weight_map(value, path):
+@described("a mapping {obstacle name: steering weight >= 0}",
+           lambda: {"type": "object", "additionalProperties": NONNEG.schema()})
+def _weight_map(value: Any, path: str) -> tuple[tuple[str, float], ...]:
     """``{obstacle name: w_b}`` as a tuple of pairs (names are checked later)."""
     mapping(value, path, _weight_map.expected)
     return tuple((str(k), NONNEG(v, join(path, k))) for k, v in value.items())
 
 
-_weight_map.expected = "a mapping {obstacle name: steering weight >= 0}"
-_weight_map.schema = lambda: {"type": "object", "additionalProperties": NONNEG.schema()}
-
-
-def _schedule(value, path):
+@described("a list of {t, v_max, w_b} mappings",
+           lambda: {"type": "array", "items": fields_schema(_SCHEDULE_ENTRY)})
+def _schedule(value: Any, path: str) -> tuple[ScheduleEntry, ...]:
     """``controller.schedule``: entries with strictly increasing ``t``."""
     checker(_schedule.expected, is_list)(value, path)
     entries = [ScheduleEntry(**fields(item, f"{path}[{i}]", _SCHEDULE_ENTRY))
@@ -86,14 +92,13 @@ def _schedule(value, path):
     return tuple(entries)
 
 
-_schedule.expected = "a list of {t, v_max, w_b} mappings"
-_schedule.schema = lambda: {"type": "array", "items": fields_schema(_SCHEDULE_ENTRY)}
-
-
-def _obstacle_list(value, path):
+@described("a list of obstacle mappings (may be empty)",
+           lambda: {"type": "array", "items": fields_schema(_OBSTACLE)})
+def _obstacle_list(value: Any, path: str) -> list[dict[str, Any]]:
     """Obstacle field kwargs (``w_b`` is resolved later); names must be unique."""
     checker(_obstacle_list.expected, is_list)(value, path)
-    items, first = [], {}
+    items: list[dict[str, Any]] = []
+    first: dict[Any, int] = {}
     for i, item in enumerate(value):
         obstacle = fields(item, f"{path}[{i}]", _OBSTACLE)
         name = obstacle["name"]
@@ -105,16 +110,13 @@ def _obstacle_list(value, path):
     return items
 
 
-_obstacle_list.expected = "a list of obstacle mappings (may be empty)"
-_obstacle_list.schema = lambda: {"type": "array", "items": fields_schema(_OBSTACLE)}
-
 _MISSION = {"t_int": Key(POSITIVE, True), "intercept_radius": Key(POSITIVE)}
 _PURSUER = {"start": Key(VEC2, True), "heading_deg": Key(RADIANS, attr="heading"),
             "v_max": Key(POSITIVE, True), "radius": Key(NONNEG)}
 _WEIGHTS = {"w_d": Key(NONNEG, True), "w_v": Key(POSITIVE, True),
             "w_b": Key(NONNEG, True)}
 _TARGET = {"radius": Key(NONNEG), "motion": Key(MOTION, True)}
-_OBSTACLE = {"name": Key(text(r"\S.*", "a non-empty string"), True),
+_OBSTACLE: dict[str, Key] = {"name": Key(text(r"\S.*", "a non-empty string"), True),
              "radius": Key(NONNEG), "margin": Key(POSITIVE, True),
              "w_b": Key(NONNEG), "motion": Key(MOTION, True)}
 _SOLVER = {"nodes": Key(integer(4)), "method": Key(Registered("solver.method")),
@@ -125,7 +127,7 @@ _INTENT = {"method": Key(Registered("controller.intent.method")),
            "degree": Key(integer(0)), "window": Key(integer(1)),
            "horizon": Key(POSITIVE), "process_noise": Key(NONNEG),
            "measurement_noise": Key(POSITIVE)}
-_SCHEDULE_ENTRY = {"t": Key(NONNEG, True), "v_max": Key(POSITIVE),
+_SCHEDULE_ENTRY: dict[str, Key] = {"t": Key(NONNEG, True), "v_max": Key(POSITIVE),
                    "w_b": Key(_weight_map)}
 _CONTROLLER = {"mode": Key(Registered("controller.mode")),
                "replan_period": Key(POSITIVE), "sample_period": Key(POSITIVE),
@@ -204,7 +206,7 @@ def _check_closed_loop(scenario: Scenario) -> None:
     """Cross-section checks of ``controller`` and ``robot``: schedule names and times, steps."""
     ctl, names = scenario.controller, [o.name for o in scenario.obstacles]
 
-    def fail(path, reason):
+    def fail(path: str, reason: str) -> NoReturn:
         raise ScenarioError(scenario.source, path, reason)
 
     for i, entry in enumerate(ctl.schedule):
@@ -243,10 +245,10 @@ def check_feasible(scenario: Scenario) -> None:
     t_int, v_max = scenario.mission.t_int, scenario.pursuer.v_max
     start = scenario.pursuer.start
 
-    def fail(path, reason):
+    def fail(path: str, reason: str) -> NoReturn:
         raise ScenarioError(scenario.source, path, reason)
 
-    def where(law, t, path):
+    def where(law: MotionLaw, t: float, path: str) -> npt.NDArray[np.float64]:
         with np.errstate(all="ignore"):
             p = np.asarray(law.position(t), dtype=float)
         if not np.all(np.isfinite(p)):

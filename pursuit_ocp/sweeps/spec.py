@@ -36,20 +36,21 @@ import itertools
 import json
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, MutableMapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Optional, Union
+from typing import Any, NoReturn, Optional, Union
 
 from ..scenario.config import Scenario
 # Sweep files read and report exactly like scenario files (duplicate keys, YAML positions,
 # short renderings of found values).
 from ..errors import ScenarioError, SweepError
 from ..scenario.checks import show_value
+from ..scenario.examples import resolve_example
 from ..scenario.loader import scenario_from_dict
 from ..scenario.yaml_io import read_yaml
-from .sections import known_keys, read_cases, read_grid, read_random
+from .sections import Fail, Section, known_keys, read_cases, read_grid, read_random
 
 __all__ = ["Sweep", "SweepPoint", "load_sweep", "sweep_from_dict", "MAX_POINTS"]
 
@@ -116,9 +117,9 @@ class Sweep:
         """Obstacle names of the base scenario (shared by every point)."""
         return tuple(o.name for o in self.base.obstacles)
 
-    def scenario_data(self, point: SweepPoint) -> dict:
+    def scenario_data(self, point: SweepPoint) -> dict[str, Any]:
         """The point's scenario as plain data (a fresh copy of the base with its values)."""
-        data = json.loads(self._base_json)
+        data: dict[str, Any] = json.loads(self._base_json)
         for key, value in point.params.items():
             _assign(data, key, value)
         return data
@@ -136,6 +137,7 @@ def load_sweep(path: PathLike) -> Sweep:
     Parameters
     ----------
     path : str or Path
+        A sweep file, or ``example:NAME`` for a shipped one (``ex2a-weights``, ...).
 
     Returns
     -------
@@ -148,6 +150,7 @@ def load_sweep(path: PathLike) -> Sweep:
         file or of a point; a ScenarioError naming the base file for a base
         scenario that is invalid by itself.
     """
+    path = resolve_example(path, "sweeps")
     return sweep_from_dict(read_yaml(path, "a YAML sweep file", error=SweepError), source=path)
 
 
@@ -174,7 +177,7 @@ def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
     ScenarioError
         See :func:`load_sweep`.
     """
-    def fail(path, reason):
+    def fail(path: str, reason: str) -> NoReturn:
         raise SweepError(source, path, reason)
 
     name, description = _read_header(data, source, fail)
@@ -193,7 +196,7 @@ def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
                  base=base, keys=tuple(keys), points=tuple(points), _base_json=base_json)
 
 
-def _read_header(data: Any, source, fail) -> tuple[str, str]:
+def _read_header(data: Any, source: Optional[PathLike], fail: Fail) -> tuple[str, str]:
     """``(name, description)``, after checking that ``data`` is a mapping of known keys."""
     if not isinstance(data, Mapping):
         fail("", f"expected a mapping with keys {', '.join(_SECTIONS)}, got {show_value(data)}")
@@ -207,7 +210,8 @@ def _read_header(data: Any, source, fail) -> tuple[str, str]:
     return name, description
 
 
-def _read_base(data: Mapping, source, base_dir, fail) -> tuple[Path, Scenario, str]:
+def _read_base(data: Mapping[str, Any], source: Optional[PathLike],
+               base_dir: Optional[PathLike], fail: Fail) -> tuple[Path, Scenario, str]:
     """The base scenario: its file, the validated scenario and its data as canonical JSON."""
     if "base" not in data:
         fail("base", "missing required key, expected the base scenario file (relative to "
@@ -228,7 +232,7 @@ def _read_base(data: Mapping, source, base_dir, fail) -> tuple[Path, Scenario, s
     return base_path, base, base_json
 
 
-def _varied_keys(sections: dict, fail) -> list[str]:
+def _varied_keys(sections: dict[str, Section], fail: Fail) -> list[str]:
     """Every varied key once (grid, cases, random), and the point count within bounds."""
     keys: list[str] = []
     for section, (section_keys, _, _) in sections.items():
@@ -246,9 +250,11 @@ def _varied_keys(sections: dict, fail) -> list[str]:
     return keys
 
 
-def _points(sections: dict, keys: list, checker: "_Checker", base_json: str) -> list:
+def _points(sections: dict[str, Section], keys: list[str], checker: "_Checker",
+            base_json: str) -> list[SweepPoint]:
     """The unique points: every case x grid combination x random sample, checked."""
-    points, seen = [], set()
+    points: list[SweepPoint] = []
+    seen: set[str] = set()
     for combo in itertools.product(*(configs for _, configs, _ in sections.values())):
         params = {k: v for part in combo for k, v in part.items()}
         params = {k: params[k] for k in keys}
@@ -261,7 +267,7 @@ def _points(sections: dict, keys: list, checker: "_Checker", base_json: str) -> 
     return points
 
 
-def _default_name(source) -> str:
+def _default_name(source: Optional[PathLike]) -> str:
     stem = Path(source).stem.lower() if source not in (None, "") else "sweep"
     return re.sub(r"[^a-z0-9_-]+", "-", stem) or "sweep"
 
@@ -272,13 +278,15 @@ class _KeyProblem(Exception):
     """A dotted key that does not fit the base scenario's data."""
 
 
-def _assign(data: dict, key: str, value: Any) -> None:
+def _assign(data: dict[str, Any], key: str, value: Any) -> None:
     """Set ``key`` in ``data`` (in place); missing mappings on the way are created."""
-    node, parts, walked = data, key.split("."), []
+    node: Any = data
+    parts = key.split(".")
+    walked: list[str] = []
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         where = ".".join(walked) or "the scenario"
-        if isinstance(node, Mapping):
+        if isinstance(node, MutableMapping):     # JSON data: dicts
             if last:
                 node[part] = value
             else:
@@ -305,7 +313,7 @@ def _assign(data: dict, key: str, value: Any) -> None:
         walked.append(part)
 
 
-def _digest(base_json: str, params: Mapping) -> str:
+def _digest(base_json: str, params: Mapping[str, Any]) -> str:
     text = json.dumps({"base": base_json, "params": params}, sort_keys=True,
                       separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:32]
@@ -314,11 +322,11 @@ def _digest(base_json: str, params: Mapping) -> str:
 class _Checker:
     """Applies values to the base and re-validates, translating errors to the sweep file."""
 
-    def __init__(self, base: Scenario, base_path: Path, base_json: str, fail):
+    def __init__(self, base: Scenario, base_path: Path, base_json: str, fail: Fail):
         self.base_path, self.base_json, self.fail = base_path, base_json, fail
         self.shape = _shape(base)
 
-    def check(self, params: Mapping, where: str, key: Optional[str] = None) -> None:
+    def check(self, params: Mapping[str, Any], where: str, key: Optional[str] = None) -> None:
         data = json.loads(self.base_json)
         try:
             for k, value in params.items():
@@ -341,7 +349,7 @@ class _Checker:
                                  "(one built solver per worker) and runs the simulated robot")
 
 
-def _shape(scenario: Scenario) -> tuple:
+def _shape(scenario: Scenario) -> tuple[Any, ...]:
     kind = scenario.robot.kind if scenario.closed_loop else "unicycle"
     return (tuple(o.name for o in scenario.obstacles),
             *(getattr(scenario.solver, s) for s in _STRUCTURE), kind)

@@ -87,15 +87,16 @@ class ScenarioRun:
             return sum(p.stats.build_time_s for p in self.mission.plans)
         return self.plan.stats.build_time_s
 
-    def to_dict(self) -> dict:
+    def to_dict(self, compact: bool = False) -> dict:
         """The result JSON object (:func:`~pursuit_ocp.evaluation.results.result_to_dict`);
-        closed loop with the ``executed`` trajectory, the ``replans`` and the mission ``log``."""
+        closed loop with the ``executed`` trajectory, the ``replans`` (with each replan's
+        plan and predictions unless ``compact``) and the mission ``log``."""
         if self.mission is None:
             return result_to_dict(self.scenario, self.plan, self.metrics,
                                   cross_check=self.cross_check)
         m = self.mission
         out = result_to_dict(self.scenario, m.plan, m.metrics, executed=m.executed,
-                             replans=m.replans)
+                             replans=m.replans, compact=compact)
         out["outcome"] = m.outcome
         out["log"] = list(m.log)
         return out

@@ -23,7 +23,8 @@ import numpy as np
 from .planning.baselines import METHODS, heading_reversals, make_planner
 from .scenario.config import Scenario
 from .mission.loop import MissionResult, run_mission
-from .evaluation.results import CONTRACT_VERSION, EXIT_CODES, trajectory_to_dict
+from .evaluation.results import (CONTRACT_VERSION, EXIT_CODES, compact_replans,
+                                 trajectory_to_dict)
 from .model.solution import Trajectory
 
 __all__ = ["Comfort", "comfort_metrics", "MethodRun", "Comparison", "closed_loop_scenario",
@@ -83,13 +84,14 @@ class MethodRun:
     mission: MissionResult
     comfort: Comfort
 
-    def to_dict(self) -> dict:
+    def to_dict(self, compact: bool = False) -> dict:
         """``{'outcome', 'executed', 'metrics', 'replans', 'message'}``; ``metrics`` are
-        the contract's plus the comfort keys."""
+        the contract's plus the comfort keys; ``compact`` leaves each replan's plan and
+        predictions out of ``replans``."""
         m = self.mission
         return {"outcome": m.outcome, "executed": trajectory_to_dict(m.executed),
                 "metrics": {**m.metrics.to_dict(), **self.comfort.to_dict()},
-                "replans": list(m.replans),
+                "replans": compact_replans(m.replans) if compact else list(m.replans),
                 "message": m.plan.message if m.plan is not None else "no plan was adopted"}
 
 
@@ -113,11 +115,12 @@ class Comparison:
         """The worst exit code of the methods' outcomes (0, 1 or 3)."""
         return max((EXIT_CODES[r.mission.outcome] for r in self.runs.values()), default=0)
 
-    def to_dict(self) -> dict:
-        """The ``--json`` object: ``{'contract', 'scenario', 'mode', 'robot_seed', 'methods'}``."""
+    def to_dict(self, compact: bool = False) -> dict:
+        """The ``--json`` object: ``{'contract', 'scenario', 'mode', 'robot_seed', 'methods'}``
+        (``compact``: see :meth:`MethodRun.to_dict`)."""
         return {"contract": CONTRACT_VERSION, "scenario": self.scenario.name,
                 "mode": self.scenario.controller.mode, "robot_seed": self.scenario.robot.seed,
-                "methods": {k: r.to_dict() for k, r in self.runs.items()}}
+                "methods": {k: r.to_dict(compact) for k, r in self.runs.items()}}
 
     def table(self) -> str:
         """A fixed-width text table, one row per method."""

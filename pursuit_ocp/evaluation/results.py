@@ -1,4 +1,10 @@
-"""The result JSON of the contract (SCENARIO-SPEC section 3), built from result objects."""
+"""The result JSON of the contract (SCENARIO-SPEC section 3), built from result objects.
+
+Closed loop, each ``replans`` entry also carries :data:`REPLAN_DETAIL_KEYS` (the
+plan in force, ``adopted``, ``rejected_plan``, ``predicted``: what the viewer
+replays); :func:`compact_replans` leaves them out (``pursuit-solve --compact``).
+:func:`write_result_json` writes every non-finite number as ``null``.
+"""
 from __future__ import annotations
 
 import json
@@ -13,12 +19,16 @@ from .metrics import Metrics
 from ..model.solution import PlanResult, Trajectory
 
 __all__ = ["CONTRACT_VERSION", "outcome_of", "trajectory_to_dict", "result_to_dict",
-           "write_result_json", "EXIT_CODES"]
+           "write_result_json", "EXIT_CODES", "REPLAN_DETAIL_KEYS", "compact_replans",
+           "finite_json"]
 
 CONTRACT_VERSION = 1
 
 #: Exit code of ``pursuit-solve`` for each outcome.
 EXIT_CODES = {"ok": 0, "margin_violated": 1, "missed": 1, "solver_failed": 3}
+
+#: The keys of a ``replans`` entry that only the viewer needs (``--compact`` drops them).
+REPLAN_DETAIL_KEYS = ("plan", "adopted", "rejected_plan", "predicted")
 
 
 def _finite_or_none(value: float) -> Optional[float]:
@@ -61,7 +71,7 @@ def _plan_dict(plan: PlanResult) -> dict:
 def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Optional[Metrics], *,
                    executed: Optional[Trajectory] = None,
                    replans: Optional[Sequence[dict]] = None,
-                   cross_check: Optional[dict] = None) -> dict:
+                   cross_check: Optional[dict] = None, compact: bool = False) -> dict:
     """The contract's JSON object for one run.
 
     Parameters
@@ -77,6 +87,8 @@ def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Opti
         One entry per replan (closed loop).
     cross_check : dict, optional
         From :func:`pursuit_ocp.planning.certify.cross_check`.
+    compact : bool, optional
+        Leave the :data:`REPLAN_DETAIL_KEYS` out of the ``replans`` entries.
     """
     out = {
         "contract": CONTRACT_VERSION,
@@ -89,12 +101,37 @@ def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Opti
         "cross_check": cross_check,
     }
     if replans is not None:
-        out["replans"] = list(replans)
+        out["replans"] = compact_replans(replans) if compact else list(replans)
     return out
 
 
+def compact_replans(replans: Sequence[dict]) -> list:
+    """The ``replans`` entries without :data:`REPLAN_DETAIL_KEYS` (copies; other keys as
+    they are)."""
+    return [{k: v for k, v in r.items() if k not in REPLAN_DETAIL_KEYS} for r in replans]
+
+
+def finite_json(value):
+    """``value`` with every non-finite float (NaN, +-inf) replaced by None, recursively
+    through dicts, lists and tuples (tuples become lists; numpy scalars and arrays become
+    Python numbers and lists). Other values are returned as they are."""
+    if isinstance(value, dict):
+        return {k: finite_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return finite_json(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def write_result_json(result: dict, path) -> Path:
-    """Write ``result`` as JSON (strict: no NaN or infinity) and return the path."""
+    """Write ``result`` as strict JSON and return the path: every NaN or infinity, at any
+    depth, is written as ``null`` (:func:`finite_json`), so browsers' ``JSON.parse`` and
+    strict readers accept the file."""
     path = Path(path)
-    path.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
+    path.write_text(json.dumps(finite_json(result), indent=1, allow_nan=False) + "\n")
     return path

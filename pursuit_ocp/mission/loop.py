@@ -81,7 +81,9 @@ class MissionResult:
     replans : tuple of dict
         One per replan: ``t, solve_time_s, status, iterations, fallback`` (the
         contract) plus ``horizon_s, warm_start, multistart, cost, v_max, w_b,
-        target_end, reason``.
+        margins, target_end, reason`` and the viewer's ``plan, adopted,
+        rejected_plan, predicted``
+        (:func:`~pursuit_ocp.mission.replan.replan_details`).
     log : tuple of str
         What happened, one line per event.
     commands : ndarray, shape (n, 3)

@@ -14,7 +14,9 @@
   then ``replan_max_starts`` homotopy guesses (the planner's full multi-start
   search for the first plan); no attempt when the predicted target end is out
   of reach; a rejected replan keeps the previous plan (``fallback``). It keeps
-  the plan in force and one ``replans`` entry per replan.
+  the plan in force and one ``replans`` entry per replan, each with the viewer's
+  :data:`DETAIL_KEYS` (the plan in force, whether it was adopted, a rejected
+  plan, the predictions on the plan's grid; see :func:`replan_details`).
 
 Units: s, m, m/s.
 """
@@ -27,6 +29,7 @@ from typing import Optional
 import numpy as np
 
 from ..evaluation.metrics import dense_time_grid
+from ..evaluation.results import REPLAN_DETAIL_KEYS as DETAIL_KEYS, finite_json
 from ..model.problem import ProblemData
 from ..model.solution import PlanResult, SolverStats, Trajectory
 from ..planning.initial import Guess, guess_from_path, homotopy_guesses
@@ -36,7 +39,7 @@ from .intent import Prediction
 from .rules import LOOKAHEAD, Settings, adapt_settings, classify_encounter, scheduled_settings
 
 __all__ = ["Replanner", "replan_problem", "check_plan", "warm_guess", "tracking_reference",
-           "hold_plan", "MARGIN_TOLERANCE"]
+           "hold_plan", "replan_details", "MARGIN_TOLERANCE", "DETAIL_KEYS"]
 
 #: A replan may dip below a (predicted) margin between nodes by at most this, m.
 MARGIN_TOLERANCE = 2e-3
@@ -205,6 +208,56 @@ def hold_plan(p: np.ndarray, t0: float, t1: float) -> PlanResult:
                       SolverStats("none", "hold", 0, 0.0, 0.0, 0, 0))
 
 
+def _track(traj: Trajectory) -> dict:
+    """``{'t', 'x', 'y', 'v', 'theta'}`` of a trajectory as lists of floats (s, m, m/s, rad),
+    a non-finite value as None."""
+    return {k: finite_json(np.asarray(getattr(traj, k), dtype=float).tolist())
+            for k in ("t", "x", "y", "v", "theta")}
+
+
+def replan_details(data: ProblemData, in_force: Trajectory, adopted: bool,
+                   rejected: Optional[Trajectory]) -> dict:
+    """The viewer's additions to one ``replans`` entry (:data:`DETAIL_KEYS`).
+
+    Parameters
+    ----------
+    data : ProblemData
+        The replan's problem (its predictions and margins).
+    in_force : Trajectory
+        The plan in force after the replan (adopted, kept, or the hold stand-in).
+    adopted : bool
+        Whether this replan's plan was adopted.
+    rejected : Trajectory or None
+        The last plan computed and rejected, if one was (not when adopted).
+
+    Returns
+    -------
+    dict
+        ``plan`` {t, x, y, v, theta} (lists, s, m, m/s, rad); ``adopted``;
+        ``rejected_plan`` (the same shape, or None); ``predicted``:
+        ``{'target': {t, x, y}, 'obstacles': {name: {t, x, y, margin}}}`` sampled on
+        the grid of the plan made at this replan (the adopted or rejected one;
+        without either, or with a non-finite grid, the plan in force from the replan
+        time on, the replan time first), ``margin`` in m.
+    """
+    made = in_force if adopted else rejected
+    if made is not None and np.all(np.isfinite(made.t)):
+        grid = np.asarray(made.t, dtype=float)
+    else:
+        later = np.asarray(in_force.t, dtype=float)
+        grid = np.concatenate([[data.t0], later[later > data.t0]])
+
+    def sampled(positions) -> dict:
+        pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+        return finite_json({"t": grid, "x": pos[:, 0], "y": pos[:, 1]})
+    obstacles = {name: {**sampled(pos), "margin": finite_json(float(data.margins[i]))}
+                 for i, (name, pos) in enumerate(zip(data.names,
+                                                     data.obstacle_positions(grid)))}
+    return {"plan": _track(in_force), "adopted": bool(adopted),
+            "rejected_plan": _track(rejected) if rejected is not None else None,
+            "predicted": {"target": sampled(data.target(grid)), "obstacles": obstacles}}
+
+
 # -- the policy -------------------------------------------------------------------------
 class Replanner:
     """The replan policy of one mission and the plan in force.
@@ -261,7 +314,7 @@ class Replanner:
             entry.update(status="unreachable", reason=f"the predicted target end needs "
                                                       f"{need:.3g} m/s > v_max")
             notes.append(f"replan skipped: {entry['reason']}")
-        adopted = self._solve(attempts, data, entry, notes)
+        adopted, rejected = self._solve(attempts, data, entry, notes)
         if adopted is not None:
             self._adopt(t, adopted, data, entry, notes)
         elif self.current is None:
@@ -270,6 +323,8 @@ class Replanner:
             notes.append("no plan could be produced: holding position")
         else:
             notes.append("keeping the previous plan (fallback)")
+        entry.update(replan_details(data, self.current.trajectory, adopted is not None,
+                                    rejected))
         self.replans.append(entry)
         return notes
 
@@ -293,7 +348,9 @@ class Replanner:
         return [("multistart", lambda: None)]   # the planner's own (full) multi-start search
 
     def _solve(self, attempts, data: ProblemData, entry: dict, notes: list):
-        """The first attempt whose plan passes :func:`check_plan` (None if none does)."""
+        """The first attempt whose plan passes :func:`check_plan` (None if none does), and
+        the last rejected plan's trajectory (None if no attempt produced one)."""
+        rejected = None
         for kind, guesses in attempts:
             wall = time.perf_counter()
             try:
@@ -307,10 +364,12 @@ class Replanner:
             entry["status"] = result.status if result is not None else "exception"
             entry["warm_start" if kind == "warm" else "multistart"] = True
             if why is None:
-                return result
+                return result, None
+            if result is not None and result.trajectory is not None:
+                rejected = result.trajectory
             entry["reason"] = f"{kind}: {why}"
             notes.append(f"replan ({kind}) rejected: {why}")
-        return None
+        return None, rejected
 
     def _adopt(self, t: float, adopted: PlanResult, data: ProblemData, entry: dict,
                notes: list) -> None:

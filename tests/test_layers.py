@@ -26,7 +26,7 @@ LAYERS = (
     ("bridge",),
     ("app",),
     ("sweeps", "compare"),
-    ("plotting",),
+    ("plotting", "viewer"),
     ("testing",),
     ("cli",),
     ("__init__", "__main__"),

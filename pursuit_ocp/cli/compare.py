@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+from pathlib import Path
 from typing import Optional, Sequence
 
 from ..compare import compare
@@ -32,6 +33,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="override robot.seed")
     p.add_argument("--json", metavar="OUT.json", help="write {'methods': {...}} here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the executed trajectories here")
+    p.add_argument("--html", metavar="OUT.html",
+                   help="write a self-contained interactive page here: one trace per method, "
+                        "toggled from the legend (see docs/viewer.md)")
+    p.add_argument("--compact", action="store_true",
+                   help="leave each replan's plan and predictions out of the --json file")
     return p
 
 
@@ -64,7 +70,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print(result.table())
     try:
         if args.json:
-            write_result_json(result.to_dict(), args.json)
+            write_result_json(result.to_dict(compact=args.compact), args.json)
+        if args.html:
+            from ..viewer import compare_page
+
+            Path(args.html).write_text(compare_page(result.scenario, result.to_dict()),
+                                       encoding="utf-8")
         if args.plot:
             from ..plotting import plot_comparison
 

@@ -31,6 +31,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="print the JSON Schema (draft 2020-12) of scenario files and exit")
     p.add_argument("--json", metavar="OUT.json", help="write the result JSON here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the plan here")
+    p.add_argument("--html", metavar="OUT.html",
+                   help="write a self-contained interactive page of the run here (offline; "
+                        "closed loop: replays every replan; see docs/viewer.md)")
+    p.add_argument("--compact", action="store_true",
+                   help="closed loop: leave each replan's plan and predictions out of the "
+                        "result JSON")
     p.add_argument("--method", choices=METHODS,
                    help="direct NLP, indirect PMP boundary-value problem, or both "
                         "(direct plan cross-checked by the indirect one); default: "
@@ -99,6 +105,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     try:
         if args.json:
             write_result_json(run.to_dict(), args.json)
+        if args.html:
+            _write_html(scenario, run.to_dict(), args.html)
         if args.plot and result.trajectory is not None:
             from ..plotting import plot_plan
 
@@ -140,7 +148,9 @@ def _closed_loop(args, scenario) -> int:
     print(_mission_summary(scenario, mission, args.verbose))
     try:
         if args.json:
-            write_result_json(run.to_dict(), args.json)
+            write_result_json(run.to_dict(compact=args.compact), args.json)
+        if args.html:
+            _write_html(scenario, run.to_dict(), args.html)
         if args.plot:
             from ..plotting import plot_mission
 
@@ -152,6 +162,15 @@ def _closed_loop(args, scenario) -> int:
     except OSError as exc:
         return _fail(f"cannot write output: {exc}")
     return EXIT_CODES[mission.outcome]
+
+
+def _write_html(scenario, result: dict, path) -> None:
+    """``--html``: the viewer page of the run (always with the replan details)."""
+    from pathlib import Path
+
+    from ..viewer import mission_page
+
+    Path(path).write_text(mission_page(scenario, result), encoding="utf-8")
 
 
 def _pct(x: float) -> str:

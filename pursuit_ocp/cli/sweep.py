@@ -38,6 +38,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", metavar="OUT.csv", help="export one row per point here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the weight guideline (paper "
                    "Fig. 3) here, and the RMSTE-CE Pareto front to OUT-pareto.png")
+    p.add_argument("--html", metavar="OUT.html",
+                   help="write the RMSTE-CE Pareto front as a self-contained page here (hover a "
+                        "point for its weights, click it for its row)")
     p.add_argument("--plot-by", metavar="KEY", help="one line per value of this swept key "
                    "in the guideline plot (default: the mean over the other keys)")
     p.add_argument("--timeout", type=float, metavar="SECONDS",
@@ -132,6 +135,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             plot_sweep_guideline(rows, sweep.keys, plot, by=args.plot_by, title=sweep.name)
             plot_pareto(rows, sweep.keys, plot.with_name(f"{plot.stem}-pareto{plot.suffix}"),
                         title=sweep.name)
+        if args.html:
+            from ..viewer import sweep_page
+
+            Path(args.html).write_text(sweep_page(rows, sweep.keys, title=sweep.name),
+                                       encoding="utf-8")
     except StoreError as exc:
         return _fail(str(exc))
     except OSError as exc:

@@ -96,7 +96,7 @@ def test_write_result_json_writes_non_finite_numbers_as_null(tmp_path):
 
 
 def test_script_end_tags_in_the_data_are_escaped():
-    from pursuit_ocp.viewer.page import embed_json
+    from pursuit_ocp.viewer import embed_json
 
     text = embed_json({"log": ["</script><script>alert(1)</script>"], "x": float("nan")})
     assert "</" not in text and json.loads(text) == {

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 import time
 from pathlib import Path
 
@@ -121,7 +120,7 @@ def test_unwritable_html_path_is_one_line_exit_2(tmp_path, capsys):
 @pytest.fixture(scope="module")
 def browser():
     sync_api = pytest.importorskip("playwright.sync_api")
-    if not Path(CHROMIUM).exists() and not shutil.which("chromium"):
+    if not Path(CHROMIUM).exists():
         pytest.skip("no Debian chromium at /usr/bin/chromium")
     with sync_api.sync_playwright() as p:
         b = p.chromium.launch(executable_path=CHROMIUM, args=[
@@ -237,3 +236,29 @@ def test_sweep_page_hover_shows_the_weights(browser, tmp_path):
     assert "rmste" in page.text_content("#row")
     assert errors == [] and len(requests) == 1
     page.close()
+
+
+def test_a_rejected_replan_records_the_plan_kept_and_the_plan_rejected():
+    import dataclasses
+
+    from pursuit_ocp import load_scenario, run_mission
+    from pursuit_ocp.planning.plan import default_planner
+
+    sc = load_scenario(CLOSED)
+    inner = default_planner(sc, sc.solver.nodes)
+
+    def planner(data, initial_guesses=None):      # every solve in [2, 3) s "fails"
+        result = inner(data, initial_guesses=initial_guesses)
+        if 2.0 <= data.t0 < 3.0:
+            result = dataclasses.replace(result, success=False, status="Injected")
+        return result
+    replans = run_mission(sc, planner=planner).replans
+    failed = [k for k, r in enumerate(replans) if 2.0 <= r["t"] < 3.0]
+    assert failed
+    for k in failed:
+        r, before = replans[k], replans[k - 1]
+        assert r["fallback"] and not r["adopted"]
+        assert r["plan"] == before["plan"]                 # the plan that stayed in force
+        assert r["rejected_plan"]["t"][0] == r["t"] and r["predicted"]["target"]["t"] == \
+            r["rejected_plan"]["t"]
+    json.dumps(list(replans), allow_nan=False)

@@ -55,6 +55,10 @@ import yaml
 #: name (``"foo"``) or by its path with list indices as ``[*]`` (``"replans[*].foo"``).
 ALLOWED_ADDITIONS: set = {
     "pursuit_ocp_version",      # issue 19: each result says what produced it
+    # issue 16: each replan's plan in force, whether it was adopted, what was rejected
+    # and the predictions it was made from
+    "replans[*].plan", "replans[*].adopted", "replans[*].rejected_plan",
+    "replans[*].predicted",
 }
 
 #: Keys whose values are wall-clock timings and so are not compared (their presence is).

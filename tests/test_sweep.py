@@ -286,7 +286,8 @@ def test_resume_after_sigkill(closed_base, tmp_path):
     assert resumed.done == n and resumed.redone >= 1 and resumed.ran <= n - done
     with sqlite3.connect(store) as db:
         assert db.execute("SELECT count(*), count(DISTINCT key) FROM points").fetchone() == (n, n)
-    assert resumed.wall_time_s < 0.8 * full.wall_time_s, (resumed, full)
+    # resumed.ran above counts the work; wall time is not compared (another process on the
+    # two cores makes a shorter resume take longer than a full run)
     a, b = by_key(tmp_path / "full.sqlite"), by_key(store)
     for key in a:
         assert b[key][0] == "done"

@@ -68,6 +68,7 @@ def resolve_example(source: Union[str, Path], kind: Kind = "scenarios") -> Union
     if name not in names:
         hint = difflib.get_close_matches(name, names, n=1)
         tip = f"; did you mean {EXAMPLE_PREFIX}{hint[0]}?" if hint else ""
-        raise ScenarioError(text, "", f"no shipped example of that name{tip} (see "
-                                      f"pursuit-solve --list-examples)")
+        where = ("see pursuit-solve --list-examples" if kind == "scenarios"
+                 else f"shipped {kind}: {', '.join(names)}")
+        raise ScenarioError(text, "", f"no shipped example of that name{tip} ({where})")
     return EXAMPLES_DIR / kind / f"{name}.yaml"

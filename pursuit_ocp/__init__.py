@@ -26,8 +26,8 @@ The package is layered; each layer imports only the layers before it::
 (``tests/test_layers.py`` reads the imports from the source and enforces it.)
 This module only re-exports.
 """
-from .errors import (ClusterError, KeyFileError, LinkError, LocatedError, PursuitError,
-                     ScenarioError, SolverError, StoreError, SweepError)
+from .errors import (CameraError, ClusterError, KeyFileError, LinkError, LocatedError,
+                     PursuitError, ScenarioError, SolverError, StoreError, SweepError)
 from .scenario.config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains,
                               Pursuer, RobotConfig, ScheduleEntry, Scenario, SolverConfig,
                               Target, Weights)
@@ -56,7 +56,7 @@ __version__ = "0.1.0"
 __all__ = [
     # errors
     "PursuitError", "LocatedError", "ScenarioError", "SweepError", "StoreError", "SolverError",
-    "LinkError", "KeyFileError", "ClusterError",
+    "LinkError", "KeyFileError", "ClusterError", "CameraError",
     # scenario
     "load_scenario", "scenario_from_dict", "check_feasible",
     "Scenario", "Mission", "Pursuer", "Weights", "Target", "Obstacle", "SolverConfig",

@@ -31,6 +31,7 @@ from .evaluation.metrics import Metrics, compute_metrics
 from .evaluation.results import outcome_of, result_to_dict
 from .mission.loop import MissionResult, run_mission
 from .mission.robot import Robot
+from .mission.sources import MeasurementSource
 from .model.problem import problem_from_scenario
 from .model.solution import PlanResult
 from .planning.certify import certify as certify_plan
@@ -59,6 +60,10 @@ class ScenarioRun:
         method's check of the plan (:func:`~pursuit_ocp.planning.certify.certify`).
     mission : MissionResult or None
         Closed loop: the whole mission.
+    source : MeasurementSource or None
+        Closed loop from a camera source (:mod:`pursuit_ocp.camera`): its
+        ``records`` become the JSON's ``measurements`` and its ``summary()`` the
+        JSON's ``camera`` object.
     """
 
     scenario: Scenario
@@ -67,11 +72,14 @@ class ScenarioRun:
     outcome: str
     cross_check: Optional[dict] = None
     mission: Optional[MissionResult] = None
+    source: Optional[MeasurementSource] = None
 
     @classmethod
-    def from_mission(cls, scenario: Scenario, mission: MissionResult) -> "ScenarioRun":
+    def from_mission(cls, scenario: Scenario, mission: MissionResult,
+                     source: Optional[MeasurementSource] = None) -> "ScenarioRun":
         """The run of a closed-loop mission flown elsewhere (e.g. over the UDP bridge)."""
-        return cls(scenario, mission.plan, mission.metrics, mission.outcome, None, mission)
+        return cls(scenario, mission.plan, mission.metrics, mission.outcome, None, mission,
+                   source)
 
     @property
     def solve_time_s(self) -> float:
@@ -98,12 +106,17 @@ class ScenarioRun:
                              replans=m.replans)
         out["outcome"] = m.outcome
         out["log"] = list(m.log)
+        if self.source is not None and hasattr(self.source, "records"):
+            out["measurements"] = list(self.source.records)
+            if hasattr(self.source, "summary"):
+                out["camera"] = self.source.summary()
         return out
 
 
 def run_scenario(scenario: Scenario, *, method: Optional[str] = None,
                  nodes: Optional[int] = None, certify: bool = True,
-                 robot: Optional[Robot] = None) -> ScenarioRun:
+                 robot: Optional[Robot] = None,
+                 source: Optional[MeasurementSource] = None) -> ScenarioRun:
     """Plan a scenario (open loop) or fly it (closed loop), as its ``controller.mode`` says.
 
     Parameters
@@ -120,14 +133,17 @@ def run_scenario(scenario: Scenario, *, method: Optional[str] = None,
     robot : Robot, optional
         Closed loop: the robot to fly (default: the scenario's
         :class:`~pursuit_ocp.mission.plant.SimulatedUnicycle`).
+    source : MeasurementSource, optional
+        Closed loop: where the measurements come from (default: the robot's own),
+        e.g. a :class:`~pursuit_ocp.camera.source.FrameSource` replaying frames.
 
     Returns
     -------
     ScenarioRun
     """
     if scenario.closed_loop:
-        return ScenarioRun.from_mission(scenario, run_mission(scenario, robot=robot,
-                                                              nodes=nodes))
+        mission = run_mission(scenario, robot=robot, nodes=nodes, source=source)
+        return ScenarioRun.from_mission(scenario, mission, source)
     method = method or scenario.solver.method
     result = plan(scenario, method="indirect" if method == "indirect" else "direct",
                   nodes=nodes)

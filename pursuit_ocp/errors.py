@@ -10,7 +10,8 @@
     ├── SolverError           a solver called wrongly (a ValueError naming the argument)
     ├── LinkError             the robot cannot be reached over its link (a RuntimeError)
     │   └── KeyFileError      a pre-shared key file that cannot be used (also a ValueError)
-    └── ClusterError          sweep workers that cannot be started or reached
+    ├── ClusterError          sweep workers that cannot be started or reached
+    └── CameraError           frames, a video or a camera that cannot be used (a ValueError)
 
 Non-convergence is never an exception: solvers return it as data
 (``PlanResult.success``, ``status``, ``message``). Every message is one line.
@@ -22,7 +23,7 @@ from pathlib import Path
 from typing import Optional, Union
 
 __all__ = ["PursuitError", "LocatedError", "ScenarioError", "SweepError", "StoreError",
-           "SolverError", "LinkError", "KeyFileError", "ClusterError"]
+           "SolverError", "LinkError", "KeyFileError", "ClusterError", "CameraError"]
 
 
 class PursuitError(Exception):
@@ -90,3 +91,8 @@ class KeyFileError(LinkError, ValueError):
 
 class ClusterError(PursuitError, RuntimeError):
     """The sweep workers cannot be started or reached (Dask missing, no scheduler there)."""
+
+
+class CameraError(PursuitError, ValueError):
+    """Frames, a video, a camera device or a calibration that cannot be used, or OpenCV
+    (the ``camera`` extra) missing (message: one line)."""

@@ -23,7 +23,7 @@ LAYERS = (
     ("solvers",),
     ("planning",),
     ("mission",),
-    ("bridge",),
+    ("bridge", "camera"),
     ("app",),
     ("sweeps", "compare"),
     ("plotting",),

@@ -47,6 +47,15 @@ class MeasurementHistory:
         """How many measurements of one object are in the history."""
         return len(self._series[(kind, name)])
 
+    def last_time(self, kind: str, name: str = "") -> float:
+        """Capture time of the newest measurement of one object, s (``-inf`` if none)."""
+        h = self._series[(kind, name)]
+        return h[-1][0] if h else float("-inf")
+
+    def keys(self) -> tuple:
+        """The ``(kind, name)`` of every object: the target, then the obstacles in order."""
+        return tuple(self._series)
+
     def predictions(self, intent: IntentConfig) -> tuple[Prediction, tuple[Prediction, ...]]:
         """The target's prediction and the obstacles' (in scenario order) from the history."""
         def one(key):

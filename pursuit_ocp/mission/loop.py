@@ -55,6 +55,7 @@ from .history import TARGET, MeasurementHistory
 from .plant import SimulatedUnicycle
 from .replan import Replanner
 from .robot import PIDTracker, Robot
+from .sources import MeasurementSource, RobotCamera
 
 __all__ = ["MissionResult", "run_mission", "MODES"]
 
@@ -112,8 +113,11 @@ class _Mission:
     """The state of one run of the loop (see :func:`run_mission`)."""
 
     def __init__(self, scenario: Scenario, robot: Robot, planner: Planner, nodes: int,
-                 on_plan: Optional[Callable[[Trajectory, float], None]] = None):
+                 on_plan: Optional[Callable[[Trajectory, float], None]] = None,
+                 source: Optional[MeasurementSource] = None):
         self.sc, self.robot, self.on_plan = scenario, robot, on_plan
+        self.source = RobotCamera(robot) if source is None else source
+        self._stale: set = set()
         self.ctl = scenario.controller
         self.t_int = scenario.mission.t_int
         self.history = MeasurementHistory([o.name for o in scenario.obstacles])
@@ -122,6 +126,23 @@ class _Mission:
 
     def note(self, t: float, text: str) -> None:
         self.log.append(f"t={t:7.3f} {text}")
+
+    def collect(self) -> None:
+        """Take the source's new measurements; log objects going stale and coming back."""
+        t = self.robot.time
+        self.history.collect(self.source.take(t))
+        limit = self.ctl.stale_after
+        for key in self.history.keys():
+            last = self.history.last_time(*key)
+            age = t - (last if math.isfinite(last) else 0.0)
+            what = "the target" if key[0] == "target" else f"obstacle {key[1]!r}"
+            if key not in self._stale and age > limit + _EPS:
+                self._stale.add(key)
+                self.note(t, f"stale: {what} unseen for {age:.2f} s (> controller.stale_after "
+                             f"{limit:g} s); predicting on from its history")
+            elif key in self._stale and age <= limit + _EPS:
+                self._stale.discard(key)
+                self.note(t, f"seen again: {what}")
 
     def replan(self, t: float) -> None:
         """One replan from the pose estimate; ``on_plan`` once the state is complete."""
@@ -157,7 +178,7 @@ class _Mission:
         dt = sc.robot.sim_step
         tracker = PIDTracker(sc.robot.pid, robot.max_speed, robot.max_turn_rate)
         truth = sc.target.motion
-        self.history.collect(robot.measurements())
+        self.collect()
         samples = [(robot.time, *robot.true_state())]
         estimated = [(robot.time, *robot.pose())]
         commands = []
@@ -170,7 +191,7 @@ class _Mission:
             cmd = robot.command(min(v_cmd, rp.speed_cap), w_cmd)
             commands.append((t, *cmd))
             robot.advance(min(dt, self.t_int - t))
-            self.history.collect(robot.measurements())
+            self.collect()
             state = robot.true_state()
             samples.append((robot.time, *state))
             estimated.append((robot.time, *robot.pose()))
@@ -205,8 +226,8 @@ class _Mission:
 
 def run_mission(scenario: Scenario, *, robot: Optional[Robot] = None,
                 planner: Optional[Planner] = None, nodes: Optional[int] = None,
-                on_plan: Optional[Callable[[Trajectory, float], None]] = None
-                ) -> MissionResult:
+                on_plan: Optional[Callable[[Trajectory, float], None]] = None,
+                source: Optional[MeasurementSource] = None) -> MissionResult:
     """Fly a scenario closed loop with the shrinking-horizon controller.
 
     Parameters
@@ -229,6 +250,11 @@ def run_mission(scenario: Scenario, *, robot: Optional[Robot] = None,
         could be made yet): the trajectory the tracker follows from now on
         (its time grid starts at the replan time) and the speed cap, m/s.
         The UDP bridge sends it to the robot.
+    source : MeasurementSource, optional
+        Where the target and obstacle measurements come from
+        (:mod:`pursuit_ocp.mission.sources`); default: the robot's own
+        (``robot.measurements()``). The frame and live sources of
+        :mod:`pursuit_ocp.camera` read ArUco markers in images.
 
     Returns
     -------
@@ -237,4 +263,4 @@ def run_mission(scenario: Scenario, *, robot: Optional[Robot] = None,
     robot = SimulatedUnicycle.from_scenario(scenario) if robot is None else robot
     nodes = scenario.solver.nodes if nodes is None else int(nodes)
     planner = default_planner(scenario, nodes) if planner is None else planner
-    return _Mission(scenario, robot, planner, nodes, on_plan).run()
+    return _Mission(scenario, robot, planner, nodes, on_plan, source).run()

@@ -15,7 +15,8 @@ from .motion import MotionLaw
 
 __all__ = [
     "Mission", "Pursuer", "Weights", "Target", "Obstacle", "SolverConfig",
-    "IntentConfig", "ScheduleEntry", "ControllerConfig", "PIDGains", "RobotConfig", "Scenario",
+    "IntentConfig", "ScheduleEntry", "ControllerConfig", "PIDGains", "RobotConfig",
+    "CameraMarkers", "CameraConfig", "Scenario",
 ]
 
 
@@ -168,6 +169,9 @@ class ControllerConfig:
         pursuer is inside the interception ball of the true target, s.
     margin_inflation : float
         Added to every margin d_i when planning on predictions, m.
+    stale_after : float
+        An object without a new measurement for this long is flagged stale (one
+        ``stale`` line in the mission log); it is still predicted on, s.
     """
 
     mode: str = "open-loop"
@@ -181,6 +185,7 @@ class ControllerConfig:
     min_horizon: float = 0.5
     intercept_window: float = 0.5
     margin_inflation: float = 0.0
+    stale_after: float = 1.2
 
 
 @dataclass(frozen=True)
@@ -257,6 +262,63 @@ class RobotConfig:
 
 
 @dataclass(frozen=True)
+class CameraMarkers:
+    """The ArUco marker id of each object (``camera.markers``; ids unique, >= 0).
+
+    Attributes
+    ----------
+    target : int
+    pursuer : int or None
+        None: the pursuer carries no marker.
+    obstacles : tuple of (str, int)
+        ``(obstacle name, id)`` pairs; every name is an obstacle of the scenario.
+    """
+
+    target: int
+    pursuer: Optional[int] = None
+    obstacles: tuple[tuple[str, int], ...] = ()
+
+    def objects(self) -> tuple[tuple[str, str, int], ...]:
+        """``(kind, name, id)`` of every marked object: target, obstacles, then pursuer."""
+        out = [("target", "", self.target)] + [("obstacle", n, i) for n, i in self.obstacles]
+        if self.pursuer is not None:
+            out.append(("pursuer", "", self.pursuer))
+        return tuple(out)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """An overhead camera watching ArUco markers (``camera``; see docs/camera.md).
+
+    Attributes
+    ----------
+    dictionary : str
+        The OpenCV ArUco dictionary name, e.g. ``'DICT_4X4_50'``.
+    markers : CameraMarkers
+    homography : tuple of 3 tuples of 3 floats
+        Image ``(u, v, 1)`` (px) to plane ``(x, y, 1)`` (m), normalised to
+        ``H[2][2] = 1``: as given, or fitted to ``calibration``.
+    calibration : tuple of (u, v, x, y)
+        The image/plane pairs the homography was fitted to (empty when given).
+    marker_size : float or None
+        Printed side length of the markers, m (None: unknown).
+    intrinsics : tuple of 3 tuples of 3 floats, or None
+        Camera matrix ``[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]`` (px): corners are
+        undistorted with it (and ``distortion``) before the homography.
+    distortion : tuple of float
+        OpenCV distortion coefficients (k1, k2, p1, p2[, k3, ...]); empty: none.
+    """
+
+    dictionary: str
+    markers: CameraMarkers
+    homography: tuple
+    calibration: tuple = ()
+    marker_size: Optional[float] = None
+    intrinsics: Optional[tuple] = None
+    distortion: tuple = ()
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A whole validated scenario. ``source`` is the file it came from, if any."""
 
@@ -269,6 +331,7 @@ class Scenario:
     solver: SolverConfig = field(default_factory=SolverConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
+    camera: Optional[CameraConfig] = None
     description: str = ""
     source: Optional[Path] = None
 

@@ -25,6 +25,7 @@ from .checks import (ANY_TEXT, BOOL, NONNEG, POSITIVE, RADIANS, RADIANS_NONNEG,
                      fields_schema, is_list, join, mapping, section, text)
 from .config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains, Pursuer,
                      RobotConfig, ScheduleEntry, Scenario, SolverConfig, Target, Weights)
+from .camera import CAMERA, check_camera_names
 from .laws import MOTION
 from .yaml_io import read_yaml
 
@@ -133,7 +134,7 @@ _CONTROLLER = {"mode": Key(Registered("controller.mode")),
                "schedule": Key(_schedule), "adaptive_rules": Key(BOOL),
                "early_replan": Key(BOOL), "replan_max_starts": Key(integer(1)),
                "min_horizon": Key(POSITIVE), "intercept_window": Key(NONNEG),
-               "margin_inflation": Key(NONNEG)}
+               "margin_inflation": Key(NONNEG), "stale_after": Key(POSITIVE)}
 _PID = {"kp_v": Key(NONNEG), "ki_v": Key(NONNEG), "kd_v": Key(NONNEG),
         "kp_w": Key(NONNEG), "ki_w": Key(NONNEG), "kd_w": Key(NONNEG),
         "k_lateral": Key(NONNEG)}
@@ -160,6 +161,7 @@ SCENARIO_KEYS = {
     "solver": Key(section(SolverConfig, _SOLVER)),
     "controller": Key(section(ControllerConfig, _CONTROLLER)),
     "robot": Key(section(RobotConfig, _ROBOT)),
+    "camera": Key(CAMERA),
 }
 
 
@@ -201,7 +203,8 @@ def scenario_from_dict(data: Any, source: Optional[PathLike] = None) -> Scenario
 
 
 def _check_closed_loop(scenario: Scenario) -> None:
-    """Cross-section checks of ``controller`` and ``robot``: schedule names and times, steps."""
+    """Cross-section checks of ``controller``, ``robot`` and ``camera``: schedule names and
+    times, steps, marked obstacle names."""
     ctl, names = scenario.controller, [o.name for o in scenario.obstacles]
 
     def fail(path, reason):
@@ -217,6 +220,9 @@ def _check_closed_loop(scenario: Scenario) -> None:
                 tip = f"; did you mean {hint[0]!r}?" if hint else ""
                 fail(join(f"controller.schedule[{i}].w_b", name),
                      f"unknown obstacle name{tip} (obstacles: {', '.join(names) or 'none'})")
+    bad = check_camera_names(scenario.camera, names)
+    if bad is not None:
+        fail(*bad)
     step = scenario.robot.sim_step
     for key in ("replan_period", "sample_period"):
         if step > getattr(ctl, key):

@@ -1,0 +1,52 @@
+"""Where the closed loop reads its measurements from: the measurement-source interface.
+
+:func:`~pursuit_ocp.mission.loop.run_mission` collects the target and obstacle
+measurements from one :class:`MeasurementSource`, after each control step:
+``source.take(t)`` returns the :class:`~pursuit_ocp.mission.robot.Measurement` s
+delivered by mission time ``t`` (s) and not yet returned, oldest first.
+
+Implementations:
+
+* :class:`RobotCamera`, the default: the measurements the robot delivers itself
+  (:meth:`~pursuit_ocp.mission.robot.Robot.measurements`; the simulated unicycle's
+  :class:`~pursuit_ocp.mission.camera.SimulatedCamera`, the UDP client's camera);
+* :class:`~pursuit_ocp.mission.camera.SimulatedCamera` itself (its ``take``);
+* the frame and live sources of :mod:`pursuit_ocp.camera` (ArUco markers in
+  recorded frames, a video, or a camera device; the ``camera`` extra).
+
+A source may also deliver measurements of kind ``'pursuer'`` (a marker on the
+pursuer); the history ignores them. A source with a ``records`` attribute (a
+list of dicts) has its records added to the result JSON as ``measurements``.
+"""
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+from .robot import Measurement, Robot
+
+__all__ = ["MeasurementSource", "RobotCamera"]
+
+
+@runtime_checkable
+class MeasurementSource(Protocol):
+    """Anything with ``take(t) -> list[Measurement]``."""
+
+    def take(self, t: float) -> list[Measurement]:
+        """The measurements delivered by mission time ``t`` (s), not yet returned, oldest
+        first."""
+
+
+class RobotCamera:
+    """The robot's own measurements as a source (what the loop reads by default).
+
+    Parameters
+    ----------
+    robot : Robot
+    """
+
+    def __init__(self, robot: Robot):
+        self.robot = robot
+
+    def take(self, t: float) -> list[Measurement]:
+        """``robot.measurements()`` (delivered by the robot's clock; ``t`` is not needed)."""
+        return self.robot.measurements()

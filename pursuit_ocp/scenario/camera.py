@@ -29,13 +29,15 @@ from .checks import (POSITIVE, Invalid, Key, checker, fields, fields_schema, is_
 from .config import CameraConfig, CameraMarkers
 from .homography import DegenerateCalibration, homography_from_pairs, normalised
 
-__all__ = ["ARUCO_DICTIONARIES", "CAMERA", "CAMERA_KEYS", "check_camera_names"]
+__all__ = ["ARUCO_DICTIONARIES", "ARUCO_SIZES", "CAMERA", "CAMERA_KEYS", "check_camera_names"]
 
-#: The predefined ArUco dictionaries of OpenCV (``cv2.aruco.<name>``).
-ARUCO_DICTIONARIES = tuple(f"DICT_{b}X{b}_{n}" for b in (4, 5, 6, 7)
-                           for n in (50, 100, 250, 1000)) + (
-    "DICT_ARUCO_ORIGINAL", "DICT_APRILTAG_16h5", "DICT_APRILTAG_25h9", "DICT_APRILTAG_36h10",
-    "DICT_APRILTAG_36h11", "DICT_ARUCO_MIP_36h12")
+#: The predefined ArUco dictionaries of OpenCV (``cv2.aruco.<name>``) and their sizes
+#: (marker ids run from 0 to size - 1).
+ARUCO_SIZES = {**{f"DICT_{b}X{b}_{n}": n for b in (4, 5, 6, 7) for n in (50, 100, 250, 1000)},
+               "DICT_ARUCO_ORIGINAL": 1024, "DICT_APRILTAG_16h5": 30,
+               "DICT_APRILTAG_25h9": 35, "DICT_APRILTAG_36h10": 2320,
+               "DICT_APRILTAG_36h11": 587, "DICT_ARUCO_MIP_36h12": 250}
+ARUCO_DICTIONARIES = tuple(ARUCO_SIZES)
 
 
 def _real(v) -> bool:
@@ -190,6 +192,13 @@ def CAMERA(value, path):
     if "calibration" in data:
         a = np.array(data["calibration"])
         data["homography"] = _as_tuple(homography_from_pairs(a[:, :2], a[:, 2:]))
+    size = ARUCO_SIZES[data["dictionary"]]
+    for kind, name, mid in data["markers"].objects():
+        if mid >= size:
+            key = join(join(join(path, "markers"), "obstacles"), name) if name else \
+                join(join(path, "markers"), kind)
+            raise Invalid(key, f"expected a marker id below {size} (the size of "
+                               f"{data['dictionary']}), got {mid}")
     if "distortion" in data and "intrinsics" not in data:
         raise Invalid(join(path, "distortion"), "distortion needs intrinsics (the camera "
                                                 "matrix) too")

@@ -21,7 +21,8 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
 DISTRIBUTION = "pursuit-ocp"
-SCRIPTS = ("pursuit-solve", "pursuit-robot-sim", "pursuit-sweep", "pursuit-compare")
+SCRIPTS = ("pursuit-solve", "pursuit-robot-sim", "pursuit-sweep", "pursuit-compare",
+           "pursuit-camera")
 
 
 def _rel(path: Path) -> str:

@@ -43,7 +43,8 @@ class FlightResult:
 def fly_mission(scenario: Scenario, address, key: bytes, *, nodes: Optional[int] = None,
                 planner: Optional[Planner] = None,
                 progress: Optional[Callable[[LinkStatus], None]] = None,
-                connect_timeout: float = 5.0) -> FlightResult:
+                connect_timeout: float = 5.0, source=None,
+                wrap: Optional[Callable] = None) -> FlightResult:
     """Fly a scenario closed loop against a robot server, in real time.
 
     Parameters
@@ -61,6 +62,12 @@ def fly_mission(scenario: Scenario, address, key: bytes, *, nodes: Optional[int]
         ``progress(LinkStatus)`` about once a second.
     connect_timeout : float, optional
         How long to wait for the robot's first answer, s.
+    source : MeasurementSource, optional
+        Where the measurements come from (default: the client's simulated camera),
+        e.g. a :class:`~pursuit_ocp.camera.source.LiveSource`.
+    wrap : callable, optional
+        ``wrap(robot) -> Robot``: what the loop flies instead of the UDP robot
+        itself (e.g. :class:`~pursuit_ocp.camera.source.MarkerPosedRobot`).
 
     Returns
     -------
@@ -75,7 +82,9 @@ def fly_mission(scenario: Scenario, address, key: bytes, *, nodes: Optional[int]
     planner = default_planner(scenario, nodes) if planner is None else planner
     with UdpRobot(scenario, address, key, progress=progress) as robot:
         robot.connect(connect_timeout)
-        mission = run_mission(scenario, robot=robot, planner=planner, nodes=nodes,
-                              on_plan=robot.follow)   # every plan in force goes to the robot
+        flown = robot if wrap is None else wrap(robot)
+        mission = run_mission(scenario, robot=flown, planner=planner, nodes=nodes,
+                              on_plan=robot.follow,   # every plan in force goes to the robot
+                              source=source)
         robot.stop()
         return FlightResult(mission, robot.status(), tuple(robot.events))

@@ -64,6 +64,12 @@ class MarkerReader:
             raise CameraError(f"{scenario.source or '<scenario>'}: the scenario has no camera "
                               "section (dictionary, markers, homography); see docs/camera.md")
         cam = scenario.camera
+        marked = {name for name, _ in cam.markers.obstacles}
+        for o in scenario.obstacles:
+            if o.name not in marked:
+                raise CameraError(f"{scenario.source or '<scenario>'}: camera.markers.obstacles: "
+                                  f"no marker id for obstacle {o.name!r}: the camera must see "
+                                  "every obstacle")
         self._detector = MarkerDetector(cam)
         self._h = np.array(cam.homography)
         self._size = cam.marker_size

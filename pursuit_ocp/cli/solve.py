@@ -10,6 +10,8 @@ import json
 import sys
 from typing import Optional, Sequence
 
+import numpy as np
+
 from .common import OneLineParser, fail
 from ..errors import KeyFileError, LinkError, ScenarioError
 from ..app import ScenarioRun, run_scenario
@@ -44,6 +46,17 @@ def _parser() -> argparse.ArgumentParser:
                    help="closed loop: fly against the robot server there (pursuit-robot-sim)")
     p.add_argument("--key-file", metavar="FILE",
                    help="with --robot: the 32-byte pre-shared key of the link")
+    p.add_argument("--frames", metavar="DIR|VIDEO",
+                   help="closed loop: replay a recorded experiment, the target and obstacles "
+                        "measured from ArUco markers in these frames (a folder of images named "
+                        "by their time in ms, or with a frames.csv of file,t, or a video "
+                        "file); needs the scenario's camera section and the camera extra")
+    p.add_argument("--fps", type=float, metavar="F",
+                   help="with --frames VIDEO: frames per second (default: the file's rate)")
+    p.add_argument("--camera", metavar="INDEX",
+                   help="closed loop: measure from a live camera device (cv2.VideoCapture "
+                        "INDEX; a video file is read the same way, one frame per "
+                        "sample_period); the pursuer's marker, if marked, gives its pose")
     return p
 
 
@@ -88,9 +101,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:
         return _fail(str(exc))
-    if args.robot and not scenario.closed_loop:
-        return _fail(f"{args.scenario}: --robot flies the closed loop; the scenario needs "
-                     "controller: {mode: shrinking}")
+    for flag, given in (("--robot", args.robot), ("--frames", args.frames),
+                        ("--camera", args.camera)):
+        if given is not None and not scenario.closed_loop:
+            return _fail(f"{args.scenario}: {flag} flies the closed loop; the scenario needs "
+                         "controller: {mode: shrinking}")
+    if args.frames is not None and args.camera is not None:
+        return _fail("--frames and --camera: give one measurement source, not both")
+    if args.fps is not None and args.frames is None:
+        return _fail("--fps: only with --frames VIDEO")
     if scenario.closed_loop:
         return _closed_loop(args, scenario)
     run = run_scenario(scenario, method=args.method, nodes=args.nodes)
@@ -129,15 +148,34 @@ def _mission_summary(scenario, mission, verbose: bool) -> str:
 
 def _closed_loop(args, scenario) -> int:
     """Fly the mission (contract: ``executed`` + ``replans``, metrics on executed)."""
+    source = wrap = None
+    if args.frames is not None or args.camera is not None:
+        from .camera import camera_source
+
+        source, problem = camera_source(scenario, args.frames, args.fps, args.camera)
+        if problem:
+            return _fail(problem)
+        if args.camera is not None and scenario.camera.markers.pursuer is not None:
+            from ..camera.source import MarkerPosedRobot
+
+            def wrap(robot):
+                return MarkerPosedRobot(robot, source)
     if args.robot or scenario.robot.kind == "udp":
-        mission = _fly(args, scenario)
+        mission = _fly(args, scenario, source, wrap)
         if isinstance(mission, int):
             return mission
-        run = ScenarioRun.from_mission(scenario, mission)
+        run = ScenarioRun.from_mission(scenario, mission, source)
     else:
-        run = run_scenario(scenario, nodes=args.nodes)
+        robot = None
+        if wrap is not None:
+            from ..mission.plant import SimulatedUnicycle
+
+            robot = wrap(SimulatedUnicycle.from_scenario(scenario))
+        run = run_scenario(scenario, nodes=args.nodes, robot=robot, source=source)
         mission = run.mission
     print(_mission_summary(scenario, mission, args.verbose))
+    if source is not None:
+        print(_camera_summary(source, mission, args))
     try:
         if args.json:
             write_result_json(run.to_dict(), args.json)
@@ -158,7 +196,26 @@ def _pct(x: float) -> str:
     return f"{100 * x:3.0f}%" if x == x else "  ?%"
 
 
-def _fly(args, scenario):
+def _camera_summary(source, mission, args) -> str:
+    """The camera lines of the summary: counts, residual, the pursuer marker vs the pursuer."""
+    c = source.summary()
+    where = args.frames if args.frames is not None else f"camera {args.camera}"
+    lines = [f"  camera  {c['frames']} frames from {where}: {c['detections']} detections, "
+             f"residual RMS {c['residual_rms'] * 1e3:.1f} mm; {c['unreadable']} unreadable "
+             f"(skipped), {c['duplicates_dropped']} duplicate-id markers dropped"]
+    seen = [r for r in source.records if r["kind"] == "pursuer"]
+    if seen and args.frames is not None:
+        ex = mission.executed
+        t = [r["t"] for r in seen]
+        d = np.hypot(np.array([r["x"] for r in seen]) - np.interp(t, ex.t, ex.x),
+                     np.array([r["y"] for r in seen]) - np.interp(t, ex.t, ex.y))
+        lines.append(f"  pursuer marker seen in {len(seen)} frames: RMS "
+                     f"{np.sqrt(np.mean(d ** 2)):.3f} m from the simulated pursuer")
+    lines += [f"  | {e}" for e in source.events]
+    return "\n".join(lines)
+
+
+def _fly(args, scenario, source=None, wrap=None):
     """``--robot``: fly against a robot server; the MissionResult, or an exit code."""
     from ..bridge.client import fly_mission, parse_robot_url
     from ..bridge.messages import load_key
@@ -177,7 +234,8 @@ def _fly(args, scenario):
               f"down {_pct(s.loss_down)}  RTT {s.rtt * 1e3:5.1f} ms  robot "
               f"{s.robot_mode.lower()}{late}", flush=True)
     try:
-        flight = fly_mission(scenario, address, key, nodes=args.nodes, progress=progress)
+        flight = fly_mission(scenario, address, key, nodes=args.nodes, progress=progress,
+                             source=source, wrap=wrap)
     except LinkError as exc:
         return _fail(str(exc))
     ln = flight.link

@@ -318,10 +318,11 @@ def test_the_core_imports_and_runs_without_opencv():
             "import pursuit_ocp, pursuit_ocp.camera\n"
             "from pursuit_ocp.cli.solve import main\n"
             f"sys.exit(main([{str(ROOT / 'scenarios' / 'ex1-static-obstacle.yaml')!r}]))\n")
-    assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True,
+                          cwd=ROOT).returncode == 0
     code = ("import sys; sys.modules['cv2'] = None\n"
             "from pursuit_ocp.cli.camera import main\n"
             "sys.exit(main(['markers', '--out', 'x']))\n")
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert run.returncode == 2 and "pip install 'pursuit-ocp[camera]'" in run.stderr
     assert len(run.stderr.strip().splitlines()) == 1

@@ -27,6 +27,10 @@ def opencv():
     except ImportError as exc:
         raise CameraError(f"the camera chain needs OpenCV: pip install 'pursuit-ocp[camera]' "
                           f"(opencv-contrib-python-headless); import cv2 failed: {exc}") from None
+    try:        # OpenCV's own warnings (e.g. a camera index that does not open) stay quiet:
+        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)   # errors are ours
+    except AttributeError:
+        pass
     if not hasattr(cv2, "aruco"):
         raise CameraError("this OpenCV has no aruco module: install "
                           "opencv-contrib-python-headless (pip install 'pursuit-ocp[camera]')")

@@ -3,7 +3,8 @@
 :mod:`.intent` (predictions from measurements), :mod:`.rules` (encounter rules),
 :mod:`.robot` (the Robot interface, PIDTracker), :mod:`.camera` (SimulatedCamera),
 :mod:`.plant` (SimulatedUnicycle), :mod:`.history` (measurement history),
-:mod:`.replan` (one replan and the replan policy), :mod:`.loop` (run_mission).
+:mod:`.replan` (one replan and the replan policy), :mod:`.loop` (run_mission),
+:mod:`.sources` (the measurement-source interface the loop reads from).
 """
 from .camera import SimulatedCamera
 from .history import MeasurementHistory
@@ -13,10 +14,12 @@ from .plant import SimulatedUnicycle
 from .replan import (MARGIN_TOLERANCE, Replanner, check_plan, hold_plan, replan_problem,
                      tracking_reference, warm_guess)
 from .robot import Measurement, PIDTracker, Robot, wrap_angle
+from .sources import MeasurementSource, RobotCamera
 from .rules import Encounter, Settings, adapt_settings, classify_encounter, scheduled_settings
 
 __all__ = ["SimulatedCamera", "MeasurementHistory", "PREDICTORS", "Prediction", "predict",
            "MODES", "MissionResult", "run_mission", "SimulatedUnicycle", "MARGIN_TOLERANCE",
            "Replanner", "check_plan", "hold_plan", "replan_problem", "tracking_reference",
            "warm_guess", "Measurement", "PIDTracker", "Robot", "wrap_angle", "Encounter",
-           "Settings", "adapt_settings", "classify_encounter", "scheduled_settings"]
+           "Settings", "adapt_settings", "classify_encounter", "scheduled_settings",
+           "MeasurementSource", "RobotCamera"]

@@ -27,6 +27,11 @@
    T_int that the pursuer is inside the interception ball of the *true*
    target (the physical event of contact, judged on ground truth).
 
+Measurements come from a :class:`~pursuit_ocp.mission.sources.MeasurementSource`
+(default: the robot's own camera); an object without a new measurement for more
+than ``controller.stale_after`` is logged ``stale`` (and ``seen again`` when one
+arrives) and predicted on from its history.
+
 Problem repairs, logged when they happen: the barrier is capped at the
 robot's saturation speed and raised (up to it) when the predicted target end
 is out of reach; an obstacle margin that the start or the predicted target

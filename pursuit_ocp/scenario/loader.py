@@ -26,6 +26,7 @@ from .checks import (ANY_TEXT, BOOL, NONNEG, POSITIVE, RADIANS, RADIANS_NONNEG,
                      integer, fields_schema, is_list, join, mapping, section, text)
 from .config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains, Pursuer,
                      RobotConfig, ScheduleEntry, Scenario, SolverConfig, Target, Weights)
+from .camera import CAMERA, check_camera_names
 from .laws import MOTION
 from .motion import MotionLaw
 from .examples import resolve_example
@@ -135,7 +136,7 @@ _CONTROLLER = {"mode": Key(Registered("controller.mode")),
                "schedule": Key(_schedule), "adaptive_rules": Key(BOOL),
                "early_replan": Key(BOOL), "replan_max_starts": Key(integer(1)),
                "min_horizon": Key(POSITIVE), "intercept_window": Key(NONNEG),
-               "margin_inflation": Key(NONNEG)}
+               "margin_inflation": Key(NONNEG), "stale_after": Key(POSITIVE)}
 _PID = {"kp_v": Key(NONNEG), "ki_v": Key(NONNEG), "kd_v": Key(NONNEG),
         "kp_w": Key(NONNEG), "ki_w": Key(NONNEG), "kd_w": Key(NONNEG),
         "k_lateral": Key(NONNEG)}
@@ -162,6 +163,7 @@ SCENARIO_KEYS = {
     "solver": Key(section(SolverConfig, _SOLVER)),
     "controller": Key(section(ControllerConfig, _CONTROLLER)),
     "robot": Key(section(RobotConfig, _ROBOT)),
+    "camera": Key(CAMERA),
 }
 
 
@@ -203,7 +205,8 @@ def scenario_from_dict(data: Any, source: Optional[PathLike] = None) -> Scenario
 
 
 def _check_closed_loop(scenario: Scenario) -> None:
-    """Cross-section checks of ``controller`` and ``robot``: schedule names and times, steps."""
+    """Cross-section checks of ``controller``, ``robot`` and ``camera``: schedule names and
+    times, steps, marked obstacle names."""
     ctl, names = scenario.controller, [o.name for o in scenario.obstacles]
 
     def fail(path: str, reason: str) -> NoReturn:
@@ -219,6 +222,9 @@ def _check_closed_loop(scenario: Scenario) -> None:
                 tip = f"; did you mean {hint[0]!r}?" if hint else ""
                 fail(join(f"controller.schedule[{i}].w_b", name),
                      f"unknown obstacle name{tip} (obstacles: {', '.join(names) or 'none'})")
+    bad = check_camera_names(scenario.camera, names)
+    if bad is not None:
+        fail(*bad)
     step = scenario.robot.sim_step
     for key in ("replan_period", "sample_period"):
         if step > getattr(ctl, key):

@@ -70,6 +70,7 @@ def render_frame(scenario: Scenario, markers: Mapping[int, tuple], size: tuple[i
     """
     cv2 = opencv()
     cam = scenario.camera
+    assert cam is not None                  # the scenario has a camera section (documented)
     side = cam.marker_size if marker_size is None else marker_size
     if side is None:
         raise ValueError("render_frame: give marker_size (the scenario's camera has none)")
@@ -133,6 +134,7 @@ def render_mission_frames(scenario: Scenario, folder: Union[str, Path], size: tu
     """
     cv2 = opencv()
     cam = scenario.camera
+    assert cam is not None                  # the scenario has a camera section (documented)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     if times is None:

@@ -149,7 +149,9 @@ class FrameSource(MarkerReader):
             if tc is None or not (self._first or tc + self.latency <= t + _EPS):
                 return out
             self._first = False
-            out += self.read(*self.frames.next())
+            frame = self.frames.next()
+            assert frame is not None            # peek_time() gave its time
+            out += self.read(*frame)
 
     def first_frame_misses(self) -> list[str]:
         """The marked target and obstacles not seen in the first frame, as ``'kind name (id

@@ -61,8 +61,8 @@ def _parser():
     return p
 
 
-def _ids(text: str, size: int) -> list:
-    ids = []
+def _ids(text: str, size: int) -> list[int]:
+    ids: list[int] = []
     for part in text.split(","):
         m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
         if not m:
@@ -178,6 +178,7 @@ def camera_source(scenario, frames: Optional[str], fps: Optional[float],
                 return None, (f"{frames}: the first frame does not show {', '.join(misses)}: "
                               "the closed loop starts from every object's first measurement")
             return source, None
+        assert device is not None           # the caller gives frames or device
         index = int(device) if re.fullmatch(r"\d+", device) else device
         return LiveSource(scenario, index), None
     except CameraError as exc:

@@ -124,7 +124,7 @@ class _Mission:
                  source: Optional[MeasurementSource] = None):
         self.sc, self.robot, self.on_plan = scenario, robot, on_plan
         self.source = RobotCamera(robot) if source is None else source
-        self._stale: set = set()
+        self._stale: set[tuple[str, str]] = set()
         self.ctl = scenario.controller
         self.t_int = scenario.mission.t_int
         self.history = MeasurementHistory([o.name for o in scenario.obstacles])

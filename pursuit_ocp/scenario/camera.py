@@ -21,11 +21,12 @@ from __future__ import annotations
 import difflib
 import math
 import numbers
+from typing import Any, Optional
 
 import numpy as np
 
-from .checks import (POSITIVE, Invalid, Key, checker, fields, fields_schema, is_list, join,
-                     mapping, show_value)
+from .checks import (POSITIVE, Invalid, Key, Schema, checker, described, fields,
+                     fields_schema, is_list, join, mapping, show_value)
 from .config import CameraConfig, CameraMarkers
 from .homography import DegenerateCalibration, homography_from_pairs, normalised
 
@@ -45,22 +46,28 @@ def _real(v) -> bool:
             and math.isfinite(v))
 
 
-def _marker_id(value, path):
+_ID_SCHEMA: Schema = {"type": "integer", "minimum": 0}
+
+
+@described("a marker id (an integer >= 0)", lambda: dict(_ID_SCHEMA))
+def _marker_id(value: Any, path: str) -> int:
     if isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_)) \
-            and value >= 0:
+            and int(value) >= 0:
         return int(value)
     raise Invalid(path, f"expected a marker id (an integer >= 0), got {show_value(value)}")
 
 
-_ID_SCHEMA = {"type": "integer", "minimum": 0}
-
-
-def _markers(value, path):
+@described("a mapping {target: id, pursuer: id, obstacles: {name: id}}",
+           lambda: {
+    "type": "object", "required": ["target"], "additionalProperties": False,
+    "properties": {"target": dict(_ID_SCHEMA), "pursuer": dict(_ID_SCHEMA),
+                   "obstacles": {"type": "object", "additionalProperties": dict(_ID_SCHEMA)}}})
+def _markers(value: Any, path: str) -> CameraMarkers:
     """``{target: id, pursuer: id, obstacles: {name: id}}`` with every id unique."""
     mapping(value, path, _markers.expected)
     data = fields(value, path, {"target": Key(_marker_id, True), "pursuer": Key(_marker_id),
                                 "obstacles": Key(_obstacle_ids)})
-    seen = {}
+    seen: dict[int, str] = {}
     for key, mid in [(join(path, "target"), data["target"]),
                      (join(path, "pursuer"), data.get("pursuer"))] + [
             (join(join(path, "obstacles"), n), i) for n, i in data.get("obstacles", ())]:
@@ -73,20 +80,11 @@ def _markers(value, path):
     return CameraMarkers(**data)
 
 
-_markers.expected = "a mapping {target: id, pursuer: id, obstacles: {name: id}}"
-_markers.schema = lambda: {
-    "type": "object", "required": ["target"], "additionalProperties": False,
-    "properties": {"target": dict(_ID_SCHEMA), "pursuer": dict(_ID_SCHEMA),
-                   "obstacles": {"type": "object", "additionalProperties": dict(_ID_SCHEMA)}}}
-
-
-def _obstacle_ids(value, path):
+@described("a mapping {obstacle name: marker id}",
+           lambda: {"type": "object", "additionalProperties": dict(_ID_SCHEMA)})
+def _obstacle_ids(value: Any, path: str) -> tuple[tuple[str, int], ...]:
     mapping(value, path, "a mapping {obstacle name: marker id}")
     return tuple((str(k), _marker_id(v, join(path, k))) for k, v in value.items())
-
-
-_obstacle_ids.expected = "a mapping {obstacle name: marker id}"
-_obstacle_ids.schema = lambda: {"type": "object", "additionalProperties": dict(_ID_SCHEMA)}
 
 
 def _rows(n_rows, n_cols):
@@ -111,7 +109,9 @@ _MATRIX3 = _matrix_checker("a 3x3 matrix of finite numbers (a list of 3 rows of 
 _PAIRS = _matrix_checker("a list of at least 4 [u, v, x, y] rows of finite numbers", None, 4)
 
 
-def _homography(value, path):
+@described("a non-singular 3x3 matrix of finite numbers, image (u, v, 1) -> plane",
+           _MATRIX3.schema)
+def _homography(value: Any, path: str) -> tuple[tuple[float, ...], ...]:
     h = _MATRIX3(value, path)
     m = np.array(h)
     if abs(np.linalg.det(m)) <= 1e-12 * np.abs(m).max() ** 3:
@@ -122,11 +122,8 @@ def _homography(value, path):
         raise Invalid(path, f"expected a homography with H[2][2] != 0: {exc}") from None
 
 
-_homography.expected = "a non-singular 3x3 matrix of finite numbers, image (u, v, 1) -> plane"
-_homography.schema = _MATRIX3.schema
-
-
-def _calibration(value, path):
+@described(_PAIRS.expected + ", no 3 points on one line", _PAIRS.schema)
+def _calibration(value: Any, path: str) -> Any:
     pairs = _PAIRS(value, path)
     a = np.array(pairs)
     try:
@@ -136,20 +133,13 @@ def _calibration(value, path):
     return pairs
 
 
-_calibration.expected = _PAIRS.expected + ", no 3 points on one line"
-_calibration.schema = _PAIRS.schema
-
-
-def _intrinsics(value, path):
+@described("a camera matrix [[fx, s, cx], [0, fy, cy], [0, 0, 1]] (px)", _MATRIX3.schema)
+def _intrinsics(value: Any, path: str) -> Any:
     k = _MATRIX3(value, path)
     if not (k[0][0] > 0 and k[1][1] > 0 and k[1][0] == 0 and k[2] == (0.0, 0.0, 1.0)):
         raise Invalid(path, "expected a camera matrix [[fx, s, cx], [0, fy, cy], [0, 0, 1]] "
                             f"with fx, fy > 0, got {show_value(value)}")
     return k
-
-
-_intrinsics.expected = "a camera matrix [[fx, s, cx], [0, fy, cy], [0, 0, 1]] (px)"
-_intrinsics.schema = _MATRIX3.schema
 
 _DISTORTION = checker(
     "a list of 4, 5, 8, 12 or 14 finite distortion coefficients (k1, k2, p1, p2, k3, ...)",
@@ -158,17 +148,15 @@ _DISTORTION = checker(
     schema={"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 14})
 
 
-def _dictionary(value, path):
+@described("an OpenCV ArUco dictionary name, e.g. DICT_4X4_50",
+           lambda: {"type": "string", "enum": list(ARUCO_DICTIONARIES)})
+def _dictionary(value: Any, path: str) -> str:
     if isinstance(value, str) and value in ARUCO_DICTIONARIES:
         return value
     hint = difflib.get_close_matches(str(value), ARUCO_DICTIONARIES, n=1)
     tip = f"; did you mean {hint[0]!r}?" if hint else ""
     raise Invalid(path, f"expected an OpenCV ArUco dictionary name (DICT_4X4_50, ..., "
                         f"DICT_ARUCO_ORIGINAL), got {show_value(value)}{tip}")
-
-
-_dictionary.expected = "an OpenCV ArUco dictionary name, e.g. DICT_4X4_50"
-_dictionary.schema = lambda: {"type": "string", "enum": list(ARUCO_DICTIONARIES)}
 
 
 def _as_tuple(m) -> tuple:
@@ -182,7 +170,8 @@ CAMERA_KEYS = {"dictionary": Key(_dictionary, True), "markers": Key(_markers, Tr
                "distortion": Key(_DISTORTION)}
 
 
-def CAMERA(value, path):
+@described("a mapping with keys " + ", ".join(CAMERA_KEYS), lambda: _camera_schema())
+def CAMERA(value: Any, path: str) -> CameraConfig:
     """Checker of the ``camera`` section: a :class:`~.config.CameraConfig`."""
     data = fields(value, path, CAMERA_KEYS)
     given = [k for k in ("homography", "calibration") if k in data]
@@ -205,17 +194,14 @@ def CAMERA(value, path):
     return CameraConfig(**data)
 
 
-CAMERA.expected = "a mapping with keys " + ", ".join(CAMERA_KEYS)
-CAMERA.schema = lambda: _camera_schema()
-
-
-def _camera_schema() -> dict:
+def _camera_schema() -> Schema:
     schema = fields_schema(CAMERA_KEYS)
     schema["oneOf"] = [{"required": ["homography"]}, {"required": ["calibration"]}]
     return schema
 
 
-def check_camera_names(camera, obstacle_names):
+def check_camera_names(camera: Optional[CameraConfig], obstacle_names: list[str]
+                       ) -> Optional[tuple[str, str]]:
     """The obstacle names of ``camera.markers.obstacles`` that are not obstacles.
 
     Returns

@@ -311,11 +311,11 @@ class CameraConfig:
 
     dictionary: str
     markers: CameraMarkers
-    homography: tuple
-    calibration: tuple = ()
+    homography: tuple[tuple[float, ...], ...]
+    calibration: tuple[tuple[float, ...], ...] = ()
     marker_size: Optional[float] = None
-    intrinsics: Optional[tuple] = None
-    distortion: tuple = ()
+    intrinsics: Optional[tuple[tuple[float, ...], ...]] = None
+    distortion: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ measurements) and the :class:`Robot` interface with its simulation
 The package is layered; each layer imports only the layers before it::
 
     errors -> scenario -> model -> evaluation -> solvers -> planning -> mission
-           -> bridge -> app -> sweeps, compare -> plotting -> testing -> cli
+           -> bridge, ros -> app -> sweeps, compare -> plotting -> testing -> cli
 
 (``tests/test_layers.py`` reads the imports from the source and enforces it.)
 This module only re-exports.
@@ -45,6 +45,7 @@ from .mission.robot import Robot
 from .mission.plant import SimulatedUnicycle
 from .mission.loop import MissionResult, run_mission
 from . import bridge  # noqa: F401  (registers robot.kind 'udp')
+from . import ros  # noqa: F401  (registers robot.kind 'ros'; rclpy only when a node is made)
 from .sweeps.spec import load_sweep, sweep_from_dict
 from .sweeps.store import ResultStore, pareto_front, sweep_rows, write_csv
 from .sweeps.runner import run_sweep

@@ -23,7 +23,7 @@ LAYERS = (
     ("solvers",),
     ("planning",),
     ("mission",),
-    ("bridge",),
+    ("bridge", "ros"),
     ("app",),
     ("sweeps", "compare"),
     ("plotting",),

@@ -207,7 +207,7 @@ class RobotConfig:
 
     Attributes
     ----------
-    kind : {'unicycle', 'udp'}
+    kind : {'unicycle', 'udp', 'ros'}
     seed : int
         Seed of every random draw (sensor noise).
     camera_std : float

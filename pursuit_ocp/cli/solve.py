@@ -40,8 +40,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="closed loop: write an animated replay of the mission here")
     p.add_argument("-v", "--verbose", action="store_true",
                    help="closed loop: print the whole mission log")
-    p.add_argument("--robot", metavar="udp://HOST:PORT",
-                   help="closed loop: fly against the robot server there (pursuit-robot-sim)")
+    p.add_argument("--robot", metavar="udp://HOST:PORT | ros | ros:/NAMESPACE",
+                   help="closed loop: fly against the robot server there (pursuit-robot-sim), "
+                        "or as a ROS 2 node on the topics of /pursuit or NAMESPACE "
+                        "(pursuit-robot-sim --ros; needs the ros extra)")
     p.add_argument("--key-file", metavar="FILE",
                    help="with --robot: the 32-byte pre-shared key of the link")
     return p
@@ -129,8 +131,10 @@ def _mission_summary(scenario, mission, verbose: bool) -> str:
 
 def _closed_loop(args, scenario) -> int:
     """Fly the mission (contract: ``executed`` + ``replans``, metrics on executed)."""
-    if args.robot or scenario.robot.kind == "udp":
-        mission = _fly(args, scenario)
+    ros = (args.robot or "").startswith("ros") or (not args.robot
+                                                    and scenario.robot.kind == "ros")
+    if args.robot or scenario.robot.kind in ("udp", "ros"):
+        mission = _fly_ros(args, scenario) if ros else _fly(args, scenario)
         if isinstance(mission, int):
             return mission
         run = ScenarioRun.from_mission(scenario, mission)
@@ -189,6 +193,39 @@ def _fly(args, scenario):
           f"by the robot: {rej(ln.robot_rejects)}")
     for e in flight.events:
         print(f"  | {e}")
+    return flight.mission
+
+
+def _fly_ros(args, scenario):
+    """``--robot ros[:/NS]``: fly as a ROS 2 node; the MissionResult, or an exit code."""
+    from ..ros.names import parse_ros_robot
+
+    if not args.robot:
+        return _fail(f"{args.scenario}: robot.kind 'ros' needs --robot ros or "
+                     "--robot ros:/NAMESPACE")
+    try:
+        namespace = parse_ros_robot(args.robot)
+    except ValueError as exc:
+        return _fail(str(exc))
+    try:
+        from ..ros.flight import fly_ros_mission
+    except ImportError as exc:
+        return _fail(f"--robot ros needs the ros extra (pip install 'pursuit-ocp[ros]'): {exc}")
+
+    def progress(s):
+        age = s["odom_age"]
+        late = f"  no odom for {age:.1f} s" if age is not None and age > 0.5 else ""
+        stale = f"  stale: {', '.join(s['stale'])}" if s["stale"] else ""
+        print(f"  t={s['t']:6.2f} s  plans {s['replans']:3d}  cmd_vel {s['commands']:5d}"
+              f"{late}{stale}", flush=True)
+    try:
+        flight = fly_ros_mission(scenario, namespace, nodes=args.nodes, progress=progress)
+    except (LinkError, ScenarioError) as exc:
+        return _fail(str(exc))
+    dropped = ", ".join(f"{k} {v}" for k, v in flight.dropped.items() if v) or "none"
+    print(f"  ros    {namespace}: {flight.commands} cmd_vel at {flight.cmd_rate:.1f} Hz, "
+          f"longest gap {flight.cmd_max_gap * 1e3:.0f} ms; non-finite messages dropped: "
+          f"{dropped}")
     return flight.mission
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from pursuit_ocp.cli.solve import main
+from pursuit_ocp.scenario.loader import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
@@ -53,6 +54,11 @@ def check_contract(result: dict) -> None:
 def test_every_shipped_scenario_runs_and_writes_contract_json(path, tmp_path, capsys):
     out = tmp_path / "r.json"
     code = main([str(path), "--json", str(out)])
+    if load_scenario(path).robot.kind in ("udp", "ros"):     # flies an external robot only
+        assert code == 2 and not out.exists()
+        line, = capsys.readouterr().err.strip().splitlines()
+        assert "--robot" in line
+        return
     result = json.loads(out.read_text())
     check_contract(result)
     assert code == EXIT[result["outcome"]]

@@ -130,7 +130,7 @@ class RosRobotSim:
             self.mode = Mode.TRACKING
 
     def _step(self, now: float, dt: float) -> None:
-        """One plant step of ``dt`` s at monotonic ``now``: watchdog, command, camera."""
+        """One plant step of ``dt`` s from monotonic ``now``: watchdog, command, camera."""
         cfg, plant = self.cfg, self.plant
         if self.mode == Mode.TRACKING and now - self._last_cmd > cfg.watchdog_timeout:
             self._event(f"watchdog: no cmd_vel for {cfg.watchdog_timeout:g} s, stopping")
@@ -164,7 +164,7 @@ class RosRobotSim:
             # every step due by now (a late tick catches up: the plant time stays wall time)
             due = int(math.floor((now - self._epoch) / dt + 1e-9)) - self._steps
             for _ in range(max(due, 0)):
-                self._step(now, dt)
+                self._step(self._epoch + self._steps * dt, dt)
         x, y, th = self.plant.pose()
         state = self.plant.true_state()
         wall = self.wall_clock()

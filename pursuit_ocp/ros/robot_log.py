@@ -76,6 +76,7 @@ def judge_log(scenario: Scenario, log: dict) -> tuple[Trajectory, Metrics, str]:
     """
     tm = np.array([np.nan if v is None else v for v in log["t_mission"]], float)
     keep = np.flatnonzero(np.isfinite(tm) & (tm >= 0) & (tm <= scenario.mission.t_int + 0.02))
+    keep = keep[np.unique(tm[keep], return_index=True)[1]]    # a tick with no step repeats t
     cols = {k: np.asarray(log[k], float)[keep] for k in ("x", "y", "theta", "v")}
     t = tm[keep]
     window = scenario.mission.t_int - scenario.controller.intercept_window - _EPS

@@ -205,3 +205,37 @@ def test_an_obstacle_topic_never_published_is_exit_2_in_one_line(tmp_path):
     line, = stderr.strip().splitlines()
     assert "/ghost/obstacles/ghost_1/point" in line and "within 5 s" in line
     assert "/ghost/target/point" not in line
+
+
+@needs_ros
+def test_the_planner_node_drops_and_counts_non_finite_messages(monkeypatch):
+    import rclpy
+    from geometry_msgs.msg import PointStamped
+
+    from pursuit_ocp.ros import convert
+    from pursuit_ocp.ros.planner_node import RosRobot, make_context
+
+    env = ros_env()
+    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(key, env[key])
+    ctx = make_context()
+    node = rclpy.create_node("fake_robot", context=ctx)
+    odom = node.create_publisher(convert.Odometry, "/drop/odom", convert.qos("sensor"))
+    target = node.create_publisher(PointStamped, "/drop/target/point", convert.qos("sensor"))
+    try:
+        with RosRobot(load_scenario(EX2A_CL), "/drop") as robot:
+            deadline = time.monotonic() + 20
+            while time.monotonic() < deadline and not (
+                    robot.dropped["odom"] and robot.dropped["target"] and robot.status()[
+                        "odom_age"] is not None):
+                odom.publish(convert.odom_msg(time.time(), math.nan, 0.0, 0.0, 0.0, 0.0))
+                target.publish(convert.point_msg(time.time(), 1.0, math.inf))
+                odom.publish(convert.odom_msg(time.time(), 3.0, 3.0, 0.0, 0.0, 0.0))
+                time.sleep(0.05)
+            status = robot.status()
+            assert status["dropped"]["odom"] > 0 and status["dropped"]["target"] > 0
+            assert np.allclose(robot.pose(), (3.0, 3.0, 0.0))   # the valid ones got through
+            assert robot.measurements() == []
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)

@@ -222,6 +222,9 @@ def _fly_ros(args, scenario):
         flight = fly_ros_mission(scenario, namespace, nodes=args.nodes, progress=progress)
     except (LinkError, ScenarioError) as exc:
         return _fail(str(exc))
+    except KeyboardInterrupt:
+        print("pursuit-solve: interrupted; zero Twist sent", file=sys.stderr)
+        return 130
     dropped = ", ".join(f"{k} {v}" for k, v in flight.dropped.items() if v) or "none"
     print(f"  ros    {namespace}: {flight.commands} cmd_vel at {flight.cmd_rate:.1f} Hz, "
           f"longest gap {flight.cmd_max_gap * 1e3:.0f} ms; non-finite messages dropped: "

@@ -237,9 +237,13 @@ class RosRobot(Robot):
         """``plan`` and ``markers`` for the plan just adopted."""
         wall, t = self.wall_clock(), self._t
         self._plan_pub.publish(cv.path_msg(wall, t, reference))
-        target, obstacles = self._history.predictions(self.scenario.controller.intent)
-        times = np.linspace(t, max(t, self.scenario.mission.t_int), 25)
-        tracks = [np.array([p(tk) for tk in times]) for p in (target, *obstacles)]
+        try:
+            target, obstacles = self._history.predictions(self.scenario.controller.intent)
+            times = np.linspace(t, max(t, self.scenario.mission.t_int), 25)
+            tracks = [np.array([p(tk) for tk in times]).reshape(-1, 2)
+                      for p in (target, *obstacles)]
+        except (ValueError, IndexError):         # nothing measured yet: no markers this time
+            return
         margins = [(*track[0], o.margin) for track, o in zip(tracks[1:], self.scenario.obstacles)]
         end = (float(reference.x[-1]), float(reference.y[-1]))
         self._marker_pub.publish(cv.markers_msg(wall, margins, tracks, end))

@@ -118,11 +118,51 @@ def kill(*procs) -> None:
             p.wait(timeout=10)
 
 
+class Viewer:
+    """A node in this process that keeps what the planner publishes on plan, markers, status."""
+
+    def __init__(self, env, monkeypatch):
+        import threading
+
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        from pursuit_ocp.ros import convert
+        from pursuit_ocp.ros.planner_node import make_context
+
+        for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+            monkeypatch.setenv(key, env[key])
+        self.ctx, self.got = make_context(), {"plan": [], "markers": [], "status": []}
+        self.node = rclpy.create_node("viewer", context=self.ctx)
+        for topic, kind, qos in (("plan", convert.Path, "latched"),
+                                 ("markers", convert.MarkerArray, "latched"),
+                                 ("status", convert.String, "command")):
+            self.node.create_subscription(kind, f"/pursuit/{topic}",
+                                          self.got[topic].append, convert.qos(qos))
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        threading.Thread(target=self._spin, daemon=True).start()
+
+    def _spin(self):
+        try:
+            self.executor.spin()
+        except Exception:
+            pass
+
+    def close(self):
+        import rclpy
+
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
 @needs_ros
-def test_the_two_nodes_fly_ex2a_closed_loop(tmp_path):
+def test_the_two_nodes_fly_ex2a_closed_loop(tmp_path, monkeypatch):
     env, log, out = ros_env(), tmp_path / "robot.json", tmp_path / "r.json"
-    sim = planner = None
+    sim = planner = viewer = None
     try:
+        viewer = Viewer(env, monkeypatch)
         sim = start_sim(env, log)
         planner = start(SOLVE, [EX2A_CL, "--robot", "ros", "--json", out], env)
         stdout, stderr = planner.communicate(timeout=90)
@@ -130,6 +170,13 @@ def test_the_two_nodes_fly_ex2a_closed_loop(tmp_path):
         robot = stop_sim(sim, log)
     finally:
         kill(planner, sim)
+        if viewer is not None:
+            viewer.close()
+    got = viewer.got
+    assert len(got["plan"]) >= 5 and len(got["plan"][-1].poses) >= 2       # one per replan
+    assert {m.ns for m in got["markers"][-1].markers} == {"margins", "predicted", "target_end"}
+    final = json.loads(got["status"][-1].data)
+    assert final["outcome"] == "ok" and final["replans"] >= 5 and final["dropped"]["odom"] == 0
     scenario = load_scenario(EX2A_CL)
     assert robot["t_mission"][0] == -1.0                  # the world held still at first
     executed, metrics, outcome = judge_log(scenario, robot)

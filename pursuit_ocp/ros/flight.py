@@ -88,7 +88,7 @@ def fly_ros_mission(scenario: Scenario, namespace: str = DEFAULT_NAMESPACE, *,
         finally:
             robot.stop()                   # the zero Twist, also on an interrupt
         robot.outcome = mission.outcome
-        robot.publish_status()
+        robot.publish_status(wait=0.5)       # reliable: delivered before the node goes
         sent = np.array([row[0] for row in robot.cmd_log])
         gaps = np.diff(sent)
         rate = (len(sent) - 1) / (sent[-1] - sent[0]) if len(sent) > 1 else 0.0

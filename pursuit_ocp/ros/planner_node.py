@@ -30,6 +30,7 @@ from typing import Optional
 
 import numpy as np
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
@@ -190,9 +191,11 @@ class RosRobot(Robot):
                 "odom_age": round(mono - self._last_rx["odom"], 4)
                 if self._seen["odom"] else None}
 
-    def publish_status(self) -> None:
-        """Publish :meth:`status` as JSON on ``status``."""
+    def publish_status(self, wait: float = 0.0) -> None:
+        """Publish :meth:`status` as JSON on ``status``; wait up to ``wait`` s for delivery."""
         self._status_pub.publish(cv.string_msg(json.dumps(self.status())))
+        if wait > 0:
+            self._status_pub.wait_for_all_acked(Duration(seconds=wait))
 
     # -- the flight ------------------------------------------------------------------
     def wait_for_inputs(self, timeout: float = FIRST_MESSAGE_TIMEOUT) -> None:
@@ -255,6 +258,7 @@ class RosRobot(Robot):
         for _ in range(repeats):
             self._cmd_pub.publish(cv.twist_msg(0.0, 0.0))
             time.sleep(0.02)
+        self._cmd_pub.wait_for_all_acked(Duration(seconds=0.5))
 
     def close(self) -> None:
         """Stop the executor and shut the node and its context down."""

@@ -23,7 +23,7 @@ LAYERS = (
     ("solvers",),
     ("planning",),
     ("mission",),
-    ("bridge", "camera"),
+    ("bridge", "camera", "ros"),
     ("app",),
     ("sweeps", "compare"),
     ("plotting", "viewer"),

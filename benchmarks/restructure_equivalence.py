@@ -2,7 +2,7 @@
 
 Every shipped scenario (``scenarios/*.yaml``) is solved twice through the CLI,
 ``python -m pursuit_ocp SCENARIO --json OUT.json`` (with ``--method both`` for the
-open-loop ones; closed-loop ones fly the simulated robot, ``robot.kind: udp`` ones are
+open-loop ones; closed-loop ones fly the simulated robot, ``robot.kind: udp`` or ``ros`` ones are
 skipped since they run on wall time): once by the code of a base commit, checked out
 in a temporary ``git worktree``, and once by the current checkout. Both runs use
 ``PURSUIT_OCP_JIT=0``, ``PYTHONPATH`` set to their own tree only, and a neutral
@@ -174,8 +174,9 @@ def is_closed_loop(data: dict) -> bool:
     return _section(data, "controller").get("mode") == "shrinking"
 
 
-def is_udp(data: dict) -> bool:
-    return _section(data, "robot").get("kind") == "udp"
+def is_external(data: dict) -> bool:
+    """A scenario flown against an external robot (UDP, ROS 2): on wall time, not compared."""
+    return _section(data, "robot").get("kind") in ("udp", "ros")
 
 
 def cli_args(data: dict) -> tuple:
@@ -311,12 +312,16 @@ def plan_runs(names: List[str], old_root: Path, new_root: Path, out: Path, cwd: 
         stem = Path(name).stem
         verdict = verdicts[stem] = Verdict(name)
         old_file, new_file = old_root / "scenarios" / name, new_root / "scenarios" / name
+        new_data = read_scenario(new_file)
+        if is_external(new_data):
+            verdict.skipped = "an external robot (runs on wall time)"
+            continue
         if not old_file.exists():
             verdict.differences.append("scenario file missing at the base commit")
             continue
-        old_data, new_data = read_scenario(old_file), read_scenario(new_file)
-        if is_udp(old_data) or is_udp(new_data):
-            verdict.skipped = "robot.kind udp (runs on wall time)"
+        old_data = read_scenario(old_file)
+        if is_external(old_data):
+            verdict.skipped = "an external robot (runs on wall time)"
             continue
         if old_file.read_bytes() != new_file.read_bytes():
             verdict.notes.append("scenario file differs from the base's copy")

@@ -7,7 +7,7 @@ the plant of the UDP robot server. Units: m, s, rad; poses are ``(x, y, theta)``
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Sequence, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +22,10 @@ from .robot import Measurement, Robot, wrap_angle
 __all__ = ["SimulatedUnicycle"]
 
 registry.register("robot.kind", ("unicycle",))     # SimulatedUnicycle
+
+
+#: A SimulatedUnicycle or a subclass (from_scenario builds the class it is called on).
+_Plant = TypeVar("_Plant", bound="SimulatedUnicycle")
 
 
 class SimulatedUnicycle(Robot):
@@ -77,7 +81,7 @@ class SimulatedUnicycle(Robot):
                                       latency=config.camera_latency, rng=self._rng)
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario) -> "SimulatedUnicycle":
+    def from_scenario(cls: type[_Plant], scenario: Scenario) -> _Plant:
         """The simulated robot of a scenario (its ``robot`` and ``controller`` sections)."""
         return cls(scenario.pursuer.start, scenario.pursuer.heading, scenario.robot,
                    scenario.target.motion, [(o.name, o.motion) for o in scenario.obstacles],

@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from pathlib import Path
+from typing import Optional, Sequence, Union
 
 from ..errors import ScenarioError
 from ..scenario import registry
@@ -109,7 +110,7 @@ class RosTopics:
 
     @classmethod
     def of(cls, namespace: str, obstacle_names: Sequence[str],
-           source: Optional[str] = None) -> "RosTopics":
+           source: Optional[Union[str, Path]] = None) -> "RosTopics":
         """The topics of ``namespace`` for these obstacles (of the scenario file ``source``).
 
         Raises

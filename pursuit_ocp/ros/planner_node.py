@@ -88,16 +88,17 @@ class RosRobot(Robot):
         self._epoch: Optional[float] = None          # monotonic time of mission t = 0
         self._epoch_wall: Optional[float] = None
         self._t = 0.0
-        self._odom = None                            # (stamp, x, y, theta, v)
+        # the latest odometry: (stamp, x, y, theta, v)
+        self._odom: Optional[tuple[float, float, float, float, float]] = None
         self._inbox: deque = deque()                 # Measurements, oldest first
         self._history = MeasurementHistory([o.name for o in scenario.obstacles])
         self._seen = {"odom": 0, "target": 0, **{n: 0 for n in self.topics.obstacles}}
         self._last_rx = {k: -math.inf for k in self._seen}
         self.dropped = {k: 0 for k in self._seen}
-        self._plan = None                            # (reference, v_cap)
+        self._plan: Optional[tuple[Trajectory, float]] = None   # (reference, v_cap)
         self.n_plans = 0
         self._tracker = PIDTracker(self.cfg.pid, self.max_speed, self.max_turn_rate)
-        self._last_cmd = None
+        self._last_cmd: Optional[float] = None
         self.cmd_log: list = []                      # (monotonic, t, v, omega) published
         self.outcome: Optional[str] = None
         self._next_progress = -math.inf

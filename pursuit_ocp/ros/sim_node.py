@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import replace
-from typing import Callable
+from typing import Callable, Optional
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -88,7 +88,8 @@ class RosRobotSim:
         self.log = RobotLogBook()
         self._cmd = (0.0, 0.0)
         self._omega = 0.0
-        self._epoch = self._epoch_wall = None
+        self._epoch: Optional[float] = None              # monotonic time of mission t = 0
+        self._epoch_wall: Optional[float] = None
         self._last_cmd = -math.inf
         self._steps = 0
         self._next_still = -math.inf
@@ -148,6 +149,7 @@ class RosRobotSim:
         _, self._omega = plant.command(v, w)
         plant.advance(dt)
         self._steps += 1
+        assert self._epoch_wall is not None         # steps run from the first cmd_vel on
         for m in plant.measurements():
             self._point_pub[(m.kind, m.name)].publish(
                 cv.point_msg(self._epoch_wall + m.t, *m.position))

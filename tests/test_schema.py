@@ -117,6 +117,24 @@ BAD = [
                                                            "motion": {"type": "static"}}]}}]})),
     ("phases-empty", _with("target", "motion", {**PHASES, "segments": []})),
     ("obstacles-not-list", _with("obstacles", {"name": "x"})),
+    ("shape-two-points", _with("obstacles", 0, "shape", {"polygon": [[0, 0], [1, 0]]})),
+    ("shape-two-kinds", _with("obstacles", 0, "shape", {"box": [1, 1], "ellipse": [1, 1]})),
+    ("shape-no-kind", _with("obstacles", 0, "shape", {"orientation": "heading"})),
+    ("shape-bad-orientation", _with("obstacles", 0, "shape", {"box": [1, 1],
+                                                              "orientation": "up"})),
+    ("shape-zero-side", _with("obstacles", 0, "shape", {"box": [1, 0]})),
+    ("radius-and-shape", _with("obstacles", 0, {**BASE["obstacles"][0], "radius": 0.2,
+                                                "shape": {"box": [0.2, 0.2]}})),
+    ("margin-and-clearance", _with("obstacles", 0, {**BASE["obstacles"][0], "clearance": 0.1,
+                                                    "shape": {"box": [0.2, 0.2]}})),
+    ("clearance-without-shape", _with("obstacles", 0, {"name": "post", "clearance": 0.1,
+                                                       "motion": {"type": "static"}})),
+    ("no-margin-nor-clearance", _with("obstacles", 0, "margin", DELETE)),
+    ("roi-two-kinds", _with("controller", {"region_of_interest": {
+        "radius": 2.0, "polygon": [[0, 0], [1, 0], [0, 1]]}})),
+    ("roi-zero-radius", _with("controller", {"region_of_interest": {"radius": 0}})),
+    ("roi-two-points", _with("controller", {"region_of_interest": {"polygon": [[0, 0],
+                                                                               [1, 0]]}})),
 ]
 
 

@@ -12,6 +12,8 @@ from pathlib import Path
 from typing import Optional
 
 from .motion import MotionLaw
+from .region import RegionOfInterest
+from .shapes import Shape
 
 __all__ = [
     "Mission", "Pursuer", "Weights", "Target", "Obstacle", "SolverConfig",
@@ -57,14 +59,31 @@ class Target:
 
 @dataclass(frozen=True)
 class Obstacle:
-    """An obstacle: unique ``name``, safety ``margin`` d_i (m, between centres),
-    steering weight ``w_b`` (already resolved from the default), hull radius (m)."""
+    """An obstacle: unique ``name``, safety ``margin`` d_i (m, between the pursuer's centre
+    and the representative circle's), steering weight ``w_b`` (already resolved from the
+    default), hull radius (m).
+
+    A shaped obstacle (``shape``, see :mod:`pursuit_ocp.scenario.shapes`) has as
+    ``radius`` its representative circle's r_obs and as ``motion`` that circle
+    centre's law; ``reference`` is the given law (of its body frame's origin) and
+    ``clearance`` (m) the gap between the bodies asked for instead of a margin
+    (None when a margin was given). Unshaped: ``shape``, ``reference`` and
+    ``clearance`` are None.
+    """
 
     name: str
     margin: float
     w_b: float
     motion: MotionLaw
     radius: float = 0.1
+    shape: Optional[Shape] = None
+    reference: Optional[MotionLaw] = None
+    clearance: Optional[float] = None
+
+    @property
+    def body_motion(self) -> MotionLaw:
+        """The law of the body frame's origin (``reference``, else ``motion``)."""
+        return self.motion if self.reference is None else self.reference
 
 
 @dataclass(frozen=True)
@@ -171,7 +190,11 @@ class ControllerConfig:
         Added to every margin d_i when planning on predictions, m.
     stale_after : float
         An object without a new measurement for this long is flagged stale (one
-        ``stale`` line in the mission log); it is still predicted on, s.
+        ``stale`` line in the mission log); it is still predicted on, s. With a
+        ``region_of_interest`` a stale obstacle leaves the plan until it is seen again.
+    region_of_interest : RegionOfInterest or None
+        Where objects are measured (None: the whole workspace, the paper's default);
+        see :mod:`pursuit_ocp.scenario.region`.
     """
 
     mode: str = "open-loop"
@@ -186,6 +209,7 @@ class ControllerConfig:
     intercept_window: float = 0.5
     margin_inflation: float = 0.0
     stale_after: float = 1.2
+    region_of_interest: Optional[RegionOfInterest] = None
 
 
 @dataclass(frozen=True)

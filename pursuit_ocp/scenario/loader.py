@@ -24,9 +24,11 @@ from ..errors import ScenarioError
 from .checks import (ANY_TEXT, BOOL, NONNEG, POSITIVE, RADIANS, RADIANS_NONNEG,
                      RADIANS_POSITIVE, VEC2, Invalid, Key, Registered, checker, described, fields,
                      integer, fields_schema, is_list, join, mapping, section, text)
-from .config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains, Pursuer,
+from .config import (ControllerConfig, IntentConfig, Mission, PIDGains, Pursuer,
                      RobotConfig, ScheduleEntry, Scenario, SolverConfig, Target, Weights)
 from .camera import CAMERA, check_camera_names
+from .obstacles import OBSTACLE_SCHEMA_RULES, SHAPE, obstacle_from_fields
+from .region import REGION
 from .laws import MOTION
 from .motion import MotionLaw
 from .examples import resolve_example
@@ -94,7 +96,8 @@ def _schedule(value: Any, path: str) -> tuple[ScheduleEntry, ...]:
 
 
 @described("a list of obstacle mappings (may be empty)",
-           lambda: {"type": "array", "items": fields_schema(_OBSTACLE)})
+           lambda: {"type": "array", "items": {**fields_schema(_OBSTACLE),
+                                               **OBSTACLE_SCHEMA_RULES}})
 def _obstacle_list(value: Any, path: str) -> list[dict[str, Any]]:
     """Obstacle field kwargs (``w_b`` is resolved later); names must be unique."""
     checker(_obstacle_list.expected, is_list)(value, path)
@@ -118,8 +121,9 @@ _WEIGHTS = {"w_d": Key(NONNEG, True), "w_v": Key(POSITIVE, True),
             "w_b": Key(NONNEG, True)}
 _TARGET = {"radius": Key(NONNEG), "motion": Key(MOTION, True)}
 _OBSTACLE: dict[str, Key] = {"name": Key(text(r"\S.*", "a non-empty string"), True),
-             "radius": Key(NONNEG), "margin": Key(POSITIVE, True),
-             "w_b": Key(NONNEG), "motion": Key(MOTION, True)}
+             "radius": Key(NONNEG), "margin": Key(POSITIVE),
+             "w_b": Key(NONNEG), "motion": Key(MOTION, True), "shape": Key(SHAPE),
+             "clearance": Key(NONNEG)}
 _SOLVER = {"nodes": Key(integer(4)), "method": Key(Registered("solver.method")),
            "max_starts": Key(integer(1)), "safety_epsilon": Key(POSITIVE),
            "tolerance": Key(POSITIVE),
@@ -136,7 +140,8 @@ _CONTROLLER = {"mode": Key(Registered("controller.mode")),
                "schedule": Key(_schedule), "adaptive_rules": Key(BOOL),
                "early_replan": Key(BOOL), "replan_max_starts": Key(integer(1)),
                "min_horizon": Key(POSITIVE), "intercept_window": Key(NONNEG),
-               "margin_inflation": Key(NONNEG), "stale_after": Key(POSITIVE)}
+               "margin_inflation": Key(NONNEG), "stale_after": Key(POSITIVE),
+               "region_of_interest": Key(REGION)}
 _PID = {"kp_v": Key(NONNEG), "ki_v": Key(NONNEG), "kd_v": Key(NONNEG),
         "kp_w": Key(NONNEG), "ki_w": Key(NONNEG), "kd_w": Key(NONNEG),
         "k_lateral": Key(NONNEG)}
@@ -183,7 +188,9 @@ def scenario_from_dict(data: Any, source: Optional[PathLike] = None) -> Scenario
     -------
     Scenario
         Angles in radians, each obstacle's ``w_b`` resolved (``weights.w_b``
-        unless given), checked by :func:`check_feasible`.
+        unless given), a shaped obstacle's circle, margin and centre law
+        resolved (:func:`.obstacles.obstacle_from_fields`), checked by
+        :func:`check_feasible`.
 
     Raises
     ------
@@ -193,11 +200,12 @@ def scenario_from_dict(data: Any, source: Optional[PathLike] = None) -> Scenario
     """
     try:
         values = fields(data, "", SCENARIO_KEYS)
+        w_b, r_pursuer = values["weights"].w_b, values["pursuer"].radius
+        values["obstacles"] = tuple(
+            obstacle_from_fields(obstacle, f"obstacles[{i}]", w_b, r_pursuer)
+            for i, obstacle in enumerate(values.get("obstacles", ())))
     except Invalid as exc:
         raise ScenarioError(source, exc.path, exc.reason) from None
-    w_b = values["weights"].w_b
-    values["obstacles"] = tuple(Obstacle(**{"w_b": w_b, **obstacle})
-                                for obstacle in values.get("obstacles", ()))
     scenario = Scenario(**values, source=None if source in (None, "") else Path(source))
     _check_closed_loop(scenario)
     check_feasible(scenario)

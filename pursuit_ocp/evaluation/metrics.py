@@ -23,6 +23,7 @@ from scipy.optimize import minimize_scalar
 from ..scenario.config import Scenario
 from ..model.solution import FloatArray, Trajectory
 from ..scenario.motion import MotionLaw
+from .clearance import shape_clearance
 
 __all__ = [
     "Metrics",
@@ -75,6 +76,11 @@ class Metrics:
         the JSON contract; used by plotting).
     t_start, t_end : float
         The trajectory's time span, s (not part of the JSON contract).
+    shape_clearance : Mapping[str, float]
+        Shaped obstacle name -> least gap between the pursuer's body (a disc of
+        ``pursuer.radius``) and the obstacle's true shape, m
+        (:func:`~pursuit_ocp.evaluation.clearance.shape_clearance`); empty
+        without shaped obstacles (and then not in the JSON).
     """
 
     rmste: float
@@ -88,6 +94,7 @@ class Metrics:
     closest_approach: Mapping[str, float] = field(default_factory=dict, hash=False)
     t_start: float = 0.0
     t_end: float = 0.0
+    shape_clearance: Mapping[str, float] = field(default_factory=dict, hash=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "msm",
@@ -95,6 +102,8 @@ class Metrics:
         object.__setattr__(self, "closest_approach", _frozen_map(
             {str(k): float(v) for k, v in self.closest_approach.items()}))
         object.__setattr__(self, "margin_violations", tuple(str(n) for n in self.margin_violations))
+        object.__setattr__(self, "shape_clearance", _frozen_map(
+            {str(k): float(v) for k, v in self.shape_clearance.items()}))
 
     @property
     def msm_dict(self) -> dict[str, float]:
@@ -109,9 +118,10 @@ class Metrics:
         dict
             Exactly the keys ``rmste, ce, pv, msm, margin_violations,
             final_miss, intercepted, t_intercept`` with plain Python
-            floats, a dict, a list, a bool and a float or None.
+            floats, a dict, a list, a bool and a float or None; and
+            ``shape_clearance`` (a dict) when a shaped obstacle exists.
         """
-        return {
+        out: dict[str, Any] = {
             "rmste": float(self.rmste),
             "ce": float(self.ce),
             "pv": float(self.pv),
@@ -121,6 +131,9 @@ class Metrics:
             "intercepted": bool(self.intercepted),
             "t_intercept": None if self.t_intercept is None else float(self.t_intercept),
         }
+        if self.shape_clearance:
+            out["shape_clearance"] = {k: float(v) for k, v in self.shape_clearance.items()}
+        return out
 
 
 # ---------------------------------------------------------------------------
@@ -254,7 +267,8 @@ def compute_metrics(trajectory: Trajectory, scenario: Scenario, *,
         bounded scalar minimisation; ``margin_violations`` the names with
         ``msm < margin``; ``final_miss`` (m) the distance at the last
         sample; ``intercepted`` whether ``final_miss <= intercept_radius``;
-        ``t_intercept`` (s) the last sample time when intercepted, else None.
+        ``t_intercept`` (s) the last sample time when intercepted, else None;
+        ``shape_clearance[name]`` (m) for each shaped obstacle.
     """
     traj = trajectory
     grid = dense_time_grid(traj.t, samples_per_interval=samples_per_interval, dense_dt=dense_dt)
@@ -267,12 +281,14 @@ def compute_metrics(trajectory: Trajectory, scenario: Scenario, *,
     ce = _control_effort(traj)
     pv = float(np.max(traj.v))
 
-    msm, t_ca, violations = {}, {}, []
+    msm, t_ca, violations, clear = {}, {}, [], {}
     for obs in scenario.obstacles:
         dmin, tmin = _min_distance(traj, obs.motion, grid, p)
         msm[obs.name], t_ca[obs.name] = dmin, tmin
         if dmin < obs.margin:
             violations.append(obs.name)
+        if obs.shape is not None:
+            clear[obs.name] = shape_clearance(traj, obs, scenario.pursuer.radius, grid, p)[0]
 
     t_end = float(traj.t[-1])
     p_end = np.array([traj.x[-1], traj.y[-1]])
@@ -283,5 +299,5 @@ def compute_metrics(trajectory: Trajectory, scenario: Scenario, *,
         rmste=rmste, ce=ce, pv=pv, msm=msm, margin_violations=tuple(violations),
         final_miss=final_miss, intercepted=intercepted,
         t_intercept=t_end if intercepted else None,
-        closest_approach=t_ca, t_start=float(traj.t[0]), t_end=t_end,
+        closest_approach=t_ca, t_start=float(traj.t[0]), t_end=t_end, shape_clearance=clear,
     )

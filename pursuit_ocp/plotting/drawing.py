@@ -6,7 +6,7 @@ module never imports matplotlib.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, Union
+from typing import TYPE_CHECKING, Any, Literal, Optional, Union
 
 import numpy as np
 
@@ -114,15 +114,25 @@ def draw_obstacle_path(ax: Axes, obstacle: Obstacle, tt: FloatArray, colour: str
 
 
 def draw_obstacle_at(ax: Axes, obstacle: Obstacle, centre: FloatArray, colour: str, *,
-                     violated: bool, lw: float, alpha: float) -> None:
-    """An obstacle at ``centre`` (m): dashed margin circle (red if violated), filled body."""
-    from matplotlib.patches import Circle
+                     violated: bool, lw: float, alpha: float, t: Optional[float] = None) -> None:
+    """An obstacle at ``centre`` (m): dashed margin circle (red if violated), filled body.
+
+    A shaped obstacle's body is its true shape, posed at time ``t`` (s; required
+    for it), inside its representative circle (thin, dotted).
+    """
+    from matplotlib.patches import Circle, Polygon
 
     # Circle's stub says xy: tuple[float, float]; any 2-sequence (an (2,) array) works.
     ax.add_patch(Circle(centre, obstacle.margin,  # type: ignore[arg-type]
                         fill=False, ls="--", lw=lw, color="red" if violated else colour))
+    if obstacle.shape is None or t is None:
+        ax.add_patch(Circle(centre, obstacle.radius,  # type: ignore[arg-type]
+                            color=colour, alpha=alpha))
+        return
     ax.add_patch(Circle(centre, obstacle.radius,  # type: ignore[arg-type]
-                        color=colour, alpha=alpha))
+                        fill=False, ls=":", lw=0.8, color=colour))
+    outline = obstacle.shape.world_outline(obstacle.body_motion, [t])[0]
+    ax.add_patch(Polygon(outline, closed=True, color=colour, alpha=alpha))
 
 
 def draw_target_path(ax: Axes, pt: FloatArray, *, start_ms: float) -> None:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING, Optional, Union
 
 import numpy as np
 
@@ -14,7 +14,7 @@ from .drawing import (PURSUER, TARGET, draw_intercept_ball, draw_obstacle_at,
 
 if TYPE_CHECKING:
     from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle
+    from matplotlib.patches import Circle, Polygon
     from matplotlib.text import Text
 
 __all__ = ["plot_mission", "animate_mission"]
@@ -76,7 +76,7 @@ def _draw_plane(ax, scenario: Scenario, mission, tt: np.ndarray) -> None:
         if t_ca is not None:
             q = obs.motion.position(np.array([t_ca]))[0]
             draw_obstacle_at(ax, obs, q, col, violated=obs.name in metrics.margin_violations,
-                             lw=1.0, alpha=0.5)
+                             lw=1.0, alpha=0.5, t=t_ca)
             ax.annotate(f"msm {metrics.msm[obs.name]:.2f} m @ {t_ca:.1f} s", q,
                         xytext=(6, -12), textcoords="offset points", fontsize=7, color=col)
     pt = scenario.target.motion.position(tt)
@@ -159,7 +159,8 @@ class _ReplayArtists:
     pursuer: Line2D
     target: Line2D
     measurements: Line2D
-    obstacles: list[tuple[Obstacle, Circle, Circle]]    # (obstacle, margin circle, body circle)
+    # (obstacle, margin circle, body: a circle, or a shaped obstacle's polygon)
+    obstacles: list[tuple[Obstacle, Circle, Union[Circle, Polygon]]]
     label: Text
 
 
@@ -208,7 +209,7 @@ def _replay_figure(scenario: Scenario, mission):
     """The replay's figure, framed on the whole scene, and its (empty) moving artists."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    from matplotlib.patches import Circle
+    from matplotlib.patches import Circle, Polygon
 
     ex = mission.executed
     fig = Figure(figsize=(6.4, 6.0), dpi=80)
@@ -234,7 +235,8 @@ def _replay_figure(scenario: Scenario, mission):
         col = obstacle_colour(j)
         margin = Circle((0, 0), obs.margin, fill=False, ls="--", color=col)
         ax.add_patch(margin)
-        body = Circle((0, 0), max(obs.radius, 0.03), color=col, alpha=0.6)
+        body = (Circle((0, 0), max(obs.radius, 0.03), color=col, alpha=0.6)
+                if obs.shape is None else Polygon(obs.shape.outline, color=col, alpha=0.6))
         ax.add_patch(body)
         circles.append((obs, margin, body))
     label = ax.set_title("")
@@ -253,6 +255,8 @@ def _plan_in_force(mission, t: float):
 def _show_frame(artists: _ReplayArtists, scenario: Scenario, mission, all_meas: list,
                 t: float) -> None:
     """Move the replay's artists to time ``t`` (s)."""
+    from matplotlib.patches import Circle
+
     ex = mission.executed
     upto = ex.t <= t + 1e-9
     artists.trail.set_data(ex.x[upto], ex.y[upto])
@@ -269,5 +273,9 @@ def _show_frame(artists: _ReplayArtists, scenario: Scenario, mission, all_meas: 
         artists.measurements.set_data(arr[:, 0], arr[:, 1])
     for obs, margin, body in artists.obstacles:
         q = obs.motion.position(np.array([t]))[0]
-        margin.center = body.center = (q[0], q[1])
+        margin.center = (q[0], q[1])
+        if isinstance(body, Circle):
+            body.center = (q[0], q[1])
+        elif obs.shape is not None:     # the true shape, posed at t
+            body.set_xy(obs.shape.world_outline(obs.body_motion, [t])[0])
     artists.label.set_text(f"{scenario.name}  t = {t:5.2f} s")

@@ -101,7 +101,7 @@ def _draw_closest_approach(ax, obs, col: str, tt: np.ndarray, traj: Trajectory,
     s = traj.sample(np.array([t_ca]))
     pp = np.array([s["x"][0], s["y"][0]])
     draw_obstacle_at(ax, obs, q, col, violated=obs.name in metrics.margin_violations,
-                     lw=1.2, alpha=0.6)
+                     lw=1.2, alpha=0.6, t=t_ca)
     ax.plot([q[0], pp[0]], [q[1], pp[1]], ":", color=col, lw=1.0)
     ax.plot(pp[0], pp[1], "o", mfc="white", mec=PURSUER, ms=6)
     d = metrics.msm.get(obs.name, float("nan"))

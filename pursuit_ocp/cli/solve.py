@@ -16,6 +16,7 @@ from .common import OneLineParser, fail
 from ..errors import KeyFileError, LinkError, ScenarioError
 from ..app import ScenarioRun, run_scenario
 from ..scenario.loader import load_scenario
+from ..scenario.radii import scenario_warnings, strict_check
 from ..scenario.examples import example_names
 from ..scenario.schema import scenario_schema
 from ..version import __version__
@@ -45,6 +46,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--compact", action="store_true",
                    help="closed loop: leave each replan's plan and predictions out of the "
                         "result JSON")
+    p.add_argument("--strict", action="store_true",
+                   help="make a scenario warning (a margin below r_obs + r_pursuer) bad input")
     p.add_argument("--method", choices=METHODS,
                    help="direct NLP, indirect PMP boundary-value problem, or both "
                         "(direct plan cross-checked by the indirect one); default: "
@@ -90,12 +93,24 @@ def _summary(scenario, plan_result, metrics, outcome, cross) -> str:
                      f"PV {metrics.pv:.3f} m/s, final miss {metrics.final_miss:.2e} m")
         lines.append(f"  margins {msm}" + (f"; VIOLATED: {', '.join(metrics.margin_violations)}"
                                            if metrics.margin_violations else ""))
+    lines += _extra_lines(scenario, metrics)
     if cross is not None:
         lines.append(f"  indirect {cross['indirect_status']} "
                      f"(vs direct at N = {cross.get('direct_nodes')}): max |dp| "
                      f"{cross['max_position_diff']:.2e} m, cost rel diff "
                      f"{cross['cost_rel_diff']:.2e}")
     return "\n".join(lines)
+
+
+def _extra_lines(scenario, metrics) -> list[str]:
+    """The true-shape clearances and the scenario's warnings, one line each."""
+    lines = []
+    if metrics is not None and metrics.shape_clearance:
+        lines.append("  clearance " + ", ".join(f"{k} {v:.3f} m" for k, v in
+                                                metrics.shape_clearance.items())
+                     + " (pursuer body to the true shape)")
+    lines += [f"  warning {w.key}: {w.message}" for w in scenario_warnings(scenario)]
+    return lines
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -114,6 +129,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return _fail(f"--nodes: expected an integer >= 4, got {args.nodes}")
     try:
         scenario = load_scenario(args.scenario)
+        if args.strict:
+            strict_check(scenario)
     except ScenarioError as exc:
         return _fail(str(exc))
     for flag, given in (("--robot", args.robot), ("--frames", args.frames),
@@ -158,6 +175,7 @@ def _mission_summary(scenario, mission, verbose: bool) -> str:
                  f"final miss {m.final_miss:.3f} m (executed, against the ground truth)")
     lines.append(f"  margins {msm}" + (f"; VIOLATED: {', '.join(m.margin_violations)}"
                                        if m.margin_violations else ""))
+    lines += _extra_lines(scenario, m)
     events = mission.log if verbose else [e for e in mission.log if "adopted" not in e
                                           and "rules:" not in e]
     lines += [f"  | {e}" for e in events]

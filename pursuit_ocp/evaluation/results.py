@@ -15,6 +15,7 @@ from typing import Any, Optional, Sequence, Union
 import numpy as np
 
 from ..scenario.config import Scenario
+from ..scenario.radii import scenario_warnings
 from ..version import __version__
 from .metrics import Metrics
 from ..model.solution import PlanResult, Trajectory
@@ -104,6 +105,12 @@ def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Opti
         From :func:`pursuit_ocp.planning.certify.cross_check`.
     compact : bool, optional
         Leave the :data:`REPLAN_DETAIL_KEYS` out of the ``replans`` entries.
+
+    Returns
+    -------
+    dict
+        The contract's keys, and ``warnings``: a list of ``{kind, key, message}``
+        (:func:`~pursuit_ocp.scenario.radii.scenario_warnings`; empty when none).
     """
     out: dict[str, Any] = {
         "contract": CONTRACT_VERSION,
@@ -115,6 +122,7 @@ def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Opti
         "executed": trajectory_to_dict(executed) if executed is not None else None,
         "metrics": metrics.to_dict() if metrics is not None else None,
         "cross_check": cross_check,
+        "warnings": [w.to_dict() for w in scenario_warnings(scenario)],
     }
     if replans is not None:
         out["replans"] = compact_replans(replans) if compact else list(replans)

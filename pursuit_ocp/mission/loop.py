@@ -30,7 +30,10 @@
 Measurements come from a :class:`~pursuit_ocp.mission.sources.MeasurementSource`
 (default: the robot's own camera); an object without a new measurement for more
 than ``controller.stale_after`` is logged ``stale`` (and ``seen again`` when one
-arrives) and predicted on from its history.
+arrives) and predicted on from its history. With ``controller.region_of_interest``
+objects outside it are not measured (``roi-enter:`` / ``roi-exit:`` lines), and an
+obstacle is in the plan from its first measurement until it goes stale
+(:mod:`~pursuit_ocp.mission.sensing`).
 
 Problem repairs, logged when they happen: the barrier is capped at the
 robot's saturation speed and raised (up to it) when the predicted target end
@@ -59,6 +62,7 @@ from ..scenario.config import Scenario
 from .history import TARGET, MeasurementHistory
 from .plant import SimulatedUnicycle
 from .replan import Replanner
+from .sensing import RegionFilter, describe_object
 from .robot import PIDTracker, Robot
 from .sources import MeasurementSource, RobotCamera
 
@@ -129,6 +133,8 @@ class _Mission:
         self.t_int = scenario.mission.t_int
         self.history = MeasurementHistory([o.name for o in scenario.obstacles])
         self.replanner = Replanner(scenario, planner, nodes, robot.max_speed)
+        self.sensing = RegionFilter(scenario.controller.region_of_interest,
+                                    scenario.controller.stale_after)
         self.log: list[str] = []
 
     def note(self, t: float, text: str) -> None:
@@ -137,16 +143,23 @@ class _Mission:
     def collect(self) -> None:
         """Take the source's new measurements; log objects going stale and coming back."""
         t = self.robot.time
-        self.history.collect(self.source.take(t))
-        limit = self.ctl.stale_after
+        taken, notes = self.sensing.admit(self.source.take(t), self.robot.pose()[:2], t)
+        for text in notes:
+            self.note(t, text)
+        self.history.collect(taken)
+        limit, region = self.ctl.stale_after, self.ctl.region_of_interest is not None
         for key in self.history.keys():
+            if not self.sensing.watched(key, self.history):
+                continue
             last = self.history.last_time(*key)
             age = t - (last if math.isfinite(last) else 0.0)
-            what = "the target" if key[0] == "target" else f"obstacle {key[1]!r}"
+            what = describe_object(key)
             if key not in self._stale and age > limit + _EPS:
                 self._stale.add(key)
+                then = ("it leaves the plan until seen again" if region and key != TARGET
+                        else "predicting on from its history")
                 self.note(t, f"stale: {what} unseen for {age:.2f} s (> controller.stale_after "
-                             f"{limit:g} s); predicting on from its history")
+                             f"{limit:g} s); {then}")
             elif key in self._stale and age <= limit + _EPS:
                 self._stale.discard(key)
                 self.note(t, f"seen again: {what}")
@@ -155,9 +168,11 @@ class _Mission:
         """One replan from the pose estimate; ``on_plan`` once the state is complete."""
         rp = self.replanner
         start = self.robot.pose()[:2]
-        target, obstacles = self.history.predictions(self.ctl.intent)
+        names = [o.name for o in self.sc.obstacles]
+        active = self.sensing.in_plan(self.history, names, t)
+        target, obstacles = self.history.predictions(self.ctl.intent, only=active)
         in_force = rp.reference
-        for text in rp.replan(t, start, target, obstacles):
+        for text in rp.replan(t, start, target, obstacles, active=active):
             self.note(t, text)
         reference = rp.reference          # never None after a replan
         if self.on_plan is not None and reference is not None and reference is not in_force:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from typing import Any, Optional
 
 import numpy as np
@@ -300,11 +301,17 @@ class Replanner:
         self.replans: list[dict[str, Any]] = []
 
     def replan(self, t: float, start: np.ndarray, target: Prediction,
-               obstacles: tuple) -> list[str]:
+               obstacles: tuple, active: Optional[tuple[str, ...]] = None) -> list[str]:
         """Replan at ``t`` s from ``start`` (m) against the predictions; adopt the plan or
-        fall back, append the ``replans`` entry. Returns the log notes, in order."""
+        fall back, append the ``replans`` entry. Returns the log notes, in order.
+
+        ``active`` names the obstacles the plan accounts for (``obstacles`` are theirs,
+        in scenario order); None: all of them."""
         current = self.current.trajectory if self.current is not None else None
-        data, notes = replan_problem(self.scenario, t, start, target, obstacles,
+        scenario = self.scenario if active is None else replace(
+            self.scenario, obstacles=tuple(o for o in self.scenario.obstacles
+                                           if o.name in active))
+        data, notes = replan_problem(scenario, t, start, target, obstacles,
                                      max_speed=self.max_speed, current=current)
         entry = self._entry(t, data)
         attempts = self._attempts(data)

@@ -109,7 +109,8 @@ def scheduled_settings(scenario: Scenario, t: float) -> Settings:
             break
         v_max = entry.v_max if entry.v_max is not None else v_max
         for name, value in entry.w_b:
-            w_b[names.index(name)] = value
+            if name in names:           # not when out of the plan (region of interest)
+                w_b[names.index(name)] = value
     return Settings(v_max=float(v_max), w_b=w_b)
 
 

@@ -94,6 +94,7 @@ BAD = [
     ("zero-for-positive", _with("pursuer", "v_max", 0)),
     ("integer-too-small", _with("solver", {"nodes": 2})),
     ("bad-backend", _with("solver", {"backend": "foo"})),
+    ("bad-margin-constraints", _with("solver", {"margin_constraints": "soft"})),
     ("bad-controller-mode", _with("controller", {"mode": "closed"})),
     ("bad-robot-kind", _with("robot", {"kind": "drone"})),
     ("missing-required-section", _with("weights", DELETE)),

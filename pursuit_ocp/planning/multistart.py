@@ -62,7 +62,8 @@ MAX_REFINED = 3
 
 def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
                 safety_epsilon: float = 1e-4, tolerance: float = 1e-8, backend: str = "auto",
-                initial_guesses: tuple[Guess, ...] | None = None) -> DirectPlan:
+                initial_guesses: tuple[Guess, ...] | None = None,
+                hard_margins: bool = True) -> DirectPlan:
     """Plan by direct transcription, searching the homotopy classes.
 
     Parameters
@@ -83,6 +84,9 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     initial_guesses : tuple of Guess, optional
         Solve from these only (e.g. a warm start from the previous plan)
         instead of the multi-start search.
+    hard_margins : bool, optional
+        False (``solver.margin_constraints: barrier-only``): every back end drops the
+        node margin bounds and keeps the barriers.
 
     Returns
     -------
@@ -101,7 +105,8 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     """
     _check_arguments(data, nodes, max_starts, backend)
     primary = AUTO_BACKEND if backend == "auto" else backend
-    opts = dict(primary=primary, safety_epsilon=safety_epsilon, tolerance=tolerance)
+    opts = dict(primary=primary, safety_epsilon=safety_epsilon, tolerance=tolerance,
+                hard_margins=hard_margins)
     guesses, raws, build_time, coarse_optima = _search(data, nodes, max_starts,
                                                        initial_guesses, opts)
     n_coarse = sum(r.X.shape[1] != nodes + 1 for r in raws)
@@ -111,7 +116,8 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     optima = distinct_optima(fine)
     best: RawSolution | None
     if optima:
-        best = _unstick(optima[0], data, safety_epsilon=safety_epsilon, tolerance=tolerance)
+        best = _unstick(optima[0], data, safety_epsilon=safety_epsilon, tolerance=tolerance,
+                        hard_margins=hard_margins)
         if best is not optima[0]:
             raws.append(best)
             solve_time += best.solve_time_s
@@ -182,7 +188,8 @@ def _search(data: ProblemData, nodes: int, max_starts: int,
 
 
 def _solve_all(data: ProblemData, guesses: Sequence[Guess], nodes: int, *, primary: str,
-               safety_epsilon: float, tolerance: float) -> tuple[list[RawSolution], float]:
+               safety_epsilon: float, tolerance: float, hard_margins: bool = True
+               ) -> tuple[list[RawSolution], float]:
     """Solve every guess with ``primary``, failing over to IPOPT.
 
     Newton's method fails over start by start (the IPOPT solve then carries the
@@ -195,7 +202,8 @@ def _solve_all(data: ProblemData, guesses: Sequence[Guess], nodes: int, *, prima
     def solver(name: str) -> DirectSolver:
         nonlocal build_time
         tr, built = get_transcription(data.n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                                      tolerance=tolerance, solver=name)
+                                      tolerance=tolerance, solver=name,
+                                      hard_margins=hard_margins)
         build_time += built
         return tr
 

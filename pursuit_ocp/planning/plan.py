@@ -36,7 +36,8 @@ def solver_kwargs(cfg: SolverConfig) -> dict[str, Any]:
     """The keyword arguments of :func:`~pursuit_ocp.planning.multistart.plan_direct` that a
     ``SolverConfig`` sets."""
     return {"nodes": cfg.nodes, "max_starts": cfg.max_starts, "backend": cfg.backend,
-            "safety_epsilon": cfg.safety_epsilon, "tolerance": cfg.tolerance}
+            "safety_epsilon": cfg.safety_epsilon, "tolerance": cfg.tolerance,
+            "hard_margins": cfg.margin_constraints == "hard"}
 
 
 def default_planner(scenario: Scenario, nodes: Optional[int] = None) -> Planner:

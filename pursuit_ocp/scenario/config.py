@@ -106,6 +106,10 @@ class SolverConfig:
         (Newton on the condensed problem, see :mod:`pursuit_ocp.solvers.newton`);
         every back end fails over to IPOPT
         (:func:`pursuit_ocp.planning.multistart.plan_direct`).
+    margin_constraints : {'hard', 'barrier-only'}
+        'hard': the margins are node bounds ``g >= eps`` as well as barriers;
+        'barrier-only': the barriers alone (the paper's formulation, which can breach a
+        margin when the barrier weight is low).
     """
 
     nodes: int = 50
@@ -114,6 +118,7 @@ class SolverConfig:
     safety_epsilon: float = 1e-4
     tolerance: float = 1e-8
     backend: str = "auto"
+    margin_constraints: str = "hard"
 
 
 @dataclass(frozen=True)

@@ -127,7 +127,8 @@ _OBSTACLE: dict[str, Key] = {"name": Key(text(r"\S.*", "a non-empty string"), Tr
 _SOLVER = {"nodes": Key(integer(4)), "method": Key(Registered("solver.method")),
            "max_starts": Key(integer(1)), "safety_epsilon": Key(POSITIVE),
            "tolerance": Key(POSITIVE),
-           "backend": Key(Registered("solver.backend"))}
+           "backend": Key(Registered("solver.backend")),
+           "margin_constraints": Key(Registered("solver.margin_constraints"))}
 _INTENT = {"method": Key(Registered("controller.intent.method")),
            "degree": Key(integer(0)), "window": Key(integer(1)),
            "horizon": Key(POSITIVE), "process_noise": Key(NONNEG),

@@ -16,7 +16,8 @@ from typing import Iterable
 __all__ = ["register", "choices", "REGISTERED_KEYS"]
 
 #: Every key path whose values are registered, in the order the schema lists them.
-REGISTERED_KEYS = ("solver.method", "solver.backend", "controller.mode",
+REGISTERED_KEYS = ("solver.method", "solver.backend", "solver.margin_constraints",
+                   "controller.mode",
                    "controller.intent.method", "robot.kind")
 
 _CHOICES: dict[str, tuple[str, ...]] = {}

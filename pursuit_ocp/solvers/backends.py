@@ -13,7 +13,8 @@ from .base import DirectSolver, cached_build
 from .newton import CondensedNewton
 from .transcription import SOLVERS, DirectTranscription
 
-__all__ = ["get_transcription", "clear_transcriptions", "BACKENDS", "AUTO_BACKEND"]
+__all__ = ["get_transcription", "clear_transcriptions", "BACKENDS", "AUTO_BACKEND",
+           "MARGIN_CONSTRAINTS"]
 
 #: Every back end: the condensed Newton fast path and the NLP solvers.
 BACKENDS = ("newton", *SOLVERS)
@@ -24,21 +25,25 @@ BACKENDS = ("newton", *SOLVERS)
 #: IPOPT, was seen to never return from some cold random guesses.
 AUTO_BACKEND = "newton"
 registry.register("solver.backend", ("auto", *BACKENDS))
+#: ``solver.margin_constraints``: the margins as hard node bounds and barriers (``hard``),
+#: or the barriers only (``barrier-only``, the paper's formulation).
+MARGIN_CONSTRAINTS = ("hard", "barrier-only")
+registry.register("solver.margin_constraints", MARGIN_CONSTRAINTS)
 
 
 @cached_build(maxsize=32)
 def _build(n_obstacles: int, nodes: int, safety_epsilon: float, tolerance: float,
-           solver: str) -> DirectSolver:
+           solver: str, hard_margins: bool) -> DirectSolver:
     if solver == "newton":
         return CondensedNewton(n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                               tolerance=tolerance)
+                               tolerance=tolerance, hard_margins=hard_margins)
     return DirectTranscription(n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                               tolerance=tolerance, solver=solver)
+                               tolerance=tolerance, solver=solver, hard_margins=hard_margins)
 
 
 def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                      tolerance: float = 1e-8, solver: str = "ipopt"
-                      ) -> tuple[DirectSolver, float]:
+                      tolerance: float = 1e-8, solver: str = "ipopt",
+                      hard_margins: bool = True) -> tuple[DirectSolver, float]:
     """A built solver of the transcription, from the cache when one exists.
 
     Parameters
@@ -51,6 +56,8 @@ def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1
         An NLP back end of :data:`~pursuit_ocp.solvers.transcription.SOLVERS`, or
         'newton' for the condensed fast path
         (:class:`~pursuit_ocp.solvers.newton.CondensedNewton`, same ``solve``).
+    hard_margins : bool, optional
+        False for ``solver.margin_constraints: barrier-only``: no node margin bounds.
 
     Returns
     -------
@@ -58,7 +65,8 @@ def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1
     build_time_s : float
         Time spent building for this call: 0 when it came from the cache.
     """
-    return _build(int(n_obstacles), int(nodes), float(safety_epsilon), float(tolerance), solver)
+    return _build(int(n_obstacles), int(nodes), float(safety_epsilon), float(tolerance), solver,
+                  bool(hard_margins))
 
 
 def clear_transcriptions() -> None:

@@ -76,7 +76,8 @@ def _path(m: int, N: int, margin_slots: slice, moving_slots: slice, n_par: int) 
                  mid=mid, g_mid=g_mid, margins=margins)
 
 
-def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict):
+def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict,
+                    hard_margins: bool = True):
     """``newton_fgh``, ``newton_f`` and the band indices of the Hessian's nonzeros."""
     prob, ref, w, free, par, speed = (path.problem, path.ref, path.w, path.free, path.par,
                                       path.speed)
@@ -85,8 +86,9 @@ def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict):
     cost = path.h * ca.sum2(prob.stage_cost_lifted.map(N)(
         path.mid, controls, ref[0:2, 1::2], path.g_mid, ca.repmat(w, 1, N)))
     # The domain: positive iff every simple bound of the lifted NLP holds strictly.
+    # Barrier-only (the paper's formulation): the nodes' margins are no bounds.
     room = ca.vertcat(ca.vec(SIGMA_MAX * w[2] - speed), ca.vec(path.g_mid - eps),
-                      ca.vec(g_node - eps))
+                      ca.vec(g_node - eps) if hard_margins else ca.SX(0, 1))
     domain = ca.mmin(room)
     hess, grad = ca.hessian(cost, free)
     lower = ca.tril(hess)
@@ -135,6 +137,9 @@ class CondensedFunctions:
         m and N >= 2.
     safety_epsilon : float
         ε of the margin bounds, m^2.
+    hard_margins : bool, optional
+        False (``solver.margin_constraints: barrier-only``): the nodes' margins are no
+        bounds of the domain; the midpoints' barriers stay.
 
     Attributes
     ----------
@@ -167,7 +172,8 @@ class CondensedFunctions:
         Held while the buffers are in use and while compiled functions are adopted.
     """
 
-    def __init__(self, n_obstacles: int, nodes: int, safety_epsilon: float):
+    def __init__(self, n_obstacles: int, nodes: int, safety_epsilon: float,
+                 hard_margins: bool = True):
         m, N = n_obstacles, nodes
         n_ref = 2 * (1 + m) * (2 * N + 1)
         self.margin_slots = slice(8 + m, 8 + 2 * m)
@@ -176,7 +182,8 @@ class CondensedFunctions:
         n_par = 8 + 2 * m + n_ref + N
         path = _path(m, N, self.margin_slots, self.moving_slots, n_par)
         opts = {"cse": False}
-        self._fgh, self._f, self.band_index = _cost_functions(path, m, N, safety_epsilon, opts)
+        self._fgh, self._f, self.band_index = _cost_functions(path, m, N, safety_epsilon, opts,
+                                                              hard_margins)
         self._solution = _solution_function(path, m, N, opts)
         n = self.n_free = 2 * (N - 1)
         self.x, self.trial = np.zeros(n), np.zeros(n)
@@ -188,7 +195,7 @@ class CondensedFunctions:
         self.lock = threading.Lock()
         self._use(self.functions)
         self.compiled = False
-        self.key = cache_key(m, N, safety_epsilon)
+        self.key = cache_key(m, N, safety_epsilon, hard_margins)
         ready = jit.load(self.functions, self.key)
         if ready:
             self._adopt(ready)
@@ -235,15 +242,17 @@ class CondensedFunctions:
                                ref.ravel(order="F"), np.ones(N)])
 
 
-def cache_key(n_obstacles: int, nodes: int, safety_epsilon: float) -> str:
-    """The name of the compiled functions of one (m, N, ε) in the compiled cache
+def cache_key(n_obstacles: int, nodes: int, safety_epsilon: float,
+              hard_margins: bool = True) -> str:
+    """The name of the compiled functions of one (m, N, ε, margin mode) in the compiled cache
     (:mod:`pursuit_ocp.solvers.jit`): a digest of everything they depend on (this
     module, the model, the platform)."""
     digest = hashlib.sha256()
     package = Path(__file__).resolve().parent.parent
     for path in (package / "model" / "problem.py", Path(__file__).resolve()):
         digest.update(path.read_bytes())
-    digest.update(repr((jit.platform_tag(), n_obstacles, nodes, float(safety_epsilon))).encode())
+    key = (jit.platform_tag(), n_obstacles, nodes, float(safety_epsilon))
+    digest.update(repr(key if hard_margins else (*key, "barrier-only")).encode())
     return f"newton-m{n_obstacles}-N{nodes}-{digest.hexdigest()[:20]}"
 
 

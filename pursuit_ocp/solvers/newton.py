@@ -91,6 +91,9 @@ class CondensedNewton:
         N >= 2, the number of intervals.
     safety_epsilon : float
         ε of the margin bounds, m^2.
+    hard_margins : bool, optional
+        False: barrier-only, the nodes' margins are not part of the domain
+        (``solver.margin_constraints: barrier-only``, the paper's formulation).
     tolerance : float
         Convergence tolerance: stop when the gradient's largest entry is
         below it (as IPOPT's dual infeasibility) and the Newton decrement
@@ -103,7 +106,7 @@ class CondensedNewton:
     solver = "newton"
 
     def __init__(self, n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                 tolerance: float = 1e-8, max_iter: int = 80):
+                 tolerance: float = 1e-8, max_iter: int = 80, hard_margins: bool = True):
         if nodes < 2:
             raise SolverError(f"nodes must be >= 2, got {nodes}")
         t_build = time.perf_counter()
@@ -112,7 +115,8 @@ class CondensedNewton:
         self.safety_epsilon = eps = safety_epsilon
         self.tolerance = tolerance
         self.max_iter = max_iter
-        fns = self._fns = CondensedFunctions(m, N, eps)
+        self.hard_margins = hard_margins
+        fns = self._fns = CondensedFunctions(m, N, eps, hard_margins)
         self.n_constraints = 0
         # The buffers the functions work in, in place (see CondensedFunctions).
         self._x, self._trial, self._par = fns.x, fns.trial, fns.par

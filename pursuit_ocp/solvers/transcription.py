@@ -70,6 +70,10 @@ class DirectTranscription:
         Iteration limit.
     solver : {'ipopt', 'fatrop', 'sqp'}
         Back end (see :data:`SOLVERS`).
+    hard_margins : bool, optional
+        False (``solver.margin_constraints: barrier-only``, the paper's formulation):
+        the nodes' margin constraints get no lower bound (the same rows, so the
+        layout stays); the barriers on the midpoints' lifted margins stay.
 
     Raises
     ------
@@ -78,7 +82,8 @@ class DirectTranscription:
     """
 
     def __init__(self, n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                 tolerance: float = 1e-8, max_iter: int = 500, solver: str = "ipopt"):
+                 tolerance: float = 1e-8, max_iter: int = 500, solver: str = "ipopt",
+                 hard_margins: bool = True):
         if nodes < 2:
             raise SolverError(f"nodes must be >= 2, got {nodes}")
         if solver not in SOLVERS:
@@ -88,6 +93,8 @@ class DirectTranscription:
         self.nodes = N = nodes
         self.safety_epsilon = eps = safety_epsilon
         self.solver = solver
+        self.hard_margins = hard_margins
+        node_lb = eps if hard_margins else -np.inf
         self.problem = prob = PursuitProblem(m)
 
         opti = ca.Opti()
@@ -126,12 +133,12 @@ class DirectTranscription:
             (gap[:, 0], 0, 0), (X[:, 0] - p0, 0, 0), (sigma[0], 0, SIGMA_MAX),
             (lifted[:, 0], 0, 0), (S[:, 0], eps, ca.inf)]
         body = ca.vertcat(gap[:, 1:], sigma[1:], lifted[:, 1:], S[:, 1:], at_nodes)
-        body_lb = np.concatenate([[0, 0, 0], np.zeros(m), np.full(2 * m, eps)])
+        body_lb = np.concatenate([[0, 0, 0], np.zeros(m), np.full(m, eps), np.full(m, node_lb)])
         body_ub = np.concatenate([[0, 0, SIGMA_MAX], np.zeros(m), np.full(2 * m, np.inf)])
         blocks.append((ca.vec(body), np.tile(body_lb, N - 1), np.tile(body_ub, N - 1)))
         blocks.append((x_last - ref[0:2, 2 * N], 0, 0))
         if m:
-            blocks.append((margins(x_last, slice(2 * N, 2 * N + 1)), eps, ca.inf))
+            blocks.append((margins(x_last, slice(2 * N, 2 * N + 1)), node_lb, ca.inf))
         g = ca.vertcat(*[b[0] for b in blocks])
         sizes = [b[0].shape[0] for b in blocks]
         lbg = np.concatenate([np.broadcast_to(np.asarray(b[1], float), (n,))

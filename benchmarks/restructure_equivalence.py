@@ -59,6 +59,9 @@ ALLOWED_ADDITIONS: set = {
     # and the predictions it was made from
     "replans[*].plan", "replans[*].adopted", "replans[*].rejected_plan",
     "replans[*].predicted",
+    # issue 17: the scenario's warnings (a margin below r_obs + r_pursuer), always written:
+    # an empty list when there are none, as for every shipped scenario
+    "warnings",
 }
 
 #: Keys whose values are wall-clock timings and so are not compared (their presence is).
@@ -311,8 +314,8 @@ def plan_runs(names: List[str], old_root: Path, new_root: Path, out: Path, cwd: 
         stem = Path(name).stem
         verdict = verdicts[stem] = Verdict(name)
         old_file, new_file = old_root / "scenarios" / name, new_root / "scenarios" / name
-        if not old_file.exists():
-            verdict.differences.append("scenario file missing at the base commit")
+        if not old_file.exists():           # a scenario added since: nothing to compare to
+            verdict.skipped = "new since the base commit"
             continue
         old_data, new_data = read_scenario(old_file), read_scenario(new_file)
         if is_udp(old_data) or is_udp(new_data):

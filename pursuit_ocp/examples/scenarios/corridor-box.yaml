@@ -5,8 +5,9 @@ description: >-
   (shape.orientation: heading). Its representative circle is the box's minimum
   enclosing circle (r_obs = 0.65 m, centred on the box); the scenario asks for a
   clearance of 0.15 m between the bodies instead of a margin, so the margin is
-  0.65 + 0.2 + 0.15 = 1.0 m. metrics.shape_clearance is the gap the pursuer's disc
-  keeps from the true box (>= 0.15 m).
+  0.65 + 0.2 + 0.15 = 1.0 m. A low steering weight (w_b 0.01) lets the plan pass
+  close: msm 1.007 m (the margin holds), metrics.shape_clearance 0.167 m, the gap the
+  pursuer's disc keeps from the true box (>= 0.15 m). Chosen (not from the paper): all of it.
 mission:
   t_int: 6.0
 pursuer:

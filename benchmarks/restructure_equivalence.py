@@ -59,6 +59,9 @@ ALLOWED_ADDITIONS: set = {
     # and the predictions it was made from
     "replans[*].plan", "replans[*].adopted", "replans[*].rejected_plan",
     "replans[*].predicted",
+    # issue 17: the scenario's warnings (a margin below r_obs + r_pursuer), always written:
+    # an empty list when there are none, as for every shipped scenario
+    "warnings",
 }
 
 #: Keys whose values are wall-clock timings and so are not compared (their presence is).
@@ -316,8 +319,8 @@ def plan_runs(names: List[str], old_root: Path, new_root: Path, out: Path, cwd: 
         if is_external(new_data):
             verdict.skipped = "an external robot (runs on wall time)"
             continue
-        if not old_file.exists():
-            verdict.differences.append("scenario file missing at the base commit")
+        if not old_file.exists():           # a scenario added since: nothing to compare to
+            verdict.skipped = "new since the base commit"
             continue
         old_data = read_scenario(old_file)
         if is_external(old_data):

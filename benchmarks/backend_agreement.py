@@ -8,6 +8,7 @@ starts were solved (by Newton, or handed to IPOPT and why).
 
 Usage: python benchmarks/backend_agreement.py [--backend newton] [--reference ipopt]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def timed_plan(data, kwargs):
-    plan_direct(data, **kwargs)                        # builds the solvers
+    plan_direct(data, **kwargs)  # builds the solvers
     t = time.perf_counter()
     result = plan_direct(data, **kwargs)
     return result, time.perf_counter() - t
@@ -48,10 +49,14 @@ def main() -> None:
         totals[1] += t_ref
         for raw in fast.starts:
             how[raw.failover or f"solved by {raw.solver}"] += 1
-        print(f"{path.stem:32s} {args.backend} {fast.cost:12.6f} {1e3 * t_fast:7.1f} ms | "
-              f"{args.reference} {ref.cost:12.6f} {1e3 * t_ref:7.1f} ms | rel diff {rel:.1e}")
-    print(f"largest relative cost difference {worst:.1e}; total {totals[0]:.2f} s vs "
-          f"{totals[1]:.2f} s ({totals[1] / totals[0]:.2f}x)")
+        print(
+            f"{path.stem:32s} {args.backend} {fast.cost:12.6f} {1e3 * t_fast:7.1f} ms | "
+            f"{args.reference} {ref.cost:12.6f} {1e3 * t_ref:7.1f} ms | rel diff {rel:.1e}"
+        )
+    print(
+        f"largest relative cost difference {worst:.1e}; total {totals[0]:.2f} s vs "
+        f"{totals[1]:.2f} s ({totals[1] / totals[0]:.2f}x)"
+    )
     print("starts of the", args.backend, "plans:", dict(how.most_common()))
 
 

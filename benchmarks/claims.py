@@ -22,6 +22,7 @@ Measures (on each method's trajectory, against the true target):
 The matched-error check re-flies ICQO with its effort weight ``w_u`` bisected
 (log scale) until its RMSTE is within 2 % of the log barrier's, then compares CE.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,13 +56,20 @@ def measures(traj, scenario) -> dict:
     mid = (g > g[0] + 0.1 * (g[-1] - g[0])) & (g < g[-1] - 0.1 * (g[-1] - g[0]))
     omega = np.diff(np.unwrap(traj.theta)) / np.diff(traj.t)
     dt = np.diff(traj.t)
-    return {"rmste": m.rmste, "ce": m.ce, "msm": min(m.msm.values()),
-            "margin": min(o.margin for o in scenario.obstacles), "t50": t50,
-            "swings": _swings(v2, 0.1 * float(v2.max())), "rebound": rebound,
-            "cv": float(np.std(v2[mid]) / max(np.mean(v2[mid]), 1e-12)),
-            "peak": float(v2.max()), "ce_rate": m.ce / (traj.t[-1] - traj.t[0]),
-            "w_rms": math.sqrt(float(np.sum(omega ** 2 * dt) / np.sum(dt))),
-            "a_rms": comfort_metrics(traj).rms_acceleration}
+    return {
+        "rmste": m.rmste,
+        "ce": m.ce,
+        "msm": min(m.msm.values()),
+        "margin": min(o.margin for o in scenario.obstacles),
+        "t50": t50,
+        "swings": _swings(v2, 0.1 * float(v2.max())),
+        "rebound": rebound,
+        "cv": float(np.std(v2[mid]) / max(np.mean(v2[mid]), 1e-12)),
+        "peak": float(v2.max()),
+        "ce_rate": m.ce / (traj.t[-1] - traj.t[0]),
+        "w_rms": math.sqrt(float(np.sum(omega**2 * dt) / np.sum(dt))),
+        "a_rms": comfort_metrics(traj).rms_acceleration,
+    }
 
 
 def _swings(x: np.ndarray, delta: float) -> int:
@@ -72,7 +80,7 @@ def _swings(x: np.ndarray, delta: float) -> int:
             if abs(value - extreme) >= delta:
                 direction, extreme = (1 if value > extreme else -1), value
         elif direction * (value - extreme) > 0:
-            extreme = value                   # still rising (falling): a new extreme
+            extreme = value  # still rising (falling): a new extreme
         elif abs(value - extreme) >= delta:
             count, direction, extreme = count + 1, -direction, value
     return count
@@ -84,36 +92,65 @@ def ex6_claims(r: dict) -> list[tuple[str, str, list]]:
     others = lambda m: [k for k in r if k != m]  # noqa: E731
     rows = []
     ok = [v["msm"] >= v["margin"] for v in r.values()]
-    rows.append(("All methods keep the MSM (0.5 m)",
-                 ", ".join(f"{SHORT[k]} {v['msm']:.2f}" for k, v in r.items()) + " m", ok))
-    ok = [all(r[APF]["swings"] > r[k]["swings"] for k in others(APF)),
-          all(r[APF]["rebound"] > r[k]["rebound"] for k in others(APF))]
-    rows.append(("APF path oscillates: noise in tracking error and CE",
-                 "v^2 swings: " + ", ".join(f"{SHORT[k]} {v['swings']}" for k, v in r.items())
-                 + "; error rebound (m): " + ", ".join(f"{SHORT[k]} {v['rebound']:.3f}"
-                                                      for k, v in r.items()), ok))
+    rows.append(
+        (
+            "All methods keep the MSM (0.5 m)",
+            ", ".join(f"{SHORT[k]} {v['msm']:.2f}" for k, v in r.items()) + " m",
+            ok,
+        )
+    )
+    ok = [
+        all(r[APF]["swings"] > r[k]["swings"] for k in others(APF)),
+        all(r[APF]["rebound"] > r[k]["rebound"] for k in others(APF)),
+    ]
+    rows.append(
+        (
+            "APF path oscillates: noise in tracking error and CE",
+            "v^2 swings: "
+            + ", ".join(f"{SHORT[k]} {v['swings']}" for k, v in r.items())
+            + "; error rebound (m): "
+            + ", ".join(f"{SHORT[k]} {v['rebound']:.3f}" for k, v in r.items()),
+            ok,
+        )
+    )
     fastest = min(v["t50"] for v in r.values())
     rank = sorted(r, key=lambda k: -r[k]["ce"]).index(RG) + 1
     ok = [r[RG]["t50"] <= 1.1 * fastest, rank == 1]
-    rows.append(("RG converges fast, at a very high CE",
-                 "t50: " + ", ".join(f"{SHORT[k]} {v['t50']:.2f}" for k, v in r.items())
-                 + f" s; RG CE {r[RG]['ce']:.2f} is rank {rank} of {len(r)} (CE: "
-                 + ", ".join(f"{SHORT[k]} {v['ce']:.2f}" for k, v in r.items()) + ")", ok))
+    rows.append(
+        (
+            "RG converges fast, at a very high CE",
+            "t50: "
+            + ", ".join(f"{SHORT[k]} {v['t50']:.2f}" for k, v in r.items())
+            + f" s; RG CE {r[RG]['ce']:.2f} is rank {rank} of {len(r)} (CE: "
+            + ", ".join(f"{SHORT[k]} {v['ce']:.2f}" for k, v in r.items())
+            + ")",
+            ok,
+        )
+    )
     slowest = max(r, key=lambda k: r[k]["t50"]) == DP
     flattest = min(r, key=lambda k: r[k]["cv"]) == DP
     higher = r[DP]["ce_rate"] > np.mean([r[k]["ce_rate"] for k in others(DP)])
-    rows.append(("DP converges slowest, with a constant CE rate higher than the others' average",
-                 f"DP t50 {r[DP]['t50']:.2f} s (slowest: {'yes' if slowest else 'no'}); v^2 CV: "
-                 + ", ".join(f"{SHORT[k]} {v['cv']:.2f}" for k, v in r.items())
-                 + f"; DP mean CE rate {r[DP]['ce_rate']:.2f} vs others' "
-                 f"{np.mean([r[k]['ce_rate'] for k in others(DP)]):.2f} m^2/s^2",
-                 [slowest, flattest, higher]))
+    rows.append(
+        (
+            "DP converges slowest, with a constant CE rate higher than the others' average",
+            f"DP t50 {r[DP]['t50']:.2f} s (slowest: {'yes' if slowest else 'no'}); v^2 CV: "
+            + ", ".join(f"{SHORT[k]} {v['cv']:.2f}" for k, v in r.items())
+            + f"; DP mean CE rate {r[DP]['ce_rate']:.2f} vs others' "
+            f"{np.mean([r[k]['ce_rate'] for k in others(DP)]):.2f} m^2/s^2",
+            [slowest, flattest, higher],
+        )
+    )
     below = sum(r[LB]["peak"] < r[k]["peak"] for k in others(LB))
     ok = [abs(r[LB]["t50"] - r[RG]["t50"]) <= 0.15 * r[RG]["t50"], below >= 3]
-    rows.append(("Log barrier: convergence comparable to RG; lower CE peak than most",
-                 f"t50 LB {r[LB]['t50']:.2f} vs RG {r[RG]['t50']:.2f} s; peak v^2: "
-                 + ", ".join(f"{SHORT[k]} {v['peak']:.2f}" for k, v in r.items())
-                 + f" (LB below {below} of {len(r) - 1})", ok))
+    rows.append(
+        (
+            "Log barrier: convergence comparable to RG; lower CE peak than most",
+            f"t50 LB {r[LB]['t50']:.2f} vs RG {r[RG]['t50']:.2f} s; peak v^2: "
+            + ", ".join(f"{SHORT[k]} {v['peak']:.2f}" for k, v in r.items())
+            + f" (LB below {below} of {len(r) - 1})",
+            ok,
+        )
+    )
     return rows
 
 
@@ -134,7 +171,7 @@ def matched_icqo(scenario, target_rmste: float, lo=0.02, hi=50.0, rtol=0.02, ite
             best = (w_u, mission)
         if abs(rm - target_rmste) <= rtol * target_rmste:
             break
-        lo, hi = (w_u, hi) if rm < target_rmste else (lo, w_u)   # higher w_u: slower
+        lo, hi = (w_u, hi) if rm < target_rmste else (lo, w_u)  # higher w_u: slower
     return best
 
 
@@ -142,18 +179,32 @@ def lab_claims(r: dict, matched) -> list[tuple[str, str, list]]:
     """``(claim, measured, checks)`` for Figs. 10-11 (log barrier vs ICQO)."""
     lb, qo = r[LB], r[ICQO]
     similar = abs(lb["rmste"] - qo["rmste"]) <= 0.1 * lb["rmste"]
-    rows = [("LB and ICQO: similar tracking error; LB spends less CE (default weights, w_u = w_v)",
-             f"RMSTE LB {lb['rmste']:.3f} vs ICQO {qo['rmste']:.3f} m; CE LB {lb['ce']:.3f} vs "
-             f"ICQO {qo['ce']:.3f} m^2/s", [similar, lb["ce"] < qo["ce"]])]
+    rows = [
+        (
+            "LB and ICQO: similar tracking error; LB spends less CE (default weights, w_u = w_v)",
+            f"RMSTE LB {lb['rmste']:.3f} vs ICQO {qo['rmste']:.3f} m; CE LB {lb['ce']:.3f} vs "
+            f"ICQO {qo['ce']:.3f} m^2/s",
+            [similar, lb["ce"] < qo["ce"]],
+        )
+    ]
     w_u, mission = matched
     mm = mission.metrics
-    rows.append(("LB spends less CE than ICQO at matched tracking error",
-                 f"ICQO w_u = {w_u:.3g}: RMSTE {mm.rmste:.3f} (LB {lb['rmste']:.3f}) m, CE "
-                 f"{mm.ce:.3f} vs LB {lb['ce']:.3f} m^2/s", [mm.ce > lb["ce"]]))
-    rows.append(("LB smoother than ICQO (Fig. 11: acceleration, angular rate)",
-                 f"rms accel LB {lb['a_rms']:.2f} vs ICQO {qo['a_rms']:.2f} m/s^2; rms angular "
-                 f"rate LB {lb['w_rms']:.2f} vs ICQO {qo['w_rms']:.2f} rad/s",
-                 [lb["a_rms"] < qo["a_rms"], lb["w_rms"] < qo["w_rms"]]))
+    rows.append(
+        (
+            "LB spends less CE than ICQO at matched tracking error",
+            f"ICQO w_u = {w_u:.3g}: RMSTE {mm.rmste:.3f} (LB {lb['rmste']:.3f}) m, CE "
+            f"{mm.ce:.3f} vs LB {lb['ce']:.3f} m^2/s",
+            [mm.ce > lb["ce"]],
+        )
+    )
+    rows.append(
+        (
+            "LB smoother than ICQO (Fig. 11: acceleration, angular rate)",
+            f"rms accel LB {lb['a_rms']:.2f} vs ICQO {qo['a_rms']:.2f} m/s^2; rms angular "
+            f"rate LB {lb['w_rms']:.2f} vs ICQO {qo['w_rms']:.2f} rad/s",
+            [lb["a_rms"] < qo["a_rms"], lb["w_rms"] < qo["w_rms"]],
+        )
+    )
     return rows
 
 
@@ -174,12 +225,16 @@ def main() -> None:
     lab_m = {k: measures(run.mission.executed, lab) for k, run in lab_runs.runs.items()}
     matched = matched_icqo(lab, lab_m[LB]["rmste"])
 
-    lines = ["| # | Claim (paper Sec. 5.3) | Where | Measured | Reproduced? |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "| # | Claim (paper Sec. 5.3) | Where | Measured | Reproduced? |",
+        "|---|---|---|---|---|",
+    ]
     n = 0
-    for where, rows in (("Ex. 6, open-loop plans", ex6_claims(open_loop)),
-                        ("Ex. 6, closed loop", ex6_claims(closed_m)),
-                        ("Lab, closed loop", lab_claims(lab_m, matched))):
+    for where, rows in (
+        ("Ex. 6, open-loop plans", ex6_claims(open_loop)),
+        ("Ex. 6, closed loop", ex6_claims(closed_m)),
+        ("Lab, closed loop", lab_claims(lab_m, matched)),
+    ):
         for claim, measured, ok in rows:
             n += 1
             lines.append(f"| {n} | {claim} | {where} | {measured} | {_verdict(ok)} |")

@@ -17,6 +17,7 @@ Usage::
     python benchmarks/claims_sec52.py            # both tables, Markdown, ~3 min on 2 cores
     python benchmarks/claims_sec52.py --no-search
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,11 +56,14 @@ def measure(data: dict[str, Any]) -> dict[str, Any]:
         result = plan(scenario)
         metrics = compute_metrics(result.trajectory, scenario)
     names = [o.name for o in scenario.obstacles]
-    return {"rmste": metrics.rmste, "ce": metrics.ce,
-            "msm": [metrics.msm[n] for n in names],
-            "margin": [o.margin for o in scenario.obstacles],
-            "t_ca": [metrics.closest_approach[n] for n in names],
-            "breach": [metrics.msm[n] < o.margin for n, o in zip(names, scenario.obstacles)]}
+    return {
+        "rmste": metrics.rmste,
+        "ce": metrics.ce,
+        "msm": [metrics.msm[n] for n in names],
+        "margin": [o.margin for o in scenario.obstacles],
+        "t_ca": [metrics.closest_approach[n] for n in names],
+        "breach": [metrics.msm[n] < o.margin for n, o in zip(names, scenario.obstacles)],
+    }
 
 
 def _msm(m: dict[str, Any]) -> str:
@@ -68,8 +72,11 @@ def _msm(m: dict[str, Any]) -> str:
 
 def _verdict(checks: list[bool]) -> str:
     hits = sum(checks)
-    return "yes" if hits == len(checks) else ("no" if hits == 0 else
-                                              f"partly ({hits} of {len(checks)})")
+    return (
+        "yes"
+        if hits == len(checks)
+        else ("no" if hits == 0 else f"partly ({hits} of {len(checks)})")
+    )
 
 
 def ex3a_rows(mode: str, closed: bool) -> list[tuple[str, str, str, str]]:
@@ -79,26 +86,48 @@ def ex3a_rows(mode: str, closed: bool) -> list[tuple[str, str, str, str]]:
     m = {v: measure(scenario_data(f"{stem}-{v}", mode)) for v in ("08", "12", "18")}
     fast, mid, slow = m["18"], m["12"], m["08"]
     rows = [
-        ("v_max +20 % (1.8 m/s) collides with the static obstacle at t = 2.78 s", where,
-         f"msm static/moving {_msm(fast)} m (margins 0.2); closest to static at "
-         f"{fast['t_ca'][0]:.2f} s", _verdict([fast["breach"][0]])),
-        ("v_max 0.8 m/s collides with the moving obstacle at t = 4.4 s", where,
-         f"msm {_msm(slow)} m; closest to moving at {slow['t_ca'][1]:.2f} s",
-         _verdict([slow["breach"][1]])),
-        ("v_max -20 % (1.2 m/s) avoids both obstacles", where, f"msm {_msm(mid)} m",
-         _verdict([not any(mid["breach"])])),
+        (
+            "v_max +20 % (1.8 m/s) collides with the static obstacle at t = 2.78 s",
+            where,
+            f"msm static/moving {_msm(fast)} m (margins 0.2); closest to static at "
+            f"{fast['t_ca'][0]:.2f} s",
+            _verdict([fast["breach"][0]]),
+        ),
+        (
+            "v_max 0.8 m/s collides with the moving obstacle at t = 4.4 s",
+            where,
+            f"msm {_msm(slow)} m; closest to moving at {slow['t_ca'][1]:.2f} s",
+            _verdict([slow["breach"][1]]),
+        ),
+        (
+            "v_max -20 % (1.2 m/s) avoids both obstacles",
+            where,
+            f"msm {_msm(mid)} m",
+            _verdict([not any(mid["breach"])]),
+        ),
     ]
     safe = sorted((float(k) / 10, v) for k, v in m.items() if not any(v["breach"]))
     if len(safe) >= 2:
         ordered_r = all(a[1]["rmste"] <= b[1]["rmste"] for a, b in zip(safe, safe[1:]))
         ordered_c = all(a[1]["ce"] <= b[1]["ce"] for a, b in zip(safe, safe[1:]))
-        text = "; ".join(f"v_max {v:g}: RMSTE {x['rmste']:.3f}, CE {x['ce']:.2f}"
-                         for v, x in safe)
-        rows.append(("Without a collision, a lower barrier gives lower RMSTE and CE", where,
-                     text, _verdict([ordered_r, ordered_c])))
+        text = "; ".join(f"v_max {v:g}: RMSTE {x['rmste']:.3f}, CE {x['ce']:.2f}" for v, x in safe)
+        rows.append(
+            (
+                "Without a collision, a lower barrier gives lower RMSTE and CE",
+                where,
+                text,
+                _verdict([ordered_r, ordered_c]),
+            )
+        )
     else:
-        rows.append(("Without a collision, a lower barrier gives lower RMSTE and CE", where,
-                     "fewer than two collision-free barriers", "no"))
+        rows.append(
+            (
+                "Without a collision, a lower barrier gives lower RMSTE and CE",
+                where,
+                "fewer than two collision-free barriers",
+                "no",
+            )
+        )
     return rows
 
 
@@ -108,32 +137,58 @@ def ex3b_rows(mode: str) -> list[tuple[str, str, str, str]]:
     c = {k: measure(scenario_data(f"ex3b-config{k}", mode)) for k in range(1, 8)}
 
     def line(*ks: int) -> str:
-        return "; ".join(f"{k}: RMSTE {c[k]['rmste']:.3f}, CE {c[k]['ce']:.2f}, msm {_msm(c[k])}"
-                         for k in ks)
+        return "; ".join(
+            f"{k}: RMSTE {c[k]['rmste']:.3f}, CE {c[k]['ce']:.2f}, msm {_msm(c[k])}" for k in ks
+        )
+
     smaller = [a < b for a, b in zip(c[2]["msm"], c[1]["msm"])]
     larger = [a > b for a, b in zip(c[3]["msm"], c[2]["msm"])]
     return [
-        ("Config 2 tracks better than 1 but with smaller margins", where, line(1, 2),
-         _verdict([c[2]["rmste"] < c[1]["rmste"], all(smaller)])),
-        ("Config 3: much lower RMSTE and larger margins than 2, at a higher CE", where,
-         line(2, 3), _verdict([c[3]["rmste"] < 0.8 * c[2]["rmste"], all(larger),
-                               c[3]["ce"] > c[2]["ce"]])),
-        ("Config 4 (equal high weights, v_max 1.8) is unsafe", where, line(4),
-         _verdict([any(c[4]["breach"])])),
-        ("Configs 5, 6: the lower barrier (6) has larger margins and lower CE, higher RMSTE",
-         where, line(5, 6), _verdict([min(c[6]["msm"]) > min(c[5]["msm"]),
-                                      c[6]["ce"] < c[5]["ce"], c[6]["rmste"] > c[5]["rmste"]])),
-        ("Config 7 (both weights low) collides", where, line(7),
-         _verdict([any(c[7]["breach"])])),
+        (
+            "Config 2 tracks better than 1 but with smaller margins",
+            where,
+            line(1, 2),
+            _verdict([c[2]["rmste"] < c[1]["rmste"], all(smaller)]),
+        ),
+        (
+            "Config 3: much lower RMSTE and larger margins than 2, at a higher CE",
+            where,
+            line(2, 3),
+            _verdict([c[3]["rmste"] < 0.8 * c[2]["rmste"], all(larger), c[3]["ce"] > c[2]["ce"]]),
+        ),
+        (
+            "Config 4 (equal high weights, v_max 1.8) is unsafe",
+            where,
+            line(4),
+            _verdict([any(c[4]["breach"])]),
+        ),
+        (
+            "Configs 5, 6: the lower barrier (6) has larger margins and lower CE, higher RMSTE",
+            where,
+            line(5, 6),
+            _verdict(
+                [
+                    min(c[6]["msm"]) > min(c[5]["msm"]),
+                    c[6]["ce"] < c[5]["ce"],
+                    c[6]["rmste"] > c[5]["rmste"],
+                ]
+            ),
+        ),
+        ("Config 7 (both weights low) collides", where, line(7), _verdict([any(c[7]["breach"])])),
     ]
 
 
 def closed_3b_rows(mode: str) -> list[tuple[str, str, str, str]]:
     """The one closed-loop flight of an Ex. 3b configuration."""
     m = measure(scenario_data("ex3b-config3-closed-loop", mode))
-    return [("Config 3 keeps both margins", f"Ex. 3b config 3, closed loop, {mode}",
-             f"msm {_msm(m)} m, RMSTE {m['rmste']:.3f}, CE {m['ce']:.2f}",
-             _verdict([not any(m["breach"])]))]
+    return [
+        (
+            "Config 3 keeps both margins",
+            f"Ex. 3b config 3, closed loop, {mode}",
+            f"msm {_msm(m)} m, RMSTE {m['rmste']:.3f}, CE {m['ce']:.2f}",
+            _verdict([not any(m["breach"])]),
+        )
+    ]
 
 
 # ---------------------------------------------------------------- Ex. 2(a)
@@ -150,25 +205,37 @@ def ex2a_reading(heading: float, offset: float, v_fast: float) -> dict[str, Any]
     h = math.radians(heading)
     start = [7.0 + 2.0 * max(offset, 0.0) * math.cos(h), 2.0 * max(offset, 0.0) * math.sin(h)]
     line = {"type": "linear", "speed": 2.0, "heading_deg": heading}
-    base["obstacles"][0]["motion"] = ({**line, "start": start} if offset >= 0 else {
-        "type": "phases", "start": start, "segments": [
-            {"duration": -offset, "motion": {"type": "static"}},
-            {"duration": 10.0, "motion": line}]})
+    base["obstacles"][0]["motion"] = (
+        {**line, "start": start}
+        if offset >= 0
+        else {
+            "type": "phases",
+            "start": start,
+            "segments": [
+                {"duration": -offset, "motion": {"type": "static"}},
+                {"duration": 10.0, "motion": line},
+            ],
+        }
+    )
     out: dict[str, Any] = {}
-    for case, (w_b, v_max) in {"collide": (0.2, v_fast), "steer": (0.8, v_fast),
-                               "slow": (0.2, 1.3)}.items():
+    for case, (w_b, v_max) in {
+        "collide": (0.2, v_fast),
+        "steer": (0.8, v_fast),
+        "slow": (0.2, 1.3),
+    }.items():
         data = copy.deepcopy(base)
         data["weights"]["w_b"], data["pursuer"]["v_max"] = w_b, v_max
         try:
             out[case] = measure(data)["msm"][0]
-        except Exception as exc:            # an infeasible reading (start inside a margin)
+        except Exception as exc:  # an infeasible reading (start inside a margin)
             out[case] = type(exc).__name__
     return out
 
 
 #: The readings tried: (heading convention, clock offset); each at v_max 1.8 and 2 m/s.
-READINGS = ([(h, 0.0) for h in (135.0, 45.0, -135.0, -45.0)]
-            + [(135.0, dt) for dt in (-1.0, 0.5, 1.0, 1.2, 1.25, 1.3, 1.5, 1.84, 2.0)])
+READINGS = [(h, 0.0) for h in (135.0, 45.0, -135.0, -45.0)] + [
+    (135.0, dt) for dt in (-1.0, 0.5, 1.0, 1.2, 1.25, 1.3, 1.5, 1.84, 2.0)
+]
 
 
 def ex2a_search() -> list[tuple[str, str, str, str, str]]:
@@ -181,17 +248,31 @@ def ex2a_search() -> list[tuple[str, str, str, str, str]]:
         r = ex2a_reading(heading, offset, v_fast)
         label = f"heading {heading:g} deg, clock offset {offset:+g} s, fast v_max {v_fast:g}"
         if not all(isinstance(v, float) for v in r.values()):
-            rows.append((label, *(str(r[k]) if not isinstance(r[k], float) else f"{r[k]:.3f}"
-                                  for k in ("collide", "steer", "slow")), "infeasible"))
+            rows.append(
+                (
+                    label,
+                    *(
+                        str(r[k]) if not isinstance(r[k], float) else f"{r[k]:.3f}"
+                        for k in ("collide", "steer", "slow")
+                    ),
+                    "infeasible",
+                )
+            )
             continue
         fits = []
         for off, name in ((0.0, "centre MSM"), (0.4, "surface gap")):
             near = abs(r["steer"] - off - 0.96) < 0.1 and abs(r["slow"] - off - 0.73) < 0.1
             if near:
-                fits.append(f"{'yes' if r['collide'] < 0.5 else 'partly (no collision)'}, "
-                            f"{name}")
-        rows.append((label, f"{r['collide']:.3f}", f"{r['steer']:.3f}", f"{r['slow']:.3f}",
-                     "; ".join(fits) or "no"))
+                fits.append(f"{'yes' if r['collide'] < 0.5 else 'partly (no collision)'}, {name}")
+        rows.append(
+            (
+                label,
+                f"{r['collide']:.3f}",
+                f"{r['steer']:.3f}",
+                f"{r['slow']:.3f}",
+                "; ".join(fits) or "no",
+            )
+        )
     return rows
 
 
@@ -209,8 +290,10 @@ def main(argv: list[str] | None = None) -> int:
     for i, (claim, where, measured, verdict) in enumerate(rows, 1):
         print(f"| {i} | {claim} | {where} | {measured} | {verdict} |")
     if not args.no_search:
-        print("\n| Ex. 2(a) reading (barrier-only) | w_b 0.2, fast: msm | w_b 0.8, fast: msm "
-              "| w_b 0.2, v_max 1.3: msm | fits the paper? |")
+        print(
+            "\n| Ex. 2(a) reading (barrier-only) | w_b 0.2, fast: msm | w_b 0.8, fast: msm "
+            "| w_b 0.2, v_max 1.3: msm | fits the paper? |"
+        )
         print("|---|---|---|---|---|")
         for row in ex2a_search():
             print("| " + " | ".join(row) + " |")

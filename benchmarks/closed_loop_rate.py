@@ -10,6 +10,7 @@ one line per mission (outcome, replans, fallbacks, final miss, smallest
 clearance msm - margin) and the share that ended ``ok`` (intercepted, no
 margin violation).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,9 +39,18 @@ def main() -> None:
     for k in range(args.seed, args.seed + args.n):
         sc = random_mission(np.random.default_rng(5000 + k))
         intent = sc.controller.intent
-        intent = dataclasses.replace(intent, **{key: val for key, val in (
-            ("method", args.method), ("degree", args.degree), ("window", args.window))
-            if val is not None})
+        intent = dataclasses.replace(
+            intent,
+            **{
+                key: val
+                for key, val in (
+                    ("method", args.method),
+                    ("degree", args.degree),
+                    ("window", args.window),
+                )
+                if val is not None
+            },
+        )
         ctl = dataclasses.replace(sc.controller, intent=intent, adaptive_rules=args.adaptive)
         if args.inflation is not None:
             ctl = dataclasses.replace(ctl, margin_inflation=args.inflation)
@@ -54,13 +64,18 @@ def main() -> None:
         clearance = min(m.msm[o.name] - o.margin for o in sc.obstacles)
         fb = sum(r["fallback"] for r in mission.replans)
         outcomes.append(mission.outcome)
-        print(f"{k:4d} {mission.outcome:<16} replans {len(mission.replans):3d} fallbacks {fb:2d} "
-              f"miss {m.final_miss:.3f} m clearance {clearance:+.3f} m "
-              f"({time.perf_counter() - t0:.1f} s)", flush=True)
+        print(
+            f"{k:4d} {mission.outcome:<16} replans {len(mission.replans):3d} fallbacks {fb:2d} "
+            f"miss {m.final_miss:.3f} m clearance {clearance:+.3f} m "
+            f"({time.perf_counter() - t0:.1f} s)",
+            flush=True,
+        )
     ok = sum(o == "ok" for o in outcomes)
-    print(f"ok {ok}/{len(outcomes)} = {ok / len(outcomes):.0%}; "
-          + ", ".join(f"{o} {outcomes.count(o)}" for o in sorted(set(outcomes)))
-          + f"; {time.perf_counter() - t_all:.0f} s")
+    print(
+        f"ok {ok}/{len(outcomes)} = {ok / len(outcomes):.0%}; "
+        + ", ".join(f"{o} {outcomes.count(o)}" for o in sorted(set(outcomes)))
+        + f"; {time.perf_counter() - t_all:.0f} s"
+    )
 
 
 if __name__ == "__main__":

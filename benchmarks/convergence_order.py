@@ -26,6 +26,7 @@ Usage::
     PYTHONPATH=. python benchmarks/convergence_order.py [--plot out.png] [--nodes 25 50 ...]
         [--backend auto|ipopt|fatrop|sqp]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,7 +56,7 @@ def ex2a() -> ProblemData:
 
 def scenarios():
     yield "ex2a", ex2a()
-    for seed in (0, 1):      # random1 waits (v = 0) on part of its horizon
+    for seed in (0, 1):  # random1 waits (v = 0) on part of its horizon
         yield f"random{seed}", problem_from_scenario(random_scenario(np.random.default_rng(seed)))
 
 
@@ -65,8 +66,9 @@ def reference(data: ProblemData):
     tc = coarse.trajectory.t
     tf = np.linspace(data.t0, data.t_final, 201)
     X = np.vstack([np.interp(tf, tc, coarse.trajectory.x), np.interp(tf, tc, coarse.trajectory.y)])
-    seed = plan_direct(data, nodes=200, backend=BACKEND,
-                       initial_guesses=(guess_from_path(X, tf[1] - tf[0], "r"),))
+    seed = plan_direct(
+        data, nodes=200, backend=BACKEND, initial_guesses=(guess_from_path(X, tf[1] - tf[0], "r"),)
+    )
     ref = solve_indirect(data, seed=seed, tol=1e-8, max_nodes=200000)
     if not ref.success:
         raise RuntimeError(f"reference failed: {ref.status}: {ref.message}")
@@ -92,8 +94,9 @@ def study(name: str, data: ProblemData, nodes):
     for N in nodes:
         tn = np.linspace(data.t0, data.t_final, N + 1)
         X = sol.sol(tn)[0:2]
-        plan = plan_direct(data, nodes=N, backend=BACKEND,
-                           initial_guesses=(guess_from_path(X, span / N, "ref"),))
+        plan = plan_direct(
+            data, nodes=N, backend=BACKEND, initial_guesses=(guess_from_path(X, span / N, "ref"),)
+        )
         if not plan.success:
             raise RuntimeError(f"{name}: direct N={N} failed: {plan.message}")
         tt = np.union1d(t_dense, tn)
@@ -107,8 +110,13 @@ def study(name: str, data: ProblemData, nodes):
         v_ref = np.interp(tm, tr.t, tr.v)
         stops = int(np.sum((plan.raw.V < 1e-6) & (v_ref > 1e-3)))
         rows.append((N, span / N, dense, at_nodes, abs(plan.cost - ref.cost), plan.cost, stops))
-    return {"name": name, "ref": ref, "rows": rows, "waiting": waiting,
-            "time_s": time.perf_counter() - t0}
+    return {
+        "name": name,
+        "ref": ref,
+        "rows": rows,
+        "waiting": waiting,
+        "time_s": time.perf_counter() - t0,
+    }
 
 
 def print_table(res) -> None:
@@ -116,11 +124,15 @@ def print_table(res) -> None:
     ref = res["ref"]
     hs = np.array([r[1] for r in rows])
     cols = {"pos_dense": 2, "pos_nodes": 3, "|dJ|": 4}
-    print(f"\n== {res['name']}: J_ref = {ref.cost:.10f} (indirect, tol 1e-8, "
-          f"{ref.mesh.size} mesh nodes); waits (v = 0) on {100 * res['waiting']:.0f} % "
-          f"of the horizon; {res['time_s']:.1f} s")
-    print(f"{'N':>5} {'h':>8} | {'pos_dense':>10} {'ord':>5} | {'pos_nodes':>10} {'ord':>5} | "
-          f"{'|dJ|':>10} {'ord':>5} | {'J_N':>14} {'stops':>5}")
+    print(
+        f"\n== {res['name']}: J_ref = {ref.cost:.10f} (indirect, tol 1e-8, "
+        f"{ref.mesh.size} mesh nodes); waits (v = 0) on {100 * res['waiting']:.0f} % "
+        f"of the horizon; {res['time_s']:.1f} s"
+    )
+    print(
+        f"{'N':>5} {'h':>8} | {'pos_dense':>10} {'ord':>5} | {'pos_nodes':>10} {'ord':>5} | "
+        f"{'|dJ|':>10} {'ord':>5} | {'J_N':>14} {'stops':>5}"
+    )
     succ = {k: orders(np.array([r[c] for r in rows]), hs) for k, c in cols.items()}
     for i, r in enumerate(rows):
         cells = []
@@ -128,12 +140,14 @@ def print_table(res) -> None:
             o = succ[k][0][i - 1] if i > 0 else float("nan")
             cells.append(f"{r[c]:10.3e} {o:5.2f}" if i > 0 else f"{r[c]:10.3e} {'':>5}")
         print(f"{r[0]:5d} {r[1]:8.5f} | " + " | ".join(cells) + f" | {r[5]:14.10f} {r[6]:5d}")
-    print(f"{'least-squares slope':>16} | " + " | ".join(
-        f"{'':>10} {succ[k][1]:5.2f}" for k in cols))
+    print(
+        f"{'least-squares slope':>16} | " + " | ".join(f"{'':>10} {succ[k][1]:5.2f}" for k in cols)
+    )
 
 
 def plot(results, path: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -165,9 +179,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--plot", default=None, help="write a log-log plot to this PNG")
     ap.add_argument("--nodes", type=int, nargs="+", default=list(NODES))
-    ap.add_argument("--backend", default=BACKEND,
-                    help="NLP back end of the direct plans (plan_direct's backend); "
-                         f"default {BACKEND}")
+    ap.add_argument(
+        "--backend",
+        default=BACKEND,
+        help=f"NLP back end of the direct plans (plan_direct's backend); default {BACKEND}",
+    )
     args = ap.parse_args(argv)
     globals()["BACKEND"] = args.backend
     results = [study(name, data, args.nodes) for name, data in scenarios()]

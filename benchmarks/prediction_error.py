@@ -9,6 +9,7 @@ random "now" between 2 and 8 s with Gaussian noise of std ``--noise`` per axis
 records the error |prediction - truth| at several look-aheads past the newest
 sample. Prints the median and 90th percentile per configuration and look-ahead.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,9 +46,12 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     errors = {name: [] for name in CONFIGS}
     for _ in range(args.trials):
-        law = Arc(start=tuple(rng.uniform(-2, 2, 2)), speed=float(rng.uniform(0.1, 0.6)),
-                  heading=float(rng.uniform(0, 2 * math.pi)),
-                  turn_rate=float(np.radians(rng.uniform(-30, 30))))
+        law = Arc(
+            start=tuple(rng.uniform(-2, 2, 2)),
+            speed=float(rng.uniform(0.1, 0.6)),
+            heading=float(rng.uniform(0, 2 * math.pi)),
+            turn_rate=float(np.radians(rng.uniform(-30, 30))),
+        )
         now = float(rng.uniform(2, 8))
         t = np.arange(0.0, now + 1e-9, args.period)
         z = law.position(t) + rng.normal(0, args.noise, (t.size, 2))
@@ -57,13 +61,17 @@ def main() -> None:
             pred = predict(t, z, cfg)(tq)
             errors[name].append(np.hypot(*(pred - truth).T))
     head = " ".join(f"{h:>12.1f}" for h in LOOKAHEADS)
-    print(f"prediction error [m], median / 90th percentile, {args.trials} noisy arcs "
-          f"(noise {args.noise:g} m, period {args.period:g} s)")
+    print(
+        f"prediction error [m], median / 90th percentile, {args.trials} noisy arcs "
+        f"(noise {args.noise:g} m, period {args.period:g} s)"
+    )
     print(f"{'look-ahead [s]':<26}{head}")
     for name, errs in errors.items():
         e = np.array(errs)
-        cells = " ".join(f"{np.median(e[:, j]):5.3f}/{np.percentile(e[:, j], 90):6.3f}"
-                         for j in range(len(LOOKAHEADS)))
+        cells = " ".join(
+            f"{np.median(e[:, j]):5.3f}/{np.percentile(e[:, j], 90):6.3f}"
+            for j in range(len(LOOKAHEADS))
+        )
         print(f"{name:<26}{cells}")
 
 

@@ -24,6 +24,7 @@ benchmark-only dependency: ``pip install rockit-meco==0.6.7``.
 
 Usage: python benchmarks/replan_speed.py [--reps 15] [--quick] [--json OUT]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -39,8 +40,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from pursuit_ocp import ProblemData, load_scenario, plan_direct, problem_from_scenario, \
-    scenario_from_dict
+from pursuit_ocp import (
+    ProblemData,
+    load_scenario,
+    plan_direct,
+    problem_from_scenario,
+    scenario_from_dict,
+)
 from pursuit_ocp.mission.loop import run_mission
 from pursuit_ocp.mission.replan import warm_guess
 from pursuit_ocp.solvers.backends import clear_transcriptions
@@ -96,20 +102,25 @@ def ours(data: ProblemData, reps: int) -> dict:
     moved = dataclasses.replace(data, start=data.start + np.array([0.01, 0.0]))
     for compiled, tag in ((False, ""), (True, "_compiled")):
         with functions(compiled):
-            first = plan_direct(data, nodes=50)               # builds (cached) and searches
+            first = plan_direct(data, nodes=50)  # builds (cached) and searches
             out[f"open_loop_plan{tag}_ms"] = median_ms(lambda: plan_direct(data, nodes=50), reps)
             guess = (warm_guess(first.trajectory, moved, 50),)
             for backend in ("newton", "ipopt", "fatrop") if not compiled else ("newton",):
                 res = plan_direct(moved, nodes=50, backend=backend, initial_guesses=guess)
-                out[f"warm_{backend}{tag}_ms"] = median_ms(lambda b=backend: plan_direct(
-                    moved, nodes=50, backend=b, initial_guesses=guess), reps)
+                out[f"warm_{backend}{tag}_ms"] = median_ms(
+                    lambda b=backend: plan_direct(
+                        moved, nodes=50, backend=b, initial_guesses=guess
+                    ),
+                    reps,
+                )
                 out[f"warm_{backend}{tag}_cost"] = res.cost
     out["open_loop_starts"] = first.stats.n_starts
     out["open_loop_solver"] = first.stats.name
     out["cost"] = first.cost
     out["cost_ipopt"] = plan_direct(data, nodes=50, backend="ipopt").cost
     out["open_loop_plan_ipopt_ms"] = median_ms(
-        lambda: plan_direct(data, nodes=50, backend="ipopt"), reps)
+        lambda: plan_direct(data, nodes=50, backend="ipopt"), reps
+    )
     return out
 
 
@@ -117,12 +128,15 @@ def closed_loop_replans(compiled: bool) -> dict:
     raw = yaml.safe_load(EX2A.read_text())
     raw["name"] = "ex2a-closed-loop-bench"
     raw["controller"] = {"mode": "shrinking"}
-    with functions(compiled):   # the mission's first plan reports its real build time
+    with functions(compiled):  # the mission's first plan reports its real build time
         mission = run_mission(scenario_from_dict(raw))
     warm = [r["solve_time_s"] for r in mission.replans if not r.get("multistart")]
-    return {"replans": len(mission.replans), "outcome": mission.outcome,
-            "median_warm_replan_ms": 1e3 * statistics.median(warm) if warm else math.nan,
-            "build_time_s": mission.plan.stats.build_time_s if mission.plan else math.nan}
+    return {
+        "replans": len(mission.replans),
+        "outcome": mission.outcome,
+        "median_warm_replan_ms": 1e3 * statistics.median(warm) if warm else math.nan,
+        "build_time_s": mission.plan.stats.build_time_s if mission.plan else math.nan,
+    }
 
 
 def rockit_ex2a(data: ProblemData, first, solver: str, reps: int) -> dict:
@@ -140,10 +154,13 @@ def rockit_ex2a(data: ProblemData, first, solver: str, reps: int) -> dict:
     t = ocp.t
     tx, ty = 7.0, 6.0 + 0.2 * t
     ox, oy = 7.0 + 2 * math.cos(math.radians(135)) * t, 2 * math.sin(math.radians(135)) * t
-    ocp.add_objective(ocp.integral(
-        -data.w_v * ca.log(data.v_max - v)
-        - data.w_b[0] * ca.log((x - ox) ** 2 + (y - oy) ** 2 - data.margins[0] ** 2)
-        + data.w_d * ((x - tx) ** 2 + (y - ty) ** 2)))
+    ocp.add_objective(
+        ocp.integral(
+            -data.w_v * ca.log(data.v_max - v)
+            - data.w_b[0] * ca.log((x - ox) ** 2 + (y - oy) ** 2 - data.margins[0] ** 2)
+            + data.w_d * ((x - tx) ** 2 + (y - ty) ** 2)
+        )
+    )
     ocp.subject_to(ocp.at_t0(x) == p0[0])
     ocp.subject_to(ocp.at_t0(y) == p0[1])
     end = data.target_end()
@@ -152,11 +169,19 @@ def rockit_ex2a(data: ProblemData, first, solver: str, reps: int) -> dict:
     ocp.subject_to(0 <= (v <= data.v_max - 1e-6))
     ocp.method(MultipleShooting(N=50, intg="rk"))
     if solver == "fatrop":
-        ocp.solver("fatrop", {"structure_detection": "auto", "expand": True, "print_time": False,
-                              "fatrop": {"print_level": 0}})
+        ocp.solver(
+            "fatrop",
+            {
+                "structure_detection": "auto",
+                "expand": True,
+                "print_time": False,
+                "fatrop": {"print_level": 0},
+            },
+        )
     else:
-        ocp.solver("ipopt", {"expand": True, "print_time": False,
-                             "ipopt": {"print_level": 0, "sb": "yes"}})
+        ocp.solver(
+            "ipopt", {"expand": True, "print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}}
+        )
     ocp.set_value(p0, data.start)
     X, Y = ocp.sample(x, grid="control")[1], ocp.sample(y, grid="control")[1]
     V, TH = ocp.sample(v, grid="control-")[1], ocp.sample(th, grid="control-")[1]
@@ -174,10 +199,13 @@ def scaling_in_n(data: ProblemData, nodes=(25, 50, 100, 200, 400, 800), reps=3) 
     for n in nodes:
         plan_direct(data, nodes=n)
         res = plan_direct(data, nodes=n)
-        rows[n] = {"ms": median_ms(lambda: plan_direct(data, nodes=n), reps),
-                   "success": res.success, "cost": res.cost, "solver": res.stats.name,
-                   "same_optimum_as_ipopt": same_optimum(res, plan_direct(data, nodes=n,
-                                                                          backend="ipopt"))}
+        rows[n] = {
+            "ms": median_ms(lambda: plan_direct(data, nodes=n), reps),
+            "success": res.success,
+            "cost": res.cost,
+            "solver": res.stats.name,
+            "same_optimum_as_ipopt": same_optimum(res, plan_direct(data, nodes=n, backend="ipopt")),
+        }
     return rows
 
 
@@ -191,10 +219,12 @@ def with_far_obstacles(data: ProblemData, m: int) -> ProblemData:
         extra.append(lambda t, pos=pos: np.tile(pos, (np.size(t), 1)))
     k = len(extra)
     return dataclasses.replace(
-        data, obstacles=data.obstacles + tuple(extra),
+        data,
+        obstacles=data.obstacles + tuple(extra),
         margins=np.concatenate([data.margins, np.full(k, 0.5)]),
         w_b=np.concatenate([data.w_b, np.full(k, 0.8)]),
-        names=data.names + tuple(f"far{i}" for i in range(k)))
+        names=data.names + tuple(f"far{i}" for i in range(k)),
+    )
 
 
 def scaling_in_m(data: ProblemData, counts=(1, 2, 4, 8, 16, 32), reps=3) -> dict:
@@ -202,11 +232,14 @@ def scaling_in_m(data: ProblemData, counts=(1, 2, 4, 8, 16, 32), reps=3) -> dict
     for m in counts:
         d = with_far_obstacles(data, m)
         res = plan_direct(d, nodes=50)
-        rows[m] = {"ms": median_ms(lambda: plan_direct(d, nodes=50), reps),
-                   "success": res.success, "cost": res.cost, "starts": res.stats.n_starts,
-                   "solver": res.stats.name,
-                   "same_optimum_as_ipopt": same_optimum(res, plan_direct(d, nodes=50,
-                                                                          backend="ipopt"))}
+        rows[m] = {
+            "ms": median_ms(lambda: plan_direct(d, nodes=50), reps),
+            "success": res.success,
+            "cost": res.cost,
+            "starts": res.stats.n_starts,
+            "solver": res.stats.name,
+            "same_optimum_as_ipopt": same_optimum(res, plan_direct(d, nodes=50, backend="ipopt")),
+        }
     return rows
 
 
@@ -247,17 +280,19 @@ def main() -> None:
             ratio = res["rockit_fatrop_warm_ms"] / res[f"closed_loop{tag}_median_warm_replan_ms"]
             print(f"  ratio rockit+fatrop warm / our closed-loop warm replan{tag}: {ratio:.2f}")
     if not args.quick:
-        with functions(compiled=False):      # one-off plans: what a fresh machine does
+        with functions(compiled=False):  # one-off plans: what a fresh machine does
             rows_n = scaling_in_n(data)
             rows_m = scaling_in_m(data)
         for name, rows, (lo, hi) in (("N", rows_n, (100, 800)), ("m", rows_m, (4, 32))):
             same = sum(r["same_optimum_as_ipopt"] for r in rows.values())
-            print(f"open-loop plan time vs {name}:",
-                  {k: round(r["ms"], 2) for k, r in rows.items()},
-                  f"slope {lo}->{hi}: {slope(rows, lo, hi):.2f};",
-                  "all succeeded" if all(r["success"] for r in rows.values()) else "FAILURES",
-                  f"| same optimum as IPOPT: {same} of {len(rows)} | solved by:",
-                  sorted({r["solver"] for r in rows.values()}))
+            print(
+                f"open-loop plan time vs {name}:",
+                {k: round(r["ms"], 2) for k, r in rows.items()},
+                f"slope {lo}->{hi}: {slope(rows, lo, hi):.2f};",
+                "all succeeded" if all(r["success"] for r in rows.values()) else "FAILURES",
+                f"| same optimum as IPOPT: {same} of {len(rows)} | solved by:",
+                sorted({r["solver"] for r in rows.values()}),
+            )
         res["scaling_n"], res["scaling_m"] = rows_n, rows_m
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=1, default=str))

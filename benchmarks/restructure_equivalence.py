@@ -30,6 +30,7 @@ are deterministic. Exit status: 0 if every compared scenario is the same, 1 if a
 differs, 2 on a usage or set-up error. The JSON files and each run's stdout and
 stderr are kept in ``--out DIR`` (by default a new temporary directory).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -54,10 +55,12 @@ import yaml
 #: Keys present only on the new side that are accepted. An entry matches a key by its
 #: name (``"foo"``) or by its path with list indices as ``[*]`` (``"replans[*].foo"``).
 ALLOWED_ADDITIONS: set = {
-    "pursuit_ocp_version",      # issue 19: each result says what produced it
+    "pursuit_ocp_version",  # issue 19: each result says what produced it
     # issue 16: each replan's plan in force, whether it was adopted, what was rejected
     # and the predictions it was made from
-    "replans[*].plan", "replans[*].adopted", "replans[*].rejected_plan",
+    "replans[*].plan",
+    "replans[*].adopted",
+    "replans[*].rejected_plan",
     "replans[*].predicted",
     # issue 17: the scenario's warnings (a margin below r_obs + r_pursuer), always written:
     # an empty list when there are none, as for every shipped scenario
@@ -84,9 +87,9 @@ class SetupError(Exception):
 class Run:
     """One CLI run: which code, which scenario file, where the outputs go."""
 
-    side: str               # "old" or "new"
-    code_root: str          # the tree on PYTHONPATH
-    scenario: str           # absolute path of the scenario YAML
+    side: str  # "old" or "new"
+    code_root: str  # the tree on PYTHONPATH
+    scenario: str  # absolute path of the scenario YAML
     json_out: str
     cwd: str
     args: tuple
@@ -95,7 +98,7 @@ class Run:
 @dataclass
 class RunResult:
     run: Run
-    exit_code: object       # int, or "timeout"
+    exit_code: object  # int, or "timeout"
     seconds: float
 
 
@@ -109,6 +112,7 @@ class Verdict:
 
 
 # --------------------------------------------------------------------------- set-up
+
 
 def git(*args: str, cwd: Path = REPO) -> str:
     """Run git in ``cwd`` and return its stdout (raises on failure)."""
@@ -126,17 +130,24 @@ def worktree(commit: str, parent: Path, label: str) -> Iterator[Path]:
     try:
         yield path
     finally:
-        subprocess.run(["git", "worktree", "remove", "--force", str(path)], cwd=REPO,
-                       capture_output=True)
+        subprocess.run(
+            ["git", "worktree", "remove", "--force", str(path)], cwd=REPO, capture_output=True
+        )
         subprocess.run(["git", "worktree", "prune"], cwd=REPO, capture_output=True)
 
 
 def run_env(code_root: str) -> dict:
     """The environment of a run: only ``code_root`` on PYTHONPATH, no JIT, no bytecode."""
     env = dict(os.environ)
-    env.update(PYTHONPATH=code_root, PURSUIT_OCP_JIT="0", PYTHONDONTWRITEBYTECODE="1",
-               MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
-               MKL_NUM_THREADS="1")
+    env.update(
+        PYTHONPATH=code_root,
+        PURSUIT_OCP_JIT="0",
+        PYTHONDONTWRITEBYTECODE="1",
+        MPLBACKEND="Agg",
+        OMP_NUM_THREADS="1",
+        OPENBLAS_NUM_THREADS="1",
+        MKL_NUM_THREADS="1",
+    )
     return env
 
 
@@ -144,20 +155,29 @@ def check_import(code_root: Path, cwd: Path) -> None:
     """Abort unless ``pursuit_ocp`` imports from ``code_root`` under that side's env."""
     done = subprocess.run(
         [sys.executable, "-c", "import pursuit_ocp; print(pursuit_ocp.__file__)"],
-        cwd=cwd, env=run_env(str(code_root)), capture_output=True, text=True)
+        cwd=cwd,
+        env=run_env(str(code_root)),
+        capture_output=True,
+        text=True,
+    )
     if done.returncode != 0:
         tail = "\n  ".join(done.stderr.strip().splitlines()[-5:])
-        raise SetupError(f"`import pursuit_ocp` fails with PYTHONPATH={code_root}:"
-                         f"\n  {tail}\n(restructure in progress? try --new-commit COMMIT)")
+        raise SetupError(
+            f"`import pursuit_ocp` fails with PYTHONPATH={code_root}:"
+            f"\n  {tail}\n(restructure in progress? try --new-commit COMMIT)"
+        )
     found = Path(done.stdout.strip()).resolve()
     if not found.is_relative_to(code_root.resolve() / "pursuit_ocp"):
-        raise SetupError(f"with PYTHONPATH={code_root}, {sys.executable} imports "
-                         f"pursuit_ocp from {found}, not from that tree (an installed copy "
-                         "ahead of PYTHONPATH?); uninstall it or use another interpreter")
+        raise SetupError(
+            f"with PYTHONPATH={code_root}, {sys.executable} imports "
+            f"pursuit_ocp from {found}, not from that tree (an installed copy "
+            "ahead of PYTHONPATH?); uninstall it or use another interpreter"
+        )
     print(f"  {code_root}: pursuit_ocp from {found}")
 
 
 # --------------------------------------------------------------------------- running
+
 
 def read_scenario(path: Path) -> dict:
     """The scenario YAML as a dict ({} if it does not parse as one)."""
@@ -194,9 +214,21 @@ def execute(run: Run) -> RunResult:
         start = time.perf_counter()
         try:
             code = subprocess.run(
-                [sys.executable, "-m", "pursuit_ocp", run.scenario, "--json", run.json_out,
-                 *run.args], cwd=run.cwd, env=run_env(run.code_root), stdout=so, stderr=se,
-                timeout=RUN_TIMEOUT_S).returncode
+                [
+                    sys.executable,
+                    "-m",
+                    "pursuit_ocp",
+                    run.scenario,
+                    "--json",
+                    run.json_out,
+                    *run.args,
+                ],
+                cwd=run.cwd,
+                env=run_env(run.code_root),
+                stdout=so,
+                stderr=se,
+                timeout=RUN_TIMEOUT_S,
+            ).returncode
         except subprocess.TimeoutExpired:
             code = "timeout"
     return RunResult(run, code, time.perf_counter() - start)
@@ -209,13 +241,16 @@ def run_all(runs: List[Run], jobs: int) -> dict:
         for future in as_completed([pool.submit(execute, run) for run in runs]):
             res = future.result()
             name = Path(res.run.json_out).stem
-            print(f"  ran {res.run.side} {name}: exit {res.exit_code}, {res.seconds:.1f} s",
-                  flush=True)
+            print(
+                f"  ran {res.run.side} {name}: exit {res.exit_code}, {res.seconds:.1f} s",
+                flush=True,
+            )
             results[(res.run.side, name)] = res
     return results
 
 
 # --------------------------------------------------------------------------- comparing
+
 
 def is_timing_key(key: str) -> bool:
     return key in TIMING_KEYS or key.endswith(TIMING_SUFFIX)
@@ -292,11 +327,14 @@ def judge(old: RunResult, new: RunResult, verdict: Verdict) -> Verdict:
     for stream in (".stdout", ".stderr"):
         texts = [masked_output(Path(r.run.json_out).with_suffix(stream)) for r in (old, new)]
         if texts[0] != texts[1]:
-            line = next(i for i, (x, y) in enumerate(zip(texts[0] + [""], texts[1] + [""]))
-                        if x != y)
-            verdict.differences.append(f"{stream[1:]} line {line + 1}: "
-                                       f"old={(texts[0] + [''])[line]!r} "
-                                       f"new={(texts[1] + [''])[line]!r}")
+            line = next(
+                i for i, (x, y) in enumerate(zip(texts[0] + [""], texts[1] + [""])) if x != y
+            )
+            verdict.differences.append(
+                f"{stream[1:]} line {line + 1}: "
+                f"old={(texts[0] + [''])[line]!r} "
+                f"new={(texts[1] + [''])[line]!r}"
+            )
     return verdict
 
 
@@ -307,6 +345,7 @@ def masked_output(path: Path) -> List[str]:
 
 
 # --------------------------------------------------------------------------- driving
+
 
 def plan_runs(names: List[str], old_root: Path, new_root: Path, out: Path, cwd: Path):
     """The runs to make and the verdicts to fill, one per scenario file name."""
@@ -319,7 +358,7 @@ def plan_runs(names: List[str], old_root: Path, new_root: Path, out: Path, cwd: 
         if is_external(new_data):
             verdict.skipped = "an external robot (runs on wall time)"
             continue
-        if not old_file.exists():           # a scenario added since: nothing to compare to
+        if not old_file.exists():  # a scenario added since: nothing to compare to
             verdict.skipped = "new since the base commit"
             continue
         old_data = read_scenario(old_file)
@@ -328,10 +367,20 @@ def plan_runs(names: List[str], old_root: Path, new_root: Path, out: Path, cwd: 
             continue
         if old_file.read_bytes() != new_file.read_bytes():
             verdict.notes.append("scenario file differs from the base's copy")
-        for side, root, file, data in (("old", old_root, old_file, old_data),
-                                       ("new", new_root, new_file, new_data)):
-            runs.append(Run(side, str(root), str(file), str(out / side / f"{stem}.json"),
-                            str(cwd), cli_args(data)))
+        for side, root, file, data in (
+            ("old", old_root, old_file, old_data),
+            ("new", new_root, new_file, new_data),
+        ):
+            runs.append(
+                Run(
+                    side,
+                    str(root),
+                    str(file),
+                    str(out / side / f"{stem}.json"),
+                    str(cwd),
+                    cli_args(data),
+                )
+            )
     return runs, verdicts
 
 
@@ -351,8 +400,11 @@ def report(verdicts: dict, base_hash: str, new_label: str) -> int:
             counts["different"] += 1
             more = len(v.differences) - SHOWN_DIFFERENCES
             shown = "; ".join(v.differences[:SHOWN_DIFFERENCES])
-            print(f"{v.name:<{width}}  DIFFERENT: {shown}"
-                  + (f"; ... and {more} more" if more > 0 else "") + notes)
+            print(
+                f"{v.name:<{width}}  DIFFERENT: {shown}"
+                + (f"; ... and {more} more" if more > 0 else "")
+                + notes
+            )
         else:
             counts["same"] += 1
             print(f"{v.name:<{width}}  same{notes}")
@@ -361,24 +413,39 @@ def report(verdicts: dict, base_hash: str, new_label: str) -> int:
         for key in sorted(additions):
             allowed = key in ALLOWED_ADDITIONS or key.rsplit(".", 1)[-1] in ALLOWED_ADDITIONS
             print(f"  {key}{'  (allowed)' if allowed else ''}")
-    print(f"\n{counts['same']} same, {counts['different']} different, "
-          f"{counts['skipped']} skipped; base {base_hash}, new {new_label}")
+    print(
+        f"\n{counts['same']} same, {counts['different']} different, "
+        f"{counts['skipped']} skipped; base {base_hash}, new {new_label}"
+    )
     return 1 if counts["different"] else 0
 
 
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--base", default=DEFAULT_BASE, metavar="COMMIT",
-                   help=f"the commit before the restructure (default {DEFAULT_BASE})")
-    p.add_argument("--out", type=Path, metavar="DIR",
-                   help="keep the JSON files and run logs here (default: a new temp dir)")
-    p.add_argument("--jobs", type=int, default=2, metavar="N",
-                   help="CLI runs at once (default 2)")
-    p.add_argument("--only", metavar="GLOB",
-                   help="only the scenario files whose name (or stem) matches, e.g. 'ex3a-*'")
-    p.add_argument("--new-commit", metavar="COMMIT",
-                   help="debug: run the new side from a worktree of COMMIT instead of the "
-                        "current checkout (with the base commit: a determinism check)")
+    p.add_argument(
+        "--base",
+        default=DEFAULT_BASE,
+        metavar="COMMIT",
+        help=f"the commit before the restructure (default {DEFAULT_BASE})",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="keep the JSON files and run logs here (default: a new temp dir)",
+    )
+    p.add_argument("--jobs", type=int, default=2, metavar="N", help="CLI runs at once (default 2)")
+    p.add_argument(
+        "--only",
+        metavar="GLOB",
+        help="only the scenario files whose name (or stem) matches, e.g. 'ex3a-*'",
+    )
+    p.add_argument(
+        "--new-commit",
+        metavar="COMMIT",
+        help="debug: run the new side from a worktree of COMMIT instead of the "
+        "current checkout (with the base commit: a determinism check)",
+    )
     args = p.parse_args(argv)
     if args.jobs < 1:
         p.error("--jobs must be >= 1")
@@ -388,8 +455,9 @@ def parse_args(argv=None) -> argparse.Namespace:
 def select(root: Path, only: Optional[str]) -> List[str]:
     names = sorted(f.name for f in (root / "scenarios").glob("*.yaml"))
     if only:
-        names = [n for n in names
-                 if fnmatch.fnmatch(n, only) or fnmatch.fnmatch(Path(n).stem, only)]
+        names = [
+            n for n in names if fnmatch.fnmatch(n, only) or fnmatch.fnmatch(Path(n).stem, only)
+        ]
     return names
 
 
@@ -432,13 +500,14 @@ def compare_commits(args) -> int:
     base_hash = git("rev-parse", "--verify", f"{args.base}^{{commit}}")
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:
-        scratch = Path(stack.enter_context(
-            tempfile.TemporaryDirectory(prefix="restructure-eq-")))
+        scratch = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="restructure-eq-")))
         old_root = stack.enter_context(worktree(base_hash, scratch, "old"))
         if args.new_commit:
             new_hash = git("rev-parse", "--verify", f"{args.new_commit}^{{commit}}")
-            new_root, new_label = stack.enter_context(worktree(new_hash, scratch, "new")), \
-                f"{new_hash} (worktree)"
+            new_root, new_label = (
+                stack.enter_context(worktree(new_hash, scratch, "new")),
+                f"{new_hash} (worktree)",
+            )
         else:
             new_root, new_label = REPO, f"current checkout {REPO}"
         verdicts = compare_trees(args, old_root, new_root, scratch)

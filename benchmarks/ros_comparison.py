@@ -15,6 +15,7 @@ The two runs share the plant, camera and seed but not the timing (replans happen
 time over ROS), so the trajectories differ a little: the note is the RMSTE difference.
 Exit 0 when every scenario ends with the same outcome both ways, 1 otherwise.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,8 +38,7 @@ SIM = "from pursuit_ocp.cli.robot_sim import entry_point; entry_point()"
 
 def closed_loop_scenarios() -> list[Path]:
     """The shipped scenarios flown closed loop."""
-    return [p for p in sorted((ROOT / "scenarios").glob("*.yaml"))
-            if load_scenario(p).closed_loop]
+    return [p for p in sorted((ROOT / "scenarios").glob("*.yaml")) if load_scenario(p).closed_loop]
 
 
 def in_process(path: Path) -> dict:
@@ -51,18 +51,40 @@ def in_process(path: Path) -> dict:
 
 def over_ros(path: Path, domain: int, workdir: Path) -> dict:
     """Outcome and RMSTE judged on the robot's log, the planner's outcome, cmd_vel timing."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONUNBUFFERED="1")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(domain),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+    )
     ns, log, out = f"/bench_{domain}", workdir / f"{path.stem}.log.json", workdir / "r.json"
     sim = planner = None
     try:
-        sim = subprocess.Popen([sys.executable, "-c", SIM, "--ros", "--namespace", ns,
-                                "--scenario", str(path), "--log", str(log)], env=env,
-                               stdout=subprocess.PIPE, text=True)
-        sim.stdout.readline()                        # up
-        planner = subprocess.run([sys.executable, "-c", SOLVE, str(path), "--robot",
-                                  f"ros:{ns}", "--json", str(out)], env=env,
-                                 capture_output=True, text=True, timeout=180)
+        sim = subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                SIM,
+                "--ros",
+                "--namespace",
+                ns,
+                "--scenario",
+                str(path),
+                "--log",
+                str(log),
+            ],
+            env=env,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        sim.stdout.readline()  # up
+        planner = subprocess.run(
+            [sys.executable, "-c", SOLVE, str(path), "--robot", f"ros:{ns}", "--json", str(out)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
         sim.send_signal(signal.SIGINT)
         sim.wait(timeout=30)
     finally:
@@ -71,15 +93,21 @@ def over_ros(path: Path, domain: int, workdir: Path) -> dict:
                 p.kill()
                 p.wait()
     if planner.returncode not in (0, 1, 3):
-        raise SystemExit(f"{path.name}: pursuit-solve exited {planner.returncode}: "
-                         f"{planner.stderr.strip()}")
+        raise SystemExit(
+            f"{path.name}: pursuit-solve exited {planner.returncode}: {planner.stderr.strip()}"
+        )
     robot = json.loads(log.read_text())
     sc = load_scenario(path)
     _, metrics, outcome = judge_log(sc, robot)
     rate, gap = cmd_timing(robot, sc.mission.t_int)
-    return {"outcome": outcome, "rmste": metrics.rmste, "final_miss": metrics.final_miss,
-            "planner_outcome": json.loads(out.read_text())["outcome"],
-            "cmd_rate_hz": rate, "cmd_max_gap_s": gap}
+    return {
+        "outcome": outcome,
+        "rmste": metrics.rmste,
+        "final_miss": metrics.final_miss,
+        "planner_outcome": json.loads(out.read_text())["outcome"],
+        "cmd_rate_hz": rate,
+        "cmd_max_gap_s": gap,
+    }
 
 
 def main() -> int:
@@ -94,11 +122,13 @@ def main() -> int:
             ok = a["outcome"] == b["outcome"] == b["planner_outcome"]
             same &= ok
             rows.append({"scenario": path.stem, "in_process": a, "ros": b, "same": ok})
-            print(f"{path.stem:24s} in-process {a['outcome']:8s} RMSTE {a['rmste']:.3f} m | "
-                  f"ROS {b['outcome']:8s} (planner: {b['planner_outcome']}) RMSTE "
-                  f"{b['rmste']:.3f} m | dRMSTE {b['rmste'] - a['rmste']:+.3f} m | cmd_vel "
-                  f"{b['cmd_rate_hz']:.1f} Hz, max gap {b['cmd_max_gap_s'] * 1e3:.0f} ms",
-                  flush=True)
+            print(
+                f"{path.stem:24s} in-process {a['outcome']:8s} RMSTE {a['rmste']:.3f} m | "
+                f"ROS {b['outcome']:8s} (planner: {b['planner_outcome']}) RMSTE "
+                f"{b['rmste']:.3f} m | dRMSTE {b['rmste'] - a['rmste']:+.3f} m | cmd_vel "
+                f"{b['cmd_rate_hz']:.1f} Hz, max gap {b['cmd_max_gap_s'] * 1e3:.0f} ms",
+                flush=True,
+            )
     print("same outcome everywhere" if same else "OUTCOMES DIFFER")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))

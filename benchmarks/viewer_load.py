@@ -9,6 +9,7 @@ opens it ``--runs`` times in a fresh page of the Debian ``chromium``
 from navigation until ``window.pursuitViewer.ready`` (median and max), and that no
 request but the page itself was made. Needs the ``viewer`` extra.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,8 +25,14 @@ from playwright.sync_api import sync_playwright
 from pursuit_ocp.cli.solve import main as solve_main
 
 ROOT = Path(__file__).resolve().parents[1]
-ARGS = ["--no-sandbox", "--disable-background-networking", "--disable-component-update",
-        "--disable-sync", "--no-first-run", "--disable-gpu"]
+ARGS = [
+    "--no-sandbox",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-gpu",
+]
 
 
 def load_times(page_path: Path, runs: int) -> tuple[list, list]:
@@ -57,10 +64,14 @@ def main() -> None:
         size = page.stat().st_size
         times, requests = load_times(page.resolve(), args.runs)
         own = {page.resolve().as_uri()}
-    print(f"{Path(args.scenario).name}: page {size / 1e6:.2f} MB "
-          f"({'within' if size <= 5 * 1024 * 1024 else 'OVER'} 5 MB)")
-    print(f"  navigation -> ready: median {statistics.median(times) * 1e3:.0f} ms, "
-          f"max {max(times) * 1e3:.0f} ms over {len(times)} loads (target < 2000 ms)")
+    print(
+        f"{Path(args.scenario).name}: page {size / 1e6:.2f} MB "
+        f"({'within' if size <= 5 * 1024 * 1024 else 'OVER'} 5 MB)"
+    )
+    print(
+        f"  navigation -> ready: median {statistics.median(times) * 1e3:.0f} ms, "
+        f"max {max(times) * 1e3:.0f} ms over {len(times)} loads (target < 2000 ms)"
+    )
     print(f"  requests other than the page: {len([r for r in requests if r not in own])}")
 
 

@@ -16,6 +16,7 @@ and |rho(CE, w_v)|.
 
     python benchmarks/weight_trends.py [--workers 2] [--scenarios ex2a-transverse ...]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,15 +47,17 @@ TRENDS = (
 
 def weight_key(scenario, weight: str) -> str:
     """The dotted key of a weight (w_b: the first obstacle's steering weight)."""
-    return f"obstacles.{scenario.obstacles[0].name}.w_b" if weight == "w_b" \
-        else f"weights.{weight}"
+    return f"obstacles.{scenario.obstacles[0].name}.w_b" if weight == "w_b" else f"weights.{weight}"
 
 
 def run(name: str, grid: dict, base: Path, store: Path, workers: int) -> list[dict]:
     sweep = sweep_from_dict({"name": name, "base": str(base), "grid": grid})
     run_sweep(sweep, store, workers=workers)
-    rows = [r for r in sweep_rows(sweep, store) if r["status"] == "done"
-            and r["outcome"] != "solver_failed"]
+    rows = [
+        r
+        for r in sweep_rows(sweep, store)
+        if r["status"] == "done" and r["outcome"] != "solver_failed"
+    ]
     for r in rows:
         msm = [r[c] for c in r if c.startswith("msm_") and r[c] is not None]
         r["msm"] = min(msm) if msm else math.nan
@@ -68,8 +71,7 @@ def rho(x, y) -> float:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scenarios", nargs="+", default=["ex2a-transverse",
-                                                       "ex6-strategy-comparison"])
+    p.add_argument("--scenarios", nargs="+", default=["ex2a-transverse", "ex6-strategy-comparison"])
     p.add_argument("--workers", type=int, default=2)
     args = p.parse_args()
     agree = total = 0
@@ -80,16 +82,25 @@ def main() -> int:
             base = ROOT / "scenarios" / f"{name}.yaml"
             sweep0 = sweep_from_dict({"base": str(base), "grid": {"weights.w_d": [1.0]}})
             sc = sweep0.base
-            print(f"\n{name}: w_d = {sc.weights.w_d:g}, w_v = {sc.weights.w_v:g}, "
-                  f"w_b = {sc.obstacles[0].w_b:g} ({sc.obstacles[0].name}), "
-                  f"v_max = {sc.pursuer.v_max:g}; open loop, N = {sc.solver.nodes}")
+            print(
+                f"\n{name}: w_d = {sc.weights.w_d:g}, w_v = {sc.weights.w_v:g}, "
+                f"w_b = {sc.obstacles[0].w_b:g} ({sc.obstacles[0].name}), "
+                f"v_max = {sc.pursuer.v_max:g}; open loop, N = {sc.solver.nodes}"
+            )
             values = {"w_d": sc.weights.w_d, "w_v": sc.weights.w_v, "w_b": sc.obstacles[0].w_b}
             rows = {}
             for weight, value in values.items():
                 key = weight_key(sc, weight)
-                rows[weight] = (key, run(f"{name}-{weight}".lower(),
-                                         {key: [value * f for f in FACTORS]}, base, store,
-                                         args.workers))
+                rows[weight] = (
+                    key,
+                    run(
+                        f"{name}-{weight}".lower(),
+                        {key: [value * f for f in FACTORS]},
+                        base,
+                        store,
+                        args.workers,
+                    ),
+                )
             for weight, metric, sign, words in TRENDS:
                 key, rs = rows[weight]
                 x, y = [r[key] for r in rs], [r[metric] for r in rs]
@@ -97,22 +108,33 @@ def main() -> int:
                 ok = r * sign > 0
                 agree, total = agree + ok, total + 1
                 numbers = " ".join(f"{v:.3g}" for v in y)
-                print(f"  {'agrees   ' if ok else 'DISAGREES'} {words:38s} rho = {r:+.2f}  "
-                      f"{metric} over {weight} x {FACTORS[0]:g}..{FACTORS[-1]:g}: {numbers}")
+                print(
+                    f"  {'agrees   ' if ok else 'DISAGREES'} {words:38s} rho = {r:+.2f}  "
+                    f"{metric} over {weight} x {FACTORS[0]:g}..{FACTORS[-1]:g}: {numbers}"
+                )
                 table.append((name, words, r, ok, y[0], y[len(y) // 2], y[-1]))
             wd = [sc.weights.w_d * f for f in (1 / 8, 1 / 2, 1, 2, 8)]
             wv = [sc.weights.w_v * f for f in (1 / 8, 1 / 2, 1, 2, 8)]
-            rs = run(f"{name}-ratio".lower(), {"weights.w_d": wd, "weights.w_v": wv}, base,
-                     store, args.workers)
+            rs = run(
+                f"{name}-ratio".lower(),
+                {"weights.w_d": wd, "weights.w_v": wv},
+                base,
+                store,
+                args.workers,
+            )
             ce = [r["ce"] for r in rs]
             r_ratio = rho([r["weights.w_d"] / r["weights.w_v"] for r in rs], ce)
-            r_d, r_v = rho([r["weights.w_d"] for r in rs], ce), rho([r["weights.w_v"]
-                                                                    for r in rs], ce)
+            r_d, r_v = (
+                rho([r["weights.w_d"] for r in rs], ce),
+                rho([r["weights.w_v"] for r in rs], ce),
+            )
             ok = abs(r_ratio) > max(abs(r_d), abs(r_v))
             agree, total = agree + ok, total + 1
-            print(f"  {'agrees   ' if ok else 'DISAGREES'} {'w_d / w_v indicates CE best':38s} "
-                  f"|rho(CE, w_d/w_v)| = {abs(r_ratio):.3f} vs |rho(CE, w_d)| = {abs(r_d):.3f}"
-                  f", |rho(CE, w_v)| = {abs(r_v):.3f} ({len(rs)} points)")
+            print(
+                f"  {'agrees   ' if ok else 'DISAGREES'} {'w_d / w_v indicates CE best':38s} "
+                f"|rho(CE, w_d/w_v)| = {abs(r_ratio):.3f} vs |rho(CE, w_d)| = {abs(r_d):.3f}"
+                f", |rho(CE, w_v)| = {abs(r_v):.3f} ({len(rs)} points)"
+            )
             table.append((name, "w_d / w_v indicates CE best", r_ratio, ok, None, None, None))
     print(f"\n{agree} of {total} stated trends agree with the measurements.\n")
     print("| scenario | trend (paper Sec. 5.1) | Spearman rho | agrees | at x1/16 | x1 | x16 |")

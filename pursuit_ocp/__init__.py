@@ -26,12 +26,34 @@ The package is layered; each layer imports only the layers before it::
 (``tests/test_layers.py`` reads the imports from the source and enforces it.)
 This module only re-exports.
 """
+
 from .version import __version__ as __version__
-from .errors import (CameraError, ClusterError, KeyFileError, LinkError, LocatedError,
-                     PursuitError, ScenarioError, SolverError, StoreError, SweepError)
-from .scenario.config import (ControllerConfig, IntentConfig, Mission, Obstacle, PIDGains,
-                              Pursuer, RobotConfig, ScheduleEntry, Scenario, SolverConfig,
-                              Target, Weights)
+from .errors import (
+    CameraError,
+    ClusterError,
+    KeyFileError,
+    LinkError,
+    LocatedError,
+    PursuitError,
+    ScenarioError,
+    SolverError,
+    StoreError,
+    SweepError,
+)
+from .scenario.config import (
+    ControllerConfig,
+    IntentConfig,
+    Mission,
+    Obstacle,
+    PIDGains,
+    Pursuer,
+    RobotConfig,
+    ScheduleEntry,
+    Scenario,
+    SolverConfig,
+    Target,
+    Weights,
+)
 from .scenario.loader import check_feasible, load_scenario, scenario_from_dict
 from .scenario.motion import Arc, Linear, MotionLaw, Phases, Static, Waypoints
 from .model.problem import ProblemData, PursuitProblem, problem_from_scenario
@@ -56,22 +78,71 @@ from .plotting import plot_pareto, plot_sweep_guideline
 
 __all__ = [
     # errors
-    "PursuitError", "LocatedError", "ScenarioError", "SweepError", "StoreError", "SolverError",
-    "LinkError", "KeyFileError", "ClusterError", "CameraError",
+    "PursuitError",
+    "LocatedError",
+    "ScenarioError",
+    "SweepError",
+    "StoreError",
+    "SolverError",
+    "LinkError",
+    "KeyFileError",
+    "ClusterError",
+    "CameraError",
     # scenario
-    "load_scenario", "scenario_from_dict", "check_feasible",
-    "Scenario", "Mission", "Pursuer", "Weights", "Target", "Obstacle", "SolverConfig",
-    "ControllerConfig", "IntentConfig", "RobotConfig", "ScheduleEntry", "PIDGains",
+    "load_scenario",
+    "scenario_from_dict",
+    "check_feasible",
+    "Scenario",
+    "Mission",
+    "Pursuer",
+    "Weights",
+    "Target",
+    "Obstacle",
+    "SolverConfig",
+    "ControllerConfig",
+    "IntentConfig",
+    "RobotConfig",
+    "ScheduleEntry",
+    "PIDGains",
     # motion laws
-    "MotionLaw", "Static", "Linear", "Arc", "Waypoints", "Phases",
+    "MotionLaw",
+    "Static",
+    "Linear",
+    "Arc",
+    "Waypoints",
+    "Phases",
     # problem and solvers
-    "PursuitProblem", "ProblemData", "problem_from_scenario", "plan", "plan_direct",
+    "PursuitProblem",
+    "ProblemData",
+    "problem_from_scenario",
+    "plan",
+    "plan_direct",
     # results
-    "PlanResult", "SolverStats", "Trajectory", "Metrics", "compute_metrics", "plan_cost",
-    "outcome_of", "result_to_dict", "write_result_json",
+    "PlanResult",
+    "SolverStats",
+    "Trajectory",
+    "Metrics",
+    "compute_metrics",
+    "plan_cost",
+    "outcome_of",
+    "result_to_dict",
+    "write_result_json",
     # closed loop
-    "run_mission", "MissionResult", "predict", "Prediction", "Robot", "SimulatedUnicycle",
+    "run_mission",
+    "MissionResult",
+    "predict",
+    "Prediction",
+    "Robot",
+    "SimulatedUnicycle",
     # sweeps
-    "load_sweep", "sweep_from_dict", "run_sweep", "run_point", "ResultStore", "sweep_rows",
-    "write_csv", "pareto_front", "plot_sweep_guideline", "plot_pareto",
+    "load_sweep",
+    "sweep_from_dict",
+    "run_sweep",
+    "run_point",
+    "ResultStore",
+    "sweep_rows",
+    "write_csv",
+    "pareto_front",
+    "plot_sweep_guideline",
+    "plot_pareto",
 ]

@@ -1,4 +1,5 @@
 """``python -m pursuit_ocp`` runs ``pursuit-solve``."""
+
 from .cli.solve import entry_point
 
 entry_point()

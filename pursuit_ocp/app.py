@@ -22,6 +22,7 @@ Example::
     run.outcome, run.metrics.rmste, run.solve_time_s
     write_result_json(run.to_dict(), "ex1.json")
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -75,18 +76,18 @@ class ScenarioRun:
     source: Optional[MeasurementSource] = None
 
     @classmethod
-    def from_mission(cls, scenario: Scenario, mission: MissionResult,
-                     source: Optional[MeasurementSource] = None) -> "ScenarioRun":
+    def from_mission(
+        cls, scenario: Scenario, mission: MissionResult, source: Optional[MeasurementSource] = None
+    ) -> "ScenarioRun":
         """The run of a closed-loop mission flown elsewhere (e.g. over the UDP bridge)."""
-        return cls(scenario, mission.plan, mission.metrics, mission.outcome, None, mission,
-                   source)
+        return cls(scenario, mission.plan, mission.metrics, mission.outcome, None, mission, source)
 
     @property
     def solve_time_s(self) -> float:
         """Solver time, s: of the plan (open loop), of every replan summed (closed loop)."""
         if self.mission is not None:
             return sum(r["solve_time_s"] for r in self.mission.replans)
-        assert self.plan is not None        # an open-loop run always has its plan
+        assert self.plan is not None  # an open-loop run always has its plan
         return self.plan.stats.solve_time_s
 
     @property
@@ -94,7 +95,7 @@ class ScenarioRun:
         """Solver construction time, s: of the plan, or of every adopted plan summed."""
         if self.mission is not None:
             return sum(p.stats.build_time_s for p in self.mission.plans)
-        assert self.plan is not None        # an open-loop run always has its plan
+        assert self.plan is not None  # an open-loop run always has its plan
         return self.plan.stats.build_time_s
 
     def to_dict(self, compact: bool = False) -> dict:
@@ -102,11 +103,18 @@ class ScenarioRun:
         closed loop with the ``executed`` trajectory, the ``replans`` (with each replan's
         plan and predictions unless ``compact``) and the mission ``log``."""
         if self.mission is None:
-            return result_to_dict(self.scenario, self.plan, self.metrics,
-                                  cross_check=self.cross_check)
+            return result_to_dict(
+                self.scenario, self.plan, self.metrics, cross_check=self.cross_check
+            )
         m = self.mission
-        out = result_to_dict(self.scenario, m.plan, m.metrics, executed=m.executed,
-                             replans=m.replans, compact=compact)
+        out = result_to_dict(
+            self.scenario,
+            m.plan,
+            m.metrics,
+            executed=m.executed,
+            replans=m.replans,
+            compact=compact,
+        )
         out["outcome"] = m.outcome
         out["log"] = list(m.log)
         if self.source is not None and hasattr(self.source, "records"):
@@ -116,10 +124,15 @@ class ScenarioRun:
         return out
 
 
-def run_scenario(scenario: Scenario, *, method: Optional[str] = None,
-                 nodes: Optional[int] = None, certify: bool = True,
-                 robot: Optional[Robot] = None,
-                 source: Optional[MeasurementSource] = None) -> ScenarioRun:
+def run_scenario(
+    scenario: Scenario,
+    *,
+    method: Optional[str] = None,
+    nodes: Optional[int] = None,
+    certify: bool = True,
+    robot: Optional[Robot] = None,
+    source: Optional[MeasurementSource] = None,
+) -> ScenarioRun:
     """Plan a scenario (open loop) or fly it (closed loop), as its ``controller.mode`` says.
 
     Parameters
@@ -148,11 +161,11 @@ def run_scenario(scenario: Scenario, *, method: Optional[str] = None,
         mission = run_mission(scenario, robot=robot, nodes=nodes, source=source)
         return ScenarioRun.from_mission(scenario, mission, source)
     method = method or scenario.solver.method
-    result = plan(scenario, method="indirect" if method == "indirect" else "direct",
-                  nodes=nodes)
+    result = plan(scenario, method="indirect" if method == "indirect" else "direct", nodes=nodes)
     cross = None
     if certify and method == "both" and result.trajectory is not None:
         cross = certify_plan(problem_from_scenario(scenario), result)
-    metrics = (compute_metrics(result.trajectory, scenario)
-               if result.trajectory is not None else None)
+    metrics = (
+        compute_metrics(result.trajectory, scenario) if result.trajectory is not None else None
+    )
     return ScenarioRun(scenario, result, metrics, outcome_of(result, metrics), cross)

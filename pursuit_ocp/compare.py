@@ -11,6 +11,7 @@ pursuer). Exit codes as ``pursuit-solve``, from the worst outcome over the
 methods: 0 all ``ok``, 1 some ``margin_violated``/``missed``, 3 some
 ``solver_failed``, 2 bad input (one line on stderr).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -23,14 +24,19 @@ import numpy as np
 from .planning.baselines import METHODS, heading_reversals, make_planner
 from .scenario.config import Scenario
 from .mission.loop import MissionResult, run_mission
-from .evaluation.results import (CONTRACT_VERSION, EXIT_CODES, compact_replans,
-                                 trajectory_to_dict)
+from .evaluation.results import CONTRACT_VERSION, EXIT_CODES, compact_replans, trajectory_to_dict
 from .model.solution import Trajectory
 from .version import __version__
 from .planning.plan import Planner
 
-__all__ = ["Comfort", "comfort_metrics", "MethodRun", "Comparison", "closed_loop_scenario",
-           "compare"]
+__all__ = [
+    "Comfort",
+    "comfort_metrics",
+    "MethodRun",
+    "Comparison",
+    "closed_loop_scenario",
+    "compare",
+]
 
 #: Turn rates at or below this are not counted in ``heading_reversals``, rad/s.
 REVERSAL_THRESHOLD = 0.1
@@ -57,9 +63,11 @@ class Comfort:
 
     def to_dict(self) -> dict:
         """The three keys as plain floats / int (merged into the JSON ``metrics``)."""
-        return {"peak_angular_rate": float(self.peak_angular_rate),
-                "rms_acceleration": float(self.rms_acceleration),
-                "heading_reversals": int(self.heading_reversals)}
+        return {
+            "peak_angular_rate": float(self.peak_angular_rate),
+            "rms_acceleration": float(self.rms_acceleration),
+            "heading_reversals": int(self.heading_reversals),
+        }
 
 
 def comfort_metrics(executed: Trajectory, threshold: float = REVERSAL_THRESHOLD) -> Comfort:
@@ -73,9 +81,11 @@ def comfort_metrics(executed: Trajectory, threshold: float = REVERSAL_THRESHOLD)
     dt = np.diff(t)
     omega = np.diff(np.unwrap(executed.theta)) / dt
     a2 = (np.diff(v) / dt) ** 2 + (0.5 * (v[1:] + v[:-1]) * omega) ** 2
-    return Comfort(peak_angular_rate=float(np.max(np.abs(omega))),
-                   rms_acceleration=math.sqrt(float(np.sum(a2 * dt) / (t[-1] - t[0]))),
-                   heading_reversals=heading_reversals(t, executed.theta, threshold))
+    return Comfort(
+        peak_angular_rate=float(np.max(np.abs(omega))),
+        rms_acceleration=math.sqrt(float(np.sum(a2 * dt) / (t[-1] - t[0]))),
+        heading_reversals=heading_reversals(t, executed.theta, threshold),
+    )
 
 
 @dataclass(frozen=True)
@@ -91,10 +101,13 @@ class MethodRun:
         the contract's plus the comfort keys; ``compact`` leaves each replan's plan and
         predictions out of ``replans``."""
         m = self.mission
-        return {"outcome": m.outcome, "executed": trajectory_to_dict(m.executed),
-                "metrics": {**m.metrics.to_dict(), **self.comfort.to_dict()},
-                "replans": compact_replans(m.replans) if compact else list(m.replans),
-                "message": m.plan.message if m.plan is not None else "no plan was adopted"}
+        return {
+            "outcome": m.outcome,
+            "executed": trajectory_to_dict(m.executed),
+            "metrics": {**m.metrics.to_dict(), **self.comfort.to_dict()},
+            "replans": compact_replans(m.replans) if compact else list(m.replans),
+            "message": m.plan.message if m.plan is not None else "no plan was adopted",
+        }
 
 
 @dataclass(frozen=True)
@@ -120,24 +133,32 @@ class Comparison:
     def to_dict(self, compact: bool = False) -> dict:
         """The ``--json`` object: ``{'contract', 'pursuit_ocp_version', 'scenario', 'mode',
         'robot_seed', 'methods'}`` (``compact``: see :meth:`MethodRun.to_dict`)."""
-        return {"contract": CONTRACT_VERSION, "pursuit_ocp_version": __version__,
-                "scenario": self.scenario.name,
-                "mode": self.scenario.controller.mode, "robot_seed": self.scenario.robot.seed,
-                "methods": {k: r.to_dict(compact) for k, r in self.runs.items()}}
+        return {
+            "contract": CONTRACT_VERSION,
+            "pursuit_ocp_version": __version__,
+            "scenario": self.scenario.name,
+            "mode": self.scenario.controller.mode,
+            "robot_seed": self.scenario.robot.seed,
+            "methods": {k: r.to_dict(compact) for k, r in self.runs.items()},
+        }
 
     def table(self) -> str:
         """A fixed-width text table, one row per method."""
-        head = (f"{'method':<17} {'outcome':<15} {'RMSTE':>6} {'CE':>7} {'PV':>5} {'MSM':>6} "
-                f"{'miss':>6} {'peak w':>6} {'rms a':>6} {'rev':>4} {'fallb':>6}")
+        head = (
+            f"{'method':<17} {'outcome':<15} {'RMSTE':>6} {'CE':>7} {'PV':>5} {'MSM':>6} "
+            f"{'miss':>6} {'peak w':>6} {'rms a':>6} {'rev':>4} {'fallb':>6}"
+        )
         rows = [head, "-" * len(head)]
         for name, r in self.runs.items():
             m, c = r.mission.metrics, r.comfort
             msm = min(m.msm.values(), default=math.nan)
             fb = sum(e["fallback"] for e in r.mission.replans)
-            rows.append(f"{name:<17} {r.mission.outcome:<15} {m.rmste:6.3f} {m.ce:7.3f} "
-                        f"{m.pv:5.2f} {msm:6.3f} {m.final_miss:6.3f} {c.peak_angular_rate:6.2f} "
-                        f"{c.rms_acceleration:6.2f} {c.heading_reversals:4d} "
-                        f"{fb:>2}/{len(r.mission.replans):<3}")
+            rows.append(
+                f"{name:<17} {r.mission.outcome:<15} {m.rmste:6.3f} {m.ce:7.3f} "
+                f"{m.pv:5.2f} {msm:6.3f} {m.final_miss:6.3f} {c.peak_angular_rate:6.2f} "
+                f"{c.rms_acceleration:6.2f} {c.heading_reversals:4d} "
+                f"{fb:>2}/{len(r.mission.replans):<3}"
+            )
         return "\n".join(rows)
 
 
@@ -153,14 +174,19 @@ def closed_loop_scenario(scenario: Scenario, seed: Optional[int] = None) -> Scen
     robot = scenario.robot if seed is None else dataclasses.replace(scenario.robot, seed=seed)
     if not scenario.closed_loop:
         scenario = dataclasses.replace(
-            scenario, controller=dataclasses.replace(scenario.controller, mode="shrinking"))
+            scenario, controller=dataclasses.replace(scenario.controller, mode="shrinking")
+        )
         robot = dataclasses.replace(robot, max_speed=max(robot.max_speed, scenario.pursuer.v_max))
     return dataclasses.replace(scenario, robot=robot)
 
 
-def compare(scenario: Scenario, methods: Sequence[str] = METHODS, *,
-            params: Optional[Mapping[str, dict]] = None,
-            planners: Optional[Mapping[str, Planner]] = None) -> Comparison:
+def compare(
+    scenario: Scenario,
+    methods: Sequence[str] = METHODS,
+    *,
+    params: Optional[Mapping[str, dict]] = None,
+    planners: Optional[Mapping[str, Planner]] = None,
+) -> Comparison:
     """Fly every method closed loop on the same scenario, robot seed and predictions.
 
     Parameters

@@ -17,13 +17,24 @@ Non-convergence is never an exception: solvers return it as data
 (``PlanResult.success``, ``status``, ``message``). Every message is one line.
 This module is the bottom layer: it imports nothing of the package.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Optional, Union
 
-__all__ = ["PursuitError", "LocatedError", "ScenarioError", "SweepError", "StoreError",
-           "SolverError", "LinkError", "KeyFileError", "ClusterError", "CameraError"]
+__all__ = [
+    "PursuitError",
+    "LocatedError",
+    "ScenarioError",
+    "SweepError",
+    "StoreError",
+    "SolverError",
+    "LinkError",
+    "KeyFileError",
+    "ClusterError",
+    "CameraError",
+]
 
 
 class PursuitError(Exception):

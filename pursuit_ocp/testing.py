@@ -15,6 +15,7 @@ scenario. Scenarios are built as dicts and go through the public loader
 * :func:`exhaustive_guesses` -- many random initial guesses, to check that a
   planner's multi-start finds the best local optimum.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -32,8 +33,10 @@ __all__ = ["random_scenario", "random_mission", "exhaustive_guesses"]
 # ---------------------------------------------------------------------------
 # open loop
 
-def random_scenario(rng: np.random.Generator, n_obstacles: int | None = None,
-                    name: str = "random") -> Scenario:
+
+def random_scenario(
+    rng: np.random.Generator, n_obstacles: int | None = None, name: str = "random"
+) -> Scenario:
     """An open-loop scenario: 1-3 obstacles near the straight route, ``T_int`` 4-10 s.
 
     The target moves straight; each obstacle is static (probability 0.4) or
@@ -79,22 +82,39 @@ def random_scenario(rng: np.random.Generator, n_obstacles: int | None = None,
             motion = {"type": "linear", "start": p0.tolist(), "velocity": vel.tolist()}
         # Feasible by construction: start and target-at-T well outside the margin.
         if np.hypot(*(p0 - start)) > margin + 0.2 and np.hypot(*(pT - tar_end)) > margin + 0.2:
-            obstacles.append({"name": f"obs{len(obstacles)}", "margin": margin,
-                              "w_b": float(rng.uniform(0.2, 1.5)), "motion": motion})
-    return scenario_from_dict({
-        "name": name,
-        "mission": {"t_int": T},
-        "pursuer": {"start": start.tolist(), "v_max": v_max},
-        "weights": {"w_d": float(rng.uniform(0.0, 1.0)), "w_v": float(rng.uniform(0.5, 1.5)),
-                    "w_b": 0.8},
-        "target": {"motion": {"type": "linear", "start": (tar_end - tar_v * T).tolist(),
-                              "velocity": tar_v.tolist()}},
-        "obstacles": obstacles,
-    })
+            obstacles.append(
+                {
+                    "name": f"obs{len(obstacles)}",
+                    "margin": margin,
+                    "w_b": float(rng.uniform(0.2, 1.5)),
+                    "motion": motion,
+                }
+            )
+    return scenario_from_dict(
+        {
+            "name": name,
+            "mission": {"t_int": T},
+            "pursuer": {"start": start.tolist(), "v_max": v_max},
+            "weights": {
+                "w_d": float(rng.uniform(0.0, 1.0)),
+                "w_v": float(rng.uniform(0.5, 1.5)),
+                "w_b": 0.8,
+            },
+            "target": {
+                "motion": {
+                    "type": "linear",
+                    "start": (tar_end - tar_v * T).tolist(),
+                    "velocity": tar_v.tolist(),
+                }
+            },
+            "obstacles": obstacles,
+        }
+    )
 
 
-def exhaustive_guesses(data: ProblemData, nodes: int, n: int,
-                       rng: np.random.Generator) -> list[Guess]:
+def exhaustive_guesses(
+    data: ProblemData, nodes: int, n: int, rng: np.random.Generator
+) -> list[Guess]:
     """``n`` random initial guesses: paths through 1-2 random via-points, random timing.
 
     Each path runs from the pursuer's start through its via-points (spread
@@ -127,8 +147,11 @@ def exhaustive_guesses(data: ProblemData, nodes: int, n: int,
     for k in range(n):
         n_via = int(rng.integers(1, 3))
         s_via = np.sort(rng.uniform(0.1, 0.9, n_via))
-        pts = [data.start] + [data.start + s * (p_end - data.start) + rng.normal(0, 0.5 * scale, 2)
-                              for s in s_via] + [p_end]
+        pts = (
+            [data.start]
+            + [data.start + s * (p_end - data.start) + rng.normal(0, 0.5 * scale, 2) for s in s_via]
+            + [p_end]
+        )
         knots = np.concatenate([[0], s_via, [1]])
         warp = np.clip(tau ** rng.uniform(0.4, 2.5), 0, 1)
         X = np.vstack([np.interp(warp, knots, [p[j] for p in pts]) for j in range(2)])
@@ -139,6 +162,7 @@ def exhaustive_guesses(data: ProblemData, nodes: int, n: int,
 # ---------------------------------------------------------------------------
 # closed loop
 
+
 def _target(rng: np.random.Generator, T: float) -> dict:
     """A turning target's motion law (dict): an arc, or straight then an arc."""
     speed = float(rng.uniform(0.1, 0.35))
@@ -146,13 +170,30 @@ def _target(rng: np.random.Generator, T: float) -> dict:
     turn = float(rng.choice([-1, 1]) * rng.uniform(5, 20))
     start = rng.uniform(-1, 1, 2).tolist()
     if rng.random() < 0.5:
-        return {"type": "arc", "start": start, "speed": speed, "heading_deg": heading,
-                "turn_rate_deg": turn}
+        return {
+            "type": "arc",
+            "start": start,
+            "speed": speed,
+            "heading_deg": heading,
+            "turn_rate_deg": turn,
+        }
     t1 = float(rng.uniform(0.2, 0.6) * T)
-    return {"type": "phases", "start": start, "segments": [
-        {"duration": t1, "motion": {"type": "linear", "speed": speed, "heading_deg": heading}},
-        {"duration": T, "motion": {"type": "arc", "speed": speed, "heading_deg": heading,
-                                   "turn_rate_deg": turn}}]}
+    return {
+        "type": "phases",
+        "start": start,
+        "segments": [
+            {"duration": t1, "motion": {"type": "linear", "speed": speed, "heading_deg": heading}},
+            {
+                "duration": T,
+                "motion": {
+                    "type": "arc",
+                    "speed": speed,
+                    "heading_deg": heading,
+                    "turn_rate_deg": turn,
+                },
+            },
+        ],
+    }
 
 
 def _obstacle(rng: np.random.Generator, near: np.ndarray, t_near: float, T: float):
@@ -165,28 +206,49 @@ def _obstacle(rng: np.random.Generator, near: np.ndarray, t_near: float, T: floa
     if kind == "static":
         return {"type": "static", "position": near.tolist()}, kind
     if kind == "linear":
-        return {"type": "linear", "start": (near - speed * t_near * u).tolist(),
-                "speed": speed, "heading_deg": deg}, kind
+        return {
+            "type": "linear",
+            "start": (near - speed * t_near * u).tolist(),
+            "speed": speed,
+            "heading_deg": deg,
+        }, kind
     if kind == "accelerating":
         acc = float(rng.uniform(0.02, 0.08))
-        s = speed * t_near + 0.5 * acc * t_near ** 2
-        return {"type": "linear", "start": (near - s * u).tolist(), "speed": speed,
-                "heading_deg": deg, "acceleration": acc}, kind
+        s = speed * t_near + 0.5 * acc * t_near**2
+        return {
+            "type": "linear",
+            "start": (near - s * u).tolist(),
+            "speed": speed,
+            "heading_deg": deg,
+            "acceleration": acc,
+        }, kind
     move = float(rng.uniform(0.3, 0.8) * T)
-    if kind == "stopping":                  # moves, then stops on the route
-        return {"type": "phases", "start": (near - speed * min(move, t_near) * u).tolist(),
-                "segments": [{"duration": min(move, t_near), "motion": {
-                    "type": "linear", "speed": speed, "heading_deg": deg}},
-                    {"duration": T, "motion": {"type": "static"}}]}, kind
-    wait = float(rng.uniform(0.1, 0.5) * t_near)   # waits, then moves across the route
-    return {"type": "phases", "start": (near - speed * (t_near - wait) * u).tolist(),
-            "segments": [{"duration": wait, "motion": {"type": "static"}},
-                         {"duration": T, "motion": {"type": "linear", "speed": speed,
-                                                    "heading_deg": deg}}]}, kind
+    if kind == "stopping":  # moves, then stops on the route
+        return {
+            "type": "phases",
+            "start": (near - speed * min(move, t_near) * u).tolist(),
+            "segments": [
+                {
+                    "duration": min(move, t_near),
+                    "motion": {"type": "linear", "speed": speed, "heading_deg": deg},
+                },
+                {"duration": T, "motion": {"type": "static"}},
+            ],
+        }, kind
+    wait = float(rng.uniform(0.1, 0.5) * t_near)  # waits, then moves across the route
+    return {
+        "type": "phases",
+        "start": (near - speed * (t_near - wait) * u).tolist(),
+        "segments": [
+            {"duration": wait, "motion": {"type": "static"}},
+            {"duration": T, "motion": {"type": "linear", "speed": speed, "heading_deg": deg}},
+        ],
+    }, kind
 
 
-def random_mission(rng: np.random.Generator, name: str = "random-mission",
-                   nodes: int = 40, max_starts: int = 8) -> Scenario:
+def random_mission(
+    rng: np.random.Generator, name: str = "random-mission", nodes: int = 40, max_starts: int = 8
+) -> Scenario:
     """A closed-loop scenario (``controller.mode: shrinking``): 1-3 obstacles, ``T_int`` 5-9 s.
 
     The pursuer starts 1 m to ``0.45 v_max T_int`` from the target's start,
@@ -214,16 +276,24 @@ def random_mission(rng: np.random.Generator, name: str = "random-mission",
     v_max = float(rng.uniform(1.0, 1.8))
     while True:
         target = _target(rng, T)
-        start = np.asarray(target["start"]) + rng.uniform(1.0, 0.45 * v_max * T) * \
-            np.array([np.cos(a := rng.uniform(0, 2 * np.pi)), np.sin(a)])
-        base = {"name": name, "mission": {"t_int": T},
-                "pursuer": {"start": start.tolist(), "v_max": v_max, "heading_deg":
-                            float(rng.uniform(0, 360))},
-                "weights": {"w_d": float(rng.uniform(0.2, 1.0)), "w_v": 1.0, "w_b": 0.8},
-                "target": {"motion": target}, "obstacles": [],
-                "solver": {"nodes": nodes, "max_starts": max_starts},
-                "controller": {"mode": "shrinking"},
-                "robot": {"seed": int(rng.integers(0, 2 ** 31))}}
+        start = np.asarray(target["start"]) + rng.uniform(1.0, 0.45 * v_max * T) * np.array(
+            [np.cos(a := rng.uniform(0, 2 * np.pi)), np.sin(a)]
+        )
+        base = {
+            "name": name,
+            "mission": {"t_int": T},
+            "pursuer": {
+                "start": start.tolist(),
+                "v_max": v_max,
+                "heading_deg": float(rng.uniform(0, 360)),
+            },
+            "weights": {"w_d": float(rng.uniform(0.2, 1.0)), "w_v": 1.0, "w_b": 0.8},
+            "target": {"motion": target},
+            "obstacles": [],
+            "solver": {"nodes": nodes, "max_starts": max_starts},
+            "controller": {"mode": "shrinking"},
+            "robot": {"seed": int(rng.integers(0, 2**31))},
+        }
         _add_obstacles(rng, base, start, T)
         if base["obstacles"]:
             try:
@@ -246,8 +316,11 @@ def _add_obstacles(rng: np.random.Generator, base: dict, start: np.ndarray, T: f
         margin = float(rng.uniform(0.2, 0.5))
         near = start + s * (end - start) + rng.normal(0, 0.3, 2)
         motion, _ = _obstacle(rng, near, s * T, T)
-        trial = {**base, "controller": {}, "obstacles": [
-            {"name": "probe", "margin": margin, "motion": motion}]}
+        trial = {
+            **base,
+            "controller": {},
+            "obstacles": [{"name": "probe", "margin": margin, "motion": motion}],
+        }
         try:
             pos = scenario_from_dict(trial).obstacles[0].motion.position(tt)
         except Exception:
@@ -257,5 +330,11 @@ def _add_obstacles(rng: np.random.Generator, base: dict, start: np.ndarray, T: f
             continue
         if np.min(np.hypot(*(pos[140:] - p_tar[140:]).T)) < margin + 0.4:
             continue
-        base["obstacles"].append({"name": f"obs{len(base['obstacles'])}", "margin": margin,
-                                  "w_b": float(rng.uniform(0.5, 1.5)), "motion": motion})
+        base["obstacles"].append(
+            {
+                "name": f"obs{len(base['obstacles'])}",
+                "margin": margin,
+                "w_b": float(rng.uniform(0.5, 1.5)),
+                "motion": motion,
+            }
+        )

@@ -4,6 +4,7 @@
 distribution carries it, and this module reads it from there. A source tree
 that was never installed has no metadata: its version is ``0+unknown``.
 """
+
 from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
@@ -15,5 +16,5 @@ DISTRIBUTION = "pursuit-ocp"
 
 try:
     __version__: str = version(DISTRIBUTION)
-except PackageNotFoundError:        # running from a source tree that was never installed
+except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0+unknown"

@@ -1,4 +1,5 @@
 """Test-session settings."""
+
 import os
 
 # The Newton path's functions run in CasADi's virtual machine throughout the suite

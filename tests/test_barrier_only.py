@@ -1,5 +1,6 @@
 """solver.margin_constraints: barrier-only (issue 17) drops the node margin bounds in both
 back ends; on Ex. 2a both reach the same optimum."""
+
 import copy
 from pathlib import Path
 
@@ -31,13 +32,13 @@ def test_barrier_only_gives_the_same_optimum_on_both_back_ends():
         a, b = getattr(newton.trajectory, key), getattr(ipopt.trajectory, key)
         assert np.max(np.abs(a - b)) < 1e-6
     hard = plan(_ex2a())
-    assert hard.cost == pytest.approx(newton.cost, abs=1e-6)   # no node bound is active here
+    assert hard.cost == pytest.approx(newton.cost, abs=1e-6)  # no node bound is active here
 
 
 def test_barrier_only_leaves_the_node_margins_unbounded():
     hard = DirectTranscription(1, 6)
     soft = DirectTranscription(1, 6, hard_margins=False)
-    assert soft.n_constraints == hard.n_constraints      # the same rows: fatrop's layout stays
+    assert soft.n_constraints == hard.n_constraints  # the same rows: fatrop's layout stays
     assert soft.hard_margins is False and hard.hard_margins is True
 
 

@@ -4,6 +4,7 @@ Laws on geometries with a known answer, then closed-loop runs of every method
 on two scenarios not shipped in scenarios/, whose reported RMSTE and CE are
 recomputed here from ``executed`` and the ground-truth motion laws.
 """
+
 import copy
 import json
 import math
@@ -12,9 +13,16 @@ import numpy as np
 import pytest
 
 from pursuit_ocp import scenario_from_dict
-from pursuit_ocp.planning.baselines import (METHODS, ArtificialPotentialField, DeviatedPursuit,
-                                   ICQOPlanner, RendezvousGuidance, Situation, collision_cones,
-                                   make_planner)
+from pursuit_ocp.planning.baselines import (
+    METHODS,
+    ArtificialPotentialField,
+    DeviatedPursuit,
+    ICQOPlanner,
+    RendezvousGuidance,
+    Situation,
+    collision_cones,
+    make_planner,
+)
 from pursuit_ocp.cli.compare import main
 from pursuit_ocp.compare import compare, comfort_metrics
 from pursuit_ocp.scenario.motion import Linear, Static
@@ -22,15 +30,34 @@ from pursuit_ocp.planning.multistart import plan_direct
 from pursuit_ocp.model.problem import ProblemData
 
 
-def problem(start=(0.0, 0.0), target=(4.0, 3.0), obstacles=(), margins=(), *, t0=0.0,
-            t_final=5.0, v_max=2.0, w_d=0.2, w_v=1.0, w_b=0.5):
+def problem(
+    start=(0.0, 0.0),
+    target=(4.0, 3.0),
+    obstacles=(),
+    margins=(),
+    *,
+    t0=0.0,
+    t_final=5.0,
+    v_max=2.0,
+    w_d=0.2,
+    w_v=1.0,
+    w_b=0.5,
+):
     """A ProblemData with static target/obstacles unless callables are given."""
     as_law = lambda p: p if callable(p) else Static(start=tuple(p)).position  # noqa: E731
-    return ProblemData(start=np.asarray(start, float), t0=t0, t_final=t_final,
-                       target=as_law(target), obstacles=tuple(as_law(o) for o in obstacles),
-                       margins=np.asarray(margins, float), w_b=np.full(len(obstacles), w_b),
-                       w_d=w_d, w_v=w_v, v_max=v_max, names=tuple(f"o{i}" for i in
-                                                                  range(len(obstacles))))
+    return ProblemData(
+        start=np.asarray(start, float),
+        t0=t0,
+        t_final=t_final,
+        target=as_law(target),
+        obstacles=tuple(as_law(o) for o in obstacles),
+        margins=np.asarray(margins, float),
+        w_b=np.full(len(obstacles), w_b),
+        w_d=w_d,
+        w_v=w_v,
+        v_max=v_max,
+        names=tuple(f"o{i}" for i in range(len(obstacles))),
+    )
 
 
 def law_part(result):
@@ -40,8 +67,12 @@ def law_part(result):
 
 # ------------------------------------------------------------------ laws, known answers
 
-@pytest.mark.parametrize("planner", [ArtificialPotentialField(), DeviatedPursuit(delta=0.0),
-                                     RendezvousGuidance()], ids=["apf", "dp0", "rg"])
+
+@pytest.mark.parametrize(
+    "planner",
+    [ArtificialPotentialField(), DeviatedPursuit(delta=0.0), RendezvousGuidance()],
+    ids=["apf", "dp0", "rg"],
+)
 def test_reactive_laws_head_straight_at_a_static_target(planner):
     data = problem(start=(1.0, -1.0), target=(5.0, 2.0))
     res = planner(data)
@@ -80,8 +111,12 @@ def test_rendezvous_matches_target_velocity_with_the_gain_law():
     tr = res.trajectory
     # tracking error decays like (t_go / T)^N: at t = T/2 it is 1/8 of the initial one
     s = tr.sample(np.array([0.0, 4.0]))
-    err = [math.hypot(s["x"][i] - target(np.array([tt]))[0, 0],
-                      s["y"][i] - target(np.array([tt]))[0, 1]) for i, tt in enumerate((0.0, 4.0))]
+    err = [
+        math.hypot(
+            s["x"][i] - target(np.array([tt]))[0, 0], s["y"][i] - target(np.array([tt]))[0, 1]
+        )
+        for i, tt in enumerate((0.0, 4.0))
+    ]
     assert err[1] == pytest.approx(err[0] / 8.0, rel=0.05)
 
 
@@ -94,37 +129,66 @@ def test_icqo_without_tracking_or_obstacles_is_the_constant_speed_line():
     speed = 5.0 / 5.0
     assert np.allclose(res.trajectory.v, speed, atol=1e-5)
     assert np.allclose(res.trajectory.theta, math.atan2(4, 3), atol=1e-5)
-    assert res.cost == pytest.approx(data.w_v * speed ** 2 * 5.0, rel=1e-6)
+    assert res.cost == pytest.approx(data.w_v * speed**2 * 5.0, rel=1e-6)
     lb = plan_direct(data, nodes=20, max_starts=2)
     assert np.allclose(lb.trajectory.v, speed, atol=1e-5)
     assert np.allclose(lb.trajectory.positions, res.trajectory.positions, atol=1e-5)
 
 
 def test_icqo_keeps_the_hard_margin_around_an_obstacle_on_the_line():
-    data = problem(start=(0.0, 0.0), target=(4.0, 0.0), obstacles=[(2.0, 0.05)], margins=[0.5],
-                   t_final=5.0)
+    data = problem(
+        start=(0.0, 0.0), target=(4.0, 0.0), obstacles=[(2.0, 0.05)], margins=[0.5], t_final=5.0
+    )
     res = ICQOPlanner(nodes=30, max_starts=4)(data)
     assert res.success
     gap = np.hypot(res.trajectory.x - 2.0, res.trajectory.y - 0.05)
-    assert gap.min() >= 0.5 + 0.05 - 1e-4       # margin + margin_buffer at the nodes
+    assert gap.min() >= 0.5 + 0.05 - 1e-4  # margin + margin_buffer at the nodes
 
 
 def test_apf_repulsion_pushes_away_from_an_obstacle_on_the_line():
     apf = ArtificialPotentialField()
+
     def sit(obs):
-        return Situation(0.0, 5.0, np.zeros(2), np.array([4.0, 0.0]), np.zeros(2),
-                         np.array([4.0, 0.0]), np.array([obs]), np.zeros((1, 2)),
-                         np.array([0.5]), 2.0)
-    u_free = apf.velocity(Situation(0.0, 5.0, np.zeros(2), np.array([4.0, 0.0]), np.zeros(2),
-                                    np.array([4.0, 0.0]), np.zeros((0, 2)), np.zeros((0, 2)),
-                                    np.zeros(0), 2.0))
+        return Situation(
+            0.0,
+            5.0,
+            np.zeros(2),
+            np.array([4.0, 0.0]),
+            np.zeros(2),
+            np.array([4.0, 0.0]),
+            np.array([obs]),
+            np.zeros((1, 2)),
+            np.array([0.5]),
+            2.0,
+        )
+
+    u_free = apf.velocity(
+        Situation(
+            0.0,
+            5.0,
+            np.zeros(2),
+            np.array([4.0, 0.0]),
+            np.zeros(2),
+            np.array([4.0, 0.0]),
+            np.zeros((0, 2)),
+            np.zeros((0, 2)),
+            np.zeros(0),
+            2.0,
+        )
+    )
     u_on = apf.velocity(sit((1.0, 0.0)))
-    assert u_on[0] < u_free[0] and abs(u_on[1]) < 1e-12        # pushed back along the line
+    assert u_on[0] < u_free[0] and abs(u_on[1]) < 1e-12  # pushed back along the line
     u_above = apf.velocity(sit((1.0, 0.2)))
-    assert u_above[1] < 0                                      # pushed below, away from it
+    assert u_above[1] < 0  # pushed below, away from it
     # the whole plan passes on the far side and keeps the margin
-    data = problem(start=(0.0, 0.0), target=(4.0, 0.0), obstacles=[(2.0, 0.1)], margins=[0.5],
-                   t_final=8.0, v_max=1.0)
+    data = problem(
+        start=(0.0, 0.0),
+        target=(4.0, 0.0),
+        obstacles=[(2.0, 0.1)],
+        margins=[0.5],
+        t_final=8.0,
+        v_max=1.0,
+    )
     tr = apf(data).trajectory
     near = np.abs(tr.x - 2.0) < 0.3
     assert np.all(tr.y[near] < 0)
@@ -132,18 +196,34 @@ def test_apf_repulsion_pushes_away_from_an_obstacle_on_the_line():
 
 
 def test_apf_local_minimum_is_reported_not_hung():
-    data = problem(start=(0.0, 0.0), target=(4.0, 0.0), obstacles=[(2.0, 0.0)], margins=[0.5],
-                   t_final=10.0, v_max=1.0)
+    data = problem(
+        start=(0.0, 0.0),
+        target=(4.0, 0.0),
+        obstacles=[(2.0, 0.0)],
+        margins=[0.5],
+        t_final=10.0,
+        v_max=1.0,
+    )
     res = ArtificialPotentialField()(data)
     assert res.diagnostics.stuck_time > 2.0 and "STUCK" in res.message
 
 
 def test_collision_cone_uses_relative_velocity():
-    s = Situation(0.0, 5.0, np.zeros(2), np.array([5.0, 0.0]), np.zeros(2), np.array([5.0, 0.0]),
-                  np.array([[1.5, 0.0]]), np.array([[0.0, 0.0]]), np.array([0.5]), 2.0)
+    s = Situation(
+        0.0,
+        5.0,
+        np.zeros(2),
+        np.array([5.0, 0.0]),
+        np.zeros(2),
+        np.array([5.0, 0.0]),
+        np.array([[1.5, 0.0]]),
+        np.array([[0.0, 0.0]]),
+        np.array([0.5]),
+        2.0,
+    )
     assert collision_cones(s, np.array([1.0, 0.0]), 1.0, 0.0)
     assert not collision_cones(s, np.array([0.0, 1.0]), 1.0, 0.0)
-    moving = s._replace(obstacle_vel=np.array([[1.0, 0.0]]))    # running away as fast
+    moving = s._replace(obstacle_vel=np.array([[1.0, 0.0]]))  # running away as fast
     assert not collision_cones(moving, np.array([1.0, 0.0]), 1.0, 0.0)
 
 
@@ -164,8 +244,13 @@ SCENARIO_A = {
     "pursuer": {"start": [0.0, 0.0], "heading_deg": 20, "v_max": 1.5},
     "weights": {"w_d": 0.2, "w_v": 1.0, "w_b": 0.5},
     "target": {"motion": {"type": "linear", "start": [4.0, 1.0], "velocity": [0.0, 0.25]}},
-    "obstacles": [{"name": "crosser", "margin": 0.4,
-                   "motion": {"type": "linear", "start": [2.2, -1.0], "velocity": [0.0, 0.3]}}],
+    "obstacles": [
+        {
+            "name": "crosser",
+            "margin": 0.4,
+            "motion": {"type": "linear", "start": [2.2, -1.0], "velocity": [0.0, 0.3]},
+        }
+    ],
     "solver": {"nodes": 24, "max_starts": 4},
     "controller": {"mode": "shrinking"},
     "robot": {"seed": 3},
@@ -176,12 +261,23 @@ SCENARIO_B = {
     "mission": {"t_int": 5.0},
     "pursuer": {"start": [0.0, 0.0], "heading_deg": -10, "v_max": 1.6},
     "weights": {"w_d": 0.3, "w_v": 1.0, "w_b": 0.6},
-    "target": {"motion": {"type": "arc", "start": [3.5, -1.0], "speed": 0.3, "heading_deg": 90,
-                          "turn_rate_deg": 10}},
+    "target": {
+        "motion": {
+            "type": "arc",
+            "start": [3.5, -1.0],
+            "speed": 0.3,
+            "heading_deg": 90,
+            "turn_rate_deg": 10,
+        }
+    },
     "obstacles": [
         {"name": "post", "margin": 0.35, "motion": {"type": "static", "position": [1.7, -0.5]}},
-        {"name": "walker", "margin": 0.3,
-         "motion": {"type": "linear", "start": [3.0, 1.5], "velocity": [-0.2, -0.25]}}],
+        {
+            "name": "walker",
+            "margin": 0.3,
+            "motion": {"type": "linear", "start": [3.0, 1.5], "velocity": [-0.2, -0.25]},
+        },
+    ],
     "solver": {"nodes": 20, "max_starts": 4},
     "robot": {"seed": 11},
 }
@@ -221,8 +317,17 @@ def test_cli_every_method_flies_and_reports(cli_run):
         ex, m = entry["executed"], entry["metrics"]
         assert entry["outcome"] in ("ok", "margin_violated", "missed"), name
         assert len(ex["t"]) > 100 and ex["t"][0] == 0.0
-        for key in ("rmste", "ce", "pv", "msm", "final_miss", "intercepted",
-                    "peak_angular_rate", "rms_acceleration", "heading_reversals"):
+        for key in (
+            "rmste",
+            "ce",
+            "pv",
+            "msm",
+            "final_miss",
+            "intercepted",
+            "peak_angular_rate",
+            "rms_acceleration",
+            "heading_reversals",
+        ):
             assert key in m, (name, key)
         rmste, ce = independent(ex, sc)
         assert m["rmste"] == pytest.approx(rmste, rel=0.02), name
@@ -231,7 +336,7 @@ def test_cli_every_method_flies_and_reports(cli_run):
 
 
 def test_api_on_a_second_scenario_recomputes(tmp_path):
-    sc = scenario_from_dict(SCENARIO_B)          # open loop: flown closed loop by compare()
+    sc = scenario_from_dict(SCENARIO_B)  # open loop: flown closed loop by compare()
     result = compare(sc)
     assert result.scenario.closed_loop and result.scenario.robot.max_speed >= 1.6
     for name, run in result.runs.items():
@@ -241,7 +346,12 @@ def test_api_on_a_second_scenario_recomputes(tmp_path):
         assert run.mission.metrics.rmste == pytest.approx(rmste, rel=0.02), name
         assert run.mission.metrics.ce == pytest.approx(ce, rel=0.02), name
         assert run.mission.plan is not None and run.mission.plan.method in (
-            "direct", "apf", "deviated-pursuit", "rendezvous", "icqo")
+            "direct",
+            "apf",
+            "deviated-pursuit",
+            "rendezvous",
+            "icqo",
+        )
         c = comfort_metrics(ex)
         assert c.peak_angular_rate <= sc.robot.max_turn_rate + 1e-9 and c.rms_acceleration >= 0
     assert "log-barrier" in result.table() and "icqo" in result.table()
@@ -255,6 +365,7 @@ def test_api_on_a_second_scenario_recomputes(tmp_path):
 
 def test_own_planner_plugs_into_the_same_loop():
     """A user's planner (here: pure pursuit via the public base class) runs alongside."""
+
     class Straight(DeviatedPursuit):
         method = "mine"
 
@@ -263,10 +374,13 @@ def test_own_planner_plugs_into_the_same_loop():
     assert result.runs["mine"].mission.plan.method == "mine"
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["--methods", "apf,warp-drive"], "unknown method 'warp-drive'"),
-    (["--methods", ","], "empty list"),
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["--methods", "apf,warp-drive"], "unknown method 'warp-drive'"),
+        (["--methods", ","], "empty list"),
+    ],
+)
 def test_cli_bad_methods_exit_2(tmp_path, capsys, argv, needle):
     import yaml
 

@@ -1,4 +1,5 @@
 """The UDP robot bridge: the robot's watchdog, the commands, and flights over a lossy link."""
+
 import random
 import select
 import socket
@@ -35,11 +36,12 @@ def _straight(plan_id, tm, v=1.5, until=None):
 
 
 def _robot_and_client(**config):
-    server = RobotServer(KEY, config=RobotConfig(**config), clock=lambda: 0.0,
-                         wall_clock=lambda: 0.0)
+    server = RobotServer(
+        KEY, config=RobotConfig(**config), clock=lambda: 0.0, wall_clock=lambda: 0.0
+    )
     client = ClientEndpoint(KEY)
     now = 1000.0
-    (ack, _), = server.handle(client.hello(now, WALL), ("client", 1), now, WALL)
+    ((ack, _),) = server.handle(client.hello(now, WALL), ("client", 1), now, WALL)
     assert client.open(ack, now).type == MsgType.HELLO_ACK
     return server, client, now
 
@@ -66,16 +68,16 @@ def test_watchdog_ramps_to_a_controlled_stop_and_resumes_only_on_fresh_plans():
     tm, v, mode = log.t_mission, log.v, log.mode
     last_plan = 2.0
     v_trip = v[np.searchsorted(tm, last_plan + cfg.watchdog_timeout - DT)]
-    assert abs(v_trip - 1.5) < 0.1                          # still tracking at full speed
+    assert abs(v_trip - 1.5) < 0.1  # still tracking at full speed
     stopping = np.flatnonzero(mode == Mode.STOPPING)
     trip = stopping[0]
     assert abs(tm[trip] - (last_plan + cfg.watchdog_timeout)) <= 2 * DT
-    decel = -np.diff(v[trip - 1:])
-    assert np.all(decel <= cfg.stop_deceleration * DT + 1e-9)       # a ramp, not a jolt
+    decel = -np.diff(v[trip - 1 :])
+    assert np.all(decel <= cfg.stop_deceleration * DT + 1e-9)  # a ramp, not a jolt
     rest = trip + np.flatnonzero(v[trip:] <= 0.05)[0]
     assert abs((tm[rest] - tm[trip - 1]) - v_trip / cfg.stop_deceleration) <= 2 * DT
     distance = np.hypot(log.x[rest] - log.x[trip - 1], log.y[rest] - log.y[trip - 1])
-    assert abs(distance - v_trip ** 2 / (2 * cfg.stop_deceleration)) <= v_trip * DT
+    assert abs(distance - v_trip**2 / (2 * cfg.stop_deceleration)) <= v_trip * DT
     assert mode[-1] == Mode.STOPPED and v[-1] == 0.0
     # an old plan replayed does not wake it; a fresh one does
     assert server.handle(sent[-1], ("attacker", 2), 1004.0, WALL) == []
@@ -88,8 +90,14 @@ def test_watchdog_ramps_to_a_controlled_stop_and_resumes_only_on_fresh_plans():
 def test_plan_running_out_stops_the_robot():
     cfg = RobotConfig()
     server, client, _ = _robot_and_client()
-    _drive(server, client, 0.0, 3.0, send_until=3.0,
-           plan=lambda pid, tm: _straight(pid, tm, v=1.0, until=1.5))
+    _drive(
+        server,
+        client,
+        0.0,
+        3.0,
+        send_until=3.0,
+        plan=lambda pid, tm: _straight(pid, tm, v=1.0, until=1.5),
+    )
     log = server.log()
     trip = np.flatnonzero(log.mode == Mode.STOPPING)[0]
     assert abs(log.t_mission[trip] - 1.5) <= 2 * DT
@@ -98,6 +106,7 @@ def test_plan_running_out_stops_the_robot():
 
 
 # ------------------------------------------------------------------ commands
+
 
 def test_missing_or_bad_keys_exit_2_with_one_line(tmp_path, capsys):
     sc = tmp_path / "cl.yaml"
@@ -125,8 +134,9 @@ def test_missing_or_bad_keys_exit_2_with_one_line(tmp_path, capsys):
 
 
 def test_a_silent_robot_is_reported():
-    scenario = replace(load_scenario(EX2A), controller=replace(
-        load_scenario(EX2A).controller, mode="shrinking"))
+    scenario = replace(
+        load_scenario(EX2A), controller=replace(load_scenario(EX2A).controller, mode="shrinking")
+    )
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as mute:
         mute.bind(("127.0.0.1", 0))
         with pytest.raises(LinkError, match="no valid answer"):
@@ -136,8 +146,14 @@ def test_a_silent_robot_is_reported():
 def test_plan_pieces_always_pass_the_robots_checks():
     """Solver round-off (v slightly below 0), the plan's end and beyond: still sendable."""
     scenario = load_scenario(EX2A)
-    ref = Trajectory(t=np.linspace(0.0, 5.0, 51), x=np.linspace(3, 7, 51), y=np.full(51, 3.0),
-                     v=np.full(51, -1e-9), theta=np.zeros(51), piecewise_constant_controls=True)
+    ref = Trajectory(
+        t=np.linspace(0.0, 5.0, 51),
+        x=np.linspace(3, 7, 51),
+        y=np.full(51, 3.0),
+        v=np.full(51, -1e-9),
+        theta=np.zeros(51),
+        piecewise_constant_controls=True,
+    )
     client, robot = ClientEndpoint(KEY), RobotEndpoint(KEY)
     robot.open(client.hello(1.0, WALL), 1.0, WALL)
     client.open(robot.ack(1.0), 1.0)
@@ -150,6 +166,7 @@ def test_plan_pieces_always_pass_the_robots_checks():
 
 
 # ------------------------------------------------------------------ flights
+
 
 class _Impairment(threading.Thread):
     """A UDP relay on loopback that drops datagrams at random and can black out.
@@ -200,8 +217,9 @@ class _Impairment(threading.Thread):
 def _fly(loss, outage=None):
     scenario = load_scenario(EX2A)
     scenario = replace(scenario, controller=replace(scenario.controller, mode="shrinking"))
-    server = RobotServer(KEY, config=scenario.robot, start=scenario.pursuer.start,
-                         heading=scenario.pursuer.heading)
+    server = RobotServer(
+        KEY, config=scenario.robot, start=scenario.pursuer.start, heading=scenario.pursuer.heading
+    )
     done = threading.Event()
     address = server.bind("127.0.0.1", 0)
     robot = threading.Thread(target=server.serve, args=(done.is_set,), daemon=True)
@@ -224,8 +242,11 @@ def test_mission_completes_through_20_percent_loss_each_way():
     assert flight.mission.metrics.intercepted and not flight.mission.metrics.margin_violations
     assert 0.05 < flight.link.loss_up < 0.4 and 0.05 < flight.link.loss_down < 0.4, flight.link
     t_end = flight.mission.executed.t[-1]
-    assert not [e for e in log.events if "watchdog" in e["text"] and e["t_mission"] < t_end], \
-        (log.events, flight.events, flight.mission.log)
+    assert not [e for e in log.events if "watchdog" in e["text"] and e["t_mission"] < t_end], (
+        log.events,
+        flight.events,
+        flight.mission.log,
+    )
 
 
 def test_outage_stops_the_robot_and_the_mission_carries_on():
@@ -234,10 +255,10 @@ def test_outage_stops_the_robot_and_the_mission_carries_on():
     start, end = (w + wall0 for w in window)
     dark = (log.t_wall >= start) & (log.t_wall < end)
     at_rest = log.t_wall[dark & (np.abs(log.v) <= 0.05)]
-    assert at_rest.size and at_rest[0] - start <= 1.5           # stopped within 1.5 s
+    assert at_rest.size and at_rest[0] - start <= 1.5  # stopped within 1.5 s
     assert any("watchdog" in e["text"] for e in log.events)
     assert any("(resumed)" in e["text"] for e in log.events)
     assert flight.link.sessions >= 2 and any("re-handshaking" in e for e in flight.events)
     after = log.t_wall >= end + 0.5
-    assert np.max(log.v[after]) > 0.5                           # moving again
-    assert flight.mission.executed.t[-1] >= 4.0                 # flown to the end
+    assert np.max(log.v[after]) > 0.5  # moving again
+    assert flight.mission.executed.t[-1] >= 4.0  # flown to the end

@@ -1,4 +1,5 @@
 """``pursuit-solve`` end to end: shipped scenarios, the JSON contract, exit codes."""
+
 import json
 import math
 import subprocess
@@ -31,8 +32,16 @@ def check_contract(result: dict) -> None:
     for key in ("name", "status", "iterations", "solve_time_s", "build_time_s"):
         assert key in solver
     m = result["metrics"]
-    for key in ("rmste", "ce", "pv", "msm", "margin_violations", "final_miss",
-                "intercepted", "t_intercept"):
+    for key in (
+        "rmste",
+        "ce",
+        "pv",
+        "msm",
+        "margin_violations",
+        "final_miss",
+        "intercepted",
+        "t_intercept",
+    ):
         assert key in m
     assert all(math.isfinite(v) for v in m["msm"].values())
     outcome = result["outcome"]
@@ -54,9 +63,9 @@ def check_contract(result: dict) -> None:
 def test_every_shipped_scenario_runs_and_writes_contract_json(path, tmp_path, capsys):
     out = tmp_path / "r.json"
     code = main([str(path), "--json", str(out)])
-    if load_scenario(path).robot.kind in ("udp", "ros"):     # flies an external robot only
+    if load_scenario(path).robot.kind in ("udp", "ros"):  # flies an external robot only
         assert code == 2 and not out.exists()
-        line, = capsys.readouterr().err.strip().splitlines()
+        (line,) = capsys.readouterr().err.strip().splitlines()
         assert "--robot" in line
         return
     result = json.loads(out.read_text())
@@ -84,8 +93,13 @@ BAD_CALLS = [
 
 @pytest.mark.parametrize("argv,needle", BAD_CALLS)
 def test_bad_calls_exit_2_with_one_line(argv, needle):
-    proc = subprocess.run([sys.executable, "-m", "pursuit_ocp", *argv], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pursuit_ocp", *argv],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], proc.stderr
@@ -96,10 +110,15 @@ def test_bad_scenario_file_exits_2_naming_file_and_key(tmp_path):
     bad = tmp_path / "typo.yaml"
     text = (ROOT / "scenarios" / "ex2a-transverse.yaml").read_text()
     bad.write_text(text.replace("v_max:", "vmax:"))
-    proc = subprocess.run([sys.executable, "-m", "pursuit_ocp", str(bad)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pursuit_ocp", str(bad)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
-    line, = proc.stderr.strip().splitlines()
+    (line,) = proc.stderr.strip().splitlines()
     assert "typo.yaml" in line and "pursuer" in line and "vmax" in line
 
 
@@ -113,20 +132,30 @@ BAD_FILES = {  # name: (file text, a word the one-line message must contain)
     "infinite": (EX2A.replace("w_v: 1.0", "w_v: .inf"), "weights.w_v"),
     "vector-length": (EX2A.replace("start: [3.0, 3.0]", "start: [3.0]"), "pursuer.start"),
     "negative-margin": (EX2A.replace("margin: 0.5", "margin: -0.5"), "margin"),
-    "bad-motion-type": (EX2A.replace("{type: linear, start: [7.0, 0.0]",
-                                     "{type: spiral, start: [7.0, 0.0]"), "spiral"),
-    "velocity-and-speed": (EX2A.replace("velocity: [0.0, 0.2]",
-                                        "velocity: [0.0, 0.2], speed: 1"), "target.motion"),
-    "unsorted-waypoints": (EX2A.replace(
-        "{type: linear, start: [7.0, 6.0], velocity: [0.0, 0.2]}",
-        "{type: waypoints, points: [[0, 7, 6], [3, 7, 7], [2, 7, 8]]}"), "points"),
+    "bad-motion-type": (
+        EX2A.replace("{type: linear, start: [7.0, 0.0]", "{type: spiral, start: [7.0, 0.0]"),
+        "spiral",
+    ),
+    "velocity-and-speed": (
+        EX2A.replace("velocity: [0.0, 0.2]", "velocity: [0.0, 0.2], speed: 1"),
+        "target.motion",
+    ),
+    "unsorted-waypoints": (
+        EX2A.replace(
+            "{type: linear, start: [7.0, 6.0], velocity: [0.0, 0.2]}",
+            "{type: waypoints, points: [[0, 7, 6], [3, 7, 7], [2, 7, 8]]}",
+        ),
+        "points",
+    ),
     "empty-file": ("", "empty"),
     "not-yaml": ("name: [unclosed\n  mission: {", "line"),
     "top-level-list": ("- 1\n- 2\n", "mapping"),
-    "start-inside-margin": (EX2A.replace("start: [3.0, 3.0]", "start: [7.0, 0.2]"),
-                            "pursuer.start"),
+    "start-inside-margin": (
+        EX2A.replace("start: [3.0, 3.0]", "start: [7.0, 0.2]"),
+        "pursuer.start",
+    ),
     "target-out-of-reach": (EX2A.replace("v_max: 1.8", "v_max: 0.5"), "reach"),
-    "duplicate-obstacle": (EX2A + EX2A[EX2A.index("  - name: crosser"):], "crosser"),
+    "duplicate-obstacle": (EX2A + EX2A[EX2A.index("  - name: crosser") :], "crosser"),
     "bad-name": (EX2A.replace("name: ex2a-transverse", "name: Ex 2a!"), "name"),
 }
 
@@ -146,8 +175,12 @@ def test_method_both_certifies_the_plan_with_the_indirect_method(tmp_path):
     import numpy as np
 
     out = tmp_path / "both.json"
-    assert main([str(ROOT / "scenarios" / "ex2b-head-on.yaml"), "--method", "both",
-                 "--json", str(out)]) == 0
+    assert (
+        main(
+            [str(ROOT / "scenarios" / "ex2b-head-on.yaml"), "--method", "both", "--json", str(out)]
+        )
+        == 0
+    )
     result = json.loads(out.read_text())
     check_contract(result)
     cross = result["cross_check"]
@@ -157,5 +190,5 @@ def test_method_both_certifies_the_plan_with_the_indirect_method(tmp_path):
     assert cross["plan_max_position_diff"] <= 5e-3
     ind = cross["indirect"]
     lam = np.hypot(ind["lambda1"], ind["lambda2"])
-    v_law = np.maximum(0.0, 1.4 - 1.0 / lam)     # ex2b: v_max 1.4, w_v 1
+    v_law = np.maximum(0.0, 1.4 - 1.0 / lam)  # ex2b: v_max 1.4, w_v 1
     np.testing.assert_allclose(ind["v"], v_law, atol=1e-3)

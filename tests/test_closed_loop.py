@@ -1,4 +1,5 @@
 """The shrinking-horizon closed loop: robot, rules, fallbacks, random missions, Ex. 3c, CLI."""
+
 import copy
 import json
 import math
@@ -9,9 +10,16 @@ import pytest
 
 from pursuit_ocp import scenario_from_dict
 from pursuit_ocp.scenario.config import PIDGains, RobotConfig
-from pursuit_ocp.mission import (PIDTracker, Settings, SimulatedCamera, SimulatedUnicycle,
-                                 adapt_settings, classify_encounter, run_mission,
-                                 scheduled_settings)
+from pursuit_ocp.mission import (
+    PIDTracker,
+    Settings,
+    SimulatedCamera,
+    SimulatedUnicycle,
+    adapt_settings,
+    classify_encounter,
+    run_mission,
+    scheduled_settings,
+)
 from pursuit_ocp.planning.plan import default_planner
 from pursuit_ocp import ScenarioError, load_scenario
 from pursuit_ocp.scenario.motion import Linear, Static
@@ -28,8 +36,13 @@ SMALL = {
     "pursuer": {"start": [0.0, 0.0], "heading_deg": 30, "v_max": 1.5},
     "weights": {"w_d": 0.3, "w_v": 1.0, "w_b": 0.8},
     "target": {"motion": {"type": "linear", "start": [4.0, 2.0], "velocity": [0.0, 0.2]}},
-    "obstacles": [{"name": "crosser", "margin": 0.4,
-                   "motion": {"type": "linear", "start": [3.0, -0.5], "velocity": [-0.3, 0.3]}}],
+    "obstacles": [
+        {
+            "name": "crosser",
+            "margin": 0.4,
+            "motion": {"type": "linear", "start": [3.0, -0.5], "velocity": [-0.3, 0.3]},
+        }
+    ],
     "solver": {"nodes": 30, "max_starts": 4},
     "controller": {"mode": "shrinking"},
 }
@@ -43,6 +56,7 @@ def small(**sections):
 
 
 # ------------------------------------------------------------------ independent check
+
 
 def independent_outcome(mission, scenario, sub=20):
     """Outcome recomputed from the executed arrays and the motion laws, with numpy only."""
@@ -81,10 +95,20 @@ def assert_commands_sane(mission, robot_cfg=RobotConfig()):
 
 # ------------------------------------------------------------------ robot and rules
 
+
 def test_robot_saturates_and_is_reproducible():
     cfg = RobotConfig(seed=3)
-    make = lambda: SimulatedUnicycle((0, 0), 0.0, cfg, Linear(velocity=(0.2, 0.0)),  # noqa: E731
-                                     [("o", Static(start=(1.0, 1.0)))], sample_period=0.4)
+
+    def make():
+        return SimulatedUnicycle(
+            (0, 0),
+            0.0,
+            cfg,
+            Linear(velocity=(0.2, 0.0)),
+            [("o", Static(start=(1.0, 1.0)))],
+            sample_period=0.4,
+        )
+
     a, b = make(), make()
     assert a.command(5.0, -100.0) == (cfg.max_speed, -cfg.max_turn_rate)
     assert a.command(float("nan"), float("inf")) == (0.0, 0.0)
@@ -98,7 +122,7 @@ def test_robot_saturates_and_is_reproducible():
     np.testing.assert_array_equal(a.true_state(), b.true_state())
     np.testing.assert_array_equal(a.pose(), b.pose())
     ma, mb = a.measurements(), b.measurements()
-    assert [m.t for m in ma] == [0.4, 0.4, 0.8, 0.8]           # captured, delivered 0.1 s later
+    assert [m.t for m in ma] == [0.4, 0.4, 0.8, 0.8]  # captured, delivered 0.1 s later
     for m, n in zip(ma, mb):
         np.testing.assert_array_equal(m.position, n.position)
     # acceleration limit: 1 s at <= 3 m/s^2 from rest reaches the command 1 m/s
@@ -109,12 +133,13 @@ def test_robot_saturates_and_is_reproducible():
 
 def test_camera_delivers_the_first_frame_at_zero_then_after_the_latency():
     law = Linear(start=(1.0, 2.0), velocity=(0.5, 0.0))
-    camera = SimulatedCamera([("target", "", law)], period=0.4, std=0.0, latency=0.1,
-                             rng=np.random.default_rng(0))
+    camera = SimulatedCamera(
+        [("target", "", law)], period=0.4, std=0.0, latency=0.1, rng=np.random.default_rng(0)
+    )
     assert camera.last_target is None
     assert [m.t for m in camera.take(0.0)] == [0.0]
     np.testing.assert_array_equal(camera.last_target, [1.0, 2.0])
-    assert camera.take(0.45) == []                              # captured at 0.4, not delivered
+    assert camera.take(0.45) == []  # captured at 0.4, not delivered
     (m,) = camera.take(0.5)
     assert (m.t, m.kind, m.name) == (0.4, "target", "")
     np.testing.assert_allclose(m.position, [1.2, 2.0])
@@ -126,8 +151,9 @@ def test_pid_tracks_a_straight_reference():
     robot = SimulatedUnicycle((0.0, 0.3), 0.5, cfg, Static())
     tracker = PIDTracker(PIDGains(), cfg.max_speed, cfg.max_turn_rate)
     t = np.linspace(0, 6, 7)
-    ref = Trajectory(t=t, x=0.5 * t, y=0 * t, v=np.full(7, 0.5), theta=0 * t,
-                     piecewise_constant_controls=True)
+    ref = Trajectory(
+        t=t, x=0.5 * t, y=0 * t, v=np.full(7, 0.5), theta=0 * t, piecewise_constant_controls=True
+    )
     for _ in range(300):
         s = ref.sample(robot.time)
         robot.command(*tracker(robot.pose(), s, cfg.sim_step))
@@ -143,10 +169,16 @@ def _encounter(v_obs, v_p=(1.0, 0.0), offset=(2.0, 0.05)):
     return classify_encounter("o", t, route, np.tile(v_p, (61, 1)), obs, 0.3)
 
 
-@pytest.mark.parametrize("v_obs, offset, kind, fast", [
-    ((0.0, 0.0), (2.0, 0.05), "static", False), ((-0.8, 0.0), (2.0, 0.05), "head-on", False),
-    ((0.3, 0.0), (2.0, 0.05), "overtaking", False), ((0.3, -0.6), (1.75, 1.5), "crossing", False),
-    ((0.0, -1.5), (2.5, 3.75), "crossing", True)])
+@pytest.mark.parametrize(
+    "v_obs, offset, kind, fast",
+    [
+        ((0.0, 0.0), (2.0, 0.05), "static", False),
+        ((-0.8, 0.0), (2.0, 0.05), "head-on", False),
+        ((0.3, 0.0), (2.0, 0.05), "overtaking", False),
+        ((0.3, -0.6), (1.75, 1.5), "crossing", False),
+        ((0.0, -1.5), (2.5, 3.75), "crossing", True),
+    ],
+)
 def test_encounters_are_classified(v_obs, offset, kind, fast):
     enc = _encounter(v_obs, offset=offset)
     assert (enc.kind, enc.fast) == (kind, fast)
@@ -159,33 +191,52 @@ def test_following_clear_and_the_rules():
     slow, why = adapt_settings(base, [_encounter((-0.8, 0.0)), _encounter((0.3, 0.0))], 1.8)
     assert slow.v_max == pytest.approx(0.9) and slow.w_b.tolist() == [1.5, 2.0]
     assert any("head-on" in line for line in why) and any("overtaking" in line for line in why)
-    fast, _ = adapt_settings(base, [_encounter((0.3, 0.0)), _encounter((0, 0), offset=(9, 9))],
-                             1.8)
+    fast, _ = adapt_settings(base, [_encounter((0.3, 0.0)), _encounter((0, 0), offset=(9, 9))], 1.8)
     assert fast.v_max == 1.8 and fast.w_b.tolist() == [2.0, 1.0]
 
 
 def test_schedule_applies_key_by_key():
-    sc = small(controller={"mode": "shrinking", "schedule": [
-        {"t": 1.0, "v_max": 0.8}, {"t": 2.0, "w_b": {"crosser": 2.5}}]})
+    sc = small(
+        controller={
+            "mode": "shrinking",
+            "schedule": [{"t": 1.0, "v_max": 0.8}, {"t": 2.0, "w_b": {"crosser": 2.5}}],
+        }
+    )
     assert scheduled_settings(sc, 0.5).v_max == 1.5
     s = scheduled_settings(sc, 2.5)
     assert s.v_max == 0.8 and s.w_b.tolist() == [2.5]
 
 
-@pytest.mark.parametrize("controller, robot, path", [
-    ({"mode": "shrinking", "schedule": [{"t": 1, "w_b": {"crossr": 1}}]}, None,
-     "controller.schedule[0].w_b.crossr"),
-    ({"mode": "shrinking", "schedule": [{"t": 2, "v_max": 1}, {"t": 1, "v_max": 2}]}, None,
-     "controller.schedule[1].t"),
-    ({"mode": "shrinking", "schedule": [{"t": 6, "v_max": 1}]}, None, "controller.schedule[0].t"),
-    ({"mode": "shrinking", "schedule": [{"v_max": 1}]}, None, "controller.schedule[0].t"),
-    ({"mode": "shrinking", "adaptive_rules": "yes"}, None, "controller.adaptive_rules"),
-    ({"mode": "shrinking"}, {"sim_step": 0.5}, "robot.sim_step"),
-    ({"mode": "shrinking"}, {"pid": {"kp": 1}}, "robot.pid.kp"),
-    ({"mode": "shrinking"}, {"camera_std": -0.1}, "robot.camera_std"),
-    ({"mode": "shrinking", "intent": {"method": "kalman", "measurement_noise": 0}}, None,
-     "controller.intent.measurement_noise"),
-])
+@pytest.mark.parametrize(
+    "controller, robot, path",
+    [
+        (
+            {"mode": "shrinking", "schedule": [{"t": 1, "w_b": {"crossr": 1}}]},
+            None,
+            "controller.schedule[0].w_b.crossr",
+        ),
+        (
+            {"mode": "shrinking", "schedule": [{"t": 2, "v_max": 1}, {"t": 1, "v_max": 2}]},
+            None,
+            "controller.schedule[1].t",
+        ),
+        (
+            {"mode": "shrinking", "schedule": [{"t": 6, "v_max": 1}]},
+            None,
+            "controller.schedule[0].t",
+        ),
+        ({"mode": "shrinking", "schedule": [{"v_max": 1}]}, None, "controller.schedule[0].t"),
+        ({"mode": "shrinking", "adaptive_rules": "yes"}, None, "controller.adaptive_rules"),
+        ({"mode": "shrinking"}, {"sim_step": 0.5}, "robot.sim_step"),
+        ({"mode": "shrinking"}, {"pid": {"kp": 1}}, "robot.pid.kp"),
+        ({"mode": "shrinking"}, {"camera_std": -0.1}, "robot.camera_std"),
+        (
+            {"mode": "shrinking", "intent": {"method": "kalman", "measurement_noise": 0}},
+            None,
+            "controller.intent.measurement_noise",
+        ),
+    ],
+)
 def test_closed_loop_keys_are_validated(controller, robot, path):
     sections = {"controller": controller}
     if robot is not None:
@@ -196,10 +247,20 @@ def test_closed_loop_keys_are_validated(controller, robot, path):
 
 
 def test_closed_loop_keys_are_read():
-    sc = small(controller={"mode": "shrinking", "adaptive_rules": True, "min_horizon": 0.3,
-                           "intent": {"method": "kalman", "process_noise": 0.2}},
-               robot={"max_turn_rate_deg": 180, "odometry_turn_std_deg": 1.0,
-                      "pid": {"kp_v": 2.0}, "seed": 9})
+    sc = small(
+        controller={
+            "mode": "shrinking",
+            "adaptive_rules": True,
+            "min_horizon": 0.3,
+            "intent": {"method": "kalman", "process_noise": 0.2},
+        },
+        robot={
+            "max_turn_rate_deg": 180,
+            "odometry_turn_std_deg": 1.0,
+            "pid": {"kp_v": 2.0},
+            "seed": 9,
+        },
+    )
     assert sc.controller.adaptive_rules and sc.controller.min_horizon == 0.3
     assert sc.controller.intent.process_noise == 0.2
     assert sc.robot.max_turn_rate == pytest.approx(math.pi)
@@ -210,6 +271,7 @@ def test_closed_loop_keys_are_read():
 
 
 # ------------------------------------------------------------------ missions
+
 
 def failing_between(lo, hi, mode):
     """A planner that fails (in one of several ways) for replans with lo <= t0 < hi."""
@@ -224,15 +286,28 @@ def failing_between(lo, hi, mode):
             t = np.linspace(data.t0, data.t_final, n)
             if mode == "nan":
                 x = y = np.full(n, np.nan)
-            else:                           # start -> predicted obstacle (mid-time) -> end
+            else:  # start -> predicted obstacle (mid-time) -> end
                 tm = 0.5 * (data.t0 + data.t_final)
                 via = data.obstacle_positions(np.array([tm]))[0, 0]
                 pts = np.array([data.start, via, data.target_end()])
                 x, y = (np.interp(t, [data.t0, tm, data.t_final], pts[:, j]) for j in (0, 1))
-            traj = Trajectory(t=t, x=x, y=y, v=np.full(n, 0.5), theta=np.zeros(n),
-                              piecewise_constant_controls=True)
-            return PlanResult(mode == "through", "Injected", "injected", "direct", traj, 0.0,
-                              SolverStats("test", "Injected", 3, 0.0, 0.0))
+            traj = Trajectory(
+                t=t,
+                x=x,
+                y=y,
+                v=np.full(n, 0.5),
+                theta=np.zeros(n),
+                piecewise_constant_controls=True,
+            )
+            return PlanResult(
+                mode == "through",
+                "Injected",
+                "injected",
+                "direct",
+                traj,
+                0.0,
+                SolverStats("test", "Injected", 3, 0.0, 0.0),
+            )
         return inner(data, initial_guesses=initial_guesses)
 
     inner = default_planner(small())
@@ -267,13 +342,17 @@ def test_on_plan_hears_every_plan_in_force_and_only_those():
     heard = []
     planner = failing_between(0.0, 0.1, "raise")
     failing = failing_between(1.5, 3.3, "nan")
-    mission = run_mission(sc, planner=lambda d, initial_guesses=None: (
-        planner if d.t0 < 0.1 else failing)(d, initial_guesses=initial_guesses),
-        on_plan=lambda ref, cap: heard.append((ref, cap)))
+    mission = run_mission(
+        sc,
+        planner=lambda d, initial_guesses=None: (planner if d.t0 < 0.1 else failing)(
+            d, initial_guesses=initial_guesses
+        ),
+        on_plan=lambda ref, cap: heard.append((ref, cap)),
+    )
     adopted = [r for r in mission.replans if not r["fallback"]]
-    assert sum(r["fallback"] for r in mission.replans if r["t"] >= 1.5) >= 2   # some not heard
+    assert sum(r["fallback"] for r in mission.replans if r["t"] >= 1.5) >= 2  # some not heard
     assert len(heard) == 1 + len(adopted)
-    assert heard[0][1] == 0.0 and np.all(heard[0][0].v == 0.0)      # holding position
+    assert heard[0][1] == 0.0 and np.all(heard[0][0].v == 0.0)  # holding position
     for (ref, cap), entry in zip(heard[1:], adopted):
         assert ref.t[0] == pytest.approx(entry["t"]) and cap == pytest.approx(entry["v_max"])
 
@@ -296,7 +375,7 @@ def _random_rate(seeds):
         outcome, msm, miss = independent_outcome(mission, sc)
         assert mission.outcome == outcome, (seed, mission.log)
         assert mission.metrics.final_miss == pytest.approx(miss, abs=1e-9)
-        for name, d in msm.items():        # dense polyline vs refined minimum
+        for name, d in msm.items():  # dense polyline vs refined minimum
             assert mission.metrics.msm[name] == pytest.approx(d, abs=2e-3)
             assert mission.metrics.msm[name] <= d + 1e-9
         assert_commands_sane(mission)
@@ -317,7 +396,7 @@ def test_ex3c_intercepts_with_one_replan_per_update_period():
     sc = load_scenario(SCENARIOS / "ex3c-multiphase.yaml")
     mission = run_mission(sc)
     assert mission.outcome == "ok" == independent_outcome(mission, sc)[0]
-    expected = sc.mission.t_int / sc.controller.replan_period          # 24.2
+    expected = sc.mission.t_int / sc.controller.replan_period  # 24.2
     assert expected - 1 <= len(mission.replans) <= expected + 2
     assert not any(r["fallback"] for r in mission.replans)
     by_t = {round(r["t"], 2): r for r in mission.replans}

@@ -2,6 +2,7 @@
 meta-tests): docstrings on every public name, the strict type-check list kept equal to the
 modules that define the public API, one version, and files and functions of a size a
 reader takes in at one sitting."""
+
 from __future__ import annotations
 
 import ast
@@ -23,7 +24,7 @@ MAX_FILE_LINES, MAX_FUNCTION_LINES = 450, 90
 def pyproject() -> dict:
     if sys.version_info >= (3, 11):
         import tomllib
-    else:                                           # pragma: no cover - Python 3.10
+    else:  # pragma: no cover - Python 3.10
         tomllib = pytest.importorskip("tomli")
     return tomllib.loads((ROOT / "pyproject.toml").read_text())
 
@@ -32,26 +33,38 @@ def pyproject() -> dict:
 def test_every_public_name_has_a_numpydoc_docstring(name):
     obj = getattr(po, name)
     if not (inspect.isclass(obj) or inspect.isfunction(obj)):
-        return                                      # constants and aliases
+        return  # constants and aliases
     doc = inspect.getdoc(obj) or ""
     assert len(doc.split()) >= 5, f"pursuit_ocp.{name} has no real docstring"
-    params = [p for p in inspect.signature(obj).parameters if p not in ("self", "cls")] \
-        if inspect.isfunction(obj) else []
+    params = (
+        [p for p in inspect.signature(obj).parameters if p not in ("self", "cls")]
+        if inspect.isfunction(obj)
+        else []
+    )
     if len(params) >= 2:
         assert "Parameters\n----------" in doc, f"pursuit_ocp.{name}: no Parameters section"
 
 
 def test_every_module_has_a_docstring():
-    missing = [str(p.relative_to(ROOT)) for p in PACKAGE.rglob("*.py")
-               if ast.get_docstring(ast.parse(p.read_text())) is None]
+    missing = [
+        str(p.relative_to(ROOT))
+        for p in PACKAGE.rglob("*.py")
+        if ast.get_docstring(ast.parse(p.read_text())) is None
+    ]
     assert missing == []
 
 
 def test_the_strict_type_check_covers_exactly_the_modules_of_the_public_api():
-    defining = {getattr(po, n).__module__ for n in po.__all__
-                if getattr(getattr(po, n), "__module__", "").startswith("pursuit_ocp")}
-    strict = next(o["module"] for o in pyproject()["tool"]["mypy"]["overrides"]
-                  if o.get("disallow_untyped_defs"))
+    defining = {
+        getattr(po, n).__module__
+        for n in po.__all__
+        if getattr(getattr(po, n), "__module__", "").startswith("pursuit_ocp")
+    }
+    strict = next(
+        o["module"]
+        for o in pyproject()["tool"]["mypy"]["overrides"]
+        if o.get("disallow_untyped_defs")
+    )
     assert set(strict) == defining | {"pursuit_ocp"}
 
 

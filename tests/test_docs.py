@@ -7,6 +7,7 @@
   ``--help`` lists the flag. The scripts are run through their entry points, read from the
   installed distribution's metadata or from pyproject.toml's ``[project.scripts]``.
 """
+
 from __future__ import annotations
 
 import functools
@@ -21,8 +22,13 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
 DISTRIBUTION = "pursuit-ocp"
-SCRIPTS = ("pursuit-solve", "pursuit-robot-sim", "pursuit-sweep", "pursuit-compare",
-           "pursuit-camera")
+SCRIPTS = (
+    "pursuit-solve",
+    "pursuit-robot-sim",
+    "pursuit-sweep",
+    "pursuit-compare",
+    "pursuit-camera",
+)
 
 
 def _rel(path: Path) -> str:
@@ -106,8 +112,7 @@ def code_spans(prose: list[tuple[int, str]]) -> list[tuple[int, int, str]]:
             end = re.compile(r"(?<!`)" + ticks + r"(?!`)").search(text, m.end())
             if not end:
                 break
-            spans.append((line_at(m.start()), line_at(end.start()),
-                          text[m.end():end.start()]))
+            spans.append((line_at(m.start()), line_at(end.start()), text[m.end() : end.start()]))
             pos = end.end()
     return spans
 
@@ -135,7 +140,7 @@ def links(text: str) -> list[tuple[int, str]]:
 
 def slug(heading: str) -> str:
     """GitHub's anchor for a heading's text."""
-    text = re.sub(r"!?\[([^\]]*)\]\([^)]*\)", r"\1", heading)      # links: their text
+    text = re.sub(r"!?\[([^\]]*)\]\([^)]*\)", r"\1", heading)  # links: their text
     text = re.sub(r"<[^>]+>", "", text).strip().lower()
     text = "".join(c for c in text if c.isalnum() or c in "-_ ")
     return text.replace(" ", "-")
@@ -163,7 +168,7 @@ def broken_links(path: Path) -> list[str]:
     for no, target in links(path.read_text(encoding="utf-8")):
         where = f"{_rel(path)}:{no}: {target}"
         if not target or re.match(r"^[a-zA-Z][a-zA-Z0-9+.-]*:", target) or target.startswith("//"):
-            continue                                       # absolute URL: not checked
+            continue  # absolute URL: not checked
         file_part, _, anchor = target.partition("#")
         dest = (path.parent / file_part).resolve() if file_part else path
         try:
@@ -184,18 +189,19 @@ def broken_links(path: Path) -> list[str]:
 
 # --------------------------------------------------------------------------- console scripts
 
+
 def _pyproject_scripts() -> dict[str, str]:
     text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
     try:
-        import tomllib                                    # Python 3.11+
+        import tomllib  # Python 3.11+
     except ModuleNotFoundError:
         try:
-            import tomli as tomllib                       # noqa: F401  (3.10, if installed)
+            import tomli as tomllib  # noqa: F401  (3.10, if installed)
         except ModuleNotFoundError:
             tomllib = None
     if tomllib is not None:
         return dict(tomllib.loads(text).get("project", {}).get("scripts", {}))
-    scripts, inside = {}, False                           # the one table, by hand
+    scripts, inside = {}, False  # the one table, by hand
     for line in text.splitlines():
         line = line.split("#", 1)[0].strip()
         if line.startswith("["):
@@ -226,11 +232,18 @@ def entry_points() -> dict[str, str]:
 def help_text(script: str) -> str:
     """``SCRIPT --help``, run through its entry point with this interpreter."""
     module, _, attr = entry_points()[script].partition(":")
-    code = ("import importlib, sys; f = importlib.import_module(sys.argv[1])\n"
-            "for a in sys.argv[2].split('.'): f = getattr(f, a)\n"
-            "sys.argv = [sys.argv[3], '--help']; f()")
-    run = subprocess.run([sys.executable, "-c", code, module, attr or "main", script],
-                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    code = (
+        "import importlib, sys; f = importlib.import_module(sys.argv[1])\n"
+        "for a in sys.argv[2].split('.'): f = getattr(f, a)\n"
+        "sys.argv = [sys.argv[3], '--help']; f()"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", code, module, attr or "main", script],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, f"{script} --help exited {run.returncode}: {run.stderr[-2000:]}"
     return run.stdout
 
@@ -239,8 +252,10 @@ def _mentions(text: str, names) -> list[tuple[int, str]]:
     """(position, script) of every script named in ``text``."""
     out = []
     for name in names:
-        out += [(m.start(), name) for m in re.finditer(r"(?<![\w-])" + re.escape(name)
-                                                       + r"(?![\w-])", text)]
+        out += [
+            (m.start(), name)
+            for m in re.finditer(r"(?<![\w-])" + re.escape(name) + r"(?![\w-])", text)
+        ]
     return sorted(out)
 
 
@@ -257,12 +272,12 @@ def quoted_flags(text: str, names=SCRIPTS) -> list[tuple[int, str, str]]:
     """(line number, script, flag) for every flag quoted with a script in Markdown ``text``."""
     code, prose = split_blocks(text)
     found = []
-    for no, line in code:                               # code blocks: the whole line
+    for no, line in code:  # code blocks: the whole line
         mentions = _mentions(line, names)
         if mentions:
             found += [(no, _owner(mentions, m.start()), m.group()) for m in _FLAG.finditer(line)]
     lines = dict(prose)
-    for first, last, span in code_spans(prose):         # prose: inline code on such lines
+    for first, last, span in code_spans(prose):  # prose: inline code on such lines
         context = "\n".join(lines[n] for n in range(first, last + 1) if n in lines)
         mentions = _mentions(context, names)
         if not mentions:
@@ -287,6 +302,7 @@ def _all_quoted():
 
 # --------------------------------------------------------------------------- the tests
 
+
 def test_docs_exist():
     names = {p.name for p in DOCS}
     assert "README.md" in names and "index.md" in names, names
@@ -299,8 +315,11 @@ def test_relative_links_resolve(path):
 
 def test_every_page_is_in_the_index():
     index = ROOT / "docs" / "index.md"
-    linked = {(index.parent / t.partition("#")[0]).resolve()
-              for _, t in links(index.read_text(encoding="utf-8")) if t.partition("#")[0]}
+    linked = {
+        (index.parent / t.partition("#")[0]).resolve()
+        for _, t in links(index.read_text(encoding="utf-8"))
+        if t.partition("#")[0]
+    }
     pages = {p.resolve() for p in DOCS if p.parent == index.parent and p != index}
     assert sorted(_rel(p) for p in pages - linked) == []
 
@@ -310,9 +329,11 @@ def test_link_checker_catches_broken_links(tmp_path, monkeypatch):
     (tmp_path / "docs").mkdir()
     (tmp_path / "docs" / "a.md").write_text("# A page\n\n## Sec. 5.1: the `x` trends\n")
     page = tmp_path / "README.md"
-    page.write_text("[ok](docs/a.md) [ok](docs/a.md#sec-51-the-x-trends) [ok](#top)\n"
-                    "# Top\n![img](docs/missing.png) [bad](docs/a.md#nope) [web](https://x.org)\n"
-                    "`[in code](nowhere.md)`\n\n    [indented code](nowhere.md)\n")
+    page.write_text(
+        "[ok](docs/a.md) [ok](docs/a.md#sec-51-the-x-trends) [ok](#top)\n"
+        "# Top\n![img](docs/missing.png) [bad](docs/a.md#nope) [web](https://x.org)\n"
+        "`[in code](nowhere.md)`\n\n    [indented code](nowhere.md)\n"
+    )
     problems = broken_links(page)
     assert len(problems) == 2, problems
     assert "docs/missing.png: no such file" in problems[0]
@@ -321,27 +342,37 @@ def test_link_checker_catches_broken_links(tmp_path, monkeypatch):
 
 def test_slugs_follow_github():
     assert slug("Indirect method (PMP cross-check)") == "indirect-method-pmp-cross-check"
-    assert slug("Typed fields instead of `PlanResult.extras`") == \
-        "typed-fields-instead-of-planresultextras"
+    assert (
+        slug("Typed fields instead of `PlanResult.extras`")
+        == "typed-fields-instead-of-planresultextras"
+    )
     assert slug("Migrating from 0.1") == "migrating-from-01"
     assert anchors("# A\n## A\n```\n# not a heading\n```\n") == {"a", "a-1"}
 
 
 def test_flag_collector():
-    text = ("Run `pursuit-solve S.yaml --json OUT.json`; `--plot` too.\n"
-            "A line without a script: `--ignored`.\n\n"
-            "- `pursuit-robot-sim [--listen HOST:PORT] [--scenario S.yaml |\n"
-            "  --start X Y H]` and `pursuit-solve --robot udp://H:P`\n\n"
-            "A paragraph.\n\n"
-            "    pursuit-sweep s.yaml --store r.sqlite &\n"
-            "```\n"
-            "dask worker --nworkers 8\n"
-            "```\n")
-    assert sorted(quoted_flags(text)) == sorted([
-        (1, "pursuit-solve", "--json"), (1, "pursuit-solve", "--plot"),
-        (4, "pursuit-robot-sim", "--listen"), (4, "pursuit-robot-sim", "--scenario"),
-        (4, "pursuit-robot-sim", "--start"), (5, "pursuit-solve", "--robot"),
-        (9, "pursuit-sweep", "--store")])
+    text = (
+        "Run `pursuit-solve S.yaml --json OUT.json`; `--plot` too.\n"
+        "A line without a script: `--ignored`.\n\n"
+        "- `pursuit-robot-sim [--listen HOST:PORT] [--scenario S.yaml |\n"
+        "  --start X Y H]` and `pursuit-solve --robot udp://H:P`\n\n"
+        "A paragraph.\n\n"
+        "    pursuit-sweep s.yaml --store r.sqlite &\n"
+        "```\n"
+        "dask worker --nworkers 8\n"
+        "```\n"
+    )
+    assert sorted(quoted_flags(text)) == sorted(
+        [
+            (1, "pursuit-solve", "--json"),
+            (1, "pursuit-solve", "--plot"),
+            (4, "pursuit-robot-sim", "--listen"),
+            (4, "pursuit-robot-sim", "--scenario"),
+            (4, "pursuit-robot-sim", "--start"),
+            (5, "pursuit-solve", "--robot"),
+            (9, "pursuit-sweep", "--store"),
+        ]
+    )
 
 
 def test_entry_points_cover_the_scripts():
@@ -358,6 +389,9 @@ def test_quoted_flags_are_accepted(script):
     output = help_text(script)
     assert listed("--help", output)
     assert not listed("--no-such-flag", output), "the check could never fail"
-    missing = [f"{where}: {flag}" for where, flag in _all_quoted().get(script, [])
-               if not listed(flag, output)]
+    missing = [
+        f"{where}: {flag}"
+        for where, flag in _all_quoted().get(script, [])
+        if not listed(flag, output)
+    ]
     assert missing == [], f"not in `{script} --help`:\n" + "\n".join(missing)

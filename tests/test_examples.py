@@ -1,4 +1,5 @@
 """The shipped examples as package data: named as example:NAME, found from anywhere."""
+
 from __future__ import annotations
 
 import os
@@ -15,11 +16,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_every_shipped_scenario_and_sweep_is_an_example():
-    assert example_names("scenarios") == tuple(sorted(
-        p.stem for p in (ROOT / "scenarios").glob("*.yaml")))
-    assert example_names("sweeps") == tuple(sorted(
-        p.stem for p in (ROOT / "sweeps").glob("*.yaml")))
-    assert EXAMPLES_DIR.is_relative_to(Path(po.__file__).resolve().parent)   # in the package
+    assert example_names("scenarios") == tuple(
+        sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml"))
+    )
+    assert example_names("sweeps") == tuple(
+        sorted(p.stem for p in (ROOT / "sweeps").glob("*.yaml"))
+    )
+    assert EXAMPLES_DIR.is_relative_to(Path(po.__file__).resolve().parent)  # in the package
 
 
 def test_an_example_loads_as_its_file_does():
@@ -35,9 +38,13 @@ def test_a_sweep_example_resolves_its_relative_base_inside_the_package():
     assert sweep.base_path.resolve().is_relative_to(EXAMPLES_DIR)
 
 
-@pytest.mark.parametrize("loader, name, meant", [
-    (po.load_scenario, "ex2a-transvers", "ex2a-transverse"),
-    (po.load_sweep, "ex2a-weight", "ex2a-weights")])
+@pytest.mark.parametrize(
+    "loader, name, meant",
+    [
+        (po.load_scenario, "ex2a-transvers", "ex2a-transverse"),
+        (po.load_sweep, "ex2a-weight", "ex2a-weights"),
+    ],
+)
 def test_an_unknown_example_is_one_line_with_the_closest_name(loader, name, meant):
     with pytest.raises(po.ScenarioError, match=f"did you mean example:{meant}\\?") as err:
         loader(f"example:{name}")
@@ -45,9 +52,14 @@ def test_an_unknown_example_is_one_line_with_the_closest_name(loader, name, mean
 
 
 def _solve(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "pursuit_ocp", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=120,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    return subprocess.run(
+        [sys.executable, "-m", "pursuit_ocp", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
 
 
 def test_the_cli_lists_and_runs_examples_from_any_folder(tmp_path):

@@ -1,5 +1,6 @@
 """The indirect (PMP) method: symbolic optimality system vs the paper, and agreement with
 the direct transcription on Ex. 2a, random scenarios and a scenario where waiting is optimal."""
+
 from __future__ import annotations
 
 import json
@@ -30,6 +31,7 @@ RANDOM_SEEDS = (0, 1, 2, 3, 4)
 
 # ----------------------------------------------------------------------------- problems
 
+
 def ex2a() -> ProblemData:
     """Paper Ex. 2a, the shipped scenario."""
     return problem_from_scenario(load_scenario(SCENARIOS / "ex2a-transverse.yaml"))
@@ -39,19 +41,29 @@ def waiting_case() -> ProblemData:
     """Static target 4 m ahead, an obstacle crossing the route at x = 2 (t = 2.5 s),
     strong barrier: the optimal pursuer stops for part of the horizon."""
     return ProblemData(
-        start=np.array([0.0, 0.0]), t0=0.0, t_final=6.0,
+        start=np.array([0.0, 0.0]),
+        t0=0.0,
+        t_final=6.0,
         target=Static(start=(4.0, 0.0)).position,
         obstacles=(Linear(start=(2.0, -2.5), velocity=(0.0, 1.0)).position,),
-        margins=np.array([0.5]), w_b=np.array([2.0]), w_d=0.5, w_v=1.0, v_max=1.5,
-        names=("crosser",))
+        margins=np.array([0.5]),
+        w_b=np.array([2.0]),
+        w_d=0.5,
+        w_v=1.0,
+        v_max=1.5,
+        names=("crosser",),
+    )
 
 
 def random_problem(seed: int) -> ProblemData:
     return problem_from_scenario(random_scenario(np.random.default_rng(seed)))
 
 
-CASES = {"ex2a": ex2a, "waiting": waiting_case,
-         **{f"random{s}": (lambda s=s: random_problem(s)) for s in RANDOM_SEEDS}}
+CASES = {
+    "ex2a": ex2a,
+    "waiting": waiting_case,
+    **{f"random{s}": (lambda s=s: random_problem(s)) for s in RANDOM_SEEDS},
+}
 
 
 def fine_direct(data: ProblemData, nodes: int = FINE_N):
@@ -65,8 +77,12 @@ def fine_direct(data: ProblemData, nodes: int = FINE_N):
     tc = coarse.trajectory.t
     tf = np.linspace(data.t0, data.t_final, nodes + 1)
     X = np.vstack([np.interp(tf, tc, coarse.trajectory.x), np.interp(tf, tc, coarse.trajectory.y)])
-    fine = plan_direct(data, nodes=nodes, backend="ipopt",
-                       initial_guesses=(guess_from_path(X, tf[1] - tf[0], "refine"),))
+    fine = plan_direct(
+        data,
+        nodes=nodes,
+        backend="ipopt",
+        initial_guesses=(guess_from_path(X, tf[1] - tf[0], "refine"),),
+    )
     assert fine.success, fine.message
     return fine
 
@@ -90,13 +106,14 @@ def paper_speed(lam: np.ndarray, data: ProblemData) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- symbolic system
 
+
 def _random_point(rng, m):
     p = rng.normal(0, 2, 2)
     d = rng.uniform(0.2, 0.6, m)
-    phi = rng.uniform(-np.pi, np.pi, m)         # obstacles outside their margins
+    phi = rng.uniform(-np.pi, np.pi, m)  # obstacles outside their margins
     P = p[:, None] + (d + rng.uniform(0.05, 3.0, m)) * np.vstack([np.cos(phi), np.sin(phi)])
     w_d, w_v, v_max = rng.uniform(0.1, 1.0), rng.uniform(0.5, 1.5), rng.uniform(1.2, 2.0)
-    w_b = rng.uniform(0.2, 1.5, m)           # per-obstacle steering weights
+    w_b = rng.uniform(0.2, 1.5, m)  # per-obstacle steering weights
     w = np.concatenate([[w_d, w_v, v_max], w_b])
     # |lam| on both sides of w_v / v_max, where the projected law switches to waiting.
     phi = rng.uniform(-np.pi, np.pi)
@@ -112,7 +129,7 @@ def _eq9(p, lam, p_tar, P, d, w):
     n2 = l1 * l1 + l2 * l2
     xdot = v_max * l1 / np.sqrt(n2) - w_v * l1 / n2
     ydot = v_max * l2 / np.sqrt(n2) - w_v * l2 / n2
-    g = (x - P[0]) ** 2 + (y - P[1]) ** 2 - d ** 2
+    g = (x - P[0]) ** 2 + (y - P[1]) ** 2 - d**2
     l1dot = 2 * w_d * (x - p_tar[0]) - np.sum(2 * w_b * (x - P[0]) / g)
     l2dot = 2 * w_d * (y - p_tar[1]) - np.sum(2 * w_b * (y - P[1]) / g)
     return np.array([xdot, ydot, l1dot, l2dot])
@@ -131,14 +148,14 @@ def test_costate_equations_are_the_papers_eq9(m):
         u = np.array([rng.uniform(0, w[2]), rng.uniform(-np.pi, np.pi)])
         lam_dot = np.asarray(sysm.costate_rhs(p, lam, u, p_tar, P, d, w)).ravel()
         np.testing.assert_allclose(lam_dot, ref[2:], rtol=1e-10, atol=1e-12)
-        assert not np.allclose(lam_dot, -ref[2:], rtol=1e-3)   # a sign slip is caught
+        assert not np.allclose(lam_dot, -ref[2:], rtol=1e-3)  # a sign slip is caught
         # The augmented right-hand side used by the BVP solver.
         z_dot = np.asarray(sysm.rhs(np.concatenate([p, lam]), p_tar, P, d, w)).ravel()
         np.testing.assert_allclose(z_dot[2:], ref[2:], rtol=1e-10, atol=1e-12)
-        if np.hypot(*lam) > w[1] / w[2]:        # v > 0: eq. (9) holds as typed
+        if np.hypot(*lam) > w[1] / w[2]:  # v > 0: eq. (9) holds as typed
             n_moving += 1
             np.testing.assert_allclose(z_dot[:2], ref[:2], rtol=1e-10, atol=1e-12)
-        else:                                   # eq. (9) would drive backwards: the pursuer waits
+        else:  # eq. (9) would drive backwards: the pursuer waits
             n_waiting += 1
             np.testing.assert_array_equal(z_dot[:2], 0.0)
     assert n_moving >= 5 and n_waiting >= 5
@@ -199,12 +216,13 @@ def test_built_functions_are_cached():
 
 # ----------------------------------------------------------------------------- agreement
 
+
 @pytest.mark.parametrize("name", list(CASES))
 def test_indirect_agrees_with_direct(name):
     data, direct, indirect = solved(name)
     assert indirect.success, indirect.message
     assert indirect.status == "converged" and indirect.method == "indirect"
-    assert indirect.eps == 0.0                 # the exact law, not a smoothed one
+    assert indirect.eps == 0.0  # the exact law, not a smoothed one
     cc = cross_check(direct, indirect)
     assert cc["indirect_status"] == "converged"
     assert cc["max_position_diff"] <= 1e-3
@@ -230,11 +248,12 @@ def test_waiting_is_optimal_in_the_constructed_case():
     tr = indirect.trajectory
     waiting = tr.v == 0.0
     span = data.t_final - data.t0
-    assert np.sum(np.diff(tr.t)[waiting[:-1]]) >= 0.1 * span      # stops for >= 10 % of T
+    assert np.sum(np.diff(tr.t)[waiting[:-1]]) >= 0.1 * span  # stops for >= 10 % of T
     sysm, _ = pmp_system(data.n_obstacles)
-    v_u = np.asarray(sysm.speed_unprojected.map(tr.t.size)(indirect.costates.T,
-                                                           data.weights)).ravel()
-    assert np.all(v_u[waiting] < 0)      # the paper's unprojected eq. (8) would go negative
+    v_u = np.asarray(
+        sysm.speed_unprojected.map(tr.t.size)(indirect.costates.T, data.weights)
+    ).ravel()
+    assert np.all(v_u[waiting] < 0)  # the paper's unprojected eq. (8) would go negative
     assert v_u.min() < -0.5
     # The direct plan stops there too.
     inner = np.flatnonzero(waiting)[5:-5]
@@ -286,8 +305,13 @@ def test_failure_is_reported_as_data():
     res = solve_indirect(data, cold=True, continuation=False, max_nodes=300)
     assert time.perf_counter() - t0 < 5.0
     assert not res.success
-    assert res.status in ("max_nodes", "singular_jacobian", "bc_tolerance", "nonfinite",
-                          "margin_violated")
+    assert res.status in (
+        "max_nodes",
+        "singular_jacobian",
+        "bc_tolerance",
+        "nonfinite",
+        "margin_violated",
+    )
     assert res.stats.name == "solve_bvp" and res.method == "indirect"
     cc = cross_check(direct, res)
     assert cc["indirect_status"] == res.status
@@ -300,7 +324,8 @@ def test_cross_check_contract_fields():
     assert set(cc) >= {"indirect_status", "max_position_diff", "cost_rel_diff", "indirect"}
     assert isinstance(cc["max_position_diff"], float) and isinstance(cc["cost_rel_diff"], float)
     assert cc["cost_rel_diff"] == pytest.approx(
-        abs(direct.cost - indirect.cost) / abs(indirect.cost))
+        abs(direct.cost - indirect.cost) / abs(indirect.cost)
+    )
     ind = cc["indirect"]
     keys = ("t", "x", "y", "v", "theta", "lambda1", "lambda2")
     assert set(ind) == set(keys) | {"cost"}

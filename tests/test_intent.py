@@ -1,12 +1,19 @@
 """Predictors of pursuit_ocp.mission.intent against motion known in closed form."""
+
 import math
 
 import numpy as np
 import pytest
 
 from pursuit_ocp.scenario.config import IntentConfig
-from pursuit_ocp.mission.intent import (Prediction, kalman_prediction, least_squares_prediction,
-                                neville, neville_prediction, predict)
+from pursuit_ocp.mission.intent import (
+    Prediction,
+    kalman_prediction,
+    least_squares_prediction,
+    neville,
+    neville_prediction,
+    predict,
+)
 
 POLYNOMIAL = {"neville": neville_prediction, "least-squares": least_squares_prediction}
 
@@ -14,16 +21,17 @@ POLYNOMIAL = {"neville": neville_prediction, "least-squares": least_squares_pred
 def poly_motion(degree, seed=0):
     """A random planar polynomial p(t) of exactly ``degree`` (coefficients O(1))."""
     coef = np.random.default_rng(seed).normal(size=(degree + 1, 2))
-    coef[-1] += 1.0                                      # keep the leading term away from 0
-    return lambda t: np.stack([np.polyval(coef[::-1, j], np.asarray(t, float))
-                               for j in range(2)], axis=-1)
+    coef[-1] += 1.0  # keep the leading term away from 0
+    return lambda t: np.stack(
+        [np.polyval(coef[::-1, j], np.asarray(t, float)) for j in range(2)], axis=-1
+    )
 
 
 @pytest.mark.parametrize("method", sorted(POLYNOMIAL))
 @pytest.mark.parametrize("degree", [0, 1, 2, 3, 4])
 def test_polynomial_predictor_is_exact_for_motion_up_to_its_degree(method, degree):
     t = 0.4 * np.arange(9)
-    tq = np.linspace(-1.0, 12.0, 37)                     # back into and far beyond the data
+    tq = np.linspace(-1.0, 12.0, 37)  # back into and far beyond the data
     for motion_degree in range(degree + 1):
         p = poly_motion(motion_degree, seed=10 * degree + motion_degree)
         pred = POLYNOMIAL[method](t, p(t), degree=degree, window=9, horizon=math.inf)
@@ -52,8 +60,7 @@ def test_neville_matches_the_interpolating_polynomial_and_its_derivative():
     for j in range(2):
         c = np.polyfit(tn, yn[:, j], 4)
         np.testing.assert_allclose(val[:, j], np.polyval(c, tq), rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(rate[:, j], np.polyval(np.polyder(c), tq), rtol=1e-8,
-                                   atol=1e-8)
+        np.testing.assert_allclose(rate[:, j], np.polyval(np.polyder(c), tq), rtol=1e-8, atol=1e-8)
     np.testing.assert_allclose(neville(tn, yn, tn), yn, atol=1e-12)
 
 
@@ -62,7 +69,7 @@ def test_few_samples_clamp_the_degree(method):
     cfg = IntentConfig(method=method, degree=3, window=6)
     one = predict([2.0], [[1.0, -1.0]], cfg)
     np.testing.assert_allclose(one(np.array([2.0, 5.0, 50.0])), [[1.0, -1.0]] * 3)
-    two = predict([0.0, 0.5], [[0.0, 0.0], [0.5, 1.0]], cfg)         # (1, 2) m/s
+    two = predict([0.0, 0.5], [[0.0, 0.0], [0.5, 1.0]], cfg)  # (1, 2) m/s
     np.testing.assert_allclose(two(np.array([1.0, 3.0])), [[1.0, 2.0], [3.0, 6.0]], atol=1e-12)
     assert isinstance(two, Prediction) and two.t_last == 0.5
 
@@ -88,8 +95,10 @@ def test_window_limits_the_history_and_noise_is_smoothed_by_least_squares():
     z = p_true + rng.normal(0, 0.02, p_true.shape)
     tq = t[-1] + np.array([2.0])
     err = {}
-    for name, kw in (("neville", {"degree": 1, "window": 2}),
-                     ("least-squares", {"degree": 1, "window": 20})):
+    for name, kw in (
+        ("neville", {"degree": 1, "window": 2}),
+        ("least-squares", {"degree": 1, "window": 20}),
+    ):
         pred = POLYNOMIAL[name](t, z, horizon=5.0, **kw)
         err[name] = float(np.hypot(*(pred(tq) - (p_true[-1] + np.array([0.3, 0.1]) * 2.0))[0]))
     assert err["least-squares"] < 0.05

@@ -5,6 +5,7 @@ inside functions included (a lazy import still ties two modules together).
 The layer order is written once, here: a module may import modules of its own
 layer or of a lower one. Within a layer, the module graph must have no cycle.
 """
+
 from __future__ import annotations
 
 import ast
@@ -50,7 +51,7 @@ def imported_modules(path: Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".")
-                base = base[:len(base) - node.level + 1]
+                base = base[: len(base) - node.level + 1]
                 target = ".".join(base + ([node.module] if node.module else []))
             else:
                 target = node.module or ""
@@ -90,16 +91,22 @@ def test_every_module_is_in_a_layer():
 
 
 def test_no_import_goes_up_a_layer():
-    upward = sorted(f"{a} (layer {layer_of(a)}) imports {b} (layer {layer_of(b)})"
-                    for a, deps in graph().items() for b in deps
-                    if layer_of(b) > layer_of(a))
+    upward = sorted(
+        f"{a} (layer {layer_of(a)}) imports {b} (layer {layer_of(b)})"
+        for a, deps in graph().items()
+        for b in deps
+        if layer_of(b) > layer_of(a)
+    )
     assert upward == []
 
 
 def test_no_module_imports_a_package_root_above_it():
     """``from .. import x`` of the package root would import every layer."""
-    offenders = sorted(f"{a} imports pursuit_ocp" for a, deps in graph().items()
-                       if "pursuit_ocp" in deps and layer_of(a) != RANK["__init__"])
+    offenders = sorted(
+        f"{a} imports pursuit_ocp"
+        for a, deps in graph().items()
+        if "pursuit_ocp" in deps and layer_of(a) != RANK["__init__"]
+    )
     assert offenders == []
 
 
@@ -139,13 +146,17 @@ def test_no_import_cycles():
 
 
 def test_the_cycle_finder_finds_cycles():
-    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) in (["a", "b", "c"], ["b", "c", "a"],
-                                                               ["c", "a", "b"])
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) in (
+        ["a", "b", "c"],
+        ["b", "c", "a"],
+        ["c", "a", "b"],
+    )
     assert find_cycle({"a": {"b"}, "b": set()}) is None
 
 
-@pytest.mark.parametrize("path", sorted(PACKAGE.rglob("__init__.py")),
-                         ids=lambda p: str(p.relative_to(PACKAGE)))
+@pytest.mark.parametrize(
+    "path", sorted(PACKAGE.rglob("__init__.py")), ids=lambda p: str(p.relative_to(PACKAGE))
+)
 def test_package_inits_only_re_export(path):
     """An ``__init__`` holds a docstring, imports, ``__all__`` and ``__version__``, nothing else."""
     for node in ast.parse(path.read_text()).body:
@@ -154,8 +165,10 @@ def test_package_inits_only_re_export(path):
         if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
             continue
         if isinstance(node, ast.Assign) and all(
-                isinstance(t, ast.Name) and t.id in ("__all__", "__version__")
-                for t in node.targets):
+            isinstance(t, ast.Name) and t.id in ("__all__", "__version__") for t in node.targets
+        ):
             continue
-        raise AssertionError(f"{path.relative_to(PACKAGE)}:{node.lineno}: "
-                             f"{type(node).__name__} in a package __init__")
+        raise AssertionError(
+            f"{path.relative_to(PACKAGE)}:{node.lineno}: "
+            f"{type(node).__name__} in a package __init__"
+        )

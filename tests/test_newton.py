@@ -1,4 +1,5 @@
 """The Newton fast path against IPOPT on the same transcription, and its own guarantees."""
+
 import dataclasses
 import time
 from pathlib import Path
@@ -28,8 +29,10 @@ def ex2a() -> ProblemData:
 def solve_both(data, guess, nodes):
     newton, _ = get_transcription(data.n_obstacles, nodes, solver="newton")
     ipopt, _ = get_transcription(data.n_obstacles, nodes, solver="ipopt")
-    return (newton.solve(data, guess.X, reference=newton.reference(data)),
-            ipopt.solve(data, guess.X, guess.V, guess.Theta))
+    return (
+        newton.solve(data, guess.X, reference=newton.reference(data)),
+        ipopt.solve(data, guess.X, guess.V, guess.Theta),
+    )
 
 
 def test_same_optimum_as_ipopt_on_ex2a_with_its_multipliers():
@@ -59,9 +62,18 @@ def test_random_scenarios_same_best_optimum_as_ipopt(seed):
 
 def test_closed_form_free_flight_is_solved_exactly():
     """No obstacle, w_d = 0: constant speed L/T on the chord, J = -w_v T ln(v_max - L/T)."""
-    data = ProblemData(start=np.zeros(2), t0=0.0, t_final=6.0,
-                       target=Static(start=(4.0, 3.0)).position, obstacles=(),
-                       margins=np.zeros(0), w_b=np.zeros(0), w_d=0.0, w_v=0.7, v_max=1.5)
+    data = ProblemData(
+        start=np.zeros(2),
+        t0=0.0,
+        t_final=6.0,
+        target=Static(start=(4.0, 3.0)).position,
+        obstacles=(),
+        margins=np.zeros(0),
+        w_b=np.zeros(0),
+        w_d=0.0,
+        w_v=0.7,
+        v_max=1.5,
+    )
     solver = CondensedNewton(0, 30)
     # A wiggly start in the domain: Newton must straighten it.
     tau = np.linspace(0, 1, 31)
@@ -82,23 +94,29 @@ def test_warm_replan_converges_quadratically():
     raw = solver.solve(moved, guess.X)
     assert raw.success and raw.iterations <= 3, (raw.status, raw.iterations)
     ref, _ = get_transcription(1, 50, solver="ipopt")
-    assert raw.cost == pytest.approx(ref.solve(moved, guess.X, guess.V, guess.Theta).cost,
-                                     rel=1e-9)
+    assert raw.cost == pytest.approx(ref.solve(moved, guess.X, guess.V, guess.Theta).cost, rel=1e-9)
 
 
 def test_a_guess_through_an_obstacle_is_entered_by_margin_continuation():
     """Straight through a static obstacle: the continuation ends at a strict local
     optimum of the NLP, which IPOPT started there confirms (it does not move)."""
-    data = ProblemData(start=np.zeros(2), t0=0.0, t_final=6.0,
-                       target=Static(start=(6.0, 0.0)).position,
-                       obstacles=(Static(start=(3.0, 0.1)).position,),
-                       margins=np.array([0.6]), w_b=np.array([0.8]), w_d=0.0, w_v=1.0,
-                       v_max=2.0)
+    data = ProblemData(
+        start=np.zeros(2),
+        t0=0.0,
+        t_final=6.0,
+        target=Static(start=(6.0, 0.0)).position,
+        obstacles=(Static(start=(3.0, 0.1)).position,),
+        margins=np.array([0.6]),
+        w_b=np.array([0.8]),
+        w_d=0.0,
+        w_v=1.0,
+        v_max=2.0,
+    )
     X = np.vstack([np.linspace(0, 6, 41), np.zeros(41)])
     newton, _ = get_transcription(1, 40, solver="newton")
     fast = newton.solve(data, X)
     assert fast.success, fast.status
-    assert np.all(fast.X[1, 1:-1] < 0)       # went below, the side the guess was on
+    assert np.all(fast.X[1, 1:-1] < 0)  # went below, the side the guess was on
     g = guess_from_path(fast.X, 6.0 / 40, "newton")
     ipopt, _ = get_transcription(1, 40, solver="ipopt")
     ref = ipopt.solve(data, g.X, g.V, g.Theta)
@@ -111,9 +129,17 @@ def test_waiting_optimum_by_the_standstill_active_set():
     """Where stopping is optimal (v = 0, the kink of |p_k+1 - p_k|) the standing intervals
     are an active set: same stops, cost, path and multipliers as IPOPT's bound v >= 0."""
     data = ProblemData(
-        start=np.array([0.0, 0.0]), t0=0.0, t_final=6.0, target=Static(start=(4.0, 0.0)).position,
+        start=np.array([0.0, 0.0]),
+        t0=0.0,
+        t_final=6.0,
+        target=Static(start=(4.0, 0.0)).position,
         obstacles=(Linear(start=(2.0, -2.5), velocity=(0.0, 1.0)).position,),
-        margins=np.array([0.5]), w_b=np.array([2.0]), w_d=0.5, w_v=1.0, v_max=1.5)
+        margins=np.array([0.5]),
+        w_b=np.array([2.0]),
+        w_d=0.5,
+        w_v=1.0,
+        v_max=1.5,
+    )
     auto = plan_direct(data, nodes=50)
     ref = plan_direct(data, nodes=50, backend="ipopt")
     fast, slow = auto.raw, ref.raw
@@ -174,7 +200,7 @@ def test_compiled_functions_give_the_same_solves_and_are_cached(tmp_path, monkey
     np.testing.assert_allclose(native.lam_dyn, vm.lam_dyn, rtol=1e-12, atol=1e-12)
     assert native.cost == pytest.approx(vm.cost, rel=1e-14)
     assert len(list(tmp_path.glob("*.so"))) == 1
-    again = CondensedNewton(1, 20)           # a new solver (or process): from the cache
+    again = CondensedNewton(1, 20)  # a new solver (or process): from the cache
     assert again.compiled
     assert again.solve(data, g.X).cost == pytest.approx(vm.cost, rel=1e-14)
     # A damaged entry is not loaded (and removed); compiling rebuilds it.
@@ -208,12 +234,13 @@ def test_a_dead_build_leaves_nothing_that_blocks_the_next(tmp_path, monkeypatch)
     if not jit.enabled():
         pytest.skip("no C compiler")
     key = cache_key(0, 8, 1e-4)
-    (tmp_path / f"{key}.lock").write_text("")                          # nobody holds it
-    (tmp_path / f".{key}.99999.c").write_text("half a source file")     # a dead build's
+    (tmp_path / f"{key}.lock").write_text("")  # nobody holds it
+    (tmp_path / f".{key}.99999.c").write_text("half a source file")  # a dead build's
     solver = CondensedNewton(0, 8)
 
     def broken(*args, **kwargs):
         raise RuntimeError("injected code generation failure")
+
     monkeypatch.setattr(ca, "CodeGenerator", broken)
     assert not solver.compile(wait=True)
     monkeypatch.undo()
@@ -221,8 +248,8 @@ def test_a_dead_build_leaves_nothing_that_blocks_the_next(tmp_path, monkeypatch)
     monkeypatch.setenv("PURSUIT_OCP_JIT", "1")
     t = time.perf_counter()
     assert solver.compile(wait=True)
-    assert time.perf_counter() - t < 60                  # not waiting out a timeout
-    assert not list(tmp_path.glob(".*"))                 # leftovers removed
+    assert time.perf_counter() - t < 60  # not waiting out a timeout
+    assert not list(tmp_path.glob(".*"))  # leftovers removed
 
 
 def perturbed_costs(solver, data, X, rng, n=40, size=1e-6):
@@ -235,7 +262,7 @@ def perturbed_costs(solver, data, X, rng, n=40, size=1e-6):
         if data.n_obstacles:
             c = np.sum((Y[None, :, 1:-1] - obstacles) ** 2, axis=1) - data.margins[:, None] ** 2
             if c.min() < solver.safety_epsilon:
-                return None                     # a node's margin bound: not a feasible point
+                return None  # a node's margin bound: not a feasible point
         value, room = solver.objective(data, Y)
         return value if room > 0 else None
 

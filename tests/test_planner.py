@@ -1,4 +1,5 @@
 """The direct planner against things that are known independently of it."""
+
 import numpy as np
 import pytest
 
@@ -9,13 +10,15 @@ from pursuit_ocp.testing import exhaustive_guesses, random_scenario
 
 
 def _free_scenario(w_d=0.0, t_int=6.0, v_max=1.5, target=(4.0, 3.0)):
-    return scenario_from_dict({
-        "name": "free",
-        "mission": {"t_int": t_int},
-        "pursuer": {"start": [0.0, 0.0], "v_max": v_max},
-        "weights": {"w_d": w_d, "w_v": 0.7, "w_b": 0.8},
-        "target": {"motion": {"type": "static", "position": list(target)}},
-    })
+    return scenario_from_dict(
+        {
+            "name": "free",
+            "mission": {"t_int": t_int},
+            "pursuer": {"start": [0.0, 0.0], "v_max": v_max},
+            "weights": {"w_d": w_d, "w_v": 0.7, "w_b": 0.8},
+            "target": {"motion": {"type": "static", "position": list(target)}},
+        }
+    )
 
 
 def test_no_obstacles_no_tracking_is_the_straight_line_at_constant_speed():
@@ -56,8 +59,9 @@ def test_random_scenarios_reach_keep_margins_and_find_the_best_optimum(seed):
     cost = plan_cost(traj.t, traj.x, traj.y, scenario)
     # The same problem from 40 random guesses the planner has never seen.
     data = problem_from_scenario(scenario)
-    exhaustive = plan_direct(data, nodes=nodes,
-                             initial_guesses=tuple(exhaustive_guesses(data, nodes, 40, rng)))
+    exhaustive = plan_direct(
+        data, nodes=nodes, initial_guesses=tuple(exhaustive_guesses(data, nodes, 40, rng))
+    )
     best = min(exhaustive.stats.local_optima_costs + result.stats.local_optima_costs)
     assert cost <= best + 0.005 * max(abs(best), 1.0), (cost, best)
     # The midpoint-rule cost the solver reports agrees with the dense quadrature.

@@ -1,4 +1,5 @@
 """The bridge's wire protocol: round trips, fuzzing, bit flips, replay and reflection."""
+
 import hashlib
 import hmac
 import struct
@@ -8,31 +9,60 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pursuit_ocp.bridge.messages import (HEADER, KEY_SIZE, MAC_SIZE, MAGIC, MAX_SAMPLES,
-                                         REASONS, VERSION, Feedback, Mode, MsgType, Plan, Stop,
-                                         direction_keys, encode, load_key, seal_datagram,
-                                         session_keys)
+from pursuit_ocp.bridge.messages import (
+    HEADER,
+    KEY_SIZE,
+    MAC_SIZE,
+    MAGIC,
+    MAX_SAMPLES,
+    REASONS,
+    VERSION,
+    Feedback,
+    Mode,
+    MsgType,
+    Plan,
+    Stop,
+    direction_keys,
+    encode,
+    load_key,
+    seal_datagram,
+    session_keys,
+)
 from pursuit_ocp.bridge.protocol import ClientEndpoint, RobotEndpoint
 from pursuit_ocp.errors import KeyFileError
 
 KEY = bytes(range(KEY_SIZE))
 WALL = 1.8e9
-FUZZ = dict(deadline=None, database=None, derandomize=True,
-            suppress_health_check=list(HealthCheck))
+FUZZ = dict(deadline=None, database=None, derandomize=True, suppress_health_check=list(HealthCheck))
 
 
 def _plan(plan_id=1, t0=0.0, n=5, v=1.0):
     t = t0 + 0.05 * np.arange(n)
-    return Plan(plan_id, 1.8, t0, np.column_stack([t, 1 + v * (t - t0), np.full(n, 2.0),
-                                                   np.zeros(n), np.full(n, v)]))
+    return Plan(
+        plan_id,
+        1.8,
+        t0,
+        np.column_stack([t, 1 + v * (t - t0), np.full(n, 2.0), np.zeros(n), np.full(n, v)]),
+    )
 
 
 def _feedback(robot, now):
-    return Feedback(t=0.5, x=1.0, y=2.0, theta=0.3, v=1.2, omega=-0.1, e_along=0.01,
-                    e_lat=-0.02, echo_time=robot.peer_send_time,
-                    echo_delay=now - robot.peer_recv_time, plan_id=1, mode=int(Mode.TRACKING),
-                    n_received=robot.session_received,
-                    rejects=tuple(robot.rejects[r] for r in REASONS))
+    return Feedback(
+        t=0.5,
+        x=1.0,
+        y=2.0,
+        theta=0.3,
+        v=1.2,
+        omega=-0.1,
+        e_along=0.01,
+        e_lat=-0.02,
+        echo_time=robot.peer_send_time,
+        echo_delay=now - robot.peer_recv_time,
+        plan_id=1,
+        mode=int(Mode.TRACKING),
+        n_received=robot.session_received,
+        rejects=tuple(robot.rejects[r] for r in REASONS),
+    )
 
 
 def _pair(now=100.0):
@@ -53,7 +83,7 @@ def _datagrams():
     robot.open(hello, now, WALL)
     waiting, answering = ClientEndpoint(KEY), RobotEndpoint(KEY)
     answering.open(waiting.hello(now, WALL), now, WALL)
-    out.append(("ack", answering.ack(now), waiting, now))   # a client waiting for this ack
+    out.append(("ack", answering.ack(now), waiting, now))  # a client waiting for this ack
     client.open(robot.ack(now), now)
     out.append(("plan", client.seal(_plan(), now + 0.01), robot, now + 0.011))
     out.append(("stop", client.seal(Stop(), now + 0.01), robot, now + 0.011))
@@ -78,7 +108,7 @@ def test_round_trip_of_every_message():
     assert got.x == fb.x and abs(got.v - fb.v) < 1e-6
     assert isinstance(robot.open(client.seal(Stop(), 100.3), 100.3, WALL).message, Stop)
     assert sum(robot.rejects.values()) == sum(client.rejects.values()) == 0
-    assert len(client.seal(_plan(n=MAX_SAMPLES), 100.4)) <= 1472     # one Ethernet frame
+    assert len(client.seal(_plan(n=MAX_SAMPLES), 100.4)) <= 1472  # one Ethernet frame
 
 
 def test_keys_are_per_direction_and_bound_to_both_nonces():
@@ -100,15 +130,15 @@ def test_every_single_bit_flip_is_rejected(name):
         assert _open(ep, bytes(bad), now) is None, f"bit {bit} of {name}"
     assert sum(ep.rejects.values()) == 8 * len(data)
     assert set(ep.rejects) <= set(REASONS)
-    assert _open(ep, data, now) is not None                 # the original still passes
+    assert _open(ep, data, now) is not None  # the original still passes
 
 
 def test_replays_are_rejected():
     client, robot = _pair()
     first, second = client.seal(_plan(1), 100.1), client.seal(_plan(2), 100.2)
     assert robot.open(second, 100.2, WALL) is not None
-    assert robot.open(first, 100.21, WALL) is None           # older sequence number
-    assert robot.open(second, 100.22, WALL) is None          # the same one again
+    assert robot.open(first, 100.21, WALL) is None  # older sequence number
+    assert robot.open(second, 100.22, WALL) is None  # the same one again
     assert robot.rejects["replay"] == 2
     fb = robot.seal(_feedback(robot, 100.3), 100.3)
     assert client.open(fb, 100.3) is not None and client.open(fb, 100.31) is None
@@ -122,18 +152,18 @@ def test_replayed_handshakes_are_rejected():
     ack = robot.ack(100.0)
     session = robot.session
     assert robot.open(hello, 100.5, WALL) is None and robot.session == session
-    assert robot.rejects["replay"] == 1                     # the session was not reset
+    assert robot.rejects["replay"] == 1  # the session was not reset
     assert client.open(ack, 100.0) is not None
-    assert client.open(ack, 100.1) is None                  # no HELLO pending any more
+    assert client.open(ack, 100.1) is None  # no HELLO pending any more
     assert client.rejects["replay"] == 1
-    late = ClientEndpoint(KEY).hello(100.0, WALL - 3600)   # a HELLO from an hour ago
+    late = ClientEndpoint(KEY).hello(100.0, WALL - 3600)  # a HELLO from an hour ago
     assert robot.open(late, 100.6, WALL) is None and robot.rejects["stale"] == 1
 
 
 def test_reflected_datagrams_are_rejected():
     client, robot = _pair()
     feedback = robot.seal(_feedback(robot, 100.1), 100.1)
-    assert robot.open(feedback, 100.1, WALL) is None        # back at its sender
+    assert robot.open(feedback, 100.1, WALL) is None  # back at its sender
     plan = client.seal(_plan(), 100.2)
     assert client.open(plan, 100.2) is None
     assert robot.rejects["type"] == client.rejects["type"] == 1
@@ -147,7 +177,7 @@ def test_old_session_datagrams_are_rejected():
     client, robot = _pair()
     old_plan = client.seal(_plan(), 100.1)
     old_feedback = robot.seal(_feedback(robot, 100.1), 100.1)
-    robot.open(client.hello(101.0, WALL), 101.0, WALL)      # re-handshake
+    robot.open(client.hello(101.0, WALL), 101.0, WALL)  # re-handshake
     client.open(robot.ack(101.0), 101.0)
     assert robot.open(old_plan, 101.1, WALL) is None
     assert client.open(old_feedback, 101.1) is None
@@ -158,7 +188,7 @@ def test_old_session_datagrams_are_rejected():
 def test_delayed_datagrams_are_stale():
     client, robot = _pair()
     assert robot.open(client.seal(_plan(), 100.1), 100.1, WALL) is not None
-    held = client.seal(_plan(), 100.2)                      # held back in the network
+    held = client.seal(_plan(), 100.2)  # held back in the network
     assert robot.open(held, 100.2 + robot.max_age + 0.05, WALL) is None
     assert robot.rejects["stale"] == 1
     assert robot.open(client.seal(_plan(), 101.0), 101.0, WALL) is not None
@@ -173,19 +203,23 @@ def _forge(key, mtype, session, seq, payload, send_time=100.1):
 def test_authentic_nonsense_payloads_are_rejected():
     client, robot = _pair()
     good = _plan(n=3)
-    for samples in (good.samples[::-1], np.full((3, 5), np.nan), np.zeros((0, 5)),
-                    np.zeros((MAX_SAMPLES + 1, 5))):
-        with pytest.raises(ValueError):                     # the encoder refuses them
+    for samples in (
+        good.samples[::-1],
+        np.full((3, 5), np.nan),
+        np.zeros((0, 5)),
+        np.zeros((MAX_SAMPLES + 1, 5)),
+    ):
+        with pytest.raises(ValueError):  # the encoder refuses them
             client.seal(Plan(1, 1.8, 0.0, samples), 100.1)
-    payload = bytearray(client.seal(good, 100.1)[HEADER.size:-MAC_SIZE])
-    payload[18 + 28:18 + 32] = struct.pack("!f", -1.0)      # sample times out of order
-    nan_cap = bytearray(client.seal(good, 100.1)[HEADER.size:-MAC_SIZE])
+    payload = bytearray(client.seal(good, 100.1)[HEADER.size : -MAC_SIZE])
+    payload[18 + 28 : 18 + 32] = struct.pack("!f", -1.0)  # sample times out of order
+    nan_cap = bytearray(client.seal(good, 100.1)[HEADER.size : -MAC_SIZE])
     nan_cap[4:8] = struct.pack("!f", float("nan"))
     for i, bad in enumerate((payload, nan_cap)):
         forged = _forge(client.send_key, MsgType.PLAN, robot.session, 50 + i, bytes(bad))
         assert robot.open(forged, 100.1, WALL) is None
-    fb = bytearray(robot.seal(_feedback(robot, 100.1), 100.1)[HEADER.size:-MAC_SIZE])
-    fb[64] = 9                                              # no such mode
+    fb = bytearray(robot.seal(_feedback(robot, 100.1), 100.1)[HEADER.size : -MAC_SIZE])
+    fb[64] = 9  # no such mode
     forged = _forge(robot.send_key, MsgType.FEEDBACK, robot.session, 50, bytes(fb))
     assert client.open(forged, 100.1) is None
     assert robot.rejects["payload"] == 2 and client.rejects["payload"] == 1
@@ -235,6 +269,7 @@ def _fuzz(strategy, derive):
     @given(strategy)
     def run(drawn):
         _offer(derive(drawn), count)
+
     run()
     assert count[0] >= _PER_TEST
 
@@ -242,29 +277,42 @@ def _fuzz(strategy, derive):
 def test_fuzz_random_bytes():
     def derive(data):
         typed = [MAGIC + bytes([VERSION, t]) + data for t in range(7)]
-        return [data, data[::-1], data[:len(data) // 2]] + typed
+        return [data, data[::-1], data[: len(data) // 2]] + typed
+
     _fuzz(st.binary(max_size=400), derive)
 
 
 def test_fuzz_plausible_headers():
-    fields = st.tuples(st.integers(0, 7), st.sampled_from([0, 1, _ENDPOINTS[0].session]),
-                       st.integers(0, 2 ** 64 - 1), st.floats(), st.integers(0, 2 ** 16 - 1),
-                       st.binary(max_size=1500))
+    fields = st.tuples(
+        st.integers(0, 7),
+        st.sampled_from([0, 1, _ENDPOINTS[0].session]),
+        st.integers(0, 2**64 - 1),
+        st.floats(),
+        st.integers(0, 2**16 - 1),
+        st.binary(max_size=1500),
+    )
 
     def derive(f):
         mtype, session, seq, send_time, length, rest = f
         out = []
         for n in (length, len(rest) - MAC_SIZE, 0, 18, 109):
-            for tail in (rest, rest[:n + MAC_SIZE]):
-                out.append(HEADER.pack(MAGIC, VERSION, mtype, session, seq, send_time,
-                                       max(0, min(n, 2 ** 16 - 1))) + tail)
+            for tail in (rest, rest[: n + MAC_SIZE]):
+                out.append(
+                    HEADER.pack(
+                        MAGIC, VERSION, mtype, session, seq, send_time, max(0, min(n, 2**16 - 1))
+                    )
+                    + tail
+                )
         return out
+
     _fuzz(fields, derive)
 
 
 def test_fuzz_mutated_datagrams():
-    edits = st.tuples(st.lists(st.tuples(st.integers(0, 2000), st.integers(0, 255)),
-                               min_size=1, max_size=4), st.integers(-40, 40))
+    edits = st.tuples(
+        st.lists(st.tuples(st.integers(0, 2000), st.integers(0, 255)), min_size=1, max_size=4),
+        st.integers(-40, 40),
+    )
 
     def derive(e):
         changes, resize = e
@@ -274,28 +322,38 @@ def test_fuzz_mutated_datagrams():
             for pos, val in changes:
                 buf[pos % len(buf)] = val
             out.append(bytes(buf))
-            out.append(bytes(buf[:len(buf) + resize] if resize < 0 else buf + bytes(resize)))
+            out.append(bytes(buf[: len(buf) + resize] if resize < 0 else buf + bytes(resize)))
         return out
+
     _fuzz(edits, derive)
 
 
 def test_fuzz_authentic_random_payloads():
     """Correctly sealed garbage: the payload checks must not raise either."""
     client, robot = _ENDPOINTS
-    plans = st.builds(lambda pid, cap, tb, n, raw: struct.pack("!IfdH", pid, cap, tb, n)
-                      + raw[:28 * n], st.integers(0, 2 ** 32 - 1), st.floats(width=32),
-                      st.floats(), st.integers(0, MAX_SAMPLES + 1),
-                      st.binary(min_size=28 * (MAX_SAMPLES + 1),
-                                max_size=28 * (MAX_SAMPLES + 1)))
-    payloads = st.one_of(plans, st.binary(max_size=MAX_SAMPLES * 28 + 18),
-                         st.binary(min_size=109, max_size=109))
+    plans = st.builds(
+        lambda pid, cap, tb, n, raw: struct.pack("!IfdH", pid, cap, tb, n) + raw[: 28 * n],
+        st.integers(0, 2**32 - 1),
+        st.floats(width=32),
+        st.floats(),
+        st.integers(0, MAX_SAMPLES + 1),
+        st.binary(min_size=28 * (MAX_SAMPLES + 1), max_size=28 * (MAX_SAMPLES + 1)),
+    )
+    payloads = st.one_of(
+        plans, st.binary(max_size=MAX_SAMPLES * 28 + 18), st.binary(min_size=109, max_size=109)
+    )
 
     def derive(p):
         cuts = sorted({0, 18, 109, len(p) // 3, len(p) // 2, max(len(p) - 28, 0), len(p)})
-        out = [_forge(robot.send_key, MsgType.FEEDBACK, client.session, 2 ** 63, p, 100.5),
-               _forge(client.send_key, MsgType.STOP, client.session, 2 ** 63, p, 100.5)]
-        out += [_forge(client.send_key, MsgType.PLAN, client.session, 2 ** 63, p[:c], 100.5)
-                for c in cuts]
-        return out + [_forge(client.send_key, MsgType.PLAN, client.session, 2 ** 63, p,
-                             float("nan"))] * (10 - len(out))
+        out = [
+            _forge(robot.send_key, MsgType.FEEDBACK, client.session, 2**63, p, 100.5),
+            _forge(client.send_key, MsgType.STOP, client.session, 2**63, p, 100.5),
+        ]
+        out += [
+            _forge(client.send_key, MsgType.PLAN, client.session, 2**63, p[:c], 100.5) for c in cuts
+        ]
+        return out + [
+            _forge(client.send_key, MsgType.PLAN, client.session, 2**63, p, float("nan"))
+        ] * (10 - len(out))
+
     _fuzz(payloads, derive)

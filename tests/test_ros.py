@@ -4,6 +4,7 @@ Every flight starts ``pursuit-robot-sim --ros`` and ``pursuit-solve --robot ros`
 subprocess on its own ``ROS_DOMAIN_ID`` and localhost-only discovery, and kills both in a
 ``finally``. Ex. 2a closed loop is 5 s of mission, so each flight takes about 10 s.
 """
+
 import importlib.util
 import itertools
 import json
@@ -28,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 EX2A_CL = ROOT / "scenarios" / "ex2a-closed-loop.yaml"
 HAVE_ROS = importlib.util.find_spec("rclpy") is not None
 needs_ros = pytest.mark.skipif(not HAVE_ROS, reason="the ros extra (rclpy) is not installed")
-_DOMAINS = itertools.count(20 + os.getpid() % 60)     # one ROS_DOMAIN_ID per flight
+_DOMAINS = itertools.count(20 + os.getpid() % 60)  # one ROS_DOMAIN_ID per flight
 SOLVE = "from pursuit_ocp.cli.solve import entry_point; entry_point()"
 SIM = "from pursuit_ocp.cli.robot_sim import entry_point; entry_point()"
 
@@ -38,8 +39,10 @@ def test_topic_tokens_follow_the_rule():
     assert topic_token("Crosser") == "crosser"
     assert topic_token("2nd wall") == "o_2nd_wall"
     topics = RosTopics.of("/pursuit", ["obstacle-1", "b"])
-    assert topics.obstacles == {"obstacle-1": "/pursuit/obstacles/obstacle_1/point",
-                                "b": "/pursuit/obstacles/b/point"}
+    assert topics.obstacles == {
+        "obstacle-1": "/pursuit/obstacles/obstacle_1/point",
+        "b": "/pursuit/obstacles/b/point",
+    }
     assert (topics.odom, topics.cmd_vel) == ("/pursuit/odom", "/pursuit/cmd_vel")
 
 
@@ -58,7 +61,7 @@ def test_robot_spec_parsing():
 
 def test_robot_kind_ros_needs_the_robot_flag(capsys):
     assert solve_main([str(EX2A_CL)]) == 2
-    line, = capsys.readouterr().err.strip().splitlines()
+    (line,) = capsys.readouterr().err.strip().splitlines()
     assert "robot.kind 'ros' needs --robot ros" in line
     assert solve_main([str(EX2A_CL), "--robot", "ros:bad"]) == 2
     assert "ros:/NAMESPACE" in capsys.readouterr().err
@@ -86,15 +89,25 @@ def test_non_finite_messages_are_dropped_and_counted():
 
 
 def ros_env() -> dict:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(next(_DOMAINS)),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(next(_DOMAINS)),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+    )
     env.pop("ROS_LOCALHOST_ONLY", None)
     return env
 
 
 def start(code: str, args, env) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-c", code, *map(str, args)], cwd=ROOT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *map(str, args)],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def start_sim(env, log: Path, *extra) -> subprocess.Popen:
@@ -134,11 +147,14 @@ class Viewer:
             monkeypatch.setenv(key, env[key])
         self.ctx, self.got = make_context(), {"plan": [], "markers": [], "status": []}
         self.node = rclpy.create_node("viewer", context=self.ctx)
-        for topic, kind, qos in (("plan", convert.Path, "latched"),
-                                 ("markers", convert.MarkerArray, "latched"),
-                                 ("status", convert.String, "command")):
-            self.node.create_subscription(kind, f"/pursuit/{topic}",
-                                          self.got[topic].append, convert.qos(qos))
+        for topic, kind, qos in (
+            ("plan", convert.Path, "latched"),
+            ("markers", convert.MarkerArray, "latched"),
+            ("status", convert.String, "command"),
+        ):
+            self.node.create_subscription(
+                kind, f"/pursuit/{topic}", self.got[topic].append, convert.qos(qos)
+            )
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         threading.Thread(target=self._spin, daemon=True).start()
@@ -173,12 +189,12 @@ def test_the_two_nodes_fly_ex2a_closed_loop(tmp_path, monkeypatch):
         if viewer is not None:
             viewer.close()
     got = viewer.got
-    assert len(got["plan"]) >= 5 and len(got["plan"][-1].poses) >= 2       # one per replan
+    assert len(got["plan"]) >= 5 and len(got["plan"][-1].poses) >= 2  # one per replan
     assert {m.ns for m in got["markers"][-1].markers} == {"margins", "predicted", "target_end"}
     final = json.loads(got["status"][-1].data)
     assert final["outcome"] == "ok" and final["replans"] >= 5 and final["dropped"]["odom"] == 0
     scenario = load_scenario(EX2A_CL)
-    assert robot["t_mission"][0] == -1.0                  # the world held still at first
+    assert robot["t_mission"][0] == -1.0  # the world held still at first
     executed, metrics, outcome = judge_log(scenario, robot)
     assert outcome == "ok", metrics
     assert executed.t[-1] > 4.0
@@ -214,7 +230,7 @@ def test_a_killed_planner_leaves_the_robot_stopped_by_its_watchdog(tmp_path):
         planner = start(SOLVE, [EX2A_CL, "--robot", "ros:/killed"], env)
         seen = read_until(planner, lambda ln: mission_time(ln) >= 1.5, 60)
         assert "t=" in seen, seen + planner.stderr.read()
-        planner.send_signal(signal.SIGKILL)              # no zero Twist from it
+        planner.send_signal(signal.SIGKILL)  # no zero Twist from it
         planner.wait(timeout=10)
         time.sleep(2.5)
         robot = stop_sim(sim, log)
@@ -224,13 +240,15 @@ def test_a_killed_planner_leaves_the_robot_stopped_by_its_watchdog(tmp_path):
     t_wall, v = np.asarray(robot["t_wall"]), np.asarray(robot["v"])
     last_cmd = robot["cmd_t_wall"][-1]
     v_then = float(np.interp(last_cmd, t_wall, v))
-    assert v_then > 0.3                                   # it was moving
+    assert v_then > 0.3  # it was moving
     deadline = last_cmd + cfg.watchdog_timeout + v_then / cfg.stop_deceleration + 0.1
     after = t_wall >= deadline
     assert after.sum() > 10 and np.all(np.abs(v[after]) <= 0.05), v[after][:5]
     stopped = t_wall[np.flatnonzero((np.abs(v) <= 0.05) & (t_wall > last_cmd))[0]]
-    print(f"stopped {stopped - last_cmd:.2f} s after the last cmd_vel (allowed "
-          f"{deadline - 0.1 - last_cmd:.2f} s)")
+    print(
+        f"stopped {stopped - last_cmd:.2f} s after the last cmd_vel (allowed "
+        f"{deadline - 0.1 - last_cmd:.2f} s)"
+    )
     assert any("watchdog" in e["text"] for e in robot["events"])
 
 
@@ -238,9 +256,16 @@ def test_a_killed_planner_leaves_the_robot_stopped_by_its_watchdog(tmp_path):
 def test_an_obstacle_topic_never_published_is_exit_2_in_one_line(tmp_path):
     env, log = ros_env(), tmp_path / "robot.json"
     ghost = tmp_path / "ghost.yaml"
-    ghost.write_text(EX2A_CL.read_text().replace("obstacles:\n", (
-        "obstacles:\n  - {name: Ghost-1, radius: 0.1, margin: 0.3, "
-        "motion: {type: static, position: [5.0, 1.0]}}\n"), 1))
+    ghost.write_text(
+        EX2A_CL.read_text().replace(
+            "obstacles:\n",
+            (
+                "obstacles:\n  - {name: Ghost-1, radius: 0.1, margin: 0.3, "
+                "motion: {type: static, position: [5.0, 1.0]}}\n"
+            ),
+            1,
+        )
+    )
     sim = planner = None
     try:
         sim = start_sim(env, log, "--namespace", "/ghost")
@@ -249,7 +274,7 @@ def test_an_obstacle_topic_never_published_is_exit_2_in_one_line(tmp_path):
     finally:
         kill(planner, sim)
     assert planner.returncode == 2, stdout + stderr
-    line, = stderr.strip().splitlines()
+    (line,) = stderr.strip().splitlines()
     assert "/ghost/obstacles/ghost_1/point" in line and "within 5 s" in line
     assert "/ghost/target/point" not in line
 
@@ -273,15 +298,17 @@ def test_the_planner_node_drops_and_counts_non_finite_messages(monkeypatch):
         with RosRobot(load_scenario(EX2A_CL), "/drop") as robot:
             deadline = time.monotonic() + 20
             while time.monotonic() < deadline and not (
-                    robot.dropped["odom"] and robot.dropped["target"] and robot.status()[
-                        "odom_age"] is not None):
+                robot.dropped["odom"]
+                and robot.dropped["target"]
+                and robot.status()["odom_age"] is not None
+            ):
                 odom.publish(convert.odom_msg(time.time(), math.nan, 0.0, 0.0, 0.0, 0.0))
                 target.publish(convert.point_msg(time.time(), 1.0, math.inf))
                 odom.publish(convert.odom_msg(time.time(), 3.0, 3.0, 0.0, 0.0, 0.0))
                 time.sleep(0.05)
             status = robot.status()
             assert status["dropped"]["odom"] > 0 and status["dropped"]["target"] > 0
-            assert np.allclose(robot.pose(), (3.0, 3.0, 0.0))   # the valid ones got through
+            assert np.allclose(robot.pose(), (3.0, 3.0, 0.0))  # the valid ones got through
             assert robot.measurements() == []
     finally:
         node.destroy_node()

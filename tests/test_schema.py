@@ -1,5 +1,6 @@
 """Tests of the scenario JSON Schema (pursuit_ocp.scenario.schema, ``pursuit-solve --schema``):
 valid for draft 2020-12, accepts every shipped file, rejects what the loader rejects."""
+
 import copy
 import json
 import subprocess
@@ -19,7 +20,8 @@ from pursuit_ocp.scenario.schema import SCHEMA_ID, scenario_schema
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml")) + sorted(
-    (ROOT / "sweeps" / "bases").glob("*.yaml"))
+    (ROOT / "sweeps" / "bases").glob("*.yaml")
+)
 
 BASE = {
     "name": "schema-base",
@@ -27,8 +29,9 @@ BASE = {
     "pursuer": {"start": [3.0, 3.0], "heading_deg": 90, "v_max": 1.8},
     "weights": {"w_d": 0.2, "w_v": 1.0, "w_b": 0.8},
     "target": {"motion": {"type": "linear", "start": [7, 6], "velocity": [0, 0.2]}},
-    "obstacles": [{"name": "post", "margin": 0.4,
-                   "motion": {"type": "static", "position": [0, 0]}}],
+    "obstacles": [
+        {"name": "post", "margin": 0.4, "motion": {"type": "static", "position": [0, 0]}}
+    ],
 }
 
 
@@ -47,8 +50,12 @@ def test_schema_is_a_valid_draft_2020_12_schema():
 
 def test_enums_are_the_registered_names_and_the_motion_types():
     props = scenario_schema()["properties"]
-    for section, key in (("solver", "backend"), ("solver", "method"), ("controller", "mode"),
-                         ("robot", "kind")):
+    for section, key in (
+        ("solver", "backend"),
+        ("solver", "method"),
+        ("controller", "mode"),
+        ("robot", "kind"),
+    ):
         enum = props[section]["properties"][key]["enum"]
         assert enum == list(registry.choices(f"{section}.{key}"))
     motion = scenario_schema()["$defs"]["motion"]
@@ -57,8 +64,10 @@ def test_enums_are_the_registered_names_and_the_motion_types():
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
 def test_every_shipped_scenario_and_sweep_base_is_valid(path, validator):
-    errors = [f"{'/'.join(map(str, e.absolute_path))}: {e.message}"
-              for e in validator.iter_errors(yaml.safe_load(path.read_text(encoding="utf-8")))]
+    errors = [
+        f"{'/'.join(map(str, e.absolute_path))}: {e.message}"
+        for e in validator.iter_errors(yaml.safe_load(path.read_text(encoding="utf-8")))
+    ]
     assert not errors, errors
 
 
@@ -103,39 +112,99 @@ BAD = [
     ("vector-length-3", _with("pursuer", "start", [1, 2, 3])),
     ("unknown-motion-type", _with("target", "motion", {"type": "circle", "start": [7, 6]})),
     ("motion-without-type", _with("target", "motion", {"start": [7, 6], "velocity": [0, 0]})),
-    ("extra-key-in-motion-law", _with("target", "motion", {"type": "static", "position": [7, 7],
-                                                           "velocity": [0, 0]})),
-    ("arc-missing-turn-rate", _with("target", "motion", {"type": "arc", "start": [7, 6],
-                                                         "speed": 0.2, "heading_deg": 90})),
-    ("velocity-and-speed", _with("target", "motion", {"type": "linear", "start": [7, 6],
-                                                      "velocity": [0, 0.2], "speed": 0.2,
-                                                      "heading_deg": 90})),
+    (
+        "extra-key-in-motion-law",
+        _with("target", "motion", {"type": "static", "position": [7, 7], "velocity": [0, 0]}),
+    ),
+    (
+        "arc-missing-turn-rate",
+        _with(
+            "target", "motion", {"type": "arc", "start": [7, 6], "speed": 0.2, "heading_deg": 90}
+        ),
+    ),
+    (
+        "velocity-and-speed",
+        _with(
+            "target",
+            "motion",
+            {
+                "type": "linear",
+                "start": [7, 6],
+                "velocity": [0, 0.2],
+                "speed": 0.2,
+                "heading_deg": 90,
+            },
+        ),
+    ),
     ("no-velocity", _with("target", "motion", {"type": "linear", "start": [7, 6]})),
-    ("segment-with-start", _with("target", "motion", {**PHASES, "segments": [
-        {"duration": 1, "motion": {"type": "linear", "start": [0, 0], "velocity": [0, 0.2]}}]})),
-    ("phases-nested", _with("target", "motion", {**PHASES, "segments": [
-        {"duration": 1, "motion": {**PHASES, "segments": [{"duration": 1,
-                                                           "motion": {"type": "static"}}]}}]})),
+    (
+        "segment-with-start",
+        _with(
+            "target",
+            "motion",
+            {
+                **PHASES,
+                "segments": [
+                    {
+                        "duration": 1,
+                        "motion": {"type": "linear", "start": [0, 0], "velocity": [0, 0.2]},
+                    }
+                ],
+            },
+        ),
+    ),
+    (
+        "phases-nested",
+        _with(
+            "target",
+            "motion",
+            {
+                **PHASES,
+                "segments": [
+                    {
+                        "duration": 1,
+                        "motion": {
+                            **PHASES,
+                            "segments": [{"duration": 1, "motion": {"type": "static"}}],
+                        },
+                    }
+                ],
+            },
+        ),
+    ),
     ("phases-empty", _with("target", "motion", {**PHASES, "segments": []})),
     ("obstacles-not-list", _with("obstacles", {"name": "x"})),
     ("shape-two-points", _with("obstacles", 0, "shape", {"polygon": [[0, 0], [1, 0]]})),
     ("shape-two-kinds", _with("obstacles", 0, "shape", {"box": [1, 1], "ellipse": [1, 1]})),
     ("shape-no-kind", _with("obstacles", 0, "shape", {"orientation": "heading"})),
-    ("shape-bad-orientation", _with("obstacles", 0, "shape", {"box": [1, 1],
-                                                              "orientation": "up"})),
+    ("shape-bad-orientation", _with("obstacles", 0, "shape", {"box": [1, 1], "orientation": "up"})),
     ("shape-zero-side", _with("obstacles", 0, "shape", {"box": [1, 0]})),
-    ("radius-and-shape", _with("obstacles", 0, {**BASE["obstacles"][0], "radius": 0.2,
-                                                "shape": {"box": [0.2, 0.2]}})),
-    ("margin-and-clearance", _with("obstacles", 0, {**BASE["obstacles"][0], "clearance": 0.1,
-                                                    "shape": {"box": [0.2, 0.2]}})),
-    ("clearance-without-shape", _with("obstacles", 0, {"name": "post", "clearance": 0.1,
-                                                       "motion": {"type": "static"}})),
+    (
+        "radius-and-shape",
+        _with(
+            "obstacles", 0, {**BASE["obstacles"][0], "radius": 0.2, "shape": {"box": [0.2, 0.2]}}
+        ),
+    ),
+    (
+        "margin-and-clearance",
+        _with(
+            "obstacles", 0, {**BASE["obstacles"][0], "clearance": 0.1, "shape": {"box": [0.2, 0.2]}}
+        ),
+    ),
+    (
+        "clearance-without-shape",
+        _with("obstacles", 0, {"name": "post", "clearance": 0.1, "motion": {"type": "static"}}),
+    ),
     ("no-margin-nor-clearance", _with("obstacles", 0, "margin", DELETE)),
-    ("roi-two-kinds", _with("controller", {"region_of_interest": {
-        "radius": 2.0, "polygon": [[0, 0], [1, 0], [0, 1]]}})),
+    (
+        "roi-two-kinds",
+        _with(
+            "controller",
+            {"region_of_interest": {"radius": 2.0, "polygon": [[0, 0], [1, 0], [0, 1]]}},
+        ),
+    ),
     ("roi-zero-radius", _with("controller", {"region_of_interest": {"radius": 0}})),
-    ("roi-two-points", _with("controller", {"region_of_interest": {"polygon": [[0, 0],
-                                                                               [1, 0]]}})),
+    ("roi-two-points", _with("controller", {"region_of_interest": {"polygon": [[0, 0], [1, 0]]}})),
 ]
 
 
@@ -154,8 +223,10 @@ def test_schema_flag_prints_the_schema(capsys):
 
 
 def test_no_scenario_and_no_schema_is_a_one_line_usage_error():
-    proc = subprocess.run([sys.executable, "-m", "pursuit_ocp"], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pursuit_ocp"], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 2 and proc.stdout == ""
-    assert proc.stderr == ("pursuit-solve: error: the following arguments are required: "
-                           "scenario (see --help)\n")
+    assert proc.stderr == (
+        "pursuit-solve: error: the following arguments are required: scenario (see --help)\n"
+    )

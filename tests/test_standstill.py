@@ -1,5 +1,6 @@
 """The standstill active set: node merging against dense algebra, the release test
 against finite differences of the cost."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -30,17 +31,17 @@ def test_grouping_is_the_dense_reduction(standing, seed):
     H = np.zeros((n, n))
     for i in range(n):
         for j in range(i + 1):
-            if abs(i // 2 - j // 2) <= 1:          # 2x2 blocks on and next to the diagonal
+            if abs(i // 2 - j // 2) <= 1:  # 2x2 blocks on and next to the diagonal
                 H[i, j] = H[j, i] = rng.normal()
     G = Grouping(standing)
     E = np.zeros((n, 2 * G.n_groups))
     # Independent construction of E: walk the nodes, tie runs to the ends, group the rest.
-    node_run = np.cumsum([0] + [0 if s else 1 for s in standing])    # nodes 0..N
+    node_run = np.cumsum([0] + [0 if s else 1 for s in standing])  # nodes 0..N
     free_runs = sorted({r for r in node_run[1:-1] if r not in (node_run[0], node_run[-1])})
     for i, r in enumerate(node_run[1:-1]):
         if r in free_runs:
             g = free_runs.index(r)
-            E[2 * i:2 * i + 2, 2 * g:2 * g + 2] = np.eye(2)
+            E[2 * i : 2 * i + 2, 2 * g : 2 * g + 2] = np.eye(2)
     assert G.n_groups == len(free_runs)
     reduced = G.reduce_band(dense_band(H))
     R = E.T @ H @ E
@@ -52,9 +53,17 @@ def test_grouping_is_the_dense_reduction(standing, seed):
 
 def waiting_case() -> ProblemData:
     return ProblemData(
-        start=np.array([0.0, 0.0]), t0=0.0, t_final=6.0, target=Static(start=(4.0, 0.0)).position,
+        start=np.array([0.0, 0.0]),
+        t0=0.0,
+        t_final=6.0,
+        target=Static(start=(4.0, 0.0)).position,
         obstacles=(Linear(start=(2.0, -2.5), velocity=(0.0, 1.0)).position,),
-        margins=np.array([0.5]), w_b=np.array([2.0]), w_d=0.5, w_v=1.0, v_max=1.5)
+        margins=np.array([0.5]),
+        w_b=np.array([2.0]),
+        w_d=0.5,
+        w_v=1.0,
+        v_max=1.5,
+    )
 
 
 def test_release_threshold_is_the_one_sided_derivative_of_the_cost():
@@ -68,25 +77,25 @@ def test_release_threshold_is_the_one_sided_derivative_of_the_cost():
     solver, _ = get_transcription(1, 50, solver="newton")
     grad = solver.gradient(data, raw.X, standing)
     threshold = data.w_v / data.v_max
-    assert releases(grad, standing, threshold) == []        # KKT: nothing would rather move
+    assert releases(grad, standing, threshold) == []  # KKT: nothing would rather move
     # Split the first run at its first interval k: nodes k+1..last+1 move by δ.
     k = int(np.flatnonzero(standing)[0])
     last = k
     while last + 1 < standing.size and standing[last + 1]:
         last += 1
-    assert last < standing.size - 1                   # a wait, not the arrival
+    assert last < standing.size - 1  # a wait, not the arrival
     moving = standing.copy()
     moving[k] = False
-    g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])   # nodes 0..N
-    G = g[k + 1:last + 2].sum(axis=0)
+    g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])  # nodes 0..N
+    G = g[k + 1 : last + 2].sum(axis=0)
     delta = 1e-7
     for angle in np.linspace(0, 2 * np.pi, 7)[:-1]:
         u = np.array([np.cos(angle), np.sin(angle)])
         Y = raw.X.copy()
-        Y[:, k + 1:last + 2] += delta * u[:, None]
+        Y[:, k + 1 : last + 2] += delta * u[:, None]
         slope = (solver.objective(data, Y, moving)[0] - raw.cost) / delta
         assert slope == pytest.approx(float(G @ u) + threshold, rel=1e-4, abs=1e-5)
-        assert slope > 0                               # every split costs more
+        assert slope > 0  # every split costs more
 
 
 def test_standing_intervals_face_the_next_motion():
@@ -104,16 +113,19 @@ def test_several_releases_of_one_run_open_each_interval_by_its_own_step(tied_to_
     N = 10
     standing = np.zeros(N, dtype=bool)
     first, last = (5, N - 1) if tied_to_end else (3, 7)
-    standing[first:last + 1] = True
+    standing[first : last + 1] = True
     X = np.vstack([np.linspace(0, 9, N + 1), np.zeros(N + 1)])
-    X[:, first:last + 2] = X[:, [first]] if not tied_to_end else X[:, [N]]
+    X[:, first : last + 2] = X[:, [first]] if not tied_to_end else X[:, [N]]
     before = standing.copy()
-    released = {first + 1: np.array([0.05, 0.0]), first + 2: np.array([0.0, 0.05]),
-                last: np.array([0.03, 0.04])}
+    released = {
+        first + 1: np.array([0.05, 0.0]),
+        first + 2: np.array([0.0, 0.05]),
+        last: np.array([0.03, 0.04]),
+    }
     for k, delta in released.items():
         X = split(X, before, k, delta)
     steps = np.diff(X, axis=1)
     for k in range(first, last + 1):
         expected = released.get(k, np.zeros(2))
         np.testing.assert_allclose(steps[:, k], expected, atol=1e-15)
-    assert np.allclose(X[:, 0], 0.0) and np.allclose(X[:, -1], [9.0, 0.0])   # ends fixed
+    assert np.allclose(X[:, 0], 0.0) and np.allclose(X[:, -1], [9.0, 0.0])  # ends fixed

@@ -5,6 +5,7 @@ Playwright's Python API (the ``viewer`` extra); they are skipped when either is
 missing. Each page must load with no console error and no request but the
 ``file://`` page itself.
 """
+
 from __future__ import annotations
 
 import json
@@ -49,7 +50,7 @@ def test_closed_loop_page_embeds_the_result_json_once(closed_loop):
     assert embedded(page) == result
     data = re.search(r'id="mission-data">(.*?)</script>', text, re.S).group(1)
     assert "NaN" not in data and "Infinity" not in data
-    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", text)   # nothing to fetch
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", text)  # nothing to fetch
     assert page.stat().st_size < 5 * MB
 
 
@@ -73,13 +74,13 @@ def test_compact_leaves_the_additions_out_and_nothing_else(closed_loop, tmp_path
     added = {"plan", "adopted", "rejected_plan", "predicted"}
     assert all(not added & set(r) for r in compact["replans"])
 
-    def masked(value, key=None):   # timings vary between runs; every other value must not
+    def masked(value, key=None):  # timings vary between runs; every other value must not
         if isinstance(value, dict):
-            return {k: masked(v, k) for k, v in value.items()
-                    if k not in added or key != "replan"}
+            return {k: masked(v, k) for k, v in value.items() if k not in added or key != "replan"}
         if isinstance(value, list):
             return [masked(v, "replan" if key == "replans" else key) for v in value]
         return None if key in ("solve_time_s", "build_time_s", "log") else value
+
     assert masked(compact) == masked(result)
 
 
@@ -88,10 +89,21 @@ def test_write_result_json_writes_non_finite_numbers_as_null(tmp_path):
 
     from pursuit_ocp import write_result_json
 
-    path = write_result_json({"a": float("nan"), "b": [1.0, float("inf"), {"c": -np.inf}],
-                              "d": (np.float64("nan"), 2), "e": "NaN"}, tmp_path / "x.json")
-    assert json.loads(path.read_text()) == {"a": None, "b": [1.0, None, {"c": None}],
-                                            "d": [None, 2], "e": "NaN"}
+    path = write_result_json(
+        {
+            "a": float("nan"),
+            "b": [1.0, float("inf"), {"c": -np.inf}],
+            "d": (np.float64("nan"), 2),
+            "e": "NaN",
+        },
+        tmp_path / "x.json",
+    )
+    assert json.loads(path.read_text()) == {
+        "a": None,
+        "b": [1.0, None, {"c": None}],
+        "d": [None, 2],
+        "e": "NaN",
+    }
 
 
 def test_script_end_tags_in_the_data_are_escaped():
@@ -99,7 +111,9 @@ def test_script_end_tags_in_the_data_are_escaped():
 
     text = embed_json({"log": ["</script><script>alert(1)</script>"], "x": float("nan")})
     assert "</" not in text and json.loads(text) == {
-        "log": ["</script><script>alert(1)</script>"], "x": None}
+        "log": ["</script><script>alert(1)</script>"],
+        "x": None,
+    }
 
 
 def test_ex3c_page_is_at_most_5_mb(tmp_path):
@@ -110,8 +124,13 @@ def test_ex3c_page_is_at_most_5_mb(tmp_path):
 
 
 def test_unwritable_html_path_is_one_line_exit_2(tmp_path, capsys):
-    code = solve_main([str(SCENARIOS / "ex1-static-obstacle.yaml"),
-                       "--html", str(tmp_path / "no" / "such" / "dir" / "p.html")])
+    code = solve_main(
+        [
+            str(SCENARIOS / "ex1-static-obstacle.yaml"),
+            "--html",
+            str(tmp_path / "no" / "such" / "dir" / "p.html"),
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "cannot write output" in err
 
@@ -123,9 +142,17 @@ def browser():
     if not Path(CHROMIUM).exists():
         pytest.skip("no Debian chromium at /usr/bin/chromium")
     with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=[
-            "--no-sandbox", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", "--no-first-run", "--disable-gpu"])
+        b = p.chromium.launch(
+            executable_path=CHROMIUM,
+            args=[
+                "--no-sandbox",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--no-first-run",
+                "--disable-gpu",
+            ],
+        )
         yield b
         b.close()
 
@@ -139,15 +166,20 @@ def open_page(browser, path: Path, timeout_s: float = 15.0):
     page.on("request", lambda r: requests.append(r.url))
     start = time.perf_counter()
     page.goto(path.resolve().as_uri())
-    page.wait_for_function("window.pursuitViewer && window.pursuitViewer.ready === true",
-                           timeout=timeout_s * 1e3)
+    page.wait_for_function(
+        "window.pursuitViewer && window.pursuitViewer.ready === true", timeout=timeout_s * 1e3
+    )
     assert time.perf_counter() - start < timeout_s
     return page, errors, requests
 
 
 def set_time(page, t: float) -> None:
-    page.eval_on_selector("#time", "(el, t) => { el.value = String(t); "
-                          "el.dispatchEvent(new Event('input', {bubbles: true})); }", t)
+    page.eval_on_selector(
+        "#time",
+        "(el, t) => { el.value = String(t); "
+        "el.dispatchEvent(new Event('input', {bubbles: true})); }",
+        t,
+    )
 
 
 def distinct_colours(png: bytes) -> int:
@@ -164,19 +196,25 @@ def test_mission_page_replays_every_replan(browser, closed_loop):
     replans = result["replans"]
     readouts = set()
     for k, r in enumerate(replans):
-        for t in (r["t"], r["t"] + 0.5 * ((replans[k + 1]["t"] if k + 1 < len(replans)
-                                            else result["executed"]["t"][-1]) - r["t"])):
+        for t in (
+            r["t"],
+            r["t"]
+            + 0.5
+            * (
+                (replans[k + 1]["t"] if k + 1 < len(replans) else result["executed"]["t"][-1])
+                - r["t"]
+            ),
+        ):
             set_time(page, t)
             readouts.add(page.text_content("#time-readout"))
             state = page.evaluate("window.pursuitViewer.state()")
             assert state["replan"] == k and abs(state["t"] - t) < 1e-9
             for axis in ("x", "y"):
                 assert len(state["plan"][axis]) == len(r["plan"][axis])
-                assert max(abs(a - b) for a, b in zip(state["plan"][axis], r["plan"][axis])) \
-                    <= 1e-9
-    assert len(readouts) == 2 * len(replans)          # the readout follows the slider
+                assert max(abs(a - b) for a, b in zip(state["plan"][axis], r["plan"][axis])) <= 1e-9
+    assert len(readouts) == 2 * len(replans)  # the readout follows the slider
     assert f"replan {len(replans)}/{len(replans)}" in page.text_content("#time-readout")
-    assert distinct_colours(page.screenshot()) > 50    # not blank
+    assert distinct_colours(page.screenshot()) > 50  # not blank
     page.click("#play")
     page.wait_for_timeout(300)
     page.click("#play")
@@ -196,22 +234,25 @@ def test_open_loop_and_compare_pages(browser, tmp_path):
     assert errors == [] and len(requests) == 1
     page.close()
 
-    code = compare_main([str(CLOSED), "--methods", "log-barrier,apf", "--html",
-                         str(tmp_path / "cmp.html")])
+    code = compare_main(
+        [str(CLOSED), "--methods", "log-barrier,apf", "--html", str(tmp_path / "cmp.html")]
+    )
     assert code in (0, 1, 3)
     page, errors, requests = open_page(browser, tmp_path / "cmp.html")
     items = page.locator(".legend-item")
     assert items.count() == 2
     before = page.locator("#plan path.executed").count()
-    items.nth(1).click()                                 # hide the second method
+    items.nth(1).click()  # hide the second method
     assert page.locator(".legend-item.off").count() == 1
     assert page.locator("#plan path.executed").count() == before - 1
     page.select_option("#method", "1")
     set_time(page, 2.0)
     data = embedded(tmp_path / "cmp.html")["methods"]["apf"]
     state = page.evaluate("window.pursuitViewer.state()")
-    assert state["method"] == "apf" and state["plan"]["x"] == data["replans"][state["replan"]][
-        "plan"]["x"]
+    assert (
+        state["method"] == "apf"
+        and state["plan"]["x"] == data["replans"][state["replan"]]["plan"]["x"]
+    )
     assert errors == [] and len(requests) == 1
     page.close()
 
@@ -220,11 +261,27 @@ def test_sweep_page_hover_shows_the_weights(browser, tmp_path):
     base = yaml.safe_load((SCENARIOS / "ex2a-transverse.yaml").read_text())
     base["solver"] = {**base.get("solver", {}), "nodes": 20}
     (tmp_path / "base.yaml").write_text(yaml.safe_dump(base))
-    (tmp_path / "s.yaml").write_text(yaml.safe_dump({
-        "name": "tiny", "base": "base.yaml",
-        "grid": {"weights.w_d": [0.1, 0.4], "weights.w_v": [0.5, 2.0]}}))
-    code = sweep_main([str(tmp_path / "s.yaml"), "--store", str(tmp_path / "s.sqlite"),
-                       "--workers", "1", "-q", "--html", str(tmp_path / "sweep.html")])
+    (tmp_path / "s.yaml").write_text(
+        yaml.safe_dump(
+            {
+                "name": "tiny",
+                "base": "base.yaml",
+                "grid": {"weights.w_d": [0.1, 0.4], "weights.w_v": [0.5, 2.0]},
+            }
+        )
+    )
+    code = sweep_main(
+        [
+            str(tmp_path / "s.yaml"),
+            "--store",
+            str(tmp_path / "s.sqlite"),
+            "--workers",
+            "1",
+            "-q",
+            "--html",
+            str(tmp_path / "sweep.html"),
+        ]
+    )
     assert code == 0
     page, errors, requests = open_page(browser, tmp_path / "sweep.html")
     points = page.locator("#pareto circle.pt")
@@ -247,18 +304,21 @@ def test_a_rejected_replan_records_the_plan_kept_and_the_plan_rejected():
     sc = load_scenario(CLOSED)
     inner = default_planner(sc, sc.solver.nodes)
 
-    def planner(data, initial_guesses=None):      # every solve in [2, 3) s "fails"
+    def planner(data, initial_guesses=None):  # every solve in [2, 3) s "fails"
         result = inner(data, initial_guesses=initial_guesses)
         if 2.0 <= data.t0 < 3.0:
             result = dataclasses.replace(result, success=False, status="Injected")
         return result
+
     replans = run_mission(sc, planner=planner).replans
     failed = [k for k, r in enumerate(replans) if 2.0 <= r["t"] < 3.0]
     assert failed
     for k in failed:
         r, before = replans[k], replans[k - 1]
         assert r["fallback"] and not r["adopted"]
-        assert r["plan"] == before["plan"]                 # the plan that stayed in force
-        assert r["rejected_plan"]["t"][0] == r["t"] and r["predicted"]["target"]["t"] == \
-            r["rejected_plan"]["t"]
+        assert r["plan"] == before["plan"]  # the plan that stayed in force
+        assert (
+            r["rejected_plan"]["t"][0] == r["t"]
+            and r["predicted"]["target"]["t"] == r["rejected_plan"]["t"]
+        )
     json.dumps(list(replans), allow_nan=False)

@@ -1,5 +1,6 @@
 """Tests of the world model (issue 17): obstacle shapes and their minimum enclosing circles,
 the true-shape clearance, the radii warning and ``--strict``."""
+
 import copy
 import itertools
 import json
@@ -29,8 +30,9 @@ BASE = {
     "pursuer": {"start": [0.0, 0.0], "v_max": 1.8, "radius": 0.2},
     "weights": {"w_d": 0.2, "w_v": 1.0, "w_b": 0.2},
     "target": {"motion": {"type": "static", "position": [5.0, 0.0]}},
-    "obstacles": [{"name": "thing", "margin": 1.0,
-                   "motion": {"type": "static", "position": [2.5, 2.0]}}],
+    "obstacles": [
+        {"name": "thing", "margin": 1.0, "motion": {"type": "static", "position": [2.5, 2.0]}}
+    ],
 }
 
 
@@ -44,6 +46,7 @@ def _scenario(**obstacle):
 
 # ---------------------------------------------------------------- the enclosing circle
 
+
 def _brute_force_radius(points):
     """The smallest of the circles through 2 or 3 of the points that contain them all."""
     pts = np.asarray(points, dtype=float)
@@ -51,6 +54,7 @@ def _brute_force_radius(points):
 
     def covers(c, r):
         return np.all(np.hypot(*(pts - c).T) <= r + 1e-9)
+
     for a, b in itertools.combinations(pts, 2):
         c, r = (a + b) / 2, math.hypot(*(a - b)) / 2
         if r < best and covers(c, r):
@@ -85,8 +89,9 @@ def test_circles_of_the_three_kinds():
     ellipse = _scenario(shape={"ellipse": [0.7, 0.3]}).obstacles[0]
     assert ellipse.radius == 0.7 and ellipse.shape.centre == (0.0, 0.0)
     # an L-shaped (concave) polygon: its hull is circled; the centre is off the origin
-    poly = _scenario(shape={"polygon": [[0, 0], [2, 0], [2, 0.5], [0.5, 0.5], [0.5, 2],
-                                        [0, 2]]}).obstacles[0]
+    poly = _scenario(
+        shape={"polygon": [[0, 0], [2, 0], [2, 0.5], [0.5, 0.5], [0.5, 2], [0, 2]]}
+    ).obstacles[0]
     assert poly.radius == pytest.approx(math.hypot(1, 1), abs=1e-12)
     assert poly.shape.centre == pytest.approx((1.0, 1.0), abs=1e-12)
     # the plan works with the circle's centre: the reference point plus the offset
@@ -94,35 +99,40 @@ def test_circles_of_the_three_kinds():
 
 
 def test_clearance_sets_the_margin_and_an_offset_centre_turns_with_the_heading():
-    obs = _scenario(margin=None, clearance=0.1,
-                    shape={"polygon": [[0, -0.2], [1, -0.2], [1, 0.2], [0, 0.2]],
-                           "orientation": "heading"},
-                    motion={"type": "linear", "start": [2.5, 2.0], "speed": 0.5,
-                            "heading_deg": 90}).obstacles[0]
+    obs = _scenario(
+        margin=None,
+        clearance=0.1,
+        shape={"polygon": [[0, -0.2], [1, -0.2], [1, 0.2], [0, 0.2]], "orientation": "heading"},
+        motion={"type": "linear", "start": [2.5, 2.0], "speed": 0.5, "heading_deg": 90},
+    ).obstacles[0]
     assert obs.margin == pytest.approx(obs.radius + 0.2 + 0.1, abs=1e-12)
     # heading north: the body's +x offset (0.5, 0) points north
     assert obs.motion.position(1.0) == pytest.approx([2.5, 3.0], abs=1e-6)
 
 
 def test_a_standing_shape_keeps_its_last_heading():
-    law = Waypoints(points=((0.0, 0.0, 0.0), (1.0, 1.0, 0.0), (2.0, 1.0, 0.0),
-                            (3.0, 1.0, 1.0)))
+    law = Waypoints(points=((0.0, 0.0, 0.0), (1.0, 1.0, 0.0), (2.0, 1.0, 0.0), (3.0, 1.0, 1.0)))
     h = motion_heading(law, np.array([0.5, 1.5, 1.99, 2.5]))
     assert h == pytest.approx([0.0, 0.0, 0.0, math.pi / 2], abs=1e-6)
 
 
-@pytest.mark.parametrize("obstacle, key", [
-    ({"shape": {"polygon": [[0, 0], [1, 0]]}}, "obstacles[0].shape.polygon"),
-    ({"shape": {"polygon": [[0, 0], [1, 1], [1, 0], [0, 1]]}}, "obstacles[0].shape.polygon"),
-    ({"shape": {"polygon": [[0, 0], [1, float("nan")], [1, 1]]}},
-     "obstacles[0].shape.polygon[1]"),
-    ({"shape": {"box": [1.0, float("inf")]}}, "obstacles[0].shape.box"),
-    ({"shape": {"box": [1, 1], "ellipse": [1, 1]}}, "obstacles[0].shape"),
-    ({"shape": {"box": [1, 1]}, "radius": 0.3}, "obstacles[0].radius"),
-    ({"shape": {"box": [1, 1]}, "clearance": 0.1}, "obstacles[0].clearance"),
-    ({"clearance": 0.1, "margin": None}, "obstacles[0].clearance"),
-    ({"shape": {"box": [1, 1], "orientation": "north"}}, "obstacles[0].shape.orientation"),
-])
+@pytest.mark.parametrize(
+    "obstacle, key",
+    [
+        ({"shape": {"polygon": [[0, 0], [1, 0]]}}, "obstacles[0].shape.polygon"),
+        ({"shape": {"polygon": [[0, 0], [1, 1], [1, 0], [0, 1]]}}, "obstacles[0].shape.polygon"),
+        (
+            {"shape": {"polygon": [[0, 0], [1, float("nan")], [1, 1]]}},
+            "obstacles[0].shape.polygon[1]",
+        ),
+        ({"shape": {"box": [1.0, float("inf")]}}, "obstacles[0].shape.box"),
+        ({"shape": {"box": [1, 1], "ellipse": [1, 1]}}, "obstacles[0].shape"),
+        ({"shape": {"box": [1, 1]}, "radius": 0.3}, "obstacles[0].radius"),
+        ({"shape": {"box": [1, 1]}, "clearance": 0.1}, "obstacles[0].clearance"),
+        ({"clearance": 0.1, "margin": None}, "obstacles[0].clearance"),
+        ({"shape": {"box": [1, 1], "orientation": "north"}}, "obstacles[0].shape.orientation"),
+    ],
+)
 def test_bad_shapes_are_one_error_naming_the_key(obstacle, key):
     with pytest.raises(ScenarioError) as err:
         _scenario(**obstacle)
@@ -130,6 +140,7 @@ def test_bad_shapes_are_one_error_naming_the_key(obstacle, key):
 
 
 # ---------------------------------------------------------------- the true-shape clearance
+
 
 def _box_clearance(scenario, traj, dt=2e-4):
     """Independent: pose the box analytically (an arc law, heading = heading + turn rate t),
@@ -168,6 +179,7 @@ def test_metrics_of_unshaped_scenarios_have_no_shape_clearance():
 
 # ---------------------------------------------------------------- the radii warning
 
+
 def _write(tmp_path, **obstacle):
     data = copy.deepcopy(BASE)
     data["obstacles"][0].update(obstacle)
@@ -180,7 +192,7 @@ def test_a_margin_below_the_radii_is_a_warning_in_summary_and_json(tmp_path, cap
     path = _write(tmp_path, margin=0.25, radius=0.1)
     (warning,) = scenario_warnings(load_scenario(path))
     assert warning.kind == "radii" and warning.key == "obstacles[0].margin"
-    assert "holds" in warning.message          # 0.25^2 > 0.1^2 + 0.2^2
+    assert "holds" in warning.message  # 0.25^2 > 0.1^2 + 0.2^2
     assert main([str(path), "--json", str(tmp_path / "out.json")]) == 0
     lines = [ln for ln in capsys.readouterr().out.splitlines() if "warning" in ln]
     assert len(lines) == 1 and "obstacles[0].margin" in lines[0]

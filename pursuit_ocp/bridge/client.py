@@ -7,6 +7,7 @@ Robot interface), runs the shrinking-horizon loop of
 every plan in force to the robot, and stops the robot at the end. Nothing
 here prints; progress goes to a callback. Units: s, m, rad, m/s.
 """
+
 from __future__ import annotations
 
 import re
@@ -25,8 +26,9 @@ def parse_robot_url(url: str) -> tuple[str, int]:
     """``udp://HOST:PORT`` -> ``(host, port)``; ValueError with a one-line reason."""
     m = re.fullmatch(r"udp://(\[[^\]]+\]|[^:/\[\]]+):(\d{1,5})", str(url))
     if not m or not 0 < int(m.group(2)) < 65536:
-        raise ValueError(f"expected --robot udp://HOST:PORT (e.g. udp://127.0.0.1:47800), "
-                         f"got {url!r}")
+        raise ValueError(
+            f"expected --robot udp://HOST:PORT (e.g. udp://127.0.0.1:47800), got {url!r}"
+        )
     return m.group(1).strip("[]"), int(m.group(2))
 
 
@@ -40,11 +42,18 @@ class FlightResult:
     events: tuple
 
 
-def fly_mission(scenario: Scenario, address, key: bytes, *, nodes: Optional[int] = None,
-                planner: Optional[Planner] = None,
-                progress: Optional[Callable[[LinkStatus], None]] = None,
-                connect_timeout: float = 5.0, source=None,
-                wrap: Optional[Callable] = None) -> FlightResult:
+def fly_mission(
+    scenario: Scenario,
+    address,
+    key: bytes,
+    *,
+    nodes: Optional[int] = None,
+    planner: Optional[Planner] = None,
+    progress: Optional[Callable[[LinkStatus], None]] = None,
+    connect_timeout: float = 5.0,
+    source=None,
+    wrap: Optional[Callable] = None,
+) -> FlightResult:
     """Fly a scenario closed loop against a robot server, in real time.
 
     Parameters
@@ -83,8 +92,13 @@ def fly_mission(scenario: Scenario, address, key: bytes, *, nodes: Optional[int]
     with UdpRobot(scenario, address, key, progress=progress) as robot:
         robot.connect(connect_timeout)
         flown = robot if wrap is None else wrap(robot)
-        mission = run_mission(scenario, robot=flown, planner=planner, nodes=nodes,
-                              on_plan=robot.follow,   # every plan in force goes to the robot
-                              source=source)
+        mission = run_mission(
+            scenario,
+            robot=flown,
+            planner=planner,
+            nodes=nodes,
+            on_plan=robot.follow,  # every plan in force goes to the robot
+            source=source,
+        )
         robot.stop()
         return FlightResult(mission, robot.status(), tuple(robot.events))

@@ -41,6 +41,7 @@ FEEDBACK     r -> c      t f64 (mission time of the sample, -1 before any plan),
 STOP         c -> r      empty
 ===========  ==========  ===============================================================
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -55,11 +56,37 @@ import numpy as np
 
 from ..errors import KeyFileError
 
-__all__ = ["MAGIC", "VERSION", "KEY_SIZE", "NONCE_SIZE", "MAC_SIZE", "HEADER", "REASONS",
-           "MAX_SAMPLES", "DEFAULT_MAX_AGE", "HELLO_MAX_SKEW", "KEY_HINT", "MsgType", "Mode",
-           "Hello", "HelloAck", "Plan", "Feedback", "Stop", "Message", "Received", "encode",
-           "decode", "finite", "length_fits", "mac", "seal_datagram", "load_key",
-           "direction_keys", "session_keys"]
+__all__ = [
+    "MAGIC",
+    "VERSION",
+    "KEY_SIZE",
+    "NONCE_SIZE",
+    "MAC_SIZE",
+    "HEADER",
+    "REASONS",
+    "MAX_SAMPLES",
+    "DEFAULT_MAX_AGE",
+    "HELLO_MAX_SKEW",
+    "KEY_HINT",
+    "MsgType",
+    "Mode",
+    "Hello",
+    "HelloAck",
+    "Plan",
+    "Feedback",
+    "Stop",
+    "Message",
+    "Received",
+    "encode",
+    "decode",
+    "finite",
+    "length_fits",
+    "mac",
+    "seal_datagram",
+    "load_key",
+    "direction_keys",
+    "session_keys",
+]
 
 MAGIC = b"POCP"
 VERSION = 1
@@ -69,8 +96,18 @@ MAC_SIZE = 32
 #: magic, version, type, session, seq, send time, payload length (28 bytes).
 HEADER = struct.Struct("!4sBBIQdH")
 #: Why a datagram was dropped; also the order of the counters in FEEDBACK.
-REASONS = ("short", "magic", "version", "type", "length", "session", "mac", "payload",
-           "replay", "stale")
+REASONS = (
+    "short",
+    "magic",
+    "version",
+    "type",
+    "length",
+    "session",
+    "mac",
+    "payload",
+    "replay",
+    "stale",
+)
 #: Most samples one PLAN carries (keeps a datagram under a 1500-byte MTU).
 MAX_SAMPLES = 48
 #: Default bound on how much later than the best datagram so far one may arrive, s.
@@ -78,11 +115,13 @@ DEFAULT_MAX_AGE = 0.5
 #: Largest accepted difference between a HELLO's wall time and the robot's, s.
 HELLO_MAX_SKEW = 30.0
 #: How to make a key (for error messages).
-KEY_HINT = ("make a 32-byte pre-shared key with `head -c 32 /dev/urandom > robot.key` (or "
-            "python -c \"import os; open('robot.key', 'wb').write(os.urandom(32))\"), give the "
-            "same file to both ends with --key-file robot.key and keep it private")
+KEY_HINT = (
+    "make a 32-byte pre-shared key with `head -c 32 /dev/urandom > robot.key` (or "
+    "python -c \"import os; open('robot.key', 'wb').write(os.urandom(32))\"), give the "
+    "same file to both ends with --key-file robot.key and keep it private"
+)
 
-_LIMIT = 1e6        # |x|, |y| bound, m
+_LIMIT = 1e6  # |x|, |y| bound, m
 _U32 = 0xFFFFFFFF
 
 
@@ -99,10 +138,10 @@ class MsgType(IntEnum):
 class Mode(IntEnum):
     """What the robot is doing (FEEDBACK ``mode``)."""
 
-    IDLE = 0          # no plan received yet
-    TRACKING = 1      # following a plan
-    STOPPING = 2      # controlled ramp to rest (watchdog, plan ran out, STOP)
-    STOPPED = 3       # at rest, waiting for a fresh plan
+    IDLE = 0  # no plan received yet
+    TRACKING = 1  # following a plan
+    STOPPING = 2  # controlled ramp to rest (watchdog, plan ran out, STOP)
+    STOPPED = 3  # at rest, waiting for a fresh plan
 
 
 @dataclass(frozen=True)
@@ -190,8 +229,12 @@ _PLAN_HEAD = struct.Struct("!IfdH")
 _SAMPLE = np.dtype([("dt", ">f4"), ("x", ">f8"), ("y", ">f8"), ("theta", ">f4"), ("v", ">f4")])
 _FEEDBACK = struct.Struct("!ddddffffdfIBI" + "I" * len(REASONS))
 _MODES = frozenset(int(m) for m in Mode)
-_FIXED = {MsgType.HELLO: _HELLO.size, MsgType.HELLO_ACK: _ACK.size,
-          MsgType.FEEDBACK: _FEEDBACK.size, MsgType.STOP: 0}
+_FIXED = {
+    MsgType.HELLO: _HELLO.size,
+    MsgType.HELLO_ACK: _ACK.size,
+    MsgType.FEEDBACK: _FEEDBACK.size,
+    MsgType.STOP: 0,
+}
 
 
 def encode(msg: Message) -> tuple[MsgType, bytes]:
@@ -221,18 +264,31 @@ def encode(msg: Message) -> tuple[MsgType, bytes]:
         rec = np.empty(len(s), dtype=_SAMPLE)
         rec["dt"], rec["x"], rec["y"] = s[:, 0] - msg.t_base, s[:, 1], s[:, 2]
         rec["theta"], rec["v"] = s[:, 3], s[:, 4]
-        head = _PLAN_HEAD.pack(msg.plan_id & _U32, min(float(msg.v_cap), 1e6), msg.t_base,
-                               len(s))
-        if decode(MsgType.PLAN, head + rec.tobytes()) is None:     # what the robot checks
-            raise ValueError("plan out of range: needs increasing times (float32 steps), "
-                             "v >= 0, v_cap >= 0, |x|, |y| < 1e6")
+        head = _PLAN_HEAD.pack(msg.plan_id & _U32, min(float(msg.v_cap), 1e6), msg.t_base, len(s))
+        if decode(MsgType.PLAN, head + rec.tobytes()) is None:  # what the robot checks
+            raise ValueError(
+                "plan out of range: needs increasing times (float32 steps), "
+                "v >= 0, v_cap >= 0, |x|, |y| < 1e6"
+            )
         return MsgType.PLAN, head + rec.tobytes()
     if isinstance(msg, Feedback):
         rej = [min(int(c), _U32) for c in msg.rejects]
         return MsgType.FEEDBACK, _FEEDBACK.pack(
-            msg.t, msg.x, msg.y, msg.theta, msg.v, msg.omega, msg.e_along, msg.e_lat,
-            msg.echo_time, msg.echo_delay, msg.plan_id & _U32, int(msg.mode),
-            min(int(msg.n_received), _U32), *rej)
+            msg.t,
+            msg.x,
+            msg.y,
+            msg.theta,
+            msg.v,
+            msg.omega,
+            msg.e_along,
+            msg.e_lat,
+            msg.echo_time,
+            msg.echo_delay,
+            msg.plan_id & _U32,
+            int(msg.mode),
+            min(int(msg.n_received), _U32),
+            *rej,
+        )
     if isinstance(msg, Stop):
         return MsgType.STOP, b""
     raise ValueError(f"not a protocol message: {msg!r}")
@@ -255,11 +311,18 @@ def decode(mtype: MsgType, payload: bytes) -> Optional[Message]:
         if not 1 <= n <= MAX_SAMPLES or len(payload) != _PLAN_HEAD.size + n * _SAMPLE.itemsize:
             return None
         rec = np.frombuffer(payload, dtype=_SAMPLE, offset=_PLAN_HEAD.size)
-        s = np.column_stack([rec["dt"].astype(float) + t_base, rec["x"], rec["y"],
-                             rec["theta"], rec["v"]])
-        if not (finite(v_cap, t_base) and np.all(np.isfinite(s)) and v_cap >= 0
-                and abs(t_base) < 1e9 and np.all(np.diff(rec["dt"]) > 0)
-                and np.all(np.abs(s[:, 1:3]) < _LIMIT) and np.all(s[:, 4] >= 0)):
+        s = np.column_stack(
+            [rec["dt"].astype(float) + t_base, rec["x"], rec["y"], rec["theta"], rec["v"]]
+        )
+        if not (
+            finite(v_cap, t_base)
+            and np.all(np.isfinite(s))
+            and v_cap >= 0
+            and abs(t_base) < 1e9
+            and np.all(np.diff(rec["dt"]) > 0)
+            and np.all(np.abs(s[:, 1:3]) < _LIMIT)
+            and np.all(s[:, 4] >= 0)
+        ):
             return None
         return Plan(plan_id, float(v_cap), float(t_base), s)
     if mtype == MsgType.FEEDBACK:
@@ -274,19 +337,22 @@ def decode(mtype: MsgType, payload: bytes) -> Optional[Message]:
 def length_fits(mtype: MsgType, length: int) -> bool:
     """Whether a payload of ``length`` bytes can be one of type ``mtype`` (fixed sizes; a
     PLAN at least its head)."""
-    return _FIXED.get(mtype, length) == length and \
-        not (mtype == MsgType.PLAN and length < _PLAN_HEAD.size)
+    return _FIXED.get(mtype, length) == length and not (
+        mtype == MsgType.PLAN and length < _PLAN_HEAD.size
+    )
 
 
 # ------------------------------------------------------------------ datagrams
+
 
 def mac(key: bytes, body: bytes) -> bytes:
     """HMAC-SHA256 of ``body`` (header and payload) under ``key``, 32 bytes."""
     return hmac.new(key, body, hashlib.sha256).digest()
 
 
-def seal_datagram(key: bytes, mtype: MsgType, session: int, seq: int, send_time: float,
-                  payload: bytes) -> bytes:
+def seal_datagram(
+    key: bytes, mtype: MsgType, session: int, seq: int, send_time: float, payload: bytes
+) -> bytes:
     """A whole datagram: header, ``payload`` and its MAC under ``key``.
 
     Parameters
@@ -314,14 +380,18 @@ def seal_datagram(key: bytes, mtype: MsgType, session: int, seq: int, send_time:
 
 # ------------------------------------------------------------------ keys
 
+
 def direction_keys(psk: bytes) -> tuple[bytes, bytes]:
     """``(K_c2r, K_r2c)``: the per-direction keys derived from the pre-shared key."""
-    return (hmac.new(psk, b"client->robot", hashlib.sha256).digest(),
-            hmac.new(psk, b"robot->client", hashlib.sha256).digest())
+    return (
+        hmac.new(psk, b"client->robot", hashlib.sha256).digest(),
+        hmac.new(psk, b"robot->client", hashlib.sha256).digest(),
+    )
 
 
-def session_keys(psk: bytes, client_nonce: bytes, server_nonce: bytes,
-                 session: int) -> tuple[bytes, bytes]:
+def session_keys(
+    psk: bytes, client_nonce: bytes, server_nonce: bytes, session: int
+) -> tuple[bytes, bytes]:
     """``(c2r, r2c)`` keys of one session, bound to both nonces and the session id."""
     ctx = b"session" + client_nonce + server_nonce + struct.pack("!I", session)
     c2r, r2c = (hmac.new(k, ctx, hashlib.sha256).digest() for k in direction_keys(psk))
@@ -351,9 +421,11 @@ def load_key(path) -> bytes:
     try:
         key = Path(path).read_bytes()
     except OSError as exc:
-        raise KeyFileError(f"cannot read key file {path}: {exc.strerror or exc}; "
-                           f"{KEY_HINT}") from None
+        raise KeyFileError(
+            f"cannot read key file {path}: {exc.strerror or exc}; {KEY_HINT}"
+        ) from None
     if len(key) != KEY_SIZE:
-        raise KeyFileError(f"key file {path} holds {len(key)} bytes, expected exactly "
-                           f"{KEY_SIZE}; {KEY_HINT}")
+        raise KeyFileError(
+            f"key file {path} holds {len(key)} bytes, expected exactly {KEY_SIZE}; {KEY_HINT}"
+        )
     return key

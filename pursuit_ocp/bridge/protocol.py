@@ -24,6 +24,7 @@ lags the sender's clock as seen on the best datagram so far by more than
 Nothing raises: a rejected datagram is counted in ``rejects[reason]`` and
 ``open`` returns None.
 """
+
 from __future__ import annotations
 
 import hmac
@@ -31,10 +32,32 @@ import os
 from collections import Counter, deque
 from typing import Optional, Union
 
-from .messages import (DEFAULT_MAX_AGE, HEADER, HELLO_MAX_SKEW, KEY_SIZE, MAC_SIZE, MAGIC,
-                       NONCE_SIZE, VERSION, Feedback, Hello, HelloAck, Message, MsgType, Plan,
-                       Received, Stop, decode, direction_keys, encode, finite, length_fits,
-                       mac, seal_datagram, session_keys)
+from .messages import (
+    DEFAULT_MAX_AGE,
+    HEADER,
+    HELLO_MAX_SKEW,
+    KEY_SIZE,
+    MAC_SIZE,
+    MAGIC,
+    NONCE_SIZE,
+    VERSION,
+    Feedback,
+    Hello,
+    HelloAck,
+    Message,
+    MsgType,
+    Plan,
+    Received,
+    Stop,
+    decode,
+    direction_keys,
+    encode,
+    finite,
+    length_fits,
+    mac,
+    seal_datagram,
+    session_keys,
+)
 
 __all__ = ["ClientEndpoint", "RobotEndpoint"]
 
@@ -54,12 +77,12 @@ class _Endpoint:
         self.rejects: Counter = Counter()
         #: Accepted datagrams by message type name.
         self.accepted: Counter = Counter()
-        self.session = 0                  # 0: no session
+        self.session = 0  # 0: no session
         self._send_key: Optional[bytes] = None
         self._recv_key: Optional[bytes] = None
-        self._seq = 0                     # own direction, strictly increasing, never reset
-        self._last_seq = 0                # the peer's, in the current session
-        self._min_delay = float("inf")    # min (receive time - peer send time) this session
+        self._seq = 0  # own direction, strictly increasing, never reset
+        self._last_seq = 0  # the peer's, in the current session
+        self._min_delay = float("inf")  # min (receive time - peer send time) this session
         #: Send time (peer clock) and receive time (own clock) of the last accepted datagram.
         self.peer_send_time = 0.0
         self.peer_recv_time = 0.0
@@ -105,7 +128,7 @@ class _Endpoint:
         body, tag = data[:-MAC_SIZE], data[-MAC_SIZE:]
         if not hmac.compare_digest(tag, mac(key, body)):
             return "mac"
-        msg = decode(mtype, body[HEADER.size:]) if finite(send_time) else None
+        msg = decode(mtype, body[HEADER.size :]) if finite(send_time) else None
         if msg is None:
             return "payload"
         return mtype, session, seq, send_time, msg
@@ -160,7 +183,7 @@ class ClientEndpoint(_Endpoint):
 
     def seal(self, msg: Union[Plan, Stop], now: float) -> bytes:
         """A PLAN or STOP datagram of the current session (ValueError without one)."""
-        key = self._send_key              # set whenever a session is
+        key = self._send_key  # set whenever a session is
         if not self.session or key is None or not isinstance(msg, (Plan, Stop)):
             raise ValueError("PLAN and STOP need an established session")
         return self._seal(msg, now, key, self.session)
@@ -181,8 +204,7 @@ class ClientEndpoint(_Endpoint):
             return None
         mtype, session, seq, send_time, msg = parsed
         if mtype == MsgType.HELLO_ACK:
-            if self._pending is None or not hmac.compare_digest(msg.client_nonce,
-                                                                self._pending):
+            if self._pending is None or not hmac.compare_digest(msg.client_nonce, self._pending):
                 self._drop("replay")
                 return None
             c2r, r2c = self._start_session(session, msg.client_nonce, msg.server_nonce)
@@ -268,7 +290,7 @@ class RobotEndpoint(_Endpoint):
 
     def seal(self, msg: Feedback, now: float) -> bytes:
         """A FEEDBACK datagram of the current session (ValueError without one)."""
-        key = self._send_key              # set whenever a session is
+        key = self._send_key  # set whenever a session is
         if not self.session or key is None or not isinstance(msg, Feedback):
             raise ValueError("FEEDBACK needs an established session")
         return self._seal(msg, now, key, self.session)

@@ -19,6 +19,7 @@ The socket-free core (:meth:`RobotServer.handle`, :meth:`RobotServer.step`,
 :meth:`RobotServer.feedback`) is what tests drive; :meth:`RobotServer.serve`
 puts it on a UDP socket. Units: s, m, rad, m/s.
 """
+
 from __future__ import annotations
 
 import math
@@ -44,7 +45,7 @@ __all__ = ["RobotServer", "RobotLog", "FEEDBACK_PERIOD", "SESSION_IDLE"]
 FEEDBACK_PERIOD = 0.04
 #: No FEEDBACK once the client has been silent this long, s.
 SESSION_IDLE = 5.0
-_REST = 1e-3        # m/s: at rest
+_REST = 1e-3  # m/s: at rest
 
 
 class _Plant(SimulatedUnicycle):
@@ -96,13 +97,22 @@ class RobotLog:
 
     def to_dict(self) -> dict:
         """JSON-ready (NaN becomes null)."""
+
         def arr(a):
             return [float(v) if math.isfinite(v) else None for v in np.asarray(a, float)]
-        return {"t_wall": arr(self.t_wall), "t_mission": arr(self.t_mission),
-                "x": arr(self.x), "y": arr(self.y), "theta": arr(self.theta),
-                "v": arr(self.v), "mode": [int(m) for m in self.mode],
-                "rejects": dict(self.rejects), "accepted": dict(self.accepted),
-                "events": list(self.events)}
+
+        return {
+            "t_wall": arr(self.t_wall),
+            "t_mission": arr(self.t_mission),
+            "x": arr(self.x),
+            "y": arr(self.y),
+            "theta": arr(self.theta),
+            "v": arr(self.v),
+            "mode": [int(m) for m in self.mode],
+            "rejects": dict(self.rejects),
+            "accepted": dict(self.accepted),
+            "events": list(self.events),
+        }
 
 
 class RobotServer:
@@ -124,9 +134,17 @@ class RobotServer:
         Most ticks kept in the log.
     """
 
-    def __init__(self, key: bytes, *, config: Optional[RobotConfig] = None, start=(0.0, 0.0),
-                 heading: float = 0.0, clock: Callable[[], float] = time.monotonic,
-                 wall_clock: Callable[[], float] = time.time, max_log: int = 1_000_000):
+    def __init__(
+        self,
+        key: bytes,
+        *,
+        config: Optional[RobotConfig] = None,
+        start=(0.0, 0.0),
+        heading: float = 0.0,
+        clock: Callable[[], float] = time.monotonic,
+        wall_clock: Callable[[], float] = time.time,
+        max_log: int = 1_000_000,
+    ):
         self.config = cfg = config if config is not None else RobotConfig()
         self.endpoint = RobotEndpoint(key)
         self.clock, self.wall_clock = clock, wall_clock
@@ -137,13 +155,13 @@ class RobotServer:
         self.mode = Mode.IDLE
         self.plan: Optional[Plan] = None  # protocol.Plan being tracked
         self._theta_unwrapped: Optional[FloatArray] = None
-        self._offset = math.inf           # robot monotonic - client mission time, s
-        self._new_clock = True            # the next plan sets the offset afresh
-        self._last_plan = -math.inf       # monotonic time of the last accepted plan
+        self._offset = math.inf  # robot monotonic - client mission time, s
+        self._new_clock = True  # the next plan sets the offset afresh
+        self._last_plan = -math.inf  # monotonic time of the last accepted plan
         self._last_rx = -math.inf
         self._peer = None
         self._omega = self._e_along = self._e_lat = 0.0
-        self.expired_plans = 0            # authentic plans that ended before arriving
+        self.expired_plans = 0  # authentic plans that ended before arriving
         self._max_log = int(max_log)
         self._rows: list = []
         self._events: list = []
@@ -155,8 +173,13 @@ class RobotServer:
         return now - self._offset if math.isfinite(self._offset) else math.nan
 
     def _event(self, now: float, text: str) -> None:
-        self._events.append({"t_wall": now + self._wall_offset,
-                             "t_mission": _json_float(self.mission_time(now)), "text": text})
+        self._events.append(
+            {
+                "t_wall": now + self._wall_offset,
+                "t_mission": _json_float(self.mission_time(now)),
+                "text": text,
+            }
+        )
 
     def handle(self, data: bytes, addr, now: float, wall: float) -> list:
         """Process one datagram; returns the replies ``[(bytes, addr), ...]``."""
@@ -165,7 +188,7 @@ class RobotServer:
             return []
         self._peer, self._last_rx = addr, now
         if rx.type == MsgType.HELLO:
-            self._new_clock = True        # a new session may bring a new mission clock
+            self._new_clock = True  # a new session may bring a new mission clock
             self._event(now, f"session {rx.session:#010x} from {addr}")
             return [(self.endpoint.ack(now), addr)]
         if rx.type == MsgType.STOP:
@@ -174,7 +197,7 @@ class RobotServer:
                 self.mode = Mode.STOPPING
             self.plan = None
             return []
-        plan = cast(Plan, rx.message)     # a RobotEndpoint accepts only HELLO, PLAN, STOP
+        plan = cast(Plan, rx.message)  # a RobotEndpoint accepts only HELLO, PLAN, STOP
         offset = now - plan.t_base
         self._offset = offset if self._new_clock else min(self._offset, offset)
         self._new_clock = False
@@ -183,18 +206,23 @@ class RobotServer:
             return []
         if self.mode != Mode.TRACKING:
             self.pid.reset()
-            self._event(now, f"tracking plan {plan.plan_id}"
-                             + ("" if self.mode == Mode.IDLE else " (resumed)"))
+            self._event(
+                now,
+                f"tracking plan {plan.plan_id}" + ("" if self.mode == Mode.IDLE else " (resumed)"),
+            )
         self.plan, self._last_plan, self.mode = plan, now, Mode.TRACKING
         self._theta_unwrapped = np.unwrap(plan.samples[:, 3])
         return []
 
     def _reference(self, tm: float) -> dict:
-        assert self.plan is not None and self._theta_unwrapped is not None   # TRACKING
+        assert self.plan is not None and self._theta_unwrapped is not None  # TRACKING
         s = self.plan.samples
-        return {"x": np.interp(tm, s[:, 0], s[:, 1]), "y": np.interp(tm, s[:, 0], s[:, 2]),
-                "theta": np.interp(tm, s[:, 0], self._theta_unwrapped),
-                "v": np.interp(tm, s[:, 0], s[:, 4])}
+        return {
+            "x": np.interp(tm, s[:, 0], s[:, 1]),
+            "y": np.interp(tm, s[:, 0], s[:, 2]),
+            "theta": np.interp(tm, s[:, 0], self._theta_unwrapped),
+            "v": np.interp(tm, s[:, 0], s[:, 4]),
+        }
 
     def step(self, now: float, dt: float) -> None:
         """One control tick at monotonic ``now``: watchdog, command, plant step of ``dt`` s."""
@@ -203,8 +231,9 @@ class RobotServer:
         if self.mode == Mode.TRACKING:
             assert self.plan is not None  # handle() sets it with TRACKING, STOP clears both
             if now - self._last_plan > cfg.watchdog_timeout:
-                self._event(now, f"watchdog: no valid plan for {cfg.watchdog_timeout:g} s, "
-                                 "stopping")
+                self._event(
+                    now, f"watchdog: no valid plan for {cfg.watchdog_timeout:g} s, stopping"
+                )
                 self.mode = Mode.STOPPING
             elif not tm <= self.plan.samples[-1, 0]:
                 self._event(now, "plan ran out, stopping")
@@ -228,7 +257,7 @@ class RobotServer:
                 self.mode = Mode.STOPPED
         _, self._omega = plant.command(v, w)
         plant.advance(dt)
-        plant.measurements()              # the plant's own camera is not used: discard
+        plant.measurements()  # the plant's own camera is not used: discard
         if len(self._rows) < self._max_log:
             x, y, th, v = plant.true_state()
             self._rows.append((now + self._wall_offset, tm, x, y, th, v, int(self.mode)))
@@ -240,24 +269,39 @@ class RobotServer:
             return None
         x, y, th = self.plant.pose()
         tm = self.mission_time(now)
-        fb = Feedback(t=tm if math.isfinite(tm) else -1.0, x=float(x), y=float(y),
-                      theta=float(th), v=float(self.plant.true_state()[3]), omega=self._omega,
-                      e_along=self._e_along, e_lat=self._e_lat, echo_time=ep.peer_send_time,
-                      echo_delay=now - ep.peer_recv_time,
-                      plan_id=self.plan.plan_id if self.plan is not None else 0,
-                      mode=int(self.mode), n_received=ep.session_received,
-                      rejects=tuple(ep.rejects[r] for r in REASONS))
+        fb = Feedback(
+            t=tm if math.isfinite(tm) else -1.0,
+            x=float(x),
+            y=float(y),
+            theta=float(th),
+            v=float(self.plant.true_state()[3]),
+            omega=self._omega,
+            e_along=self._e_along,
+            e_lat=self._e_lat,
+            echo_time=ep.peer_send_time,
+            echo_delay=now - ep.peer_recv_time,
+            plan_id=self.plan.plan_id if self.plan is not None else 0,
+            mode=int(self.mode),
+            n_received=ep.session_received,
+            rejects=tuple(ep.rejects[r] for r in REASONS),
+        )
         return ep.seal(fb, now), self._peer
 
     def log(self) -> RobotLog:
         """Everything logged so far."""
         rows = np.array(self._rows, dtype=float).reshape(-1, 7)
-        return RobotLog(t_wall=rows[:, 0], t_mission=rows[:, 1], x=rows[:, 2], y=rows[:, 3],
-                        theta=rows[:, 4], v=rows[:, 5], mode=rows[:, 6].astype(int),
-                        rejects={r: self.endpoint.rejects[r] for r in REASONS},
-                        accepted=dict(self.endpoint.accepted) | {
-                            "expired_plans": self.expired_plans},
-                        events=tuple(self._events))
+        return RobotLog(
+            t_wall=rows[:, 0],
+            t_mission=rows[:, 1],
+            x=rows[:, 2],
+            y=rows[:, 3],
+            theta=rows[:, 4],
+            v=rows[:, 5],
+            mode=rows[:, 6].astype(int),
+            rejects={r: self.endpoint.rejects[r] for r in REASONS},
+            accepted=dict(self.endpoint.accepted) | {"expired_plans": self.expired_plans},
+            events=tuple(self._events),
+        )
 
     # -- on a socket ------------------------------------------------------------
     def bind(self, host: str = "127.0.0.1", port: int = 0) -> tuple:
@@ -272,7 +316,7 @@ class RobotServer:
         try:
             self.sock.sendto(data, addr)
         except OSError:
-            pass                          # an unreachable peer must not stop the robot
+            pass  # an unreachable peer must not stop the robot
 
     def serve(self, should_stop: Callable[[], bool], budget: int = 512) -> None:
         """Run in real time until ``should_stop()`` is true (checked at least every tick).
@@ -293,11 +337,11 @@ class RobotServer:
                 except (BlockingIOError, InterruptedError):
                     break
                 except OSError:
-                    continue              # e.g. ICMP port unreachable from a gone peer
+                    continue  # e.g. ICMP port unreachable from a gone peer
                 for reply, to in self.handle(data, addr, self.clock(), self.wall_clock()):
                     self._send(reply, to)
             now = self.clock()
-            for _ in range(10):           # catch up at most 0.2 s, then resynchronise
+            for _ in range(10):  # catch up at most 0.2 s, then resynchronise
                 if next_tick > now:
                     break
                 self.step(next_tick, dt)

@@ -25,6 +25,7 @@ speaking :mod:`pursuit_ocp.bridge.protocol`), so the shrinking-horizon loop of
 
 Nothing here prints; progress goes to a callback. Units: s, m, rad, m/s.
 """
+
 from __future__ import annotations
 
 import bisect
@@ -54,9 +55,9 @@ __all__ = ["UdpRobot", "LinkStatus", "plan_piece", "HELLO_RETRY", "SAMPLE_SPACIN
 HELLO_RETRY = 0.25
 #: Spacing of the reference samples in a PLAN datagram (at least), s.
 SAMPLE_SPACING = 0.05
-_LEAD = 0.1         # each PLAN starts this long before "now" (latency), s
+_LEAD = 0.1  # each PLAN starts this long before "now" (latency), s
 _REST = 1e-3
-registry.register("robot.kind", ("udp",))          # UdpRobot
+registry.register("robot.kind", ("udp",))  # UdpRobot
 
 
 @dataclass(frozen=True)
@@ -96,8 +97,9 @@ class LinkStatus:
     robot_rejects: dict
 
 
-def plan_piece(plan_id: int, reference: Trajectory, v_cap: float, t: float, *,
-               window: float, max_speed: float) -> Plan:
+def plan_piece(
+    plan_id: int, reference: Trajectory, v_cap: float, t: float, *, window: float, max_speed: float
+) -> Plan:
     """The PLAN message carrying a reference from just before ``t`` to ``window`` s ahead.
 
     Parameters
@@ -153,10 +155,17 @@ class UdpRobot(Robot):
         Monotonic and Unix clocks, s.
     """
 
-    def __init__(self, scenario: Scenario, address, key: bytes, *,
-                 progress: Optional[Callable[[LinkStatus], None]] = None,
-                 progress_period: float = 1.0, clock: Callable[[], float] = time.monotonic,
-                 wall_clock: Callable[[], float] = time.time):
+    def __init__(
+        self,
+        scenario: Scenario,
+        address,
+        key: bytes,
+        *,
+        progress: Optional[Callable[[LinkStatus], None]] = None,
+        progress_period: float = 1.0,
+        clock: Callable[[], float] = time.monotonic,
+        wall_clock: Callable[[], float] = time.time,
+    ):
         self.scenario, self.cfg = scenario, scenario.robot
         self.max_speed, self.max_turn_rate = self.cfg.max_speed, self.cfg.max_turn_rate
         self.endpoint = ClientEndpoint(key)
@@ -172,15 +181,15 @@ class UdpRobot(Robot):
         self.sock.bind(("127.0.0.1" if ipaddress.ip_address(ip).is_loopback else "0.0.0.0", 0))
         self.sock.setblocking(False)
         self._camera = SimulatedCamera.from_scenario(scenario)
-        self._epoch: Optional[float] = None      # monotonic time of mission t = 0
+        self._epoch: Optional[float] = None  # monotonic time of mission t = 0
         self._t = 0.0
         self._cmd = (0.0, 0.0)
         self._fb: Optional[Feedback] = None
         self._fb_mono = self._last_valid = -math.inf
         self._fb_seqs: deque = deque(maxlen=100)
-        self._sent: list = []                    # send times of this session's datagrams
-        self._rtts: deque = deque(maxlen=25)      # round-trip times, s
-        self._plans: dict[int, tuple[Trajectory, float]] = {}   # plan id -> (reference, v_cap)
+        self._sent: list = []  # send times of this session's datagrams
+        self._rtts: deque = deque(maxlen=25)  # round-trip times, s
+        self._plans: dict[int, tuple[Trajectory, float]] = {}  # plan id -> (reference, v_cap)
         self._plan_id = 0
         self._next_resend = math.inf
         self._last_hello = -math.inf
@@ -197,7 +206,7 @@ class UdpRobot(Robot):
         try:
             self.sock.sendto(data, self.address)
         except OSError:
-            return                               # the next resend will try again
+            return  # the next resend will try again
         if counted:
             self._sent.append(mono)
 
@@ -209,7 +218,7 @@ class UdpRobot(Robot):
             except (BlockingIOError, InterruptedError):
                 return
             except OSError:
-                continue                         # ICMP unreachable while the robot is down
+                continue  # ICMP unreachable while the robot is down
             mono = self.clock()
             rx = self.endpoint.open(data, mono)
             if rx is None:
@@ -220,7 +229,7 @@ class UdpRobot(Robot):
                 self._sent, self._relinking = [], False
                 self._fb_seqs.clear()
                 self._note(f"session {rx.session:#010x} established")
-                self._next_resend = mono         # the current plan goes out at once
+                self._next_resend = mono  # the current plan goes out at once
             else:
                 fb = cast(Feedback, rx.message)  # a ClientEndpoint accepts HELLO_ACK, FEEDBACK
                 self._fb, self._fb_mono = fb, mono
@@ -232,7 +241,7 @@ class UdpRobot(Robot):
         """Handshake when needed; resend the current plan when due."""
         ep = self.endpoint
         if ep.session and not self._relinking and mono - self._last_valid > self.cfg.link_timeout:
-            self._relinking = True               # until a HELLO_ACK comes back
+            self._relinking = True  # until a HELLO_ACK comes back
             self._note(f"no valid feedback for {self.cfg.link_timeout:g} s: re-handshaking")
         if (not ep.session or self._relinking) and mono - self._last_hello >= HELLO_RETRY:
             self._send(ep.hello(mono, self.wall_clock()), mono, counted=False)
@@ -241,7 +250,7 @@ class UdpRobot(Robot):
             self._next_resend = max(self._next_resend + self.cfg.resend_period, mono)
             try:
                 data = ep.seal(self._piece(mono), mono)
-            except ValueError as exc:            # a plan the protocol cannot carry
+            except ValueError as exc:  # a plan the protocol cannot carry
                 self._note(f"plan {self._plan_id} not sent: {exc}")
                 return
             self._send(data, mono)
@@ -249,8 +258,14 @@ class UdpRobot(Robot):
     def _piece(self, mono: float) -> Plan:
         """The current plan from just before now to ``plan_window`` s ahead."""
         ref, v_cap = self._plans[self._plan_id]
-        return plan_piece(self._plan_id, ref, v_cap, self._mission(mono),
-                          window=self.cfg.plan_window, max_speed=self.max_speed)
+        return plan_piece(
+            self._plan_id,
+            ref,
+            v_cap,
+            self._mission(mono),
+            window=self.cfg.plan_window,
+            max_speed=self.max_speed,
+        )
 
     def _mission(self, mono: float) -> float:
         return mono - self._epoch if self._epoch is not None else self._t
@@ -282,9 +297,11 @@ class UdpRobot(Robot):
             if self.endpoint.session and self._fb is not None:
                 return
         host, port = self.address
-        raise LinkError(f"no valid answer from the robot at udp://{host}:{port} within "
-                          f"{timeout:g} s (is pursuit-robot-sim running there, with the same "
-                          f"key file?)")
+        raise LinkError(
+            f"no valid answer from the robot at udp://{host}:{port} within "
+            f"{timeout:g} s (is pursuit-robot-sim running there, with the same "
+            f"key file?)"
+        )
 
     def follow(self, reference: Trajectory, v_cap: float) -> None:
         """Hand a new plan to the robot (sent now, then resent); the first starts the clock.
@@ -329,20 +346,24 @@ class UdpRobot(Robot):
         mono, fb = self.clock(), self._fb
         loss_up = loss_down = math.nan
         if fb is not None and self._sent:
-            sent = 1 + bisect.bisect_right(self._sent, fb.echo_time)   # + the HELLO
+            sent = 1 + bisect.bisect_right(self._sent, fb.echo_time)  # + the HELLO
             loss_up = min(max(1.0 - fb.n_received / sent, 0.0), 1.0)
         if len(self._fb_seqs) >= 2:
             loss_down = 1.0 - len(self._fb_seqs) / (self._fb_seqs[-1] - self._fb_seqs[0] + 1)
         target = self._camera.last_target
-        dist = (float(np.hypot(*(self.pose()[:2] - target))) if target is not None
-                else math.nan)
+        dist = float(np.hypot(*(self.pose()[:2] - target))) if target is not None else math.nan
         return LinkStatus(
-            t=self._t, distance=dist, loss_up=loss_up, loss_down=loss_down,
+            t=self._t,
+            distance=dist,
+            loss_up=loss_up,
+            loss_down=loss_down,
             rtt=float(np.median(self._rtts)) if self._rtts else math.nan,
             feedback_age=mono - self._fb_mono,
             robot_mode=Mode(fb.mode).name if fb is not None else "unknown",
-            sessions=self.sessions, rejects={r: self.endpoint.rejects[r] for r in REASONS},
-            robot_rejects=dict(zip(REASONS, fb.rejects)) if fb is not None else {})
+            sessions=self.sessions,
+            rejects={r: self.endpoint.rejects[r] for r in REASONS},
+            robot_rejects=dict(zip(REASONS, fb.rejects)) if fb is not None else {},
+        )
 
     # -- state estimate ------------------------------------------------------------
     def _estimate(self, t: float) -> np.ndarray:
@@ -355,21 +376,22 @@ class UdpRobot(Robot):
         tf = fb.t if fb.t >= 0 else t
         if t <= tf or fb.mode in (Mode.IDLE, Mode.STOPPED) or v <= _REST:
             return np.array([*p, th, v])
-        t = min(t, tf + 3.0)                     # dead reckoning no further than this
+        t = min(t, tf + 3.0)  # dead reckoning no further than this
         t_follow = tf
         if fb.mode == Mode.TRACKING and fb.plan_id in self._plans:
             ref = self._plans[fb.plan_id][0]
-            assert self._epoch is not None       # follow() set it before storing any plan
+            assert self._epoch is not None  # follow() set it before storing any plan
             trip = min(fb.echo_time - self._epoch + cfg.watchdog_timeout, ref.t[-1])
             t_follow = min(t, max(trip, tf))
             if t_follow > tf:
                 s = ref.sample(np.array([tf, t_follow]))
                 p = p + [s["x"][1] - s["x"][0], s["y"][1] - s["y"][0]]
                 th, v = float(s["theta"][1]), float(s["v"][1])
-        tau = min(t - t_follow, v / cfg.stop_deceleration)   # then the braking ramp
+        tau = min(t - t_follow, v / cfg.stop_deceleration)  # then the braking ramp
         if tau > 0:
-            p = p + (v * tau - 0.5 * cfg.stop_deceleration * tau ** 2) * \
-                np.array([math.cos(th), math.sin(th)])
+            p = p + (v * tau - 0.5 * cfg.stop_deceleration * tau**2) * np.array(
+                [math.cos(th), math.sin(th)]
+            )
             v = v - cfg.stop_deceleration * tau
         return np.array([*p, th, max(v, 0.0)])
 

@@ -16,13 +16,27 @@ imported only inside its functions, so importing this package (and
 
 See docs/camera.md.
 """
+
 from .frames import Frames, open_frames
 from .geometry import PlaneMarker, plane_marker, square_residual
 from .markers import MarkerDetector, aruco_dictionary, marker_image, opencv
 from .render import render_frame, render_mission_frames
 from .source import FrameSource, LiveSource, MarkerPosedRobot, MarkerReader
 
-__all__ = ["Frames", "open_frames", "PlaneMarker", "plane_marker", "square_residual",
-           "MarkerDetector", "aruco_dictionary", "marker_image", "opencv", "render_frame",
-           "render_mission_frames", "FrameSource", "LiveSource", "MarkerPosedRobot",
-           "MarkerReader"]
+__all__ = [
+    "Frames",
+    "open_frames",
+    "PlaneMarker",
+    "plane_marker",
+    "square_residual",
+    "MarkerDetector",
+    "aruco_dictionary",
+    "marker_image",
+    "opencv",
+    "render_frame",
+    "render_mission_frames",
+    "FrameSource",
+    "LiveSource",
+    "MarkerPosedRobot",
+    "MarkerReader",
+]

@@ -14,6 +14,7 @@ and returns a :class:`Frames`, read once in time order: ``peek_time()`` and
 (the caller skips and counts it). Problems with the folder or file as a whole
 are a :class:`~pursuit_ocp.errors.CameraError` (one line).
 """
+
 from __future__ import annotations
 
 import csv
@@ -75,8 +76,10 @@ def _folder(folder: Path) -> Frames:
             if f.suffix.lower() in IMAGE_SUFFIXES and re.fullmatch(r"\d+", f.stem):
                 items.append((int(f.stem) / 1000.0, f.name))
     if not items:
-        raise CameraError(f"{folder}: no frames: expected images named by their mission time "
-                          "in ms (004800.png is t = 4.8 s) or a frames.csv of file,t")
+        raise CameraError(
+            f"{folder}: no frames: expected images named by their mission time "
+            "in ms (004800.png is t = 4.8 s) or a frames.csv of file,t"
+        )
     items.sort()
     for (t0, a), (t1, b) in zip(items, items[1:]):
         if t1 <= t0:
@@ -86,6 +89,7 @@ def _folder(folder: Path) -> Frames:
     def next_frame():
         item = next(pending, None)
         return None if item is None else (item[0], item[1], read_image(folder / item[1]))
+
     return Frames(next_frame, str(folder))
 
 
@@ -103,11 +107,13 @@ def _read_listing(listing: Path) -> list:
         try:
             name, t = row[0].strip(), float(row[1])
         except (IndexError, ValueError):
-            raise CameraError(f"{listing}:{no}: expected file,t (t a number of seconds), "
-                              f"got {','.join(row)!r}") from None
+            raise CameraError(
+                f"{listing}:{no}: expected file,t (t a number of seconds), got {','.join(row)!r}"
+            ) from None
         if not (math.isfinite(t) and t >= 0) or not name:
-            raise CameraError(f"{listing}:{no}: expected a file name and a time t >= 0 s, "
-                              f"got {','.join(row)!r}")
+            raise CameraError(
+                f"{listing}:{no}: expected a file name and a time t >= 0 s, got {','.join(row)!r}"
+            )
         items.append((t, name))
     return items
 
@@ -129,6 +135,7 @@ def _video(path: Path, fps: Optional[float]) -> Frames:
             return None
         k, count[0] = count[0], count[0] + 1
         return k / rate, f"frame {k}", image
+
     frames = Frames(next_frame, str(path), cap.release)
     if frames.peek_time() is None:
         frames.close()
@@ -156,8 +163,10 @@ def open_frames(path: Union[str, Path], fps: Optional[float] = None) -> Frames:
         raise CameraError(f"--fps: expected a number > 0, got {fps:g}")
     if path.is_dir():
         if fps is not None:
-            raise CameraError(f"{path}: --fps is for a video file; a folder's frames are "
-                              "timed by their names or frames.csv")
+            raise CameraError(
+                f"{path}: --fps is for a video file; a folder's frames are "
+                "timed by their names or frames.csv"
+            )
         return _folder(path)
     if not path.exists():
         raise CameraError(f"{path}: no such folder or video file")

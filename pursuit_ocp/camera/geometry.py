@@ -9,6 +9,7 @@ corners from the best-fit square: of side ``marker_size`` when it is known,
 else of their own mean side length. Its heading is the direction of the
 printed marker's left-to-right axis on the plane.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple, Optional
@@ -86,6 +87,6 @@ def plane_marker(homography, corners_px, size: Optional[float] = None) -> PlaneM
     """
     p = apply_homography(homography, corners_px)
     centre = p.mean(axis=0)
-    axis = (p[1] + p[2]) - (p[0] + p[3])           # left edge midpoint -> right edge midpoint
+    axis = (p[1] + p[2]) - (p[0] + p[3])  # left edge midpoint -> right edge midpoint
     heading = float(np.arctan2(axis[1], axis[0]))
     return PlaneMarker(centre, square_residual(p, size), heading, p)

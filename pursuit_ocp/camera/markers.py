@@ -8,6 +8,7 @@ and everything else works without the ``camera`` extra.
 Corners are in pixels, shape (4, 2), in the marker's own order: top-left,
 top-right, bottom-right, bottom-left of the printed marker.
 """
+
 from __future__ import annotations
 
 from typing import Optional
@@ -25,15 +26,19 @@ def opencv():
     try:
         import cv2
     except ImportError as exc:
-        raise CameraError(f"the camera chain needs OpenCV: pip install 'pursuit-ocp[camera]' "
-                          f"(opencv-contrib-python-headless); import cv2 failed: {exc}") from None
-    try:        # OpenCV's own warnings (e.g. a camera index that does not open) stay quiet:
-        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)   # errors are ours
+        raise CameraError(
+            f"the camera chain needs OpenCV: pip install 'pursuit-ocp[camera]' "
+            f"(opencv-contrib-python-headless); import cv2 failed: {exc}"
+        ) from None
+    try:  # OpenCV's own warnings (e.g. a camera index that does not open) stay quiet:
+        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # errors are ours
     except AttributeError:
         pass
     if not hasattr(cv2, "aruco"):
-        raise CameraError("this OpenCV has no aruco module: install "
-                          "opencv-contrib-python-headless (pip install 'pursuit-ocp[camera]')")
+        raise CameraError(
+            "this OpenCV has no aruco module: install "
+            "opencv-contrib-python-headless (pip install 'pursuit-ocp[camera]')"
+        )
     return cv2
 
 
@@ -46,8 +51,9 @@ def aruco_dictionary(name: str):
     return aruco.getPredefinedDictionary(code)
 
 
-def marker_image(dictionary: str, marker_id: int, pixels: int = 240,
-                 quiet_zone: float = 0.25) -> np.ndarray:
+def marker_image(
+    dictionary: str, marker_id: int, pixels: int = 240, quiet_zone: float = 0.25
+) -> np.ndarray:
     """A printable marker: black-and-white, with a white quiet zone around it.
 
     Parameters
@@ -66,8 +72,9 @@ def marker_image(dictionary: str, marker_id: int, pixels: int = 240,
         ``s = pixels + 2 * round(quiet_zone * pixels)``.
     """
     cv2 = opencv()
-    marker = cv2.aruco.generateImageMarker(aruco_dictionary(dictionary), int(marker_id),
-                                           int(pixels))
+    marker = cv2.aruco.generateImageMarker(
+        aruco_dictionary(dictionary), int(marker_id), int(pixels)
+    )
     pad = int(round(quiet_zone * pixels))
     return cv2.copyMakeBorder(marker, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255)
 
@@ -118,8 +125,7 @@ class MarkerDetector:
     def _undistort(self, corners: np.ndarray) -> np.ndarray:
         if self._k is None:
             return corners
-        pts = self._cv2.undistortPoints(corners.reshape(-1, 1, 2), self._k, self._dist,
-                                        P=self._k)
+        pts = self._cv2.undistortPoints(corners.reshape(-1, 1, 2), self._k, self._dist, P=self._k)
         return np.asarray(pts, dtype=float).reshape(4, 2)
 
 

@@ -13,6 +13,7 @@ A real camera looking down on a plane whose frame is right-handed seen from
 above has a mirroring homography (image v points down); give such a
 homography, or the drawn markers are mirror images, which ArUco rejects.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -26,7 +27,7 @@ from .markers import marker_image, opencv
 
 __all__ = ["render_frame", "render_mission_frames"]
 
-_QUIET = 0.25         # white margin around each marker, fraction of its side
+_QUIET = 0.25  # white margin around each marker, fraction of its side
 
 
 def _plane_square(centre, heading: float, side: float) -> np.ndarray:
@@ -37,10 +38,18 @@ def _plane_square(centre, heading: float, side: float) -> np.ndarray:
     return np.array([c - e + n, c + e + n, c + e - n, c - e - n])
 
 
-def render_frame(scenario: Scenario, markers: Mapping[int, tuple], size: tuple[int, int],
-                 *, marker_size: Optional[float] = None, blur: float = 0.8,
-                 noise: float = 4.0, rng: Optional[np.random.Generator] = None,
-                 supersample: int = 3, background: int = 190) -> np.ndarray:
+def render_frame(
+    scenario: Scenario,
+    markers: Mapping[int, tuple],
+    size: tuple[int, int],
+    *,
+    marker_size: Optional[float] = None,
+    blur: float = 0.8,
+    noise: float = 4.0,
+    rng: Optional[np.random.Generator] = None,
+    supersample: int = 3,
+    background: int = 190,
+) -> np.ndarray:
     """One grey frame with markers lying in the plane.
 
     Parameters
@@ -70,7 +79,7 @@ def render_frame(scenario: Scenario, markers: Mapping[int, tuple], size: tuple[i
     """
     cv2 = opencv()
     cam = scenario.camera
-    assert cam is not None                  # the scenario has a camera section (documented)
+    assert cam is not None  # the scenario has a camera section (documented)
     side = cam.marker_size if marker_size is None else marker_size
     if side is None:
         raise ValueError("render_frame: give marker_size (the scenario's camera has none)")
@@ -87,13 +96,12 @@ def render_frame(scenario: Scenario, markers: Mapping[int, tuple], size: tuple[i
         lo = np.maximum(np.floor(dst.min(axis=0)).astype(int) - 2, 0)
         hi = np.minimum(np.ceil(dst.max(axis=0)).astype(int) + 3, [w * k, h * k])
         if np.any(hi <= lo):
-            continue                                # outside the image
-        m = cv2.getPerspectiveTransform(src.astype(np.float32),
-                                        (dst - lo).astype(np.float32))
+            continue  # outside the image
+        m = cv2.getPerspectiveTransform(src.astype(np.float32), (dst - lo).astype(np.float32))
         box = (int(hi[0] - lo[0]), int(hi[1] - lo[1]))
         warped = cv2.warpPerspective(img, m, box, flags=cv2.INTER_LINEAR)
         mask = cv2.warpPerspective(np.ones_like(img), m, box, flags=cv2.INTER_LINEAR)
-        region = canvas[lo[1]:hi[1], lo[0]:hi[0]]
+        region = canvas[lo[1] : hi[1], lo[0] : hi[0]]
         region[...] = region * (1 - mask) + warped * mask
     frame = cv2.resize(canvas, (w, h), interpolation=cv2.INTER_AREA)
     if blur > 0:
@@ -103,9 +111,16 @@ def render_frame(scenario: Scenario, markers: Mapping[int, tuple], size: tuple[i
     return np.clip(np.rint(frame), 0, 255).astype(np.uint8)
 
 
-def render_mission_frames(scenario: Scenario, folder: Union[str, Path], size: tuple[int, int],
-                          *, times=None, pursuer: Optional[Callable] = None,
-                          seed: int = 0, **options) -> list[tuple[float, dict]]:
+def render_mission_frames(
+    scenario: Scenario,
+    folder: Union[str, Path],
+    size: tuple[int, int],
+    *,
+    times=None,
+    pursuer: Optional[Callable] = None,
+    seed: int = 0,
+    **options,
+) -> list[tuple[float, dict]]:
     """Write the frames of a scenario's true motion as a frame folder.
 
     Parameters
@@ -134,20 +149,25 @@ def render_mission_frames(scenario: Scenario, folder: Union[str, Path], size: tu
     """
     cv2 = opencv()
     cam = scenario.camera
-    assert cam is not None                  # the scenario has a camera section (documented)
+    assert cam is not None  # the scenario has a camera section (documented)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     if times is None:
         period, t_int = scenario.controller.sample_period, scenario.mission.t_int
         times = period * np.arange(int(np.floor(t_int / period + 1e-9)) + 1)
     laws = {cam.markers.target: scenario.target.motion}
-    laws.update({mid: o.motion for o in scenario.obstacles
-                 for name, mid in cam.markers.obstacles if name == o.name})
+    laws.update(
+        {
+            mid: o.motion
+            for o in scenario.obstacles
+            for name, mid in cam.markers.obstacles
+            if name == o.name
+        }
+    )
     rng = np.random.default_rng(seed)
     truth = []
     for t in times:
-        poses = {mid: (*np.asarray(law.position(t), dtype=float), 0.0)
-                 for mid, law in laws.items()}
+        poses = {mid: (*np.asarray(law.position(t), dtype=float), 0.0) for mid, law in laws.items()}
         if pursuer is not None and cam.markers.pursuer is not None:
             poses[cam.markers.pursuer] = tuple(float(v) for v in pursuer(t))
         frame = render_frame(scenario, poses, size, rng=rng, **options)

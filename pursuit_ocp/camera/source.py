@@ -20,6 +20,7 @@ the start: the mission waits for it). :class:`LiveSource` reads a camera device
 every ``controller.sample_period`` of mission time, stamped with the mission
 clock. :class:`MarkerPosedRobot` gives a robot the pose of the pursuer's marker.
 """
+
 from __future__ import annotations
 
 import math
@@ -61,15 +62,19 @@ class MarkerReader:
 
     def __init__(self, scenario: Scenario):
         if scenario.camera is None:
-            raise CameraError(f"{scenario.source or '<scenario>'}: the scenario has no camera "
-                              "section (dictionary, markers, homography); see docs/camera.md")
+            raise CameraError(
+                f"{scenario.source or '<scenario>'}: the scenario has no camera "
+                "section (dictionary, markers, homography); see docs/camera.md"
+            )
         cam = scenario.camera
         marked = {name for name, _ in cam.markers.obstacles}
         for o in scenario.obstacles:
             if o.name not in marked:
-                raise CameraError(f"{scenario.source or '<scenario>'}: camera.markers.obstacles: "
-                                  f"no marker id for obstacle {o.name!r}: the camera must see "
-                                  "every obstacle")
+                raise CameraError(
+                    f"{scenario.source or '<scenario>'}: camera.markers.obstacles: "
+                    f"no marker id for obstacle {o.name!r}: the camera must see "
+                    "every obstacle"
+                )
         self._detector = MarkerDetector(cam)
         self._h = np.array(cam.homography)
         self._size = cam.marker_size
@@ -77,8 +82,7 @@ class MarkerReader:
         self.records: list[dict] = []
         self.events: list[str] = []
         self.pursuer: Optional[tuple] = None
-        self.counts = {"frames": 0, "unreadable": 0, "duplicates_dropped": 0,
-                       "unknown_ids": 0}
+        self.counts = {"frames": 0, "unreadable": 0, "duplicates_dropped": 0, "unknown_ids": 0}
 
     def read(self, t: float, label: str, image) -> list[Measurement]:
         """The measurements of one frame captured at ``t`` s (empty if unreadable)."""
@@ -97,16 +101,24 @@ class MarkerReader:
                 continue
             if len(found[mid]) > 1:
                 self.counts["duplicates_dropped"] += len(found[mid])
-                self.events.append(f"t={t:7.3f} {label}: {len(found[mid])} markers with id "
-                                   f"{mid}: all dropped")
+                self.events.append(
+                    f"t={t:7.3f} {label}: {len(found[mid])} markers with id {mid}: all dropped"
+                )
                 continue
             kind, name = self._objects[mid]
             pm = plane_marker(self._h, found[mid][0], self._size)
             if not np.all(np.isfinite(pm.position)):
                 continue
-            rec = {"t": float(t), "frame": label, "kind": kind, "name": name, "marker": mid,
-                   "x": float(pm.position[0]), "y": float(pm.position[1]),
-                   "residual": pm.residual}
+            rec = {
+                "t": float(t),
+                "frame": label,
+                "kind": kind,
+                "name": name,
+                "marker": mid,
+                "x": float(pm.position[0]),
+                "y": float(pm.position[1]),
+                "residual": pm.residual,
+            }
             if kind == "pursuer":
                 rec["heading"] = pm.heading
                 self.pursuer = (float(t), *map(float, pm.position), pm.heading)
@@ -118,8 +130,11 @@ class MarkerReader:
         """Counts (frames, unreadable, duplicates_dropped, unknown_ids, detections) and the
         RMS residual of the detections (m, NaN without any)."""
         res = [r["residual"] for r in self.records]
-        return {**self.counts, "detections": len(self.records),
-                "residual_rms": float(np.sqrt(np.mean(np.square(res)))) if res else math.nan}
+        return {
+            **self.counts,
+            "detections": len(self.records),
+            "residual_rms": float(np.sqrt(np.mean(np.square(res)))) if res else math.nan,
+        }
 
 
 class FrameSource(MarkerReader):
@@ -150,7 +165,7 @@ class FrameSource(MarkerReader):
                 return out
             self._first = False
             frame = self.frames.next()
-            assert frame is not None            # peek_time() gave its time
+            assert frame is not None  # peek_time() gave its time
             out += self.read(*frame)
 
     def first_frame_misses(self) -> list[str]:
@@ -158,11 +173,13 @@ class FrameSource(MarkerReader):
         N)'`` texts; reads that frame (it is then delivered at the start, as usual)."""
         if not self._first:
             raise RuntimeError("first_frame_misses: the first frame was already taken")
-        self._held = self.take(0.0)             # delivered by the next take
+        self._held = self.take(0.0)  # delivered by the next take
         seen = {(m.kind, m.name) for m in self._held}
-        return [f"{kind} {name!r} (marker {mid})".replace(" ''", "")
-                for mid, (kind, name) in self._objects.items()
-                if kind != "pursuer" and (kind, name) not in seen]
+        return [
+            f"{kind} {name!r} (marker {mid})".replace(" ''", "")
+            for mid, (kind, name) in self._objects.items()
+            if kind != "pursuer" and (kind, name) not in seen
+        ]
 
 
 class LiveSource(MarkerReader):
@@ -179,8 +196,7 @@ class LiveSource(MarkerReader):
         Capture period, s; default ``controller.sample_period``.
     """
 
-    def __init__(self, scenario: Scenario, device: Union[int, str],
-                 period: Optional[float] = None):
+    def __init__(self, scenario: Scenario, device: Union[int, str], period: Optional[float] = None):
         super().__init__(scenario)
         cv2 = opencv()
         self._cap = cv2.VideoCapture(device)

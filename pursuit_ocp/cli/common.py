@@ -3,6 +3,7 @@
 Only the modules of :mod:`pursuit_ocp.cli` print and exit (contract section 3:
 0 ok, 1 margin violated or missed, 2 bad input or usage, 3 solver failed).
 """
+
 from __future__ import annotations
 
 import argparse

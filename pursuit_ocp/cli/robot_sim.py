@@ -11,6 +11,7 @@ usage: one line on stderr, exit 2.
 Like :mod:`pursuit_ocp.cli.solve`, this module is the only place of its command
 that prints.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,24 +31,47 @@ DEFAULT_LISTEN = "127.0.0.1:47800"
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="pursuit-robot-sim", description=(
-        "Run the simulated unicycle in real time as a robot server for "
-        "`pursuit-solve SCENARIO.yaml --robot udp://HOST:PORT --key-file FILE`."))
-    p.add_argument("--listen", metavar="HOST:PORT", default=DEFAULT_LISTEN,
-                   help=f"UDP address to serve on (default {DEFAULT_LISTEN}; port 0 picks one)")
-    p.add_argument("--key-file", metavar="FILE",
-                   help="the 32-byte pre-shared key (required unless --ros)")
-    p.add_argument("--ros", action="store_true",
-                   help="be a ROS 2 node instead (odom, cmd_vel, camera topics; needs the "
-                        "ros extra and --scenario); no key, no --listen")
-    p.add_argument("--namespace", metavar="NS", default="/pursuit",
-                   help="with --ros: the topic namespace (default /pursuit)")
+    p = OneLineParser(
+        prog="pursuit-robot-sim",
+        description=(
+            "Run the simulated unicycle in real time as a robot server for "
+            "`pursuit-solve SCENARIO.yaml --robot udp://HOST:PORT --key-file FILE`."
+        ),
+    )
+    p.add_argument(
+        "--listen",
+        metavar="HOST:PORT",
+        default=DEFAULT_LISTEN,
+        help=f"UDP address to serve on (default {DEFAULT_LISTEN}; port 0 picks one)",
+    )
+    p.add_argument(
+        "--key-file", metavar="FILE", help="the 32-byte pre-shared key (required unless --ros)"
+    )
+    p.add_argument(
+        "--ros",
+        action="store_true",
+        help="be a ROS 2 node instead (odom, cmd_vel, camera topics; needs the "
+        "ros extra and --scenario); no key, no --listen",
+    )
+    p.add_argument(
+        "--namespace",
+        metavar="NS",
+        default="/pursuit",
+        help="with --ros: the topic namespace (default /pursuit)",
+    )
     p.add_argument("--log", metavar="OUT.json", help="write what the robot did here on exit")
-    p.add_argument("--scenario", metavar="SCENARIO.yaml",
-                   help="take the start pose and the robot section (limits, PID, watchdog) "
-                        "from this scenario")
-    p.add_argument("--start", nargs=3, type=float, metavar=("X", "Y", "HEADING_DEG"),
-                   help="start pose (default 0 0 0, or the scenario's)")
+    p.add_argument(
+        "--scenario",
+        metavar="SCENARIO.yaml",
+        help="take the start pose and the robot section (limits, PID, watchdog) from this scenario",
+    )
+    p.add_argument(
+        "--start",
+        nargs=3,
+        type=float,
+        metavar=("X", "Y", "HEADING_DEG"),
+        help="start pose (default 0 0 0, or the scenario's)",
+    )
     return p
 
 
@@ -103,8 +127,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         server.close()
     log = server.log()
     rejects = ", ".join(f"{k} {v}" for k, v in log.rejects.items() if v) or "none"
-    print(f"pursuit-robot-sim: stopped after {len(log.t_wall)} ticks; rejected datagrams: "
-          f"{rejects}", flush=True)
+    print(
+        f"pursuit-robot-sim: stopped after {len(log.t_wall)} ticks; rejected datagrams: {rejects}",
+        flush=True,
+    )
     return _write_log(args.log, log.to_dict())
 
 
@@ -143,17 +169,22 @@ def _main_ros(args) -> int:
         sim = RosRobotSim(sc, namespace)
     except ScenarioError as exc:
         return _fail(str(exc))
-    print(f"pursuit-robot-sim: ROS 2 robot on {namespace} (ROS_DOMAIN_ID "
-          f"{os.environ.get('ROS_DOMAIN_ID', '0')}), holding the world still until the "
-          "first cmd_vel", flush=True)
+    print(
+        f"pursuit-robot-sim: ROS 2 robot on {namespace} (ROS_DOMAIN_ID "
+        f"{os.environ.get('ROS_DOMAIN_ID', '0')}), holding the world still until the "
+        "first cmd_vel",
+        flush=True,
+    )
     try:
         sim.spin(lambda: bool(stopping))
     finally:
         sim.close()
     log = sim.log.to_dict()
-    print(f"pursuit-robot-sim: stopped after {len(log['t_wall'])} ticks, "
-          f"{len(log['cmd_t_wall'])} cmd_vel received, {log['dropped_cmd']} dropped",
-          flush=True)
+    print(
+        f"pursuit-robot-sim: stopped after {len(log['t_wall'])} ticks, "
+        f"{len(log['cmd_t_wall'])} cmd_vel received, {log['dropped_cmd']} dropped",
+        flush=True,
+    )
     return _write_log(args.log, log)
 
 

@@ -3,6 +3,7 @@
 The only module that prints and sets exit codes (contract section 3):
 0 ok, 1 margin violated or missed, 2 bad input or usage, 3 solver failed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,56 +25,96 @@ from ..evaluation.results import EXIT_CODES, write_result_json
 from ..planning.plan import METHODS
 
 
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="pursuit-solve", description=(
-        "Plan an intent-aware interception with the log-barrier optimal control "
-        "problem and report its metrics."))
-    p.add_argument("scenario", nargs="?",
-                   help="scenario YAML file (see SCENARIO-SPEC), or example:NAME for a shipped "
-                        "one (--list-examples); required unless --schema or --list-examples")
+    p = OneLineParser(
+        prog="pursuit-solve",
+        description=(
+            "Plan an intent-aware interception with the log-barrier optimal control "
+            "problem and report its metrics."
+        ),
+    )
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        help="scenario YAML file (see SCENARIO-SPEC), or example:NAME for a shipped "
+        "one (--list-examples); required unless --schema or --list-examples",
+    )
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    p.add_argument("--schema", action="store_true",
-                   help="print the JSON Schema (draft 2020-12) of scenario files and exit")
-    p.add_argument("--list-examples", action="store_true",
-                   help="list the shipped example scenarios (names for example:NAME) and exit")
+    p.add_argument(
+        "--schema",
+        action="store_true",
+        help="print the JSON Schema (draft 2020-12) of scenario files and exit",
+    )
+    p.add_argument(
+        "--list-examples",
+        action="store_true",
+        help="list the shipped example scenarios (names for example:NAME) and exit",
+    )
     p.add_argument("--json", metavar="OUT.json", help="write the result JSON here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the plan here")
-    p.add_argument("--html", metavar="OUT.html",
-                   help="write a self-contained interactive page of the run here (offline; "
-                        "closed loop: replays every replan; see docs/viewer.md)")
-    p.add_argument("--compact", action="store_true",
-                   help="closed loop: leave each replan's plan and predictions out of the "
-                        "result JSON")
-    p.add_argument("--strict", action="store_true",
-                   help="make a scenario warning (a margin below r_obs + r_pursuer) bad input")
-    p.add_argument("--method", choices=METHODS,
-                   help="direct NLP, indirect PMP boundary-value problem, or both "
-                        "(direct plan cross-checked by the indirect one); default: "
-                        "the scenario's solver.method")
+    p.add_argument(
+        "--html",
+        metavar="OUT.html",
+        help="write a self-contained interactive page of the run here (offline; "
+        "closed loop: replays every replan; see docs/viewer.md)",
+    )
+    p.add_argument(
+        "--compact",
+        action="store_true",
+        help="closed loop: leave each replan's plan and predictions out of the result JSON",
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="make a scenario warning (a margin below r_obs + r_pursuer) bad input",
+    )
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        help="direct NLP, indirect PMP boundary-value problem, or both "
+        "(direct plan cross-checked by the indirect one); default: "
+        "the scenario's solver.method",
+    )
     p.add_argument("--nodes", type=int, metavar="N", help="override solver.nodes")
-    p.add_argument("--animate", metavar="OUT.gif",
-                   help="closed loop: write an animated replay of the mission here")
-    p.add_argument("-v", "--verbose", action="store_true",
-                   help="closed loop: print the whole mission log")
-    p.add_argument("--robot", metavar="udp://HOST:PORT | ros | ros:/NAMESPACE",
-                   help="closed loop: fly against the robot server there (pursuit-robot-sim), "
-                        "or as a ROS 2 node on the topics of /pursuit or NAMESPACE "
-                        "(pursuit-robot-sim --ros; needs the ros extra)")
-    p.add_argument("--key-file", metavar="FILE",
-                   help="with --robot: the 32-byte pre-shared key of the link")
-    p.add_argument("--frames", metavar="DIR|VIDEO",
-                   help="closed loop: replay a recorded experiment, the target and obstacles "
-                        "measured from ArUco markers in these frames (a folder of images named "
-                        "by their time in ms, or with a frames.csv of file,t, or a video "
-                        "file); needs the scenario's camera section and the camera extra")
-    p.add_argument("--fps", type=float, metavar="F",
-                   help="with --frames VIDEO: frames per second (default: the file's rate)")
-    p.add_argument("--camera", metavar="INDEX",
-                   help="closed loop: measure from a live camera device (cv2.VideoCapture "
-                        "INDEX; a video file is read the same way, one frame per "
-                        "sample_period); the pursuer's marker, if marked, gives its pose")
+    p.add_argument(
+        "--animate",
+        metavar="OUT.gif",
+        help="closed loop: write an animated replay of the mission here",
+    )
+    p.add_argument(
+        "-v", "--verbose", action="store_true", help="closed loop: print the whole mission log"
+    )
+    p.add_argument(
+        "--robot",
+        metavar="udp://HOST:PORT | ros | ros:/NAMESPACE",
+        help="closed loop: fly against the robot server there (pursuit-robot-sim), "
+        "or as a ROS 2 node on the topics of /pursuit or NAMESPACE "
+        "(pursuit-robot-sim --ros; needs the ros extra)",
+    )
+    p.add_argument(
+        "--key-file", metavar="FILE", help="with --robot: the 32-byte pre-shared key of the link"
+    )
+    p.add_argument(
+        "--frames",
+        metavar="DIR|VIDEO",
+        help="closed loop: replay a recorded experiment, the target and obstacles "
+        "measured from ArUco markers in these frames (a folder of images named "
+        "by their time in ms, or with a frames.csv of file,t, or a video "
+        "file); needs the scenario's camera section and the camera extra",
+    )
+    p.add_argument(
+        "--fps",
+        type=float,
+        metavar="F",
+        help="with --frames VIDEO: frames per second (default: the file's rate)",
+    )
+    p.add_argument(
+        "--camera",
+        metavar="INDEX",
+        help="closed loop: measure from a live camera device (cv2.VideoCapture "
+        "INDEX; a video file is read the same way, one frame per "
+        "sample_period); the pursuer's marker, if marked, gives its pose",
+    )
     return p
 
 
@@ -83,24 +124,36 @@ def _fail(message: str) -> int:
 
 def _summary(scenario, plan_result, metrics, outcome, cross) -> str:
     st = plan_result.stats
-    lines = [f"{scenario.name}: {outcome}",
-             f"  solver  {plan_result.method}/{st.name} {st.status}: {plan_result.message}; "
-             f"{st.iterations} iterations, solve {st.solve_time_s * 1e3:.1f} ms, "
-             f"build {st.build_time_s * 1e3:.1f} ms"]
+    lines = [
+        f"{scenario.name}: {outcome}",
+        f"  solver  {plan_result.method}/{st.name} {st.status}: {plan_result.message}; "
+        f"{st.iterations} iterations, solve {st.solve_time_s * 1e3:.1f} ms, "
+        f"build {st.build_time_s * 1e3:.1f} ms",
+    ]
     if plan_result.trajectory is not None:
         lines.append(f"  cost    J = {plan_result.cost:.6g}")
     if metrics is not None:
         msm = ", ".join(f"{k} {v:.3f} m" for k, v in metrics.msm.items()) or "no obstacles"
-        lines.append(f"  metrics RMSTE {metrics.rmste:.3f} m, CE {metrics.ce:.3f} m^2/s, "
-                     f"PV {metrics.pv:.3f} m/s, final miss {metrics.final_miss:.2e} m")
-        lines.append(f"  margins {msm}" + (f"; VIOLATED: {', '.join(metrics.margin_violations)}"
-                                           if metrics.margin_violations else ""))
+        lines.append(
+            f"  metrics RMSTE {metrics.rmste:.3f} m, CE {metrics.ce:.3f} m^2/s, "
+            f"PV {metrics.pv:.3f} m/s, final miss {metrics.final_miss:.2e} m"
+        )
+        lines.append(
+            f"  margins {msm}"
+            + (
+                f"; VIOLATED: {', '.join(metrics.margin_violations)}"
+                if metrics.margin_violations
+                else ""
+            )
+        )
     lines += _extra_lines(scenario, metrics)
     if cross is not None:
-        lines.append(f"  indirect {cross['indirect_status']} "
-                     f"(vs direct at N = {cross.get('direct_nodes')}): max |dp| "
-                     f"{cross['max_position_diff']:.2e} m, cost rel diff "
-                     f"{cross['cost_rel_diff']:.2e}")
+        lines.append(
+            f"  indirect {cross['indirect_status']} "
+            f"(vs direct at N = {cross.get('direct_nodes')}): max |dp| "
+            f"{cross['max_position_diff']:.2e} m, cost rel diff "
+            f"{cross['cost_rel_diff']:.2e}"
+        )
     return "\n".join(lines)
 
 
@@ -108,9 +161,11 @@ def _extra_lines(scenario, metrics) -> list[str]:
     """The true-shape clearances and the scenario's warnings, one line each."""
     lines = []
     if metrics is not None and metrics.shape_clearance:
-        lines.append("  clearance " + ", ".join(f"{k} {v:.3f} m" for k, v in
-                                                metrics.shape_clearance.items())
-                     + " (pursuer body to the true shape)")
+        lines.append(
+            "  clearance "
+            + ", ".join(f"{k} {v:.3f} m" for k, v in metrics.shape_clearance.items())
+            + " (pursuer body to the true shape)"
+        )
     lines += [f"  warning {w.key}: {w.message}" for w in scenario_warnings(scenario)]
     return lines
 
@@ -125,7 +180,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.list_examples:
         print("\n".join(example_names("scenarios")))
         return 0
-    if args.scenario is None:   # optional only for --schema; the message argparse gave before
+    if args.scenario is None:  # optional only for --schema; the message argparse gave before
         parser.error("the following arguments are required: scenario")
     if args.nodes is not None and args.nodes < 4:
         return _fail(f"--nodes: expected an integer >= 4, got {args.nodes}")
@@ -135,11 +190,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             strict_check(scenario)
     except ScenarioError as exc:
         return _fail(str(exc))
-    for flag, given in (("--robot", args.robot), ("--frames", args.frames),
-                        ("--camera", args.camera)):
+    for flag, given in (
+        ("--robot", args.robot),
+        ("--frames", args.frames),
+        ("--camera", args.camera),
+    ):
         if given is not None and not scenario.closed_loop:
-            return _fail(f"{args.scenario}: {flag} flies the closed loop; the scenario needs "
-                         "controller: {mode: shrinking}")
+            return _fail(
+                f"{args.scenario}: {flag} flies the closed loop; the scenario needs "
+                "controller: {mode: shrinking}"
+            )
     if args.frames is not None and args.camera is not None:
         return _fail("--frames and --camera: give one measurement source, not both")
     if args.fps is not None and args.frames is None:
@@ -148,7 +208,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return _closed_loop(args, scenario)
     run = run_scenario(scenario, method=args.method, nodes=args.nodes)
     result, metrics, outcome = run.plan, run.metrics, run.outcome
-    assert result is not None                # an open-loop run always has its plan
+    assert result is not None  # an open-loop run always has its plan
     print(_summary(scenario, result, metrics, outcome, run.cross_check))
     try:
         if args.json:
@@ -158,8 +218,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.plot and result.trajectory is not None:
             from ..plotting import plot_plan
 
-            plot_plan(scenario, result.trajectory, metrics, args.plot,
-                      title=f"{scenario.name}: {outcome}")
+            plot_plan(
+                scenario, result.trajectory, metrics, args.plot, title=f"{scenario.name}: {outcome}"
+            )
     except OSError as exc:
         return _fail(f"cannot write output: {exc}")
     return EXIT_CODES[outcome]
@@ -168,29 +229,39 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 def _mission_summary(scenario, mission, verbose: bool) -> str:
     m, rp = mission.metrics, mission.replans
     times = [r["solve_time_s"] for r in rp]
-    lines = [f"{scenario.name}: {mission.outcome} (closed loop, shrinking horizon, direct method)",
-             f"  mission {len(rp)} replans, {sum(r['fallback'] for r in rp)} fallbacks; solve "
-             f"time total {sum(times):.2f} s, max {max(times, default=0.0) * 1e3:.0f} ms; "
-             f"ended at t = {mission.executed.t[-1]:.2f} s"]
+    lines = [
+        f"{scenario.name}: {mission.outcome} (closed loop, shrinking horizon, direct method)",
+        f"  mission {len(rp)} replans, {sum(r['fallback'] for r in rp)} fallbacks; solve "
+        f"time total {sum(times):.2f} s, max {max(times, default=0.0) * 1e3:.0f} ms; "
+        f"ended at t = {mission.executed.t[-1]:.2f} s",
+    ]
     msm = ", ".join(f"{k} {v:.3f} m" for k, v in m.msm.items()) or "no obstacles"
-    lines.append(f"  metrics RMSTE {m.rmste:.3f} m, CE {m.ce:.3f} m^2/s, PV {m.pv:.3f} m/s, "
-                 f"final miss {m.final_miss:.3f} m (executed, against the ground truth)")
-    lines.append(f"  margins {msm}" + (f"; VIOLATED: {', '.join(m.margin_violations)}"
-                                       if m.margin_violations else ""))
+    lines.append(
+        f"  metrics RMSTE {m.rmste:.3f} m, CE {m.ce:.3f} m^2/s, PV {m.pv:.3f} m/s, "
+        f"final miss {m.final_miss:.3f} m (executed, against the ground truth)"
+    )
+    lines.append(
+        f"  margins {msm}"
+        + (f"; VIOLATED: {', '.join(m.margin_violations)}" if m.margin_violations else "")
+    )
     lines += _extra_lines(scenario, m)
-    events = mission.log if verbose else [e for e in mission.log if "adopted" not in e
-                                          and "rules:" not in e]
+    events = (
+        mission.log
+        if verbose
+        else [e for e in mission.log if "adopted" not in e and "rules:" not in e]
+    )
     lines += [f"  | {e}" for e in events]
     return "\n".join(lines)
 
 
 def _closed_loop(args, scenario) -> int:
     """Fly the mission (contract: ``executed`` + ``replans``, metrics on executed)."""
-    ros = (args.robot or "").startswith("ros") or (not args.robot
-                                                    and scenario.robot.kind == "ros")
+    ros = (args.robot or "").startswith("ros") or (not args.robot and scenario.robot.kind == "ros")
     if ros and (args.frames is not None or args.camera is not None):
-        return _fail("--frames/--camera go with the simulated robot or --robot udp://; "
-                     "over ROS the target and obstacles come from its topics")
+        return _fail(
+            "--frames/--camera go with the simulated robot or --robot udp://; "
+            "over ROS the target and obstacles come from its topics"
+        )
     source = wrap = None
     if args.frames is not None or args.camera is not None:
         from .camera import camera_source
@@ -203,6 +274,7 @@ def _closed_loop(args, scenario) -> int:
 
             def wrap(robot):
                 return MarkerPosedRobot(robot, source)
+
     if args.robot or scenario.robot.kind in ("udp", "ros"):
         mission = _fly_ros(args, scenario) if ros else _fly(args, scenario, source, wrap)
         if isinstance(mission, int):
@@ -254,17 +326,23 @@ def _camera_summary(source, mission, args) -> str:
     """The camera lines of the summary: counts, residual, the pursuer marker vs the pursuer."""
     c = source.summary()
     where = args.frames if args.frames is not None else f"camera {args.camera}"
-    lines = [f"  camera  {c['frames']} frames from {where}: {c['detections']} detections, "
-             f"residual RMS {c['residual_rms'] * 1e3:.1f} mm; {c['unreadable']} unreadable "
-             f"(skipped), {c['duplicates_dropped']} duplicate-id markers dropped"]
+    lines = [
+        f"  camera  {c['frames']} frames from {where}: {c['detections']} detections, "
+        f"residual RMS {c['residual_rms'] * 1e3:.1f} mm; {c['unreadable']} unreadable "
+        f"(skipped), {c['duplicates_dropped']} duplicate-id markers dropped"
+    ]
     seen = [r for r in source.records if r["kind"] == "pursuer"]
     if seen and args.frames is not None:
         ex = mission.executed
         t = [r["t"] for r in seen]
-        d = np.hypot(np.array([r["x"] for r in seen]) - np.interp(t, ex.t, ex.x),
-                     np.array([r["y"] for r in seen]) - np.interp(t, ex.t, ex.y))
-        lines.append(f"  pursuer marker seen in {len(seen)} frames: RMS "
-                     f"{np.sqrt(np.mean(d ** 2)):.3f} m from the simulated pursuer")
+        d = np.hypot(
+            np.array([r["x"] for r in seen]) - np.interp(t, ex.t, ex.x),
+            np.array([r["y"] for r in seen]) - np.interp(t, ex.t, ex.y),
+        )
+        lines.append(
+            f"  pursuer marker seen in {len(seen)} frames: RMS "
+            f"{np.sqrt(np.mean(d**2)):.3f} m from the simulated pursuer"
+        )
     lines += [f"  | {e}" for e in source.events]
     return "\n".join(lines)
 
@@ -275,8 +353,9 @@ def _fly(args, scenario, source=None, wrap=None):
     from ..bridge.messages import load_key
 
     if not args.robot:
-        return _fail(f"{args.scenario}: robot.kind 'udp' needs --robot udp://HOST:PORT "
-                     "and --key-file FILE")
+        return _fail(
+            f"{args.scenario}: robot.kind 'udp' needs --robot udp://HOST:PORT and --key-file FILE"
+        )
     try:
         address, key = parse_robot_url(args.robot), load_key(args.key_file)
     except (ValueError, KeyFileError) as exc:
@@ -284,21 +363,29 @@ def _fly(args, scenario, source=None, wrap=None):
 
     def progress(s):
         late = f"  no feedback for {s.feedback_age:.1f} s" if s.feedback_age > 0.5 else ""
-        print(f"  t={s.t:6.2f} s  distance {s.distance:5.2f} m  loss up {_pct(s.loss_up)} "
-              f"down {_pct(s.loss_down)}  RTT {s.rtt * 1e3:5.1f} ms  robot "
-              f"{s.robot_mode.lower()}{late}", flush=True)
+        print(
+            f"  t={s.t:6.2f} s  distance {s.distance:5.2f} m  loss up {_pct(s.loss_up)} "
+            f"down {_pct(s.loss_down)}  RTT {s.rtt * 1e3:5.1f} ms  robot "
+            f"{s.robot_mode.lower()}{late}",
+            flush=True,
+        )
+
     try:
-        flight = fly_mission(scenario, address, key, nodes=args.nodes, progress=progress,
-                             source=source, wrap=wrap)
+        flight = fly_mission(
+            scenario, address, key, nodes=args.nodes, progress=progress, source=source, wrap=wrap
+        )
     except LinkError as exc:
         return _fail(str(exc))
     ln = flight.link
 
     def rej(d):
         return ", ".join(f"{k} {v}" for k, v in d.items() if v) or "none"
-    print(f"  link   {ln.sessions} session(s), loss up {_pct(ln.loss_up)} down "
-          f"{_pct(ln.loss_down)}, RTT {ln.rtt * 1e3:.1f} ms; dropped here: {rej(ln.rejects)}; "
-          f"by the robot: {rej(ln.robot_rejects)}")
+
+    print(
+        f"  link   {ln.sessions} session(s), loss up {_pct(ln.loss_up)} down "
+        f"{_pct(ln.loss_down)}, RTT {ln.rtt * 1e3:.1f} ms; dropped here: {rej(ln.rejects)}; "
+        f"by the robot: {rej(ln.robot_rejects)}"
+    )
     for e in flight.events:
         print(f"  | {e}")
     return flight.mission
@@ -309,8 +396,9 @@ def _fly_ros(args, scenario):
     from ..ros.names import parse_ros_robot
 
     if not args.robot:
-        return _fail(f"{args.scenario}: robot.kind 'ros' needs --robot ros or "
-                     "--robot ros:/NAMESPACE")
+        return _fail(
+            f"{args.scenario}: robot.kind 'ros' needs --robot ros or --robot ros:/NAMESPACE"
+        )
     try:
         namespace = parse_ros_robot(args.robot)
     except ValueError as exc:
@@ -324,8 +412,12 @@ def _fly_ros(args, scenario):
         age = s["odom_age"]
         late = f"  no odom for {age:.1f} s" if age is not None and age > 0.5 else ""
         stale = f"  stale: {', '.join(s['stale'])}" if s["stale"] else ""
-        print(f"  t={s['t']:6.2f} s  plans {s['replans']:3d}  cmd_vel {s['commands']:5d}"
-              f"{late}{stale}", flush=True)
+        print(
+            f"  t={s['t']:6.2f} s  plans {s['replans']:3d}  cmd_vel {s['commands']:5d}"
+            f"{late}{stale}",
+            flush=True,
+        )
+
     try:
         flight = fly_ros_mission(scenario, namespace, nodes=args.nodes, progress=progress)
     except (LinkError, ScenarioError) as exc:
@@ -334,9 +426,11 @@ def _fly_ros(args, scenario):
         print("pursuit-solve: interrupted; zero Twist sent", file=sys.stderr)
         return 130
     dropped = ", ".join(f"{k} {v}" for k, v in flight.dropped.items() if v) or "none"
-    print(f"  ros    {namespace}: {flight.commands} cmd_vel at {flight.cmd_rate:.1f} Hz, "
-          f"longest gap {flight.cmd_max_gap * 1e3:.0f} ms; non-finite messages dropped: "
-          f"{dropped}")
+    print(
+        f"  ros    {namespace}: {flight.commands} cmd_vel at {flight.cmd_rate:.1f} Hz, "
+        f"longest gap {flight.cmd_max_gap * 1e3:.0f} ms; non-finite messages dropped: "
+        f"{dropped}"
+    )
     return flight.mission
 
 

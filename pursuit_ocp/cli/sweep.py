@@ -5,6 +5,7 @@ on stderr. Exit codes: 0 every point of the sweep done (whatever its outcome);
 1 some points failed or are still pending; 2 bad input or usage (sweep file,
 store, scheduler; one line on stderr); 130 stopped by Ctrl-C (re-run to resume).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,29 +28,61 @@ EXIT_INTERRUPTED = 130
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="pursuit-sweep", description=(
-        "Run every point of a weight sweep (a base scenario and a grid of keys to vary) "
-        "and store one row per point; re-running on the same store resumes."))
+    p = OneLineParser(
+        prog="pursuit-sweep",
+        description=(
+            "Run every point of a weight sweep (a base scenario and a grid of keys to vary) "
+            "and store one row per point; re-running on the same store resumes."
+        ),
+    )
     p.add_argument("sweep", help="sweep YAML file (see docs/sweeps.md)")
-    p.add_argument("--store", required=True, metavar="RESULTS.sqlite",
-                   help="SQLite store of the results (created when missing)")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="local worker processes (default: the number of CPUs)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run on a Dask cluster, e.g. tcp://10.0.0.5:8786 (needs the "
-                        "'distributed' extra)")
+    p.add_argument(
+        "--store",
+        required=True,
+        metavar="RESULTS.sqlite",
+        help="SQLite store of the results (created when missing)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="local worker processes (default: the number of CPUs)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask cluster, e.g. tcp://10.0.0.5:8786 (needs the 'distributed' extra)",
+    )
     p.add_argument("--csv", metavar="OUT.csv", help="export one row per point here")
-    p.add_argument("--plot", metavar="OUT.png", help="draw the weight guideline (paper "
-                   "Fig. 3) here, and the RMSTE-CE Pareto front to OUT-pareto.png")
-    p.add_argument("--html", metavar="OUT.html",
-                   help="write the RMSTE-CE Pareto front as a self-contained page here (hover a "
-                        "point for its weights, click it for its row)")
-    p.add_argument("--plot-by", metavar="KEY", help="one line per value of this swept key "
-                   "in the guideline plot (default: the mean over the other keys)")
-    p.add_argument("--timeout", type=float, metavar="SECONDS",
-                   help="give up a point after this long (local pool; it is marked failed)")
-    p.add_argument("--retry-failed", action="store_true",
-                   help="run points that failed in an earlier run once more")
+    p.add_argument(
+        "--plot",
+        metavar="OUT.png",
+        help="draw the weight guideline (paper "
+        "Fig. 3) here, and the RMSTE-CE Pareto front to OUT-pareto.png",
+    )
+    p.add_argument(
+        "--html",
+        metavar="OUT.html",
+        help="write the RMSTE-CE Pareto front as a self-contained page here (hover a "
+        "point for its weights, click it for its row)",
+    )
+    p.add_argument(
+        "--plot-by",
+        metavar="KEY",
+        help="one line per value of this swept key "
+        "in the guideline plot (default: the mean over the other keys)",
+    )
+    p.add_argument(
+        "--timeout",
+        type=float,
+        metavar="SECONDS",
+        help="give up a point after this long (local pool; it is marked failed)",
+    )
+    p.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="run points that failed in an earlier run once more",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -71,8 +104,15 @@ class _Bar:
         if self.bar is None:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=state.total, initial=state.initial, desc=self.name,
-                            unit="pt", file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
+            self.bar = tqdm(
+                total=state.total,
+                initial=state.initial,
+                desc=self.name,
+                unit="pt",
+                file=sys.stderr,
+                dynamic_ncols=True,
+                smoothing=0.1,
+            )
             return
         self.bar.update(state.finished - self.bar.n)
         if state.failed:
@@ -86,11 +126,13 @@ class _Bar:
 def _summary(sweep, run, rows) -> str:
     outcomes = collections.Counter(r["outcome"] for r in rows if r["status"] == "done")
     text = ", ".join(f"{n} {o}" for o, n in sorted(outcomes.items())) or "no outcomes yet"
-    lines = [f"{sweep.name}: {run.total} points, {run.done} done, {run.failed} failed, "
-             f"{run.pending} pending ({text})",
-             f"  this run: {run.ran} points in {run.wall_time_s:.1f} s on {run.workers}; "
-             f"{run.skipped} were finished before, {run.redone} interrupted ones redone"
-             + (f", {run.given_up} given up" if run.given_up else "")]
+    lines = [
+        f"{sweep.name}: {run.total} points, {run.done} done, {run.failed} failed, "
+        f"{run.pending} pending ({text})",
+        f"  this run: {run.ran} points in {run.wall_time_s:.1f} s on {run.workers}; "
+        f"{run.skipped} were finished before, {run.redone} interrupted ones redone"
+        + (f", {run.given_up} given up" if run.given_up else ""),
+    ]
     if run.interrupted:
         lines.append("  interrupted: re-run the same command to resume")
     return "\n".join(lines)
@@ -104,29 +146,39 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.timeout is not None and not args.timeout > 0:
         return _fail(f"--timeout: expected a number of seconds > 0, got {args.timeout:g}")
     if args.workers is not None and args.scheduler:
-        return _fail("--workers is for the local pool; with --scheduler the cluster's "
-                     "workers run the points")
+        return _fail(
+            "--workers is for the local pool; with --scheduler the cluster's workers run the points"
+        )
     if args.scheduler and not re.fullmatch(r"[a-z+]+://\S+", args.scheduler):
-        return _fail(f"--scheduler: expected an address such as tcp://HOST:PORT, "
-                     f"got {args.scheduler!r}")
+        return _fail(
+            f"--scheduler: expected an address such as tcp://HOST:PORT, got {args.scheduler!r}"
+        )
     try:
         sweep = load_sweep(args.sweep)
     except ScenarioError as exc:
         return _fail(str(exc))
     if args.plot_by is not None and args.plot_by not in sweep.keys:
-        return _fail(f"--plot-by: {args.plot_by!r} is not a key of the sweep (keys: "
-                     f"{', '.join(sweep.keys)})")
+        return _fail(
+            f"--plot-by: {args.plot_by!r} is not a key of the sweep (keys: {', '.join(sweep.keys)})"
+        )
     bar = _Bar(sweep.name, not args.quiet)
     try:
-        run = run_sweep(sweep, args.store, workers=args.workers, scheduler=args.scheduler,
-                        retry_failed=args.retry_failed, timeout=args.timeout, progress=bar)
+        run = run_sweep(
+            sweep,
+            args.store,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            retry_failed=args.retry_failed,
+            timeout=args.timeout,
+            progress=bar,
+        )
     except (ScenarioError, StoreError, ClusterError) as exc:
         return _fail(str(exc))
     finally:
         bar.close()
     try:
         rows = sweep_rows(sweep, args.store)
-    except StoreError as exc:           # e.g. the store was removed during the run
+    except StoreError as exc:  # e.g. the store was removed during the run
         return _fail(str(exc))
     print(_summary(sweep, run, rows))
     try:
@@ -137,13 +189,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
             plot = Path(args.plot)
             plot_sweep_guideline(rows, sweep.keys, plot, by=args.plot_by, title=sweep.name)
-            plot_pareto(rows, sweep.keys, plot.with_name(f"{plot.stem}-pareto{plot.suffix}"),
-                        title=sweep.name)
+            plot_pareto(
+                rows,
+                sweep.keys,
+                plot.with_name(f"{plot.stem}-pareto{plot.suffix}"),
+                title=sweep.name,
+            )
         if args.html:
             from ..viewer import sweep_page
 
-            Path(args.html).write_text(sweep_page(rows, sweep.keys, title=sweep.name),
-                                       encoding="utf-8")
+            Path(args.html).write_text(
+                sweep_page(rows, sweep.keys, title=sweep.name), encoding="utf-8"
+            )
     except StoreError as exc:
         return _fail(str(exc))
     except OSError as exc:

@@ -11,6 +11,7 @@ to a polygon is 0 inside), negative whenever the two bodies overlap.
 The dense grid gives candidates; the smallest is refined by a bounded scalar
 minimisation on its bracketing interval. Units: m, s.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,8 +24,13 @@ from ..scenario.config import Obstacle
 __all__ = ["shape_clearance"]
 
 
-def shape_clearance(traj: Trajectory, obstacle: Obstacle, pursuer_radius: float,
-                    grid: FloatArray, p_dense: FloatArray) -> tuple[float, float]:
+def shape_clearance(
+    traj: Trajectory,
+    obstacle: Obstacle,
+    pursuer_radius: float,
+    grid: FloatArray,
+    p_dense: FloatArray,
+) -> tuple[float, float]:
     """The least gap between the pursuer's disc and the obstacle's true shape.
 
     Parameters
@@ -64,9 +70,11 @@ def shape_clearance(traj: Trajectory, obstacle: Obstacle, pursuer_radius: float,
     def at(s: float) -> float:
         q = np.array([[np.interp(s, traj.t, traj.x), np.interp(s, traj.t, traj.y)]])
         return float(gaps(np.array([s]), q)[0])
+
     lo, hi = float(grid[max(i - 1, 0)]), float(grid[min(i + 1, grid.size - 1)])
-    res = minimize_scalar(at, bounds=(lo, hi), method="bounded",
-                          options={"xatol": 1e-10, "maxiter": 200})
+    res = minimize_scalar(
+        at, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10, "maxiter": 200}
+    )
     if res.fun < best:
         best, t_best = float(res.fun), float(res.x)
     return best, t_best

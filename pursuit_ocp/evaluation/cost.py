@@ -8,6 +8,7 @@ check a solver's reported cost.
 
 Units are SI throughout: metres, seconds.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,10 +23,18 @@ from ..scenario.config import Scenario, Weights
 __all__ = ["plan_cost", "plan_cost_terms"]
 
 
-def plan_cost_terms(t: npt.ArrayLike, x: npt.ArrayLike, y: npt.ArrayLike, scenario: Scenario, *,
-                    v_max: Optional[float] = None, weights: Optional[Weights] = None,
-                    obstacle_w_b: Optional[Sequence[float]] = None,
-                    gauss_points: int = 8, subintervals: int = 8) -> dict[str, Any]:
+def plan_cost_terms(
+    t: npt.ArrayLike,
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    scenario: Scenario,
+    *,
+    v_max: Optional[float] = None,
+    weights: Optional[Weights] = None,
+    obstacle_w_b: Optional[Sequence[float]] = None,
+    gauss_points: int = 8,
+    subintervals: int = 8,
+) -> dict[str, Any]:
     """The terms of J (eq. 5) of a plan, evaluated independently of any solver.
 
     The plan is read as straight segments between its nodes travelled at
@@ -70,14 +79,23 @@ def plan_cost_terms(t: npt.ArrayLike, x: npt.ArrayLike, y: npt.ArrayLike, scenar
         raise ValueError("t must be strictly increasing")
     v_max = float(scenario.pursuer.v_max if v_max is None else v_max)
     w = scenario.weights if weights is None else weights
-    w_b = ([o.w_b for o in scenario.obstacles] if obstacle_w_b is None
-           else [float(b) for b in obstacle_w_b])
+    w_b = (
+        [o.w_b for o in scenario.obstacles]
+        if obstacle_w_b is None
+        else [float(b) for b in obstacle_w_b]
+    )
     if len(w_b) != len(scenario.obstacles):
         raise ValueError("obstacle_w_b must have one entry per obstacle")
 
     speeds = np.hypot(np.diff(x), np.diff(y)) / dt
-    out: dict[str, Any] = {"velocity": math.inf, "tracking": 0.0, "barrier": {},
-                           "total": math.inf, "feasible": False, "speeds": speeds}
+    out: dict[str, Any] = {
+        "velocity": math.inf,
+        "tracking": 0.0,
+        "barrier": {},
+        "total": math.inf,
+        "feasible": False,
+        "speeds": speeds,
+    }
 
     tq, xq, yq, wt = _quadrature_points(t, x, y, int(gauss_points), int(subintervals))
 
@@ -90,9 +108,9 @@ def plan_cost_terms(t: npt.ArrayLike, x: npt.ArrayLike, y: npt.ArrayLike, scenar
 
     for obs, wb in zip(scenario.obstacles, w_b):
         q = obs.motion.position(tq)
-        arg = (xq - q[:, 0]) ** 2 + (yq - q[:, 1]) ** 2 - obs.margin ** 2
+        arg = (xq - q[:, 0]) ** 2 + (yq - q[:, 1]) ** 2 - obs.margin**2
         qn = obs.motion.position(t)
-        arg_nodes = (x - qn[:, 0]) ** 2 + (y - qn[:, 1]) ** 2 - obs.margin ** 2
+        arg_nodes = (x - qn[:, 0]) ** 2 + (y - qn[:, 1]) ** 2 - obs.margin**2
         if np.any(arg <= 0) or np.any(arg_nodes <= 0):
             feasible = False
             out["barrier"][obs.name] = math.inf
@@ -105,9 +123,16 @@ def plan_cost_terms(t: npt.ArrayLike, x: npt.ArrayLike, y: npt.ArrayLike, scenar
     return out
 
 
-def plan_cost(t: npt.ArrayLike, x: npt.ArrayLike, y: npt.ArrayLike, scenario: Scenario, *,
-              v_max: Optional[float] = None, weights: Optional[Weights] = None,
-              **kwargs: Any) -> float:
+def plan_cost(
+    t: npt.ArrayLike,
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    scenario: Scenario,
+    *,
+    v_max: Optional[float] = None,
+    weights: Optional[Weights] = None,
+    **kwargs: Any,
+) -> float:
     """J of eq. (5) of a plan from its ``t, x, y`` arrays alone.
 
     J = integral over [t[0], t[-1]] of
@@ -131,13 +156,15 @@ def plan_cost(t: npt.ArrayLike, x: npt.ArrayLike, y: npt.ArrayLike, scenario: Sc
         J (dimensionless weights times seconds), or +inf when the plan
         reaches ``v >= v_max`` or enters an obstacle's margin.
     """
-    total: float = plan_cost_terms(t, x, y, scenario, v_max=v_max, weights=weights,
-                                   **kwargs)["total"]
+    total: float = plan_cost_terms(t, x, y, scenario, v_max=v_max, weights=weights, **kwargs)[
+        "total"
+    ]
     return total
 
 
-def _quadrature_points(t: FloatArray, x: FloatArray, y: FloatArray, gauss_points: int,
-                       subintervals: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+def _quadrature_points(
+    t: FloatArray, x: FloatArray, y: FloatArray, gauss_points: int, subintervals: int
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Composite Gauss--Legendre points of the plan's straight segments.
 
     Returns ``(tq, xq, yq, wt)``, each of shape ``((n-1) * subintervals *
@@ -147,10 +174,10 @@ def _quadrature_points(t: FloatArray, x: FloatArray, y: FloatArray, gauss_points
     dt = np.diff(t)
     xi, wq = np.polynomial.legendre.leggauss(gauss_points)
     m = subintervals
-    frac = ((np.arange(m)[:, None] + 0.5 * (xi[None, :] + 1.0)) / m).ravel()   # (m*Q,) in (0,1)
-    wfrac = np.tile(0.5 * wq / m, m)                                            # sums to 1
+    frac = ((np.arange(m)[:, None] + 0.5 * (xi[None, :] + 1.0)) / m).ravel()  # (m*Q,) in (0,1)
+    wfrac = np.tile(0.5 * wq / m, m)  # sums to 1
     tq = (t[:-1, None] + dt[:, None] * frac[None, :]).ravel()
     xq = (x[:-1, None] + np.diff(x)[:, None] * frac[None, :]).ravel()
     yq = (y[:-1, None] + np.diff(y)[:, None] * frac[None, :]).ravel()
-    wt = (dt[:, None] * wfrac[None, :]).ravel()                                 # dt weights
+    wt = (dt[:, None] * wfrac[None, :]).ravel()  # dt weights
     return tq, xq, yq, wt

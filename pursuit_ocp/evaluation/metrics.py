@@ -9,6 +9,7 @@ It shares no code with a solver (nor does the other independent evaluation,
 
 Units are SI throughout: metres, seconds.
 """
+
 from __future__ import annotations
 
 import math
@@ -97,13 +98,20 @@ class Metrics:
     shape_clearance: Mapping[str, float] = field(default_factory=dict, hash=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "msm",
-                           _frozen_map({str(k): float(v) for k, v in self.msm.items()}))
-        object.__setattr__(self, "closest_approach", _frozen_map(
-            {str(k): float(v) for k, v in self.closest_approach.items()}))
+        object.__setattr__(
+            self, "msm", _frozen_map({str(k): float(v) for k, v in self.msm.items()})
+        )
+        object.__setattr__(
+            self,
+            "closest_approach",
+            _frozen_map({str(k): float(v) for k, v in self.closest_approach.items()}),
+        )
         object.__setattr__(self, "margin_violations", tuple(str(n) for n in self.margin_violations))
-        object.__setattr__(self, "shape_clearance", _frozen_map(
-            {str(k): float(v) for k, v in self.shape_clearance.items()}))
+        object.__setattr__(
+            self,
+            "shape_clearance",
+            _frozen_map({str(k): float(v) for k, v in self.shape_clearance.items()}),
+        )
 
     @property
     def msm_dict(self) -> dict[str, float]:
@@ -139,9 +147,14 @@ class Metrics:
 # ---------------------------------------------------------------------------
 # dense resampling
 
-def dense_time_grid(t: npt.ArrayLike, *, samples_per_interval: Optional[int] = None,
-                    dense_dt: Optional[float] = None,
-                    max_points: int = MAX_DENSE_POINTS) -> FloatArray:
+
+def dense_time_grid(
+    t: npt.ArrayLike,
+    *,
+    samples_per_interval: Optional[int] = None,
+    dense_dt: Optional[float] = None,
+    max_points: int = MAX_DENSE_POINTS,
+) -> FloatArray:
     """A dense time grid that contains every original sample time.
 
     Interval ``[t[k], t[k+1]]`` is split into ``m_k`` equal steps with
@@ -201,8 +214,9 @@ def _control_effort(traj: Trajectory) -> float:
     return float(np.sum(dt * (a * a + a * b + b * b) / 3.0))
 
 
-def _min_distance(traj: Trajectory, motion: MotionLaw, grid: FloatArray,
-                  p_dense: FloatArray) -> tuple[float, float]:
+def _min_distance(
+    traj: Trajectory, motion: MotionLaw, grid: FloatArray, p_dense: FloatArray
+) -> tuple[float, float]:
     """Minimum centre distance between the pursuer polyline and ``motion``.
 
     Returns ``(d_min, t_min)``. The dense grid gives candidates; the smallest
@@ -227,16 +241,21 @@ def _min_distance(traj: Trajectory, motion: MotionLaw, grid: FloatArray,
 
     for i in cand:
         lo, hi = float(grid[i - 1]), float(grid[i + 1])
-        res = minimize_scalar(dist, bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-12, "maxiter": 500})
+        res = minimize_scalar(
+            dist, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12, "maxiter": 500}
+        )
         if res.fun < best_d:
             best_d, best_t = float(res.fun), float(res.x)
     return best_d, best_t
 
 
-def compute_metrics(trajectory: Trajectory, scenario: Scenario, *,
-                    samples_per_interval: Optional[int] = None,
-                    dense_dt: Optional[float] = None) -> Metrics:
+def compute_metrics(
+    trajectory: Trajectory,
+    scenario: Scenario,
+    *,
+    samples_per_interval: Optional[int] = None,
+    dense_dt: Optional[float] = None,
+) -> Metrics:
     """Contract metrics of a pursuer trajectory against the ground truth.
 
     The pursuer is read as a polyline in ``(t, x, y)``; target and
@@ -296,8 +315,16 @@ def compute_metrics(trajectory: Trajectory, scenario: Scenario, *,
     final_miss = float(np.linalg.norm(p_end - p_tar_end))
     intercepted = bool(final_miss <= scenario.mission.intercept_radius)
     return Metrics(
-        rmste=rmste, ce=ce, pv=pv, msm=msm, margin_violations=tuple(violations),
-        final_miss=final_miss, intercepted=intercepted,
+        rmste=rmste,
+        ce=ce,
+        pv=pv,
+        msm=msm,
+        margin_violations=tuple(violations),
+        final_miss=final_miss,
+        intercepted=intercepted,
         t_intercept=t_end if intercepted else None,
-        closest_approach=t_ca, t_start=float(traj.t[0]), t_end=t_end, shape_clearance=clear,
+        closest_approach=t_ca,
+        t_start=float(traj.t[0]),
+        t_end=t_end,
+        shape_clearance=clear,
     )

@@ -5,6 +5,7 @@ plan in force, ``adopted``, ``rejected_plan``, ``predicted``: what the viewer
 replays); :func:`compact_replans` leaves them out (``pursuit-solve --compact``).
 :func:`write_result_json` writes every non-finite number as ``null``.
 """
+
 from __future__ import annotations
 
 import json
@@ -20,9 +21,17 @@ from ..version import __version__
 from .metrics import Metrics
 from ..model.solution import PlanResult, Trajectory
 
-__all__ = ["CONTRACT_VERSION", "outcome_of", "trajectory_to_dict", "result_to_dict",
-           "write_result_json", "EXIT_CODES", "REPLAN_DETAIL_KEYS", "compact_replans",
-           "finite_json"]
+__all__ = [
+    "CONTRACT_VERSION",
+    "outcome_of",
+    "trajectory_to_dict",
+    "result_to_dict",
+    "write_result_json",
+    "EXIT_CODES",
+    "REPLAN_DETAIL_KEYS",
+    "compact_replans",
+    "finite_json",
+]
 
 CONTRACT_VERSION = 1
 
@@ -64,30 +73,43 @@ def outcome_of(plan: Optional[PlanResult], metrics: Optional[Metrics]) -> str:
 
 def trajectory_to_dict(traj: Trajectory) -> dict[str, list[float]]:
     """``{'t', 'x', 'y', 'v', 'theta'}`` as lists of floats."""
-    return {k: np.asarray(getattr(traj, k), dtype=float).tolist()
-            for k in ("t", "x", "y", "v", "theta")}
+    return {
+        k: np.asarray(getattr(traj, k), dtype=float).tolist() for k in ("t", "x", "y", "v", "theta")
+    }
 
 
 def _plan_dict(plan: PlanResult) -> dict[str, Any]:
     st = plan.stats
-    samples = trajectory_to_dict(plan.trajectory) if plan.trajectory is not None else {
-        k: [] for k in ("t", "x", "y", "v", "theta")}
+    samples = (
+        trajectory_to_dict(plan.trajectory)
+        if plan.trajectory is not None
+        else {k: [] for k in ("t", "x", "y", "v", "theta")}
+    )
     out: dict[str, Any] = {"method": plan.method, **samples, "cost": _finite_or_none(plan.cost)}
     out["solver"] = {
-        "name": st.name, "status": st.status, "iterations": int(st.iterations),
-        "solve_time_s": float(st.solve_time_s), "build_time_s": float(st.build_time_s),
-        "n_starts": int(st.n_starts), "n_local_optima": int(st.n_local_optima),
+        "name": st.name,
+        "status": st.status,
+        "iterations": int(st.iterations),
+        "solve_time_s": float(st.solve_time_s),
+        "build_time_s": float(st.build_time_s),
+        "n_starts": int(st.n_starts),
+        "n_local_optima": int(st.n_local_optima),
         "local_optima_costs": [float(c) for c in st.local_optima_costs],
         "message": plan.message,
     }
     return out
 
 
-def result_to_dict(scenario: Scenario, plan: Optional[PlanResult], metrics: Optional[Metrics], *,
-                   executed: Optional[Trajectory] = None,
-                   replans: Optional[Sequence[dict[str, Any]]] = None,
-                   cross_check: Optional[dict[str, Any]] = None,
-                   compact: bool = False) -> dict[str, Any]:
+def result_to_dict(
+    scenario: Scenario,
+    plan: Optional[PlanResult],
+    metrics: Optional[Metrics],
+    *,
+    executed: Optional[Trajectory] = None,
+    replans: Optional[Sequence[dict[str, Any]]] = None,
+    cross_check: Optional[dict[str, Any]] = None,
+    compact: bool = False,
+) -> dict[str, Any]:
     """The contract's JSON object for one run.
 
     Parameters

@@ -6,20 +6,51 @@
 :mod:`.replan` (one replan and the replan policy), :mod:`.loop` (run_mission),
 :mod:`.sources` (the measurement-source interface the loop reads from).
 """
+
 from .camera import SimulatedCamera
 from .history import MeasurementHistory
 from .intent import PREDICTORS, Prediction, predict
 from .loop import MODES, MissionResult, run_mission
 from .plant import SimulatedUnicycle
-from .replan import (MARGIN_TOLERANCE, Replanner, check_plan, hold_plan, replan_problem,
-                     tracking_reference, warm_guess)
+from .replan import (
+    MARGIN_TOLERANCE,
+    Replanner,
+    check_plan,
+    hold_plan,
+    replan_problem,
+    tracking_reference,
+    warm_guess,
+)
 from .robot import Measurement, PIDTracker, Robot, wrap_angle
 from .sources import MeasurementSource, RobotCamera
 from .rules import Encounter, Settings, adapt_settings, classify_encounter, scheduled_settings
 
-__all__ = ["SimulatedCamera", "MeasurementHistory", "PREDICTORS", "Prediction", "predict",
-           "MODES", "MissionResult", "run_mission", "SimulatedUnicycle", "MARGIN_TOLERANCE",
-           "Replanner", "check_plan", "hold_plan", "replan_problem", "tracking_reference",
-           "warm_guess", "Measurement", "PIDTracker", "Robot", "wrap_angle", "Encounter",
-           "Settings", "adapt_settings", "classify_encounter", "scheduled_settings",
-           "MeasurementSource", "RobotCamera"]
+__all__ = [
+    "SimulatedCamera",
+    "MeasurementHistory",
+    "PREDICTORS",
+    "Prediction",
+    "predict",
+    "MODES",
+    "MissionResult",
+    "run_mission",
+    "SimulatedUnicycle",
+    "MARGIN_TOLERANCE",
+    "Replanner",
+    "check_plan",
+    "hold_plan",
+    "replan_problem",
+    "tracking_reference",
+    "warm_guess",
+    "Measurement",
+    "PIDTracker",
+    "Robot",
+    "wrap_angle",
+    "Encounter",
+    "Settings",
+    "adapt_settings",
+    "classify_encounter",
+    "scheduled_settings",
+    "MeasurementSource",
+    "RobotCamera",
+]

@@ -23,6 +23,7 @@ The noise is drawn from the ``numpy.random.Generator`` passed in, two draws
 generator with the camera gets one reproducible sequence of draws: the order
 of :meth:`SimulatedCamera.capture_until` calls among its own draws decides it.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -63,28 +64,42 @@ class SimulatedCamera:
         The latest target position delivered, m (None before the first delivery).
     """
 
-    def __init__(self, objects: Sequence[tuple[str, str, MotionLaw]], *, period: float,
-                 std: float, latency: float, rng: np.random.Generator):
+    def __init__(
+        self,
+        objects: Sequence[tuple[str, str, MotionLaw]],
+        *,
+        period: float,
+        std: float,
+        latency: float,
+        rng: np.random.Generator,
+    ):
         self._objects = list(objects)
         self._period, self._std, self._latency = float(period), std, latency
         self._rng = rng
         self._n_captured = 0
-        self._pending: deque = deque()          # (delivery time, Measurement)
+        self._pending: deque = deque()  # (delivery time, Measurement)
         self.last_target: Optional[np.ndarray] = None
-        self._capture(0.0, delivery=0.0)        # the first frame: the mission waits for it
+        self._capture(0.0, delivery=0.0)  # the first frame: the mission waits for it
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario,
-                      rng: Optional[np.random.Generator] = None) -> "SimulatedCamera":
+    def from_scenario(
+        cls, scenario: Scenario, rng: Optional[np.random.Generator] = None
+    ) -> "SimulatedCamera":
         """The camera of a scenario: its target and obstacles, ``controller.sample_period``,
         ``robot.camera_std`` and ``robot.camera_latency``; ``rng`` defaults to a generator
         seeded with ``robot.seed``."""
         cfg = scenario.robot
-        objects = [("target", "", scenario.target.motion)] + \
-                  [("obstacle", o.name, o.motion) for o in scenario.obstacles]
+        objects = [("target", "", scenario.target.motion)] + [
+            ("obstacle", o.name, o.motion) for o in scenario.obstacles
+        ]
         rng = np.random.default_rng(cfg.seed) if rng is None else rng
-        return cls(objects, period=scenario.controller.sample_period, std=cfg.camera_std,
-                   latency=cfg.camera_latency, rng=rng)
+        return cls(
+            objects,
+            period=scenario.controller.sample_period,
+            std=cfg.camera_std,
+            latency=cfg.camera_latency,
+            rng=rng,
+        )
 
     def capture_until(self, t: float) -> None:
         """Capture every frame whose capture time is at most ``t`` s (and not yet taken)."""

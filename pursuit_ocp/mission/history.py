@@ -6,6 +6,7 @@ object, or of an object the scenario does not know, is ignored) and turns them
 into :class:`~pursuit_ocp.mission.intent.Prediction` s with
 :func:`~pursuit_ocp.mission.intent.predict`. Units: s, m.
 """
+
 from __future__ import annotations
 
 from typing import Iterable, Optional, Sequence
@@ -57,18 +58,24 @@ class MeasurementHistory:
         """The ``(kind, name)`` of every object: the target, then the obstacles in order."""
         return tuple(self._series)
 
-    def predictions(self, intent: IntentConfig, only: Optional[Sequence[str]] = None
-                    ) -> tuple[Prediction, tuple[Prediction, ...]]:
+    def predictions(
+        self, intent: IntentConfig, only: Optional[Sequence[str]] = None
+    ) -> tuple[Prediction, tuple[Prediction, ...]]:
         """The target's prediction and the obstacles' (in scenario order) from the history;
         with ``only``, just those obstacles' (each must have been measured)."""
+
         def one(key: tuple[str, str]) -> Prediction:
             h = self._series[key]
             return predict([t for t, _ in h], [p for _, p in h], intent)
-        names = self._obstacle_names if only is None else [
-            n for n in self._obstacle_names if n in only]
+
+        names = (
+            self._obstacle_names if only is None else [n for n in self._obstacle_names if n in only]
+        )
         return one(TARGET), tuple(one(("obstacle", name)) for name in names)
 
     def as_arrays(self) -> dict[tuple[str, str], tuple[FloatArray, FloatArray]]:
         """``(kind, name) -> (times (k,), positions (k, 2))`` of everything collected, s and m."""
-        return {k: (np.array([t for t, _ in h]), np.array([p for _, p in h]).reshape(-1, 2))
-                for k, h in self._series.items()}
+        return {
+            k: (np.array([t for t, _ in h]), np.array([p for _, p in h]).reshape(-1, 2))
+            for k, h in self._series.items()
+        }

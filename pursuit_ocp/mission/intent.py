@@ -28,6 +28,7 @@ Within its guard horizon a polynomial predictor reproduces polynomial motion
 of degree <= ``degree`` exactly (to rounding); the Kalman filter, started
 from two points, reproduces straight constant-velocity motion exactly.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,24 +42,39 @@ from ..model.solution import FloatArray
 from ..scenario import registry
 from ..scenario.config import IntentConfig
 
-__all__ = ["Prediction", "neville", "neville_prediction", "least_squares_prediction",
-           "kalman_prediction", "predict", "PREDICTORS"]
+__all__ = [
+    "Prediction",
+    "neville",
+    "neville_prediction",
+    "least_squares_prediction",
+    "kalman_prediction",
+    "predict",
+    "PREDICTORS",
+]
 
 #: ``t (n,) -> (positions (n, 2), velocities (n, 2))``: what a predictor evaluates.
 _Evaluate = Callable[[FloatArray], tuple[FloatArray, FloatArray]]
 
 
 @overload
-def neville(t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *,
-            derivative: Literal[False] = ...) -> FloatArray: ...
+def neville(
+    t_nodes: npt.ArrayLike,
+    y_nodes: npt.ArrayLike,
+    t: npt.ArrayLike,
+    *,
+    derivative: Literal[False] = ...,
+) -> FloatArray: ...
 @overload
-def neville(t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *,
-            derivative: Literal[True]) -> tuple[FloatArray, FloatArray]: ...
+def neville(
+    t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *, derivative: Literal[True]
+) -> tuple[FloatArray, FloatArray]: ...
 @overload
-def neville(t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *,
-            derivative: bool) -> Union[FloatArray, tuple[FloatArray, FloatArray]]: ...
-def neville(t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *,
-            derivative: bool = False) -> Union[FloatArray, tuple[FloatArray, FloatArray]]:
+def neville(
+    t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *, derivative: bool
+) -> Union[FloatArray, tuple[FloatArray, FloatArray]]: ...
+def neville(
+    t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *, derivative: bool = False
+) -> Union[FloatArray, tuple[FloatArray, FloatArray]]:
     """Evaluate the interpolating polynomial through the nodes by Neville's scheme.
 
     ``P[i, i+j](t) = ((t - t_{i+j}) P[i, i+j-1](t) + (t_i - t) P[i+1, i+j](t))
@@ -84,11 +100,11 @@ def neville(t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *,
     """
     tn = np.asarray(t_nodes, dtype=float)
     y = np.asarray(y_nodes, dtype=float)
-    tq = np.asarray(t, dtype=float)[None, :, None]               # (1, n, 1)
+    tq = np.asarray(t, dtype=float)[None, :, None]  # (1, n, 1)
     P = np.broadcast_to(y[:, None, :], (tn.size, tq.shape[1], y.shape[1])).copy()
     D = np.zeros_like(P)
     for j in range(1, tn.size):
-        lo, hi = tn[:-j, None, None], tn[j:, None, None]          # t_i, t_{i+j}
+        lo, hi = tn[:-j, None, None], tn[j:, None, None]  # t_i, t_{i+j}
         a, b = tq - hi, lo - tq
         if derivative:
             D = (P[:-1] - P[1:] + a * D[:-1] + b * D[1:]) / (lo - hi)
@@ -131,7 +147,7 @@ class Prediction:
         inside = np.clip(tq, self.t_lo, self.t_hi)
         p, v = self.evaluate(inside)
         out = p + v * (tq - inside)[:, None]
-        return np.asarray(out[0]) if t.ndim == 0 else out   # (a row: asarray is a no-op)
+        return np.asarray(out[0]) if t.ndim == 0 else out  # (a row: asarray is a no-op)
 
     def velocity(self, t: npt.ArrayLike) -> FloatArray:
         """Predicted velocities at ``t`` (n,), shape (n, 2), m/s."""
@@ -151,18 +167,30 @@ def _history(times: npt.ArrayLike, positions: npt.ArrayLike) -> tuple[FloatArray
 
 def _static(t: FloatArray, p: FloatArray, method: str) -> Prediction:
     p0 = p[-1].copy()
-    return Prediction(lambda tq: (np.tile(p0, (tq.size, 1)), np.zeros((tq.size, 2))),
-                      -math.inf, math.inf, method, float(t[-1]), t.size)
+    return Prediction(
+        lambda tq: (np.tile(p0, (tq.size, 1)), np.zeros((tq.size, 2))),
+        -math.inf,
+        math.inf,
+        method,
+        float(t[-1]),
+        t.size,
+    )
 
 
-def _guarded(evaluate: _Evaluate, t: FloatArray, horizon: float, method: str,
-             n: int) -> Prediction:
-    return Prediction(evaluate, float(t[0]) - horizon, float(t[-1]) + horizon, method,
-                      float(t[-1]), n)
+def _guarded(evaluate: _Evaluate, t: FloatArray, horizon: float, method: str, n: int) -> Prediction:
+    return Prediction(
+        evaluate, float(t[0]) - horizon, float(t[-1]) + horizon, method, float(t[-1]), n
+    )
 
 
-def neville_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *, degree: int = 2,
-                       window: int = 4, horizon: float = 1.0) -> Prediction:
+def neville_prediction(
+    times: npt.ArrayLike,
+    positions: npt.ArrayLike,
+    *,
+    degree: int = 2,
+    window: int = 4,
+    horizon: float = 1.0,
+) -> Prediction:
     """Neville--Aitken polynomial extrapolation (the paper's intent estimator).
 
     The nodes are ``min(degree, k - 1) + 1`` samples spread evenly (by index)
@@ -193,15 +221,21 @@ def neville_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *, degree
     if d == 0:
         return _static(t, p, "neville")
     idx = np.unique(np.floor(np.linspace(0, t.size - 1, d + 1) + 0.5).astype(int))
-    tn, yn = t[idx] - t[-1], p[idx]               # time relative to the newest sample
+    tn, yn = t[idx] - t[-1], p[idx]  # time relative to the newest sample
     t_ref = t[-1]
-    return _guarded(lambda tq: neville(tn, yn, tq - t_ref, derivative=True), t, horizon,
-                    "neville", t.size)
+    return _guarded(
+        lambda tq: neville(tn, yn, tq - t_ref, derivative=True), t, horizon, "neville", t.size
+    )
 
 
-def least_squares_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *,
-                             degree: int = 2, window: int = 8,
-                             horizon: float = 1.0) -> Prediction:
+def least_squares_prediction(
+    times: npt.ArrayLike,
+    positions: npt.ArrayLike,
+    *,
+    degree: int = 2,
+    window: int = 8,
+    horizon: float = 1.0,
+) -> Prediction:
     """Least-squares polynomial of ``min(degree, k - 1)`` over the last ``window`` samples.
 
     Parameters and return as :func:`neville_prediction`; time is centred and
@@ -214,7 +248,7 @@ def least_squares_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *,
         return _static(t, p, "least-squares")
     centre, scale = 0.5 * (t[0] + t[-1]), max(0.5 * (t[-1] - t[0]), 1e-12)
     P = np.polynomial.polynomial
-    coef = P.polyfit((t - centre) / scale, p, d)                 # (d+1, 2)
+    coef = P.polyfit((t - centre) / scale, p, d)  # (d+1, 2)
     dcoef = P.polyder(coef) / scale
 
     def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -224,9 +258,13 @@ def least_squares_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *,
     return _guarded(evaluate, t, horizon, "least-squares", t.size)
 
 
-def kalman_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *,
-                      process_noise: float = 0.05,
-                      measurement_noise: float = 0.01) -> Prediction:
+def kalman_prediction(
+    times: npt.ArrayLike,
+    positions: npt.ArrayLike,
+    *,
+    process_noise: float = 0.05,
+    measurement_noise: float = 0.01,
+) -> Prediction:
     """Constant-velocity Kalman filter over the whole history.
 
     State ``(p, v)`` per axis; process noise is white acceleration of power
@@ -255,17 +293,17 @@ def kalman_prediction(times: npt.ArrayLike, positions: npt.ArrayLike, *,
         return _static(t, z, "kalman")
     q, r = float(process_noise), float(measurement_noise) ** 2
     dt0 = t[1] - t[0]
-    x = np.vstack([z[1], (z[1] - z[0]) / dt0])                   # (2 [p, v], 2 axes)
-    P = np.array([[r, r / dt0], [r / dt0, 2 * r / dt0 ** 2]])    # same for both axes
+    x = np.vstack([z[1], (z[1] - z[0]) / dt0])  # (2 [p, v], 2 axes)
+    P = np.array([[r, r / dt0], [r / dt0, 2 * r / dt0**2]])  # same for both axes
     H = np.array([1.0, 0.0])
     for k in range(2, t.size):
         dt = t[k] - t[k - 1]
         F = np.array([[1.0, dt], [0.0, 1.0]])
-        Q = q * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]])
+        Q = q * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
         x = F @ x
         P = F @ P @ F.T + Q
         S = H @ P @ H + r
-        K = P @ H / S                                            # (2,)
+        K = P @ H / S  # (2,)
         x = x + np.outer(K, z[k] - x[0])
         P = P - np.outer(K, H @ P)
     p_k, v_k, t_k = x[0].copy(), x[1].copy(), t[-1]
@@ -292,15 +330,20 @@ def predict(times: npt.ArrayLike, positions: npt.ArrayLike, intent: IntentConfig
     Prediction
     """
     if intent.method == "kalman":
-        return kalman_prediction(times, positions, process_noise=intent.process_noise,
-                                 measurement_noise=intent.measurement_noise)
+        return kalman_prediction(
+            times,
+            positions,
+            process_noise=intent.process_noise,
+            measurement_noise=intent.measurement_noise,
+        )
     fn = PREDICTORS[intent.method]
-    return fn(times, positions, degree=intent.degree, window=intent.window,
-              horizon=intent.horizon)
+    return fn(times, positions, degree=intent.degree, window=intent.window, horizon=intent.horizon)
 
 
 #: method name -> predictor function
 PREDICTORS: dict[str, Callable[..., Prediction]] = {
-    "neville": neville_prediction, "least-squares": least_squares_prediction,
-    "kalman": kalman_prediction}
+    "neville": neville_prediction,
+    "least-squares": least_squares_prediction,
+    "kalman": kalman_prediction,
+}
 registry.register("controller.intent.method", PREDICTORS)

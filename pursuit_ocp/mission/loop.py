@@ -45,6 +45,7 @@ The pieces: :mod:`~pursuit_ocp.mission.history` (measurements and predictions),
 :mod:`~pursuit_ocp.mission.replan` (the problem, the replan policy, the acceptance
 check); this module is the loop (tracking, replan timing, interception, outcome).
 """
+
 from __future__ import annotations
 
 import math
@@ -123,9 +124,15 @@ class MissionResult:
 class _Mission:
     """The state of one run of the loop (see :func:`run_mission`)."""
 
-    def __init__(self, scenario: Scenario, robot: Robot, planner: Planner, nodes: int,
-                 on_plan: Optional[Callable[[Trajectory, float], None]] = None,
-                 source: Optional[MeasurementSource] = None):
+    def __init__(
+        self,
+        scenario: Scenario,
+        robot: Robot,
+        planner: Planner,
+        nodes: int,
+        on_plan: Optional[Callable[[Trajectory, float], None]] = None,
+        source: Optional[MeasurementSource] = None,
+    ):
         self.sc, self.robot, self.on_plan = scenario, robot, on_plan
         self.source = RobotCamera(robot) if source is None else source
         self._stale: set[tuple[str, str]] = set()
@@ -133,8 +140,9 @@ class _Mission:
         self.t_int = scenario.mission.t_int
         self.history = MeasurementHistory([o.name for o in scenario.obstacles])
         self.replanner = Replanner(scenario, planner, nodes, robot.max_speed)
-        self.sensing = RegionFilter(scenario.controller.region_of_interest,
-                                    scenario.controller.stale_after)
+        self.sensing = RegionFilter(
+            scenario.controller.region_of_interest, scenario.controller.stale_after
+        )
         self.log: list[str] = []
 
     def note(self, t: float, text: str) -> None:
@@ -156,10 +164,16 @@ class _Mission:
             what = describe_object(key)
             if key not in self._stale and age > limit + _EPS:
                 self._stale.add(key)
-                then = ("it leaves the plan until seen again" if region and key != TARGET
-                        else "predicting on from its history")
-                self.note(t, f"stale: {what} unseen for {age:.2f} s (> controller.stale_after "
-                             f"{limit:g} s); {then}")
+                then = (
+                    "it leaves the plan until seen again"
+                    if region and key != TARGET
+                    else "predicting on from its history"
+                )
+                self.note(
+                    t,
+                    f"stale: {what} unseen for {age:.2f} s (> controller.stale_after "
+                    f"{limit:g} s); {then}",
+                )
             elif key in self._stale and age <= limit + _EPS:
                 self._stale.discard(key)
                 self.note(t, f"seen again: {what}")
@@ -174,16 +188,20 @@ class _Mission:
         in_force = rp.reference
         for text in rp.replan(t, start, target, obstacles, active=active):
             self.note(t, text)
-        reference = rp.reference          # never None after a replan
+        reference = rp.reference  # never None after a replan
         if self.on_plan is not None and reference is not None and reference is not in_force:
             self.on_plan(reference, rp.speed_cap)
 
     def replan_if_due(self, t: float, next_replan: float) -> float:
         """Replan when it is time (or early, at the second frame); the next replan time."""
         ctl = self.ctl
-        early = (ctl.early_replan and len(self.replanner.replans) == 1
-                 and t < next_replan - _EPS and self.history.count(*TARGET) >= 2)
-        if early:                       # the first velocity estimate is available
+        early = (
+            ctl.early_replan
+            and len(self.replanner.replans) == 1
+            and t < next_replan - _EPS
+            and self.history.count(*TARGET) >= 2
+        )
+        if early:  # the first velocity estimate is available
             self.note(t, "second camera frame in: early replan")
             self.replan(t)
         elif t >= next_replan - _EPS:
@@ -191,8 +209,11 @@ class _Mission:
                 self.replan(t)
                 next_replan = t + ctl.replan_period
             else:
-                self.note(t, f"{self.t_int - t:.3f} s left (< min_horizon "
-                             f"{ctl.min_horizon:g} s): following the last plan to the end")
+                self.note(
+                    t,
+                    f"{self.t_int - t:.3f} s left (< min_horizon "
+                    f"{ctl.min_horizon:g} s): following the last plan to the end",
+                )
                 next_replan = math.inf
         return next_replan
 
@@ -209,7 +230,7 @@ class _Mission:
         while robot.time < self.t_int - _EPS:
             t = robot.time
             next_replan = self.replan_if_due(t, next_replan)
-            assert rp.reference is not None   # the first replan (at next_replan = t) set it
+            assert rp.reference is not None  # the first replan (at next_replan = t) set it
             ref = rp.reference.sample(t)
             v_cmd, w_cmd = tracker(robot.pose(), ref, dt)
             cmd = robot.command(min(v_cmd, rp.speed_cap), w_cmd)
@@ -230,29 +251,46 @@ class _Mission:
             self.note(robot.time, "reached T_int")
         return self.result(np.array(samples), np.array(estimated), np.array(commands))
 
-    def result(self, samples: FloatArray, estimated: FloatArray,
-               commands: FloatArray) -> MissionResult:
+    def result(
+        self, samples: FloatArray, estimated: FloatArray, commands: FloatArray
+    ) -> MissionResult:
         rp = self.replanner
         keep = np.concatenate([[True], np.diff(samples[:, 0]) > _EPS])
         samples, estimated = samples[keep], estimated[keep]
-        executed = Trajectory(t=samples[:, 0], x=samples[:, 1], y=samples[:, 2],
-                              v=samples[:, 4], theta=samples[:, 3])
+        executed = Trajectory(
+            t=samples[:, 0], x=samples[:, 1], y=samples[:, 2], v=samples[:, 4], theta=samples[:, 3]
+        )
         metrics = compute_metrics(executed, self.sc)
         outcome = outcome_of(rp.first_success, metrics)
-        self.note(executed.t[-1], f"outcome {outcome}: final miss {metrics.final_miss:.3f} m, "
-                                  f"{sum(r['fallback'] for r in rp.replans)} fallbacks in "
-                                  f"{len(rp.replans)} replans")
+        self.note(
+            executed.t[-1],
+            f"outcome {outcome}: final miss {metrics.final_miss:.3f} m, "
+            f"{sum(r['fallback'] for r in rp.replans)} fallbacks in "
+            f"{len(rp.replans)} replans",
+        )
         return MissionResult(
-            executed=executed, plan=rp.first_success, plans=tuple(rp.plans),
-            replans=tuple(rp.replans), log=tuple(self.log), commands=commands.reshape(-1, 3),
-            estimated=estimated, measurements=self.history.as_arrays(), metrics=metrics,
-            outcome=outcome)
+            executed=executed,
+            plan=rp.first_success,
+            plans=tuple(rp.plans),
+            replans=tuple(rp.replans),
+            log=tuple(self.log),
+            commands=commands.reshape(-1, 3),
+            estimated=estimated,
+            measurements=self.history.as_arrays(),
+            metrics=metrics,
+            outcome=outcome,
+        )
 
 
-def run_mission(scenario: Scenario, *, robot: Optional[Robot] = None,
-                planner: Optional[Planner] = None, nodes: Optional[int] = None,
-                on_plan: Optional[Callable[[Trajectory, float], None]] = None,
-                source: Optional[MeasurementSource] = None) -> MissionResult:
+def run_mission(
+    scenario: Scenario,
+    *,
+    robot: Optional[Robot] = None,
+    planner: Optional[Planner] = None,
+    nodes: Optional[int] = None,
+    on_plan: Optional[Callable[[Trajectory, float], None]] = None,
+    source: Optional[MeasurementSource] = None,
+) -> MissionResult:
     """Fly a scenario closed loop with the shrinking-horizon controller.
 
     Parameters

@@ -4,6 +4,7 @@
 of :func:`~pursuit_ocp.mission.loop.run_mission` (``robot.kind: unicycle``) and
 the plant of the UDP robot server. Units: m, s, rad; poses are ``(x, y, theta)``.
 """
+
 from __future__ import annotations
 
 import math
@@ -21,7 +22,7 @@ from .robot import Measurement, Robot, wrap_angle
 
 __all__ = ["SimulatedUnicycle"]
 
-registry.register("robot.kind", ("unicycle",))     # SimulatedUnicycle
+registry.register("robot.kind", ("unicycle",))  # SimulatedUnicycle
 
 
 #: A SimulatedUnicycle or a subclass (from_scenario builds the class it is called on).
@@ -63,29 +64,44 @@ class SimulatedUnicycle(Robot):
         The robot's camera; :meth:`measurements` delivers its frames.
     """
 
-    def __init__(self, start: npt.ArrayLike, heading: float, config: RobotConfig,
-                 target: MotionLaw, obstacles: Sequence[tuple[str, MotionLaw]] = (),
-                 sample_period: float = 0.4):
+    def __init__(
+        self,
+        start: npt.ArrayLike,
+        heading: float,
+        config: RobotConfig,
+        target: MotionLaw,
+        obstacles: Sequence[tuple[str, MotionLaw]] = (),
+        sample_period: float = 0.4,
+    ):
         self.config = config
         self.max_speed = float(config.max_speed)
         self.max_turn_rate = float(config.max_turn_rate)
         self._rng = np.random.default_rng(config.seed)
-        self._state: FloatArray = np.array([*np.asarray(start, dtype=float), float(heading),
-                                            0.0])
+        self._state: FloatArray = np.array([*np.asarray(start, dtype=float), float(heading), 0.0])
         self._estimate: FloatArray = self._state[:3].copy()
         self._t = 0.0
         self._cmd = (0.0, 0.0)
         objects = [("target", "", target)] + [("obstacle", n, law) for n, law in obstacles]
         # the camera draws from the robot's generator: one reproducible sequence of draws
-        self.camera = SimulatedCamera(objects, period=sample_period, std=config.camera_std,
-                                      latency=config.camera_latency, rng=self._rng)
+        self.camera = SimulatedCamera(
+            objects,
+            period=sample_period,
+            std=config.camera_std,
+            latency=config.camera_latency,
+            rng=self._rng,
+        )
 
     @classmethod
     def from_scenario(cls: type[_Plant], scenario: Scenario) -> _Plant:
         """The simulated robot of a scenario (its ``robot`` and ``controller`` sections)."""
-        return cls(scenario.pursuer.start, scenario.pursuer.heading, scenario.robot,
-                   scenario.target.motion, [(o.name, o.motion) for o in scenario.obstacles],
-                   sample_period=scenario.controller.sample_period)
+        return cls(
+            scenario.pursuer.start,
+            scenario.pursuer.heading,
+            scenario.robot,
+            scenario.target.motion,
+            [(o.name, o.motion) for o in scenario.obstacles],
+            sample_period=scenario.controller.sample_period,
+        )
 
     # -- Robot interface ----------------------------------------------------
     @property
@@ -93,7 +109,7 @@ class SimulatedUnicycle(Robot):
         return self._t
 
     def pose(self) -> FloatArray:
-        return np.copy(self._estimate)   # (ndarray.copy() is Any to mypy for Python 3.10)
+        return np.copy(self._estimate)  # (ndarray.copy() is Any to mypy for Python 3.10)
 
     def true_state(self) -> FloatArray:
         return np.copy(self._state)
@@ -111,17 +127,26 @@ class SimulatedUnicycle(Robot):
         dv = float(np.clip(v_cmd - v, -cfg.max_acceleration * dt, cfg.max_acceleration * dt))
         v_new = v + dv
         v_avg = 0.5 * (v + v_new)
-        self._state = np.array([x + v_avg * dt * math.cos(th + 0.5 * w * dt),
-                                y + v_avg * dt * math.sin(th + 0.5 * w * dt),
-                                float(wrap_angle(th + w * dt)), v_new])
+        self._state = np.array(
+            [
+                x + v_avg * dt * math.cos(th + 0.5 * w * dt),
+                y + v_avg * dt * math.sin(th + 0.5 * w * dt),
+                float(wrap_angle(th + w * dt)),
+                v_new,
+            ]
+        )
         v_odo = v_avg + cfg.odometry_speed_std * self._rng.standard_normal()
         w_odo = w + cfg.odometry_turn_std * self._rng.standard_normal()
         ex, ey, eth = self._estimate
-        self._estimate = np.array([ex + v_odo * dt * math.cos(eth + 0.5 * w_odo * dt),
-                                   ey + v_odo * dt * math.sin(eth + 0.5 * w_odo * dt),
-                                   float(wrap_angle(eth + w_odo * dt))])
-        self._t = round(self._t + dt, 12)     # no drift of the clock over many steps
-        self.camera.capture_until(self._t)    # after the odometry draws of this step
+        self._estimate = np.array(
+            [
+                ex + v_odo * dt * math.cos(eth + 0.5 * w_odo * dt),
+                ey + v_odo * dt * math.sin(eth + 0.5 * w_odo * dt),
+                float(wrap_angle(eth + w_odo * dt)),
+            ]
+        )
+        self._t = round(self._t + dt, 12)  # no drift of the clock over many steps
+        self.camera.capture_until(self._t)  # after the odometry draws of this step
 
     def measurements(self) -> list[Measurement]:
         return self.camera.deliver(self._t)

@@ -20,6 +20,7 @@
 
 Units: s, m, m/s.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,17 +40,33 @@ from ..scenario.config import Scenario
 from .intent import Prediction
 from .rules import LOOKAHEAD, Settings, adapt_settings, classify_encounter, scheduled_settings
 
-__all__ = ["Replanner", "replan_problem", "check_plan", "warm_guess", "tracking_reference",
-           "hold_plan", "replan_details", "MARGIN_TOLERANCE", "DETAIL_KEYS"]
+__all__ = [
+    "Replanner",
+    "replan_problem",
+    "check_plan",
+    "warm_guess",
+    "tracking_reference",
+    "hold_plan",
+    "replan_details",
+    "MARGIN_TOLERANCE",
+    "DETAIL_KEYS",
+]
 
 #: A replan may dip below a (predicted) margin between nodes by at most this, m.
 MARGIN_TOLERANCE = 2e-3
 
 
 # -- the problem ----------------------------------------------------------------------
-def replan_problem(scenario: Scenario, t: float, start: np.ndarray, target: Prediction,
-                   obstacles: tuple, *, max_speed: float,
-                   current: Optional[Trajectory] = None) -> tuple[ProblemData, list[str]]:
+def replan_problem(
+    scenario: Scenario,
+    t: float,
+    start: np.ndarray,
+    target: Prediction,
+    obstacles: tuple,
+    *,
+    max_speed: float,
+    current: Optional[Trajectory] = None,
+) -> tuple[ProblemData, list[str]]:
     """The problem of a replan at ``t`` from ``start`` to the predicted target at T_int.
 
     Parameters
@@ -81,21 +98,31 @@ def replan_problem(scenario: Scenario, t: float, start: np.ndarray, target: Pred
     settings = scheduled_settings(scenario, t)
     margins = np.array([o.margin for o in scenario.obstacles]) + ctl.margin_inflation
     if ctl.adaptive_rules and scenario.obstacles:
-        settings = _adapted(scenario, t, start, target, obstacles, settings, margins,
-                            max_speed, current, notes)
+        settings = _adapted(
+            scenario, t, start, target, obstacles, settings, margins, max_speed, current, notes
+        )
     end = np.asarray(target(np.array([t_int])))[0]
     v_max = _speed_limit(settings.v_max, start, end, t_int - t, max_speed, notes)
     _repair_margins(scenario, t, start, end, obstacles, margins, notes)
     data = ProblemData(
-        start=np.asarray(start, dtype=float), t0=float(t), t_final=float(t_int),
-        target=target, obstacles=obstacles, margins=margins, w_b=settings.w_b,
-        w_d=float(scenario.weights.w_d), w_v=float(scenario.weights.w_v), v_max=float(v_max),
-        names=tuple(o.name for o in scenario.obstacles))
+        start=np.asarray(start, dtype=float),
+        t0=float(t),
+        t_final=float(t_int),
+        target=target,
+        obstacles=obstacles,
+        margins=margins,
+        w_b=settings.w_b,
+        w_d=float(scenario.weights.w_d),
+        w_v=float(scenario.weights.w_v),
+        v_max=float(v_max),
+        names=tuple(o.name for o in scenario.obstacles),
+    )
     return data, notes
 
 
-def _adapted(scenario, t, start, target, obstacles, settings: Settings, margins, max_speed,
-             current, notes) -> Settings:
+def _adapted(
+    scenario, t, start, target, obstacles, settings: Settings, margins, max_speed, current, notes
+) -> Settings:
     """The settings after the encounter rules, judged on the route over the lookahead."""
     t_int = scenario.mission.t_int
     tt = np.linspace(t, min(t_int, t + LOOKAHEAD), 61)
@@ -103,20 +130,21 @@ def _adapted(scenario, t, start, target, obstacles, settings: Settings, margins,
         s = current.sample(tt)
         route = np.column_stack([s["x"], s["y"]])
         vel = np.column_stack([s["v"] * np.cos(s["theta"]), s["v"] * np.sin(s["theta"])])
-    else:                               # straight constant-speed route to the target end
+    else:  # straight constant-speed route to the target end
         end = np.asarray(target(np.array([t_int])))[0]
         u = (end - start) / (t_int - t)
         route = start + np.outer(tt - t, u)
         vel = np.tile(u, (tt.size, 1))
-    encounters = [classify_encounter(o.name, tt, route, vel, obs, margins[i])
-                  for i, (o, obs) in enumerate(zip(scenario.obstacles, obstacles))]
+    encounters = [
+        classify_encounter(o.name, tt, route, vel, obs, margins[i])
+        for i, (o, obs) in enumerate(zip(scenario.obstacles, obstacles))
+    ]
     adapted, decisions = adapt_settings(settings, encounters, max_speed)
     notes.extend("rules: " + line for line in decisions)
     return adapted
 
 
-def _speed_limit(v_max: float, start, end, horizon: float, max_speed: float,
-                 notes: list) -> float:
+def _speed_limit(v_max: float, start, end, horizon: float, max_speed: float, notes: list) -> float:
     """The barrier capped at the saturation speed, raised (up to it) when the end is far."""
     if v_max > max_speed:
         notes.append(f"v_max {v_max:.3g} capped at the saturation speed {max_speed:.3g} m/s")
@@ -124,8 +152,10 @@ def _speed_limit(v_max: float, start, end, horizon: float, max_speed: float,
     need = float(np.hypot(*(end - start))) / horizon
     if need >= 0.95 * v_max:
         raised = min(max_speed * 0.999, need / 0.9)
-        notes.append(f"predicted target end needs {need:.3g} m/s: v_max {v_max:.3g} -> "
-                     f"{max(raised, v_max):.3g} m/s")
+        notes.append(
+            f"predicted target end needs {need:.3g} m/s: v_max {v_max:.3g} -> "
+            f"{max(raised, v_max):.3g} m/s"
+        )
         v_max = max(raised, v_max)
     return v_max
 
@@ -139,8 +169,10 @@ def _repair_margins(scenario, t, start, end, obstacles, margins, notes) -> None:
             d = float(np.hypot(*(p - np.asarray(obs(np.array([when])))[0])))
             if d <= margins[i] * 1.01:
                 what = "the start" if when == t else "the predicted target end"
-                notes.append(f"{what} is {d:.3f} m from predicted {name!r}: margin "
-                             f"{margins[i]:.3f} -> {0.9 * d:.3f} m for this replan")
+                notes.append(
+                    f"{what} is {d:.3f} m from predicted {name!r}: margin "
+                    f"{margins[i]:.3f} -> {0.9 * d:.3f} m for this replan"
+                )
                 margins[i] = 0.9 * d
 
 
@@ -162,8 +194,11 @@ def check_plan(result: PlanResult, data: ProblemData) -> Optional[str]:
     if np.any(traj.v < -1e-6 * data.v_max) or np.any(traj.v >= data.v_max):
         return "plan speed outside [0, v_max)"
     ends = np.array([[traj.x[0], traj.y[0]], [traj.x[-1], traj.y[-1]]])
-    if np.max(np.hypot(*(ends - [data.start, data.target_end()]).T)) > 1e-3 or \
-            abs(traj.t[0] - data.t0) > 1e-6 or abs(traj.t[-1] - data.t_final) > 1e-6:
+    if (
+        np.max(np.hypot(*(ends - [data.start, data.target_end()]).T)) > 1e-3
+        or abs(traj.t[0] - data.t0) > 1e-6
+        or abs(traj.t[-1] - data.t_final) > 1e-6
+    ):
         return "plan does not join the pose to the predicted target end"
     if data.n_obstacles:
         grid = dense_time_grid(traj.t, samples_per_interval=8)
@@ -193,31 +228,53 @@ def tracking_reference(traj: Trajectory) -> Trajectory:
     if moving.all() or not moving.any():
         return traj
     idx = np.where(moving, np.arange(traj.v.size), traj.v.size)
-    nxt = np.minimum.accumulate(idx[::-1])[::-1]           # next moving index (or n)
+    nxt = np.minimum.accumulate(idx[::-1])[::-1]  # next moving index (or n)
     last = int(np.flatnonzero(moving)[-1])
     theta = traj.theta[np.where(nxt < traj.v.size, nxt, last)]
-    return Trajectory(t=traj.t, x=traj.x, y=traj.y, v=traj.v, theta=theta,
-                      piecewise_constant_controls=traj.piecewise_constant_controls)
+    return Trajectory(
+        t=traj.t,
+        x=traj.x,
+        y=traj.y,
+        v=traj.v,
+        theta=theta,
+        piecewise_constant_controls=traj.piecewise_constant_controls,
+    )
 
 
 def hold_plan(p: np.ndarray, t0: float, t1: float) -> PlanResult:
     """A stand-in when no plan exists yet: stay at ``p`` (m) from ``t0`` to ``t1`` (s);
     not a success."""
-    traj = Trajectory(t=np.array([t0, t1]), x=np.full(2, p[0]), y=np.full(2, p[1]),
-                      v=np.zeros(2), theta=np.zeros(2), piecewise_constant_controls=True)
-    return PlanResult(False, "hold", "no plan yet: holding position", "none", traj, math.nan,
-                      SolverStats("none", "hold", 0, 0.0, 0.0, 0, 0))
+    traj = Trajectory(
+        t=np.array([t0, t1]),
+        x=np.full(2, p[0]),
+        y=np.full(2, p[1]),
+        v=np.zeros(2),
+        theta=np.zeros(2),
+        piecewise_constant_controls=True,
+    )
+    return PlanResult(
+        False,
+        "hold",
+        "no plan yet: holding position",
+        "none",
+        traj,
+        math.nan,
+        SolverStats("none", "hold", 0, 0.0, 0.0, 0, 0),
+    )
 
 
 def _track(traj: Trajectory) -> dict:
     """``{'t', 'x', 'y', 'v', 'theta'}`` of a trajectory as lists of floats (s, m, m/s, rad),
     a non-finite value as None."""
-    return {k: finite_json(np.asarray(getattr(traj, k), dtype=float).tolist())
-            for k in ("t", "x", "y", "v", "theta")}
+    return {
+        k: finite_json(np.asarray(getattr(traj, k), dtype=float).tolist())
+        for k in ("t", "x", "y", "v", "theta")
+    }
 
 
-def replan_details(data: ProblemData, in_force: Trajectory, adopted: bool,
-                   rejected: Optional[Trajectory]) -> dict:
+def replan_details(
+    data: ProblemData, in_force: Trajectory, adopted: bool, rejected: Optional[Trajectory]
+) -> dict:
     """The viewer's additions to one ``replans`` entry (:data:`DETAIL_KEYS`).
 
     Parameters
@@ -251,12 +308,17 @@ def replan_details(data: ProblemData, in_force: Trajectory, adopted: bool,
     def sampled(positions) -> dict:
         pos = np.asarray(positions, dtype=float).reshape(-1, 2)
         return finite_json({"t": grid, "x": pos[:, 0], "y": pos[:, 1]})
-    obstacles = {name: {**sampled(pos), "margin": finite_json(float(data.margins[i]))}
-                 for i, (name, pos) in enumerate(zip(data.names,
-                                                     data.obstacle_positions(grid)))}
-    return {"plan": _track(in_force), "adopted": bool(adopted),
-            "rejected_plan": _track(rejected) if rejected is not None else None,
-            "predicted": {"target": sampled(data.target(grid)), "obstacles": obstacles}}
+
+    obstacles = {
+        name: {**sampled(pos), "margin": finite_json(float(data.margins[i]))}
+        for i, (name, pos) in enumerate(zip(data.names, data.obstacle_positions(grid)))
+    }
+    return {
+        "plan": _track(in_force),
+        "adopted": bool(adopted),
+        "rejected_plan": _track(rejected) if rejected is not None else None,
+        "predicted": {"target": sampled(data.target(grid)), "obstacles": obstacles},
+    }
 
 
 # -- the policy -------------------------------------------------------------------------
@@ -300,26 +362,40 @@ class Replanner:
         self.first_success: Optional[PlanResult] = None
         self.replans: list[dict[str, Any]] = []
 
-    def replan(self, t: float, start: np.ndarray, target: Prediction,
-               obstacles: tuple, active: Optional[tuple[str, ...]] = None) -> list[str]:
+    def replan(
+        self,
+        t: float,
+        start: np.ndarray,
+        target: Prediction,
+        obstacles: tuple,
+        active: Optional[tuple[str, ...]] = None,
+    ) -> list[str]:
         """Replan at ``t`` s from ``start`` (m) against the predictions; adopt the plan or
         fall back, append the ``replans`` entry. Returns the log notes, in order.
 
         ``active`` names the obstacles the plan accounts for (``obstacles`` are theirs,
         in scenario order); None: all of them."""
         current = self.current.trajectory if self.current is not None else None
-        scenario = self.scenario if active is None else replace(
-            self.scenario, obstacles=tuple(o for o in self.scenario.obstacles
-                                           if o.name in active))
-        data, notes = replan_problem(scenario, t, start, target, obstacles,
-                                     max_speed=self.max_speed, current=current)
+        scenario = (
+            self.scenario
+            if active is None
+            else replace(
+                self.scenario,
+                obstacles=tuple(o for o in self.scenario.obstacles if o.name in active),
+            )
+        )
+        data, notes = replan_problem(
+            scenario, t, start, target, obstacles, max_speed=self.max_speed, current=current
+        )
         entry = self._entry(t, data)
         attempts = self._attempts(data)
         need = float(np.hypot(*(data.target_end() - data.start))) / (data.t_final - data.t0)
-        if need >= data.v_max:              # no solve can succeed: do not spend the time
+        if need >= data.v_max:  # no solve can succeed: do not spend the time
             attempts = []
-            entry.update(status="unreachable", reason=f"the predicted target end needs "
-                                                      f"{need:.3g} m/s > v_max")
+            entry.update(
+                status="unreachable",
+                reason=f"the predicted target end needs {need:.3g} m/s > v_max",
+            )
             notes.append(f"replan skipped: {entry['reason']}")
         adopted, rejected = self._solve(attempts, data, entry, notes)
         if adopted is not None:
@@ -331,30 +407,40 @@ class Replanner:
         else:
             notes.append("keeping the previous plan (fallback)")
         assert self.current is not None and self.current.trajectory is not None  # set above
-        entry.update(replan_details(data, self.current.trajectory, adopted is not None,
-                                    rejected))
+        entry.update(replan_details(data, self.current.trajectory, adopted is not None, rejected))
         self.replans.append(entry)
         return notes
 
     def _entry(self, t: float, data: ProblemData) -> dict:
-        return {"t": float(t), "solve_time_s": 0.0, "status": "", "iterations": 0,
-                "fallback": True, "horizon_s": float(self.t_int - t), "warm_start": False,
-                "multistart": False, "cost": None, "v_max": float(data.v_max),
-                "w_b": {n: float(w) for n, w in zip(data.names, data.w_b)},
-                "margins": {n: float(d) for n, d in zip(data.names, data.margins)},
-                "target_end": data.target_end().tolist(), "reason": ""}
+        return {
+            "t": float(t),
+            "solve_time_s": 0.0,
+            "status": "",
+            "iterations": 0,
+            "fallback": True,
+            "horizon_s": float(self.t_int - t),
+            "warm_start": False,
+            "multistart": False,
+            "cost": None,
+            "v_max": float(data.v_max),
+            "w_b": {n: float(w) for n, w in zip(data.names, data.w_b)},
+            "margins": {n: float(d) for n, d in zip(data.names, data.margins)},
+            "target_end": data.target_end().tolist(),
+            "reason": "",
+        }
 
     def _attempts(self, data: ProblemData) -> list:
         """``(kind, () -> initial guesses)``, built lazily; None guesses = multi-start."""
         nodes = self.nodes
         if self.current is not None and self.current.success:
             prev = self.current.trajectory
-            assert prev is not None         # an adopted plan passed check_plan
+            assert prev is not None  # an adopted plan passed check_plan
             max_starts = self.scenario.controller.replan_max_starts
-            return [("warm", lambda: (warm_guess(prev, data, nodes),)),
-                    ("multistart", lambda: tuple(homotopy_guesses(
-                        data, nodes, max_starts=max_starts)))]
-        return [("multistart", lambda: None)]   # the planner's own (full) multi-start search
+            return [
+                ("warm", lambda: (warm_guess(prev, data, nodes),)),
+                ("multistart", lambda: tuple(homotopy_guesses(data, nodes, max_starts=max_starts))),
+            ]
+        return [("multistart", lambda: None)]  # the planner's own (full) multi-start search
 
     def _solve(self, attempts, data: ProblemData, entry: dict, notes: list):
         """The first attempt whose plan passes :func:`check_plan` (None if none does), and
@@ -365,10 +451,11 @@ class Replanner:
             try:
                 result = self.planner(data, initial_guesses=guesses())
                 why = check_plan(result, data)
-            except Exception as exc:        # a broken planner must not end the mission
+            except Exception as exc:  # a broken planner must not end the mission
                 result, why = None, f"planner raised {type(exc).__name__}: {exc}"
-            entry["solve_time_s"] += (result.stats.solve_time_s if result is not None
-                                      else time.perf_counter() - wall)
+            entry["solve_time_s"] += (
+                result.stats.solve_time_s if result is not None else time.perf_counter() - wall
+            )
             entry["iterations"] += int(result.stats.iterations) if result is not None else 0
             entry["status"] = result.status if result is not None else "exception"
             entry["warm_start" if kind == "warm" else "multistart"] = True
@@ -380,15 +467,18 @@ class Replanner:
             notes.append(f"replan ({kind}) rejected: {why}")
         return None, rejected
 
-    def _adopt(self, t: float, adopted: PlanResult, data: ProblemData, entry: dict,
-               notes: list) -> None:
+    def _adopt(
+        self, t: float, adopted: PlanResult, data: ProblemData, entry: dict, notes: list
+    ) -> None:
         entry.update(fallback=False, cost=float(adopted.cost), reason="")
         self.current, self.speed_cap = adopted, float(data.v_max)
-        assert adopted.trajectory is not None     # it passed check_plan
+        assert adopted.trajectory is not None  # it passed check_plan
         self.reference = tracking_reference(adopted.trajectory)
         self.plans.append(adopted)
         if self.first_success is None:
             self.first_success = adopted
-        notes.append(f"replan adopted ({'warm' if not entry['multistart'] else 'multi-start'}"
-                     f", {entry['iterations']} it, {entry['solve_time_s'] * 1e3:.0f} ms, "
-                     f"J {adopted.cost:.4g}, horizon {self.t_int - t:.2f} s)")
+        notes.append(
+            f"replan adopted ({'warm' if not entry['multistart'] else 'multi-start'}"
+            f", {entry['iterations']} it, {entry['solve_time_s'] * 1e3:.0f} ms, "
+            f"J {adopted.cost:.4g}, horizon {self.t_int - t:.2f} s)"
+        )

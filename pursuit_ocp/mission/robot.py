@@ -12,6 +12,7 @@ step.
 
 Units: m, s, rad; poses are ``(x, y, theta)``.
 """
+
 from __future__ import annotations
 
 import math
@@ -100,8 +101,10 @@ class Robot(ABC):
         """Clip a command into the limits; non-finite values become 0."""
         v = float(v) if math.isfinite(v) else 0.0
         omega = float(omega) if math.isfinite(omega) else 0.0
-        return (min(max(v, 0.0), self.max_speed),
-                min(max(omega, -self.max_turn_rate), self.max_turn_rate))
+        return (
+            min(max(v, 0.0), self.max_speed),
+            min(max(omega, -self.max_turn_rate), self.max_turn_rate),
+        )
 
 
 class PIDTracker:
@@ -133,8 +136,9 @@ class PIDTracker:
         self._i_v = self._i_w = 0.0
         self._prev: Optional[tuple[float, float]] = None
 
-    def __call__(self, pose: Iterable[SupportsFloat], ref: Mapping[str, SupportsFloat],
-                 dt: float) -> tuple[float, float]:
+    def __call__(
+        self, pose: Iterable[SupportsFloat], ref: Mapping[str, SupportsFloat], dt: float
+    ) -> tuple[float, float]:
         """The command for the pose ``(x, y, theta)`` and a reference sample.
 
         Parameters
@@ -166,8 +170,11 @@ class PIDTracker:
         self._prev = (e_along, e_th)
         self._i_v = float(np.clip(self._i_v + e_along * dt, -0.5, 0.5))
         self._i_w = float(np.clip(self._i_w + e_th * dt, -0.5, 0.5))
-        v = (vr + g.kp_v * e_along + g.ki_v * self._i_v + g.kd_v * d_along) \
-            * max(0.0, math.cos(e_th))
+        v = (vr + g.kp_v * e_along + g.ki_v * self._i_v + g.kd_v * d_along) * max(
+            0.0, math.cos(e_th)
+        )
         w = g.kp_w * e_th + g.ki_w * self._i_w + g.kd_w * d_th
-        return (min(max(v, 0.0), self.max_speed),
-                min(max(w, -self.max_turn_rate), self.max_turn_rate))
+        return (
+            min(max(v, 0.0), self.max_speed),
+            min(max(w, -self.max_turn_rate), self.max_turn_rate),
+        )

@@ -29,6 +29,7 @@ Slow-downs take precedence over speed-ups (the smallest slowed barrier
 wins). Adaptation starts again from the scheduled settings at every replan,
 so factors never compound.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,8 +40,16 @@ import numpy as np
 
 from ..scenario.config import Scenario
 
-__all__ = ["Settings", "Encounter", "scheduled_settings", "classify_encounter",
-           "adapt_settings", "STATIC_SPEED", "NEAR", "LOOKAHEAD"]
+__all__ = [
+    "Settings",
+    "Encounter",
+    "scheduled_settings",
+    "classify_encounter",
+    "adapt_settings",
+    "STATIC_SPEED",
+    "NEAR",
+    "LOOKAHEAD",
+]
 
 #: Obstacles slower than this are static, m/s.
 STATIC_SPEED = 0.05
@@ -51,8 +60,12 @@ LOOKAHEAD = 3.0
 
 _RULES: dict[str, tuple[Union[float, Literal["max"]], float]] = {
     # kind: (v_max factor or 'max', w_b factor)
-    "clear": (1.0, 1.0), "static": (1.0, 1.5), "head-on": (0.75, 1.5),
-    "crossing-fast": (0.8, 1.5), "crossing": (1.0, 1.5), "overtaking": ("max", 2.0),
+    "clear": (1.0, 1.0),
+    "static": (1.0, 1.5),
+    "head-on": (0.75, 1.5),
+    "crossing-fast": (0.8, 1.5),
+    "crossing": (1.0, 1.5),
+    "overtaking": ("max", 2.0),
     "following": (1.0, 1.0),
 }
 
@@ -109,7 +122,7 @@ def scheduled_settings(scenario: Scenario, t: float) -> Settings:
             break
         v_max = entry.v_max if entry.v_max is not None else v_max
         for name, value in entry.w_b:
-            if name in names:           # not when out of the plan (region of interest)
+            if name in names:  # not when out of the plan (region of interest)
                 w_b[names.index(name)] = value
     return Settings(v_max=float(v_max), w_b=w_b)
 
@@ -144,8 +157,11 @@ def classify_encounter(name: str, t, route, route_velocity, obstacle, margin: fl
     v_obs = (np.asarray(obstacle(tj + dt)) - np.asarray(obstacle(tj)))[0] / dt
     v_p = np.asarray(route_velocity)[j]
     so, sp = float(np.hypot(*v_obs)), float(np.hypot(*v_p))
-    angle = math.degrees(math.acos(np.clip(np.dot(v_obs, v_p) / (so * sp), -1, 1))) \
-        if so > 1e-9 and sp > 1e-9 else float("nan")
+    angle = (
+        math.degrees(math.acos(np.clip(np.dot(v_obs, v_p) / (so * sp), -1, 1)))
+        if so > 1e-9 and sp > 1e-9
+        else float("nan")
+    )
     if dist[j] > margin + NEAR:
         kind = "clear"
     elif so < STATIC_SPEED:
@@ -192,7 +208,8 @@ def adapt_settings(base: Settings, encounters, max_speed: float) -> tuple[Settin
             decisions.append(
                 f"{enc.name}: {rule} (obstacle {enc.obstacle_speed:.2f} m/s, pursuer "
                 f"{enc.pursuer_speed:.2f} m/s, angle {enc.angle_deg:.0f} deg, closest "
-                f"{enc.distance:.2f} m at t={enc.t_closest:.2f} s) -> w_b {w_b[i]:.3g}")
+                f"{enc.distance:.2f} m at t={enc.t_closest:.2f} s) -> w_b {w_b[i]:.3g}"
+            )
     v_max = min(slow) if slow else max(fast) if fast else base.v_max
     v_max = min(v_max, max_speed)
     if decisions:

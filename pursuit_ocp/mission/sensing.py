@@ -15,6 +15,7 @@ knowing where its target is), wherever it is.
 Without a region nothing is dropped and every obstacle is always in the plan:
 the loop behaves as it did before regions existed. Units: s, m.
 """
+
 from __future__ import annotations
 
 import math
@@ -51,8 +52,9 @@ class RegionFilter:
         self._inside: dict[tuple[str, str], bool] = {}
         self._started = False
 
-    def admit(self, measurements: Iterable[Measurement], pursuer: np.ndarray,
-              t: float) -> tuple[list[Measurement], list[str]]:
+    def admit(
+        self, measurements: Iterable[Measurement], pursuer: np.ndarray, t: float
+    ) -> tuple[list[Measurement], list[str]]:
         """The measurements made inside the region, and the ``roi-`` log notes.
 
         Parameters
@@ -76,14 +78,18 @@ class RegionFilter:
             inside = self.region.contains(m.position, pursuer)
             was = self._inside.get(key)
             if inside and not was and not (first and was is None):
-                notes.append(f"roi-enter: {describe_object(key)} measured at "
-                             f"({m.position[0]:.2f}, {m.position[1]:.2f}) m, "
-                             f"{self.region.describe()}")
+                notes.append(
+                    f"roi-enter: {describe_object(key)} measured at "
+                    f"({m.position[0]:.2f}, {m.position[1]:.2f}) m, "
+                    f"{self.region.describe()}"
+                )
             elif not inside and was:
-                notes.append(f"roi-exit: {describe_object(key)} left the region of interest "
-                             "(not measured; its prediction ages)")
+                notes.append(
+                    f"roi-exit: {describe_object(key)} left the region of interest "
+                    "(not measured; its prediction ages)"
+                )
             self._inside[key] = inside
-            if inside or (first and m.kind == "target"):    # the mission starts knowing it
+            if inside or (first and m.kind == "target"):  # the mission starts knowing it
                 kept.append(m)
         return kept, notes
 
@@ -91,10 +97,12 @@ class RegionFilter:
         """Whether the stale rule watches ``key``: with a region, only objects seen once."""
         return self.region is None or math.isfinite(history.last_time(*key))
 
-    def in_plan(self, history: MeasurementHistory, names: Iterable[str],
-                t: float) -> Optional[tuple[str, ...]]:
+    def in_plan(
+        self, history: MeasurementHistory, names: Iterable[str], t: float
+    ) -> Optional[tuple[str, ...]]:
         """The obstacles the plan accounts for at ``t`` s (None: all, without a region)."""
         if self.region is None:
             return None
-        return tuple(n for n in names
-                     if t - history.last_time("obstacle", n) <= self.stale_after + _EPS)
+        return tuple(
+            n for n in names if t - history.last_time("obstacle", n) <= self.stale_after + _EPS
+        )

@@ -18,6 +18,7 @@ A source may also deliver measurements of kind ``'pursuer'`` (a marker on the
 pursuer); the history ignores them. A source with a ``records`` attribute (a
 list of dicts) has its records added to the result JSON as ``measurements``.
 """
+
 from __future__ import annotations
 
 from typing import Protocol, runtime_checkable

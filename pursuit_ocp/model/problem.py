@@ -9,6 +9,7 @@ is built here from the same pieces), so neither solver retypes the model.
 :class:`ProblemData` is one numeric instance: where the pursuer starts, the
 horizon, and the (true or predicted) trajectories of target and obstacles.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -87,18 +88,31 @@ class PursuitProblem:
         self.dynamics = ca.Function("f", [p, u], [f], ["p", "u"], ["p_dot"])
         self.margins = ca.Function("g", [p, p_obs, d], [g], ["p", "P_obs", "d"], ["g"])
         self.stage_cost_lifted = ca.Function(
-            "L_lifted", [p, u, p_tar, s, w], [stage], ["p", "u", "p_tar", "s", "w"], ["L"])
+            "L_lifted", [p, u, p_tar, s, w], [stage], ["p", "u", "p_tar", "s", "w"], ["L"]
+        )
         self.cost_terms = ca.Function(
-            "L_terms", [p, u, p_tar, s, w], [velocity_term, obstacle_term, tracking_term],
-            ["p", "u", "p_tar", "s", "w"], ["velocity", "obstacle", "tracking"])
+            "L_terms",
+            [p, u, p_tar, s, w],
+            [velocity_term, obstacle_term, tracking_term],
+            ["p", "u", "p_tar", "s", "w"],
+            ["velocity", "obstacle", "tracking"],
+        )
         running = self.stage_cost_lifted(p, u, p_tar, self.margins(p, p_obs, d), w)
         self.running_cost = ca.Function(
-            "L", [p, u, p_tar, p_obs, d, w], [running],
-            ["p", "u", "p_tar", "P_obs", "d", "w"], ["L"])
+            "L",
+            [p, u, p_tar, p_obs, d, w],
+            [running],
+            ["p", "u", "p_tar", "P_obs", "d", "w"],
+            ["L"],
+        )
         self.terminal = ca.Function("psi", [p, p_tar], [p - p_tar], ["p", "p_tar"], ["psi"])
         self.hamiltonian = ca.Function(
-            "H", [p, lam, u, p_tar, p_obs, d, w], [running + ca.dot(lam, f)],
-            ["p", "lam", "u", "p_tar", "P_obs", "d", "w"], ["H"])
+            "H",
+            [p, lam, u, p_tar, p_obs, d, w],
+            [running + ca.dot(lam, f)],
+            ["p", "lam", "u", "p_tar", "P_obs", "d", "w"],
+            ["H"],
+        )
 
     def margins_along(self, P: _Sym, obstacle_rows: _Sym, d: _Sym) -> _Sym:
         """Margins ``g`` at a sequence of positions, symbolically (transcriptions use this).
@@ -179,9 +193,13 @@ class ProblemData:
         return np.stack([np.asarray(fn(t)) for fn in self.obstacles])
 
 
-def problem_from_scenario(scenario: Scenario, *, t0: float = 0.0,
-                          start: Optional[npt.ArrayLike] = None,
-                          v_max: Optional[float] = None) -> ProblemData:
+def problem_from_scenario(
+    scenario: Scenario,
+    *,
+    t0: float = 0.0,
+    start: Optional[npt.ArrayLike] = None,
+    v_max: Optional[float] = None,
+) -> ProblemData:
     """The open-loop problem of a scenario: the true laws of target and obstacles.
 
     Parameters

@@ -4,6 +4,7 @@ A :class:`Trajectory` is the pursuer's path as time-stamped samples; a
 :class:`PlanResult` wraps one with the solver's outcome. Non-convergence is
 data (``success=False`` with ``status`` and ``message``), not an exception.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -81,9 +82,7 @@ class Trajectory:
             for a scalar ``t``).
         """
         tq = np.clip(np.asarray(t, dtype=float), self.t[0], self.t[-1])
-        out = {"t": tq,
-               "x": np.interp(tq, self.t, self.x),
-               "y": np.interp(tq, self.t, self.y)}
+        out = {"t": tq, "x": np.interp(tq, self.t, self.x), "y": np.interp(tq, self.t, self.y)}
         if self.piecewise_constant_controls:
             k = np.clip(np.searchsorted(self.t, tq, side="right") - 1, 0, len(self.t) - 2)
             out["v"] = self.v[k]

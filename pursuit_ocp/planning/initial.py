@@ -6,6 +6,7 @@ either side, and the pursuer may wait (slow early) or hurry (arrive early).
 obstacles that never come near the straight route are not branched on, so
 the number of starts does not grow with far-away clutter.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -81,8 +82,9 @@ def relevant_obstacles(data: ProblemData, n_samples: int = 201) -> list[tuple[in
     return sorted(found, key=lambda r: r[1])
 
 
-def homotopy_guesses(data: ProblemData, nodes: int, *, max_starts: int = 24,
-                     max_branching: int = 3, seed: int = 0) -> list[Guess]:
+def homotopy_guesses(
+    data: ProblemData, nodes: int, *, max_starts: int = 24, max_branching: int = 3, seed: int = 0
+) -> list[Guess]:
     """Initial guesses covering the homotopy classes that can matter.
 
     For the (at most ``max_branching``) closest relevant obstacles every
@@ -141,7 +143,7 @@ def homotopy_guesses(data: ProblemData, nodes: int, *, max_starts: int = 24,
     while len(guesses) < max_starts and relevant:
         offset = rng.uniform(-1.5, 1.5) * max(1.0, data.margins.max(initial=0.5) * 2)
         centre = rng.uniform(0.2, 0.8)
-        bump = np.sin(np.pi * tau_nodes) ** 2 * np.exp(-((tau_nodes - centre) / 0.3) ** 2)
+        bump = np.sin(np.pi * tau_nodes) ** 2 * np.exp(-(((tau_nodes - centre) / 0.3) ** 2))
         timing = list(TIMINGS)[rng.integers(len(TIMINGS))]
         X = _straight(data, TIMINGS[timing](tau_nodes)) + np.outer(normal, offset * bump)
         guesses.append(guess_from_path(X, h, f"random{len(guesses)}"))

@@ -5,6 +5,7 @@ every guess of :func:`~pursuit_ocp.planning.initial.homotopy_guesses` (or from a
 warm start), groups the converged solutions into distinct local optima and
 returns the cheapest as a :class:`~pursuit_ocp.solvers.base.DirectPlan`.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -31,13 +32,19 @@ def trajectory_from_raw(raw: RawSolution, data: ProblemData) -> Trajectory:
     """
     N = raw.V.size
     t = np.linspace(data.t0, data.t_final, N + 1)
-    return Trajectory(t=t, x=raw.X[0], y=raw.X[1], v=np.append(raw.V, raw.V[-1]),
-                      theta=np.append(raw.Theta, raw.Theta[-1]),
-                      piecewise_constant_controls=True)
+    return Trajectory(
+        t=t,
+        x=raw.X[0],
+        y=raw.X[1],
+        v=np.append(raw.V, raw.V[-1]),
+        theta=np.append(raw.Theta, raw.Theta[-1]),
+        piecewise_constant_controls=True,
+    )
 
 
-def distinct_optima(solutions: list[RawSolution], *, cost_rtol: float = 1e-4,
-                    position_atol: float = 5e-2) -> list[RawSolution]:
+def distinct_optima(
+    solutions: list[RawSolution], *, cost_rtol: float = 1e-4, position_atol: float = 5e-2
+) -> list[RawSolution]:
     """Converged solutions with duplicates removed, cheapest first.
 
     Two solutions are the same optimum when their costs agree to
@@ -45,8 +52,11 @@ def distinct_optima(solutions: list[RawSolution], *, cost_rtol: float = 1e-4,
     """
     kept: list[RawSolution] = []
     for sol in sorted((s for s in solutions if s.success), key=lambda s: s.cost):
-        same = any(abs(sol.cost - k.cost) <= cost_rtol * max(1.0, abs(k.cost))
-                   and np.max(np.abs(sol.X - k.X)) <= position_atol for k in kept)
+        same = any(
+            abs(sol.cost - k.cost) <= cost_rtol * max(1.0, abs(k.cost))
+            and np.max(np.abs(sol.X - k.X)) <= position_atol
+            for k in kept
+        )
         if not same:
             kept.append(sol)
     return kept
@@ -60,10 +70,17 @@ REFINE_WINDOW = 0.05
 MAX_REFINED = 3
 
 
-def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
-                safety_epsilon: float = 1e-4, tolerance: float = 1e-8, backend: str = "auto",
-                initial_guesses: tuple[Guess, ...] | None = None,
-                hard_margins: bool = True) -> DirectPlan:
+def plan_direct(
+    data: ProblemData,
+    *,
+    nodes: int = 50,
+    max_starts: int = 24,
+    safety_epsilon: float = 1e-4,
+    tolerance: float = 1e-8,
+    backend: str = "auto",
+    initial_guesses: tuple[Guess, ...] | None = None,
+    hard_margins: bool = True,
+) -> DirectPlan:
     """Plan by direct transcription, searching the homotopy classes.
 
     Parameters
@@ -105,10 +122,15 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     """
     _check_arguments(data, nodes, max_starts, backend)
     primary = AUTO_BACKEND if backend == "auto" else backend
-    opts = dict(primary=primary, safety_epsilon=safety_epsilon, tolerance=tolerance,
-                hard_margins=hard_margins)
-    guesses, raws, build_time, coarse_optima = _search(data, nodes, max_starts,
-                                                       initial_guesses, opts)
+    opts = dict(
+        primary=primary,
+        safety_epsilon=safety_epsilon,
+        tolerance=tolerance,
+        hard_margins=hard_margins,
+    )
+    guesses, raws, build_time, coarse_optima = _search(
+        data, nodes, max_starts, initial_guesses, opts
+    )
     n_coarse = sum(r.X.shape[1] != nodes + 1 for r in raws)
     fine = [r for r in raws if r.X.shape[1] == nodes + 1]
     solve_time = sum(r.solve_time_s for r in raws)
@@ -116,31 +138,53 @@ def plan_direct(data: ProblemData, *, nodes: int = 50, max_starts: int = 24,
     optima = distinct_optima(fine)
     best: RawSolution | None
     if optima:
-        best = _unstick(optima[0], data, safety_epsilon=safety_epsilon, tolerance=tolerance,
-                        hard_margins=hard_margins)
+        best = _unstick(
+            optima[0],
+            data,
+            safety_epsilon=safety_epsilon,
+            tolerance=tolerance,
+            hard_margins=hard_margins,
+        )
         if best is not optima[0]:
             raws.append(best)
             solve_time += best.solve_time_s
             iterations += max(best.iterations, 0)
         message = f"best of {len(optima)} local optima from {len(fine)} starts"
         if n_coarse:
-            message = (f"{len(coarse_optima)} local optima from {n_coarse} starts on a "
-                       f"{COARSE_NODES}-interval grid; best {len(fine)} refined")
+            message = (
+                f"{len(coarse_optima)} local optima from {n_coarse} starts on a "
+                f"{COARSE_NODES}-interval grid; best {len(fine)} refined"
+            )
     else:
         finite = [r for r in fine if np.all(np.isfinite(r.X)) and np.isfinite(r.cost)]
         best = min(finite, key=lambda r: r.cost) if finite else None
-        message = (f"no start converged ({len(raws)} tried; statuses: "
-                   + ", ".join(sorted({r.status for r in raws})) + ")")
+        message = (
+            f"no start converged ({len(raws)} tried; statuses: "
+            + ", ".join(sorted({r.status for r in raws}))
+            + ")"
+        )
     stats = SolverStats(
-        name=best.solver if best else primary, status=best.status if best else raws[0].status,
-        iterations=iterations, solve_time_s=solve_time, build_time_s=build_time,
-        n_starts=len(raws), n_local_optima=max(len(optima), len(coarse_optima)),
-        local_optima_costs=tuple(o.cost for o in optima))
+        name=best.solver if best else primary,
+        status=best.status if best else raws[0].status,
+        iterations=iterations,
+        solve_time_s=solve_time,
+        build_time_s=build_time,
+        n_starts=len(raws),
+        n_local_optima=max(len(optima), len(coarse_optima)),
+        local_optima_costs=tuple(o.cost for o in optima),
+    )
     return DirectPlan(
-        success=bool(optima), status=stats.status, message=message, method="direct",
+        success=bool(optima),
+        status=stats.status,
+        message=message,
+        method="direct",
         trajectory=trajectory_from_raw(best, data) if best else None,
-        cost=best.cost if best else float("nan"), stats=stats,
-        raw=best, labels=tuple(g.label for g in guesses), starts=tuple(raws))
+        cost=best.cost if best else float("nan"),
+        stats=stats,
+        raw=best,
+        labels=tuple(g.label for g in guesses),
+        starts=tuple(raws),
+    )
 
 
 def _check_arguments(data: ProblemData, nodes: object, max_starts: object, backend: str) -> None:
@@ -154,9 +198,13 @@ def _check_arguments(data: ProblemData, nodes: object, max_starts: object, backe
         raise SolverError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
 
 
-def _search(data: ProblemData, nodes: int, max_starts: int,
-            initial_guesses: tuple[Guess, ...] | None, opts: dict[str, Any]
-            ) -> tuple[list[Guess], list[RawSolution], float, list[RawSolution]]:
+def _search(
+    data: ProblemData,
+    nodes: int,
+    max_starts: int,
+    initial_guesses: tuple[Guess, ...] | None,
+    opts: dict[str, Any],
+) -> tuple[list[Guess], list[RawSolution], float, list[RawSolution]]:
     """Every solve of the search: the warm start, or the homotopy guesses (classified on
     the coarse grid and refined when N is large enough). Returns the guesses solved last,
     every solve, the build time (s) and the distinct coarse optima."""
@@ -168,12 +216,15 @@ def _search(data: ProblemData, nodes: int, max_starts: int,
         # Classify the homotopy classes cheaply on a coarse grid, then polish
         # the few cheapest at full resolution.
         coarse, build_time = _solve_all(
-            data, homotopy_guesses(data, COARSE_NODES, max_starts=max_starts), COARSE_NODES,
-            **opts)
+            data, homotopy_guesses(data, COARSE_NODES, max_starts=max_starts), COARSE_NODES, **opts
+        )
         coarse_optima = distinct_optima(coarse)
-        guesses = [_refined(o, data, nodes) for o in coarse_optima
-                   if o.cost <= coarse_optima[0].cost + REFINE_WINDOW * max(
-                       1.0, abs(coarse_optima[0].cost))][:MAX_REFINED]
+        guesses = [
+            _refined(o, data, nodes)
+            for o in coarse_optima
+            if o.cost
+            <= coarse_optima[0].cost + REFINE_WINDOW * max(1.0, abs(coarse_optima[0].cost))
+        ][:MAX_REFINED]
         raws, built = _solve_all(data, guesses, nodes, **opts)
         build_time += built
         raws = coarse + raws
@@ -187,9 +238,16 @@ def _search(data: ProblemData, nodes: int, max_starts: int,
     return guesses, raws, build_time, coarse_optima
 
 
-def _solve_all(data: ProblemData, guesses: Sequence[Guess], nodes: int, *, primary: str,
-               safety_epsilon: float, tolerance: float, hard_margins: bool = True
-               ) -> tuple[list[RawSolution], float]:
+def _solve_all(
+    data: ProblemData,
+    guesses: Sequence[Guess],
+    nodes: int,
+    *,
+    primary: str,
+    safety_epsilon: float,
+    tolerance: float,
+    hard_margins: bool = True,
+) -> tuple[list[RawSolution], float]:
     """Solve every guess with ``primary``, failing over to IPOPT.
 
     Newton's method fails over start by start (the IPOPT solve then carries the
@@ -201,21 +259,29 @@ def _solve_all(data: ProblemData, guesses: Sequence[Guess], nodes: int, *, prima
 
     def solver(name: str) -> DirectSolver:
         nonlocal build_time
-        tr, built = get_transcription(data.n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                                      tolerance=tolerance, solver=name,
-                                      hard_margins=hard_margins)
+        tr, built = get_transcription(
+            data.n_obstacles,
+            nodes,
+            safety_epsilon=safety_epsilon,
+            tolerance=tolerance,
+            solver=name,
+            hard_margins=hard_margins,
+        )
         build_time += built
         return tr
 
     if primary == "newton":
-        newton = cast(CondensedNewton, solver("newton"))   # what 'newton' builds
+        newton = cast(CondensedNewton, solver("newton"))  # what 'newton' builds
         ref = newton.reference(data)
         for g in guesses:
             raw = newton.solve(data, g.X, reference=ref)
             if not raw.success:
                 again = solver("ipopt").solve(data, g.X, g.V, g.Theta, reference=ref)
-                raw = dataclasses.replace(again, solve_time_s=again.solve_time_s
-                                          + raw.solve_time_s, failover=f"newton: {raw.status}")
+                raw = dataclasses.replace(
+                    again,
+                    solve_time_s=again.solve_time_s + raw.solve_time_s,
+                    failover=f"newton: {raw.status}",
+                )
             raws.append(raw)
         return raws, build_time
     for name in dict.fromkeys((primary, "ipopt")):
@@ -237,11 +303,11 @@ def _unstick(raw: RawSolution, data: ProblemData, **opts: Any) -> RawSolution:
     only if it is cheaper. Genuine waiting survives unchanged.
     """
     still = np.flatnonzero(raw.V < 1e-4 * data.v_max)
-    if still.size == 0 or raw.solver == "newton":   # its standing intervals face ahead
+    if still.size == 0 or raw.solver == "newton":  # its standing intervals face ahead
         return raw
     X, Theta, V = raw.X, raw.Theta.copy(), raw.V.copy()
     for k in still:
-        ahead = X[:, k + 1:] - X[:, [k]]
+        ahead = X[:, k + 1 :] - X[:, [k]]
         moving = np.flatnonzero(np.hypot(*ahead) > 1e-6)
         if moving.size:
             Theta[k] = np.arctan2(ahead[1, moving[0]], ahead[0, moving[0]])

@@ -8,6 +8,7 @@
 :func:`default_planner` is the same direct planner as a :data:`Planner`, the
 callable the closed loop replans with.
 """
+
 from __future__ import annotations
 
 from typing import Any, Callable, Optional
@@ -35,9 +36,14 @@ registry.register("solver.method", METHODS)
 def solver_kwargs(cfg: SolverConfig) -> dict[str, Any]:
     """The keyword arguments of :func:`~pursuit_ocp.planning.multistart.plan_direct` that a
     ``SolverConfig`` sets."""
-    return {"nodes": cfg.nodes, "max_starts": cfg.max_starts, "backend": cfg.backend,
-            "safety_epsilon": cfg.safety_epsilon, "tolerance": cfg.tolerance,
-            "hard_margins": cfg.margin_constraints == "hard"}
+    return {
+        "nodes": cfg.nodes,
+        "max_starts": cfg.max_starts,
+        "backend": cfg.backend,
+        "safety_epsilon": cfg.safety_epsilon,
+        "tolerance": cfg.tolerance,
+        "hard_margins": cfg.margin_constraints == "hard",
+    }
 
 
 def default_planner(scenario: Scenario, nodes: Optional[int] = None) -> Planner:
@@ -47,14 +53,13 @@ def default_planner(scenario: Scenario, nodes: Optional[int] = None) -> Planner:
     if nodes is not None:
         kwargs["nodes"] = int(nodes)
 
-    def planner(data: ProblemData,
-                initial_guesses: tuple[Guess, ...] | None = None) -> PlanResult:
+    def planner(data: ProblemData, initial_guesses: tuple[Guess, ...] | None = None) -> PlanResult:
         return plan_direct(data, initial_guesses=initial_guesses, **kwargs)
+
     return planner
 
 
-def plan(scenario: Scenario, *, method: str | None = None,
-         nodes: int | None = None) -> PlanResult:
+def plan(scenario: Scenario, *, method: str | None = None, nodes: int | None = None) -> PlanResult:
     """Plan a scenario open loop (true target and obstacle laws).
 
     Parameters

@@ -11,10 +11,17 @@ the package never needs a display.
 * :mod:`.sweep` -- :func:`plot_sweep_guideline` (Fig. 3) and :func:`plot_pareto`;
 * :mod:`.drawing` -- the colours and drawing steps they share.
 """
+
 from .compare import plot_comparison
 from .mission import animate_mission, plot_mission
 from .plan import plot_plan
 from .sweep import plot_pareto, plot_sweep_guideline
 
-__all__ = ["plot_plan", "plot_mission", "animate_mission", "plot_comparison",
-           "plot_sweep_guideline", "plot_pareto"]
+__all__ = [
+    "plot_plan",
+    "plot_mission",
+    "animate_mission",
+    "plot_comparison",
+    "plot_sweep_guideline",
+    "plot_pareto",
+]

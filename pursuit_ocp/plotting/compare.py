@@ -1,4 +1,5 @@
 """Figure of several methods' executed trajectories side by side (the paper's Figs. 9-11)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,18 +9,32 @@ import numpy as np
 
 from ..model.solution import Trajectory
 from ..scenario.config import Scenario
-from .drawing import (PURSUER, draw_target_path, extra_colour, figure_with_panels, label_plane,
-                      output_path, save_png, tracking_error)
+from .drawing import (
+    PURSUER,
+    draw_target_path,
+    extra_colour,
+    figure_with_panels,
+    label_plane,
+    output_path,
+    save_png,
+    tracking_error,
+)
 
 __all__ = ["plot_comparison"]
 
 #: Fixed colours of the known methods; others cycle through the extra colours.
-METHOD_COLOURS = {"log-barrier": PURSUER, "apf": "#1f77b4", "deviated-pursuit": "#2ca02c",
-                  "rendezvous": "#8c564b", "icqo": "#ff7f0e"}
+METHOD_COLOURS = {
+    "log-barrier": PURSUER,
+    "apf": "#1f77b4",
+    "deviated-pursuit": "#2ca02c",
+    "rendezvous": "#8c564b",
+    "icqo": "#ff7f0e",
+}
 
 
-def plot_comparison(scenario: Scenario, executed, path, *, metrics=None,
-                    title: Optional[str] = None) -> Path:
+def plot_comparison(
+    scenario: Scenario, executed, path, *, metrics=None, title: Optional[str] = None
+) -> Path:
     """Write a PNG comparing methods' executed trajectories (the paper's Figs. 9-11).
 
     (a) the x-y plane: each method's path, the target's and obstacles' true
@@ -59,8 +74,14 @@ def plot_comparison(scenario: Scenario, executed, path, *, metrics=None,
         label = name
         if metrics is not None and name in metrics:
             label += f" (RMSTE {metrics[name].rmste:.2f} m, CE {metrics[name].ce:.2f})"
-        _draw_method(ax_xy, (ax_e, ax_c, ax_w), scenario, tr, label,
-                     METHOD_COLOURS.get(name, extra_colour(k)))
+        _draw_method(
+            ax_xy,
+            (ax_e, ax_c, ax_w),
+            scenario,
+            tr,
+            label,
+            METHOD_COLOURS.get(name, extra_colour(k)),
+        )
     label_plane(ax_xy, adjustable="datalim")
     ax_xy.legend(loc="best", fontsize=8)
     ax_e.axhline(scenario.mission.intercept_radius, color="k", ls=":", lw=0.8)
@@ -74,13 +95,14 @@ def plot_comparison(scenario: Scenario, executed, path, *, metrics=None,
     return save_png(fig, path)
 
 
-def _draw_method(ax_xy, time_axes, scenario: Scenario, tr: Trajectory, label: str,
-                 col: str) -> None:
+def _draw_method(
+    ax_xy, time_axes, scenario: Scenario, tr: Trajectory, label: str, col: str
+) -> None:
     """One method: its path and end, tracking error, ``v^2`` and angular rate."""
     ax_e, ax_c, ax_w = time_axes
     ax_xy.plot(tr.x, tr.y, color=col, lw=1.6, label=label)
     ax_xy.plot(tr.x[-1], tr.y[-1], "*", color=col, ms=9)
     ax_e.plot(*tracking_error(scenario, tr), color=col, lw=1.3)
-    ax_c.plot(tr.t, tr.v ** 2, color=col, lw=1.3)
+    ax_c.plot(tr.t, tr.v**2, color=col, lw=1.3)
     omega = np.diff(np.unwrap(tr.theta)) / np.diff(tr.t)
     ax_w.plot(0.5 * (tr.t[1:] + tr.t[:-1]), omega, color=col, lw=1.0)

@@ -3,6 +3,7 @@
 Matplotlib is imported inside the functions that need it, so importing this
 module never imports matplotlib.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -53,8 +54,9 @@ def save_png(fig: Figure, path: Path) -> Path:
     return path
 
 
-def figure_with_panels(n_rows: int, *, figsize: tuple[float, float] = (13.0, 7.5),
-                       xy_width: float = 1.45) -> tuple[Figure, Axes, list[Axes]]:
+def figure_with_panels(
+    n_rows: int, *, figsize: tuple[float, float] = (13.0, 7.5), xy_width: float = 1.45
+) -> tuple[Figure, Axes, list[Axes]]:
     """A figure with the x-y plane on the left and ``n_rows`` time panels on the right.
 
     Parameters
@@ -105,16 +107,26 @@ def speed_line(ax: Axes, traj: Trajectory, **kw: Any) -> None:
         ax.plot(traj.t, traj.v, **kw)
 
 
-def draw_obstacle_path(ax: Axes, obstacle: Obstacle, tt: FloatArray, colour: str,
-                       **line: Any) -> None:
+def draw_obstacle_path(
+    ax: Axes, obstacle: Obstacle, tt: FloatArray, colour: str, **line: Any
+) -> None:
     """An obstacle's true path over times ``tt`` (s) and its start marker."""
     po = obstacle.motion.position(tt)
     ax.plot(po[:, 0], po[:, 1], color=colour, **line)
     ax.plot(po[0, 0], po[0, 1], "o", color=colour, ms=4)
 
 
-def draw_obstacle_at(ax: Axes, obstacle: Obstacle, centre: FloatArray, colour: str, *,
-                     violated: bool, lw: float, alpha: float, t: Optional[float] = None) -> None:
+def draw_obstacle_at(
+    ax: Axes,
+    obstacle: Obstacle,
+    centre: FloatArray,
+    colour: str,
+    *,
+    violated: bool,
+    lw: float,
+    alpha: float,
+    t: Optional[float] = None,
+) -> None:
     """An obstacle at ``centre`` (m): dashed margin circle (red if violated), filled body.
 
     A shaped obstacle's body is its true shape, posed at time ``t`` (s; required
@@ -123,14 +135,36 @@ def draw_obstacle_at(ax: Axes, obstacle: Obstacle, centre: FloatArray, colour: s
     from matplotlib.patches import Circle, Polygon
 
     # Circle's stub says xy: tuple[float, float]; any 2-sequence (an (2,) array) works.
-    ax.add_patch(Circle(centre, obstacle.margin,  # type: ignore[arg-type]
-                        fill=False, ls="--", lw=lw, color="red" if violated else colour))
+    ax.add_patch(
+        Circle(
+            centre,
+            obstacle.margin,  # type: ignore[arg-type]
+            fill=False,
+            ls="--",
+            lw=lw,
+            color="red" if violated else colour,
+        )
+    )
     if obstacle.shape is None or t is None:
-        ax.add_patch(Circle(centre, obstacle.radius,  # type: ignore[arg-type]
-                            color=colour, alpha=alpha))
+        ax.add_patch(
+            Circle(
+                centre,
+                obstacle.radius,  # type: ignore[arg-type]
+                color=colour,
+                alpha=alpha,
+            )
+        )
         return
-    ax.add_patch(Circle(centre, obstacle.radius,  # type: ignore[arg-type]
-                        fill=False, ls=":", lw=0.8, color=colour))
+    ax.add_patch(
+        Circle(
+            centre,
+            obstacle.radius,  # type: ignore[arg-type]
+            fill=False,
+            ls=":",
+            lw=0.8,
+            color=colour,
+        )
+    )
     outline = obstacle.shape.world_outline(obstacle.body_motion, [t])[0]
     ax.add_patch(Polygon(outline, closed=True, color=colour, alpha=alpha))
 
@@ -145,8 +179,16 @@ def draw_intercept_ball(ax: Axes, centre: FloatArray, radius: float) -> None:
     """The interception ball of ``radius`` (m) about the target's final position."""
     from matplotlib.patches import Circle
 
-    ax.add_patch(Circle(centre, radius,  # type: ignore[arg-type]  # stub: xy a tuple; (2,) array works
-                        fill=False, color=TARGET, lw=0.8, ls=":"))
+    ax.add_patch(
+        Circle(
+            centre,
+            radius,  # type: ignore[arg-type]  # stub: xy a tuple; (2,) array works
+            fill=False,
+            color=TARGET,
+            lw=0.8,
+            ls=":",
+        )
+    )
 
 
 def draw_pursuer_path(ax: Axes, traj: Trajectory, *, label: str, end_ms: float) -> None:

@@ -1,4 +1,5 @@
 """Figures of a closed-loop mission: the paper's Fig. 8, and an animated replay."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -8,9 +9,21 @@ from typing import TYPE_CHECKING, Optional, Union
 import numpy as np
 
 from ..scenario.config import Obstacle, Scenario
-from .drawing import (PURSUER, TARGET, draw_intercept_ball, draw_obstacle_at,
-                      draw_obstacle_path, draw_pursuer_path, draw_target_path, figure_with_panels,
-                      label_plane, obstacle_colour, output_path, save_png, tracking_error)
+from .drawing import (
+    PURSUER,
+    TARGET,
+    draw_intercept_ball,
+    draw_obstacle_at,
+    draw_obstacle_path,
+    draw_pursuer_path,
+    draw_target_path,
+    figure_with_panels,
+    label_plane,
+    obstacle_colour,
+    output_path,
+    save_png,
+    tracking_error,
+)
 
 if TYPE_CHECKING:
     from matplotlib.lines import Line2D
@@ -67,18 +80,38 @@ def _draw_plane(ax, scenario: Scenario, mission, tt: np.ndarray) -> None:
     n = max(len(mission.plans), 1)
     for k, p in enumerate(mission.plans):
         tr = p.trajectory
-        ax.plot(tr.x, tr.y, color=cmap(0.15 + 0.75 * k / n), lw=0.7, alpha=0.75,
-                label="successive plans" if k == 0 else None)
+        ax.plot(
+            tr.x,
+            tr.y,
+            color=cmap(0.15 + 0.75 * k / n),
+            lw=0.7,
+            alpha=0.75,
+            label="successive plans" if k == 0 else None,
+        )
     for j, obs in enumerate(scenario.obstacles):
         col = obstacle_colour(j)
         draw_obstacle_path(ax, obs, tt, col, lw=1.2, label=obs.name)
         t_ca = metrics.closest_approach.get(obs.name)
         if t_ca is not None:
             q = obs.motion.position(np.array([t_ca]))[0]
-            draw_obstacle_at(ax, obs, q, col, violated=obs.name in metrics.margin_violations,
-                             lw=1.0, alpha=0.5, t=t_ca)
-            ax.annotate(f"msm {metrics.msm[obs.name]:.2f} m @ {t_ca:.1f} s", q,
-                        xytext=(6, -12), textcoords="offset points", fontsize=7, color=col)
+            draw_obstacle_at(
+                ax,
+                obs,
+                q,
+                col,
+                violated=obs.name in metrics.margin_violations,
+                lw=1.0,
+                alpha=0.5,
+                t=t_ca,
+            )
+            ax.annotate(
+                f"msm {metrics.msm[obs.name]:.2f} m @ {t_ca:.1f} s",
+                q,
+                xytext=(6, -12),
+                textcoords="offset points",
+                fontsize=7,
+                color=col,
+            )
     pt = scenario.target.motion.position(tt)
     draw_target_path(ax, pt, start_ms=6)
     draw_intercept_ball(ax, pt[-1], scenario.mission.intercept_radius)
@@ -120,18 +153,32 @@ def _draw_speeds(ax, scenario: Scenario, mission, tt: np.ndarray) -> None:
     ex = mission.executed
     ax.plot(ex.t, ex.v, color=PURSUER, lw=1.6, label="pursuer")
     if len(mission.commands):
-        ax.step(mission.commands[:, 0], mission.commands[:, 1], where="post",
-                color=PURSUER, lw=0.6, alpha=0.5, label="command")
-    ax.plot(tt, _object_speed(scenario.target.motion, tt), "--", color=TARGET, lw=1.2,
-            label="target")
+        ax.step(
+            mission.commands[:, 0],
+            mission.commands[:, 1],
+            where="post",
+            color=PURSUER,
+            lw=0.6,
+            alpha=0.5,
+            label="command",
+        )
+    ax.plot(
+        tt, _object_speed(scenario.target.motion, tt), "--", color=TARGET, lw=1.2, label="target"
+    )
     for j, obs in enumerate(scenario.obstacles):
-        ax.plot(tt, _object_speed(obs.motion, tt), color=obstacle_colour(j), lw=1.0,
-                label=obs.name)
+        ax.plot(tt, _object_speed(obs.motion, tt), color=obstacle_colour(j), lw=1.0, label=obs.name)
     bars = [(r["t"], r["v_max"]) for r in mission.replans if "v_max" in r]
     if bars:
         tb, vb = zip(*bars)
-        ax.step(list(tb) + [ex.t[-1]], list(vb) + [vb[-1]], where="post", color="k",
-                ls="--", lw=0.9, label="v_max (per replan)")
+        ax.step(
+            list(tb) + [ex.t[-1]],
+            list(vb) + [vb[-1]],
+            where="post",
+            color="k",
+            ls="--",
+            lw=0.9,
+            label="v_max (per replan)",
+        )
     ax.set_ylabel("speed [m/s]")
     ax.set_xlabel("t [s]")
     ax.set_ylim(bottom=0.0)
@@ -142,13 +189,16 @@ def _default_title(scenario: Scenario, mission) -> str:
     """Outcome, replans and fallbacks, and the key metrics of the executed path."""
     ex, metrics = mission.executed, mission.metrics
     n_fb = sum(r["fallback"] for r in mission.replans)
-    return (f"{scenario.name}: {mission.outcome}; {len(mission.replans)} replans "
-            f"({n_fb} fallbacks); rmste {metrics.rmste:.3f} m, ce {metrics.ce:.3f} "
-            f"m^2/s, final miss {metrics.final_miss:.3f} m at t = {ex.t[-1]:.2f} s")
+    return (
+        f"{scenario.name}: {mission.outcome}; {len(mission.replans)} replans "
+        f"({n_fb} fallbacks); rmste {metrics.rmste:.3f} m, ce {metrics.ce:.3f} "
+        f"m^2/s, final miss {metrics.final_miss:.3f} m at t = {ex.t[-1]:.2f} s"
+    )
 
 
 # ---------------------------------------------------------------------------
 # animated replay
+
 
 @dataclass
 class _ReplayArtists:
@@ -164,8 +214,9 @@ class _ReplayArtists:
     label: Text
 
 
-def animate_mission(scenario: Scenario, mission, path, *, fps: int = 10,
-                    max_frames: int = 200) -> Path:
+def animate_mission(
+    scenario: Scenario, mission, path, *, fps: int = 10, max_frames: int = 200
+) -> Path:
     """Write an animated GIF replaying a closed-loop mission.
 
     Each frame shows, at one time: the executed path so far (magenta) and the
@@ -195,10 +246,11 @@ def animate_mission(scenario: Scenario, mission, path, *, fps: int = 10,
     n_frames = int(min(max_frames, max(2, round((ex.t[-1] - ex.t[0]) * fps) + 1)))
     times = np.linspace(ex.t[0], ex.t[-1], n_frames)
     fig, artists = _replay_figure(scenario, mission)
-    all_meas = [(t, p) for times_, pos in mission.measurements.values()
-                for t, p in zip(times_, pos)]
+    all_meas = [
+        (t, p) for times_, pos in mission.measurements.values() for t, p in zip(times_, pos)
+    ]
     writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(path), dpi=fig.dpi):   # one draw per frame
+    with writer.saving(fig, str(path), dpi=fig.dpi):  # one draw per frame
         for k in range(n_frames):
             _show_frame(artists, scenario, mission, all_meas, times[k])
             writer.grab_frame()
@@ -216,8 +268,9 @@ def _replay_figure(scenario: Scenario, mission):
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
     tt = np.linspace(ex.t[0], ex.t[-1], 400)
-    pts = [scenario.target.motion.position(tt)] + [o.motion.position(tt)
-                                                   for o in scenario.obstacles]
+    pts = [scenario.target.motion.position(tt)] + [
+        o.motion.position(tt) for o in scenario.obstacles
+    ]
     allp = np.vstack(pts + [ex.positions])
     lo, hi = allp.min(axis=0) - 0.6, allp.max(axis=0) + 0.6
     ax.set_xlim(lo[0], hi[0])
@@ -225,18 +278,21 @@ def _replay_figure(scenario: Scenario, mission):
     ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
     ax.plot(pts[0][:, 0], pts[0][:, 1], "--", color=TARGET, lw=0.8, alpha=0.5)
-    trail, = ax.plot([], [], color=PURSUER, lw=2.0)
-    plan_line, = ax.plot([], [], color="#9467bd", lw=0.8)
-    me, = ax.plot([], [], "o", color=PURSUER, ms=8)
-    tgt, = ax.plot([], [], "*", color=TARGET, ms=12)
-    meas, = ax.plot([], [], ".", color="0.5", ms=3)
+    (trail,) = ax.plot([], [], color=PURSUER, lw=2.0)
+    (plan_line,) = ax.plot([], [], color="#9467bd", lw=0.8)
+    (me,) = ax.plot([], [], "o", color=PURSUER, ms=8)
+    (tgt,) = ax.plot([], [], "*", color=TARGET, ms=12)
+    (meas,) = ax.plot([], [], ".", color="0.5", ms=3)
     circles = []
     for j, obs in enumerate(scenario.obstacles):
         col = obstacle_colour(j)
         margin = Circle((0, 0), obs.margin, fill=False, ls="--", color=col)
         ax.add_patch(margin)
-        body = (Circle((0, 0), max(obs.radius, 0.03), color=col, alpha=0.6)
-                if obs.shape is None else Polygon(obs.shape.outline, color=col, alpha=0.6))
+        body = (
+            Circle((0, 0), max(obs.radius, 0.03), color=col, alpha=0.6)
+            if obs.shape is None
+            else Polygon(obs.shape.outline, color=col, alpha=0.6)
+        )
         ax.add_patch(body)
         circles.append((obs, margin, body))
     label = ax.set_title("")
@@ -252,8 +308,9 @@ def _plan_in_force(mission, t: float):
     return current
 
 
-def _show_frame(artists: _ReplayArtists, scenario: Scenario, mission, all_meas: list,
-                t: float) -> None:
+def _show_frame(
+    artists: _ReplayArtists, scenario: Scenario, mission, all_meas: list, t: float
+) -> None:
     """Move the replay's artists to time ``t`` (s)."""
     from matplotlib.patches import Circle
 
@@ -276,6 +333,6 @@ def _show_frame(artists: _ReplayArtists, scenario: Scenario, mission, all_meas: 
         margin.center = (q[0], q[1])
         if isinstance(body, Circle):
             body.center = (q[0], q[1])
-        elif obs.shape is not None:     # the true shape, posed at t
+        elif obs.shape is not None:  # the true shape, posed at t
             body.set_xy(obs.shape.world_outline(obs.body_motion, [t])[0])
     artists.label.set_text(f"{scenario.name}  t = {t:5.2f} s")

@@ -1,4 +1,5 @@
 """Figure of one plan against target and obstacles (the paper's Fig. 4)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -9,17 +10,37 @@ import numpy as np
 from ..evaluation.metrics import Metrics, compute_metrics
 from ..model.solution import Trajectory
 from ..scenario.config import Scenario
-from .drawing import (PURSUER, TARGET, dense_grid, draw_intercept_ball, draw_obstacle_at,
-                      draw_obstacle_path, draw_pursuer_path, draw_target_path, extra_colour,
-                      figure_with_panels, label_plane, obstacle_colour, output_path, save_png,
-                      speed_line, tracking_error)
+from .drawing import (
+    PURSUER,
+    TARGET,
+    dense_grid,
+    draw_intercept_ball,
+    draw_obstacle_at,
+    draw_obstacle_path,
+    draw_pursuer_path,
+    draw_target_path,
+    extra_colour,
+    figure_with_panels,
+    label_plane,
+    obstacle_colour,
+    output_path,
+    save_png,
+    speed_line,
+    tracking_error,
+)
 
 __all__ = ["plot_plan"]
 
 
-def plot_plan(scenario: Scenario, trajectory: Trajectory, metrics: Optional[Metrics],
-              path, *, title: Optional[str] = None,
-              extra_trajectories: Sequence[tuple[str, Trajectory]] = ()) -> Path:
+def plot_plan(
+    scenario: Scenario,
+    trajectory: Trajectory,
+    metrics: Optional[Metrics],
+    path,
+    *,
+    title: Optional[str] = None,
+    extra_trajectories: Sequence[tuple[str, Trajectory]] = (),
+) -> Path:
     """Write a PNG of a pursuer trajectory against target and obstacles.
 
     Left: the x-y plane (equal aspect) with the pursuer's path (magenta), the
@@ -68,8 +89,7 @@ def plot_plan(scenario: Scenario, trajectory: Trajectory, metrics: Optional[Metr
     return save_png(fig, path)
 
 
-def _draw_plane(ax, scenario: Scenario, traj: Trajectory, metrics: Metrics,
-                extras: list) -> None:
+def _draw_plane(ax, scenario: Scenario, traj: Trajectory, metrics: Metrics, extras: list) -> None:
     """The x-y panel: obstacles at closest approach, target, extra and main paths."""
     t_lo = min([traj.t[0]] + [tr.t[0] for _, tr in extras])
     t_hi = max([traj.t[-1]] + [tr.t[-1] for _, tr in extras])
@@ -90,8 +110,9 @@ def _draw_plane(ax, scenario: Scenario, traj: Trajectory, metrics: Metrics,
     ax.legend(loc="best", fontsize=8)
 
 
-def _draw_closest_approach(ax, obs, col: str, tt: np.ndarray, traj: Trajectory,
-                           metrics: Metrics) -> None:
+def _draw_closest_approach(
+    ax, obs, col: str, tt: np.ndarray, traj: Trajectory, metrics: Metrics
+) -> None:
     """An obstacle's path and, at its closest approach, it, the pursuer and the msm."""
     draw_obstacle_path(ax, obs, tt, col, lw=1.0, alpha=0.7)
     t_ca = metrics.closest_approach.get(obs.name)
@@ -100,13 +121,20 @@ def _draw_closest_approach(ax, obs, col: str, tt: np.ndarray, traj: Trajectory,
     q = obs.motion.position(np.array([t_ca]))[0]
     s = traj.sample(np.array([t_ca]))
     pp = np.array([s["x"][0], s["y"][0]])
-    draw_obstacle_at(ax, obs, q, col, violated=obs.name in metrics.margin_violations,
-                     lw=1.2, alpha=0.6, t=t_ca)
+    draw_obstacle_at(
+        ax, obs, q, col, violated=obs.name in metrics.margin_violations, lw=1.2, alpha=0.6, t=t_ca
+    )
     ax.plot([q[0], pp[0]], [q[1], pp[1]], ":", color=col, lw=1.0)
     ax.plot(pp[0], pp[1], "o", mfc="white", mec=PURSUER, ms=6)
     d = metrics.msm.get(obs.name, float("nan"))
-    ax.annotate(f"{obs.name}: msm {d:.3f} m (d={obs.margin:g}) @ t={t_ca:.2f} s",
-                q, xytext=(6, -12), textcoords="offset points", fontsize=8, color=col)
+    ax.annotate(
+        f"{obs.name}: msm {d:.3f} m (d={obs.margin:g}) @ t={t_ca:.2f} s",
+        q,
+        xytext=(6, -12),
+        textcoords="offset points",
+        fontsize=8,
+        color=col,
+    )
 
 
 def _draw_speed(ax, scenario: Scenario, traj: Trajectory, extras: list) -> None:
@@ -137,7 +165,7 @@ def _draw_control_effort(ax, traj: Trajectory) -> None:
     v = traj.sample(g)["v"]
     v2 = v * v
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (v2[1:] + v2[:-1]) * np.diff(g))])
-    if traj.piecewise_constant_controls:    # exact for held controls
+    if traj.piecewise_constant_controls:  # exact for held controls
         dt = np.diff(traj.t)
         cum_nodes = np.concatenate([[0.0], np.cumsum(traj.v[:-1] ** 2 * dt)])
         cum = np.interp(g, traj.t, cum_nodes)
@@ -156,7 +184,10 @@ def _draw_control_effort(ax, traj: Trajectory) -> None:
 def _default_title(scenario: Scenario, metrics: Metrics) -> str:
     """The scenario name, the key metrics, the outcome and any violated margins."""
     status = "intercepted" if metrics.intercepted else "MISSED"
-    viol = (f", violations: {', '.join(metrics.margin_violations)}"
-            if metrics.margin_violations else "")
-    return (f"{scenario.name}: rmste {metrics.rmste:.3f} m, ce {metrics.ce:.3f} m^2/s, "
-            f"pv {metrics.pv:.3f} m/s, final miss {metrics.final_miss:.3f} m ({status}){viol}")
+    viol = (
+        f", violations: {', '.join(metrics.margin_violations)}" if metrics.margin_violations else ""
+    )
+    return (
+        f"{scenario.name}: rmste {metrics.rmste:.3f} m, ce {metrics.ce:.3f} m^2/s, "
+        f"pv {metrics.pv:.3f} m/s, final miss {metrics.final_miss:.3f} m ({status}){viol}"
+    )

@@ -1,4 +1,5 @@
 """Figures of a weight sweep: the paper's Fig. 3 guideline, and the RMSTE-CE Pareto plot."""
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
@@ -25,13 +26,14 @@ Row = Mapping[str, Any]
 
 def _numeric_keys(rows: Sequence[Row], keys: Sequence[str]) -> list[str]:
     """Sweep keys whose values are all real numbers (taking more than one value)."""
+
     def real(v: Any) -> bool:
         return isinstance(v, (int, float)) and not isinstance(v, bool)
+
     return [k for k in keys if all(real(r[k]) for r in rows) and len({r[k] for r in rows}) > 1]
 
 
-def _grouped(x: FloatArray, y: FloatArray, max_levels: int = 12,
-             bins: int = 8) -> FloatArray:
+def _grouped(x: FloatArray, y: FloatArray, max_levels: int = 12, bins: int = 8) -> FloatArray:
     """(level, mean, min, max) of y per distinct x, or per equal-count x bin when x takes
     more than ``max_levels`` values (random sweeps)."""
     levels = np.unique(x)
@@ -40,13 +42,20 @@ def _grouped(x: FloatArray, y: FloatArray, max_levels: int = 12,
     else:
         edges = np.quantile(x, np.linspace(0, 1, bins + 1))
         idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, bins - 1)
-        groups = [(float(np.mean(x[idx == b])), y[idx == b]) for b in range(bins)
-                  if np.any(idx == b)]
+        groups = [
+            (float(np.mean(x[idx == b])), y[idx == b]) for b in range(bins) if np.any(idx == b)
+        ]
     return np.array([(lv, g.mean(), g.min(), g.max()) for lv, g in groups]).reshape(-1, 4)
 
 
-def plot_sweep_guideline(rows: Sequence[Row], keys: Sequence[str], path: PathLike, *,
-                         by: Optional[str] = None, title: Optional[str] = None) -> Path:
+def plot_sweep_guideline(
+    rows: Sequence[Row],
+    keys: Sequence[str],
+    path: PathLike,
+    *,
+    by: Optional[str] = None,
+    title: Optional[str] = None,
+) -> Path:
     """Write the paper's Fig. 3 guideline of a sweep: each metric against each swept key.
 
     One panel per (metric, numeric sweep key): RMSTE, CE, PV and each obstacle's
@@ -75,11 +84,15 @@ def plot_sweep_guideline(rows: Sequence[Row], keys: Sequence[str], path: PathLik
     path = output_path(path)
     done = [r for r in rows if r.get("status") == "done" and r.get("rmste") is not None]
     metrics = dict(SWEEP_METRICS)
-    metrics.update({c: f"MSM {c[4:]} [m]" for c in (done[0] if done else {})
-                    if c.startswith("msm_")})
+    metrics.update(
+        {c: f"MSM {c[4:]} [m]" for c in (done[0] if done else {}) if c.startswith("msm_")}
+    )
     columns = [k for k in _numeric_keys(done, keys) if k != by] if done else []
-    fig = Figure(figsize=(3.2 * max(1, len(columns)) + 0.6, 2.3 * len(metrics) + 0.6),
-                 dpi=100, layout="constrained")
+    fig = Figure(
+        figsize=(3.2 * max(1, len(columns)) + 0.6, 2.3 * len(metrics) + 0.6),
+        dpi=100,
+        layout="constrained",
+    )
     if not columns:
         ax = fig.add_subplot()
         ax.text(0.5, 0.5, "no finished points with a numeric swept key", ha="center")
@@ -97,14 +110,17 @@ def plot_sweep_guideline(rows: Sequence[Row], keys: Sequence[str], path: PathLik
             if i == len(metrics) - 1:
                 ax.set_xlabel(key)
     axes[0, 0].legend(fontsize=7, loc="best")
-    fig.suptitle(f"{title + ': ' if title else ''}metrics against the swept keys "
-                 "(line: mean over the other keys, band: min-max; x: margin violated)",
-                 fontsize=10)
+    fig.suptitle(
+        f"{title + ': ' if title else ''}metrics against the swept keys "
+        "(line: mean over the other keys, band: min-max; x: margin violated)",
+        fontsize=10,
+    )
     return save_png(fig, path)
 
 
-def _draw_guideline_panel(ax: Axes, done: list[Row], x_all: FloatArray, metric: str,
-                          by: Optional[str], lines: list[Any]) -> None:
+def _draw_guideline_panel(
+    ax: Axes, done: list[Row], x_all: FloatArray, metric: str, by: Optional[str], lines: list[Any]
+) -> None:
     """One metric against one key: points (crosses where a margin was violated), line(s)."""
     from matplotlib.ticker import NullFormatter
 
@@ -112,20 +128,28 @@ def _draw_guideline_panel(ax: Axes, done: list[Row], x_all: FloatArray, metric: 
     kept = np.array([bool(r.get("kept_margins")) for r in done])
     ok = np.isfinite(y_all)
     ax.scatter(x_all[ok & kept], y_all[ok & kept], s=8, color="0.6", alpha=0.5, lw=0)
-    ax.scatter(x_all[ok & ~kept], y_all[ok & ~kept], s=14, color="#d62728", alpha=0.6,
-               marker="x", lw=0.8)
+    ax.scatter(
+        x_all[ok & ~kept], y_all[ok & ~kept], s=14, color="#d62728", alpha=0.6, marker="x", lw=0.8
+    )
     for k, value in enumerate(lines):
         sel = ok & (np.array([r[by] == value for r in done]) if by else True)
         if not np.any(sel):
             continue
         g = _grouped(x_all[sel], y_all[sel])
         col = obstacle_colour(k)
-        ax.plot(g[:, 0], g[:, 1], "o-", color=col, ms=3, lw=1.4,
-                label=f"{by} = {value}" if by else "mean")
+        ax.plot(
+            g[:, 0],
+            g[:, 1],
+            "o-",
+            color=col,
+            ms=3,
+            lw=1.4,
+            label=f"{by} = {value}" if by else "mean",
+        )
         if not by:
             ax.fill_between(g[:, 0], g[:, 2], g[:, 3], color=col, alpha=0.15, lw=0)
     if np.all(x_all > 0) and x_all.max() >= 10 * x_all.min():
-        ax.set_xscale("log")     # weights spanning decades
+        ax.set_xscale("log")  # weights spanning decades
         ax.xaxis.set_minor_formatter(NullFormatter())
     ax.grid(True, alpha=0.3)
 
@@ -137,12 +161,17 @@ def _short_key(key: str) -> str:
 
 def _point_label(row: Row, keys: Sequence[str]) -> str:
     """``w_d=0.3, w_v=1`` of a sweep row: its swept parameters, floats to 3 digits."""
-    return ", ".join(f"{_short_key(k)}={row[k]:.3g}" if isinstance(row[k], float)
-                     else f"{_short_key(k)}={row[k]}" for k in keys)
+    return ", ".join(
+        f"{_short_key(k)}={row[k]:.3g}"
+        if isinstance(row[k], float)
+        else f"{_short_key(k)}={row[k]}"
+        for k in keys
+    )
 
 
-def plot_pareto(rows: Sequence[Row], keys: Sequence[str], path: PathLike, *,
-                title: Optional[str] = None) -> Path:
+def plot_pareto(
+    rows: Sequence[Row], keys: Sequence[str], path: PathLike, *, title: Optional[str] = None
+) -> Path:
     """Write the RMSTE-CE scatter of a sweep with the Pareto front of the points that
     kept every margin (see :func:`pursuit_ocp.sweeps.store.pareto_front`).
 
@@ -169,35 +198,61 @@ def plot_pareto(rows: Sequence[Row], keys: Sequence[str], path: PathLike, *,
     from ..sweeps.store import pareto_front
 
     path = output_path(path)
-    done = [r for r in rows if r.get("status") == "done" and r.get("rmste") is not None
-            and r.get("ce") is not None]
+    done = [
+        r
+        for r in rows
+        if r.get("status") == "done" and r.get("rmste") is not None and r.get("ce") is not None
+    ]
     fig = Figure(figsize=(7.5, 5.5), dpi=100, layout="constrained")
     ax = fig.add_subplot()
     groups: tuple[tuple[str, Callable[[Row], Any], dict[str, Any]], ...] = (
-        ("kept margins, intercepted", lambda r: r["kept_margins"] and r["intercepted"],
-         dict(marker="o", color="#1f77b4", s=16)),
-        ("kept margins, missed", lambda r: r["kept_margins"] and not r["intercepted"],
-         dict(marker="o", facecolors="none", edgecolors="#1f77b4", s=16)),
-        ("margin violated", lambda r: not r["kept_margins"],
-         dict(marker="x", color="#d62728", s=18, lw=0.8)))
+        (
+            "kept margins, intercepted",
+            lambda r: r["kept_margins"] and r["intercepted"],
+            dict(marker="o", color="#1f77b4", s=16),
+        ),
+        (
+            "kept margins, missed",
+            lambda r: r["kept_margins"] and not r["intercepted"],
+            dict(marker="o", facecolors="none", edgecolors="#1f77b4", s=16),
+        ),
+        (
+            "margin violated",
+            lambda r: not r["kept_margins"],
+            dict(marker="x", color="#d62728", s=18, lw=0.8),
+        ),
+    )
     for label, test, style in groups:
         sel = [r for r in done if test(r)]
         if sel:
-            ax.scatter([r["rmste"] for r in sel], [r["ce"] for r in sel], label=label,
-                       alpha=0.7, **style)
+            ax.scatter(
+                [r["rmste"] for r in sel], [r["ce"] for r in sel], label=label, alpha=0.7, **style
+            )
     front = pareto_front(done)
     if front:
-        ax.step([r["rmste"] for r in front], [r["ce"] for r in front], where="post",
-                color="k", lw=1.2, label=f"Pareto front ({len(front)} points)")
+        ax.step(
+            [r["rmste"] for r in front],
+            [r["ce"] for r in front],
+            where="post",
+            color="k",
+            lw=1.2,
+            label=f"Pareto front ({len(front)} points)",
+        )
         step = max(1, -(-len(front) // 12))
         for r in front[::step]:
-            ax.annotate(_point_label(r, keys), (r["rmste"], r["ce"]), fontsize=6,
-                        xytext=(4, 4), textcoords="offset points")
+            ax.annotate(
+                _point_label(r, keys),
+                (r["rmste"], r["ce"]),
+                fontsize=6,
+                xytext=(4, 4),
+                textcoords="offset points",
+            )
     ax.set_xlabel("RMSTE [m]")
     ax.set_ylabel("CE [m^2/s]")
     ax.grid(True, alpha=0.3)
     if done:
         ax.legend(fontsize=8, loc="best")
-    ax.set_title(f"{title + ': ' if title else ''}RMSTE against CE, {len(done)} points",
-                 fontsize=10)
+    ax.set_title(
+        f"{title + ': ' if title else ''}RMSTE against CE, {len(done)} points", fontsize=10
+    )
     return save_png(fig, path)

@@ -6,8 +6,16 @@ The nodes themselves (:mod:`pursuit_ocp.ros.planner_node`,
 without it and registers ``robot.kind: ros``. Topics and QoS:
 :mod:`pursuit_ocp.ros.names`.
 """
+
 from .names import DEFAULT_NAMESPACE, QOS, RosTopics, parse_ros_robot, topic_token
 from .robot_log import cmd_timing, judge_log
 
-__all__ = ["DEFAULT_NAMESPACE", "QOS", "RosTopics", "parse_ros_robot", "topic_token",
-           "judge_log", "cmd_timing"]
+__all__ = [
+    "DEFAULT_NAMESPACE",
+    "QOS",
+    "RosTopics",
+    "parse_ros_robot",
+    "topic_token",
+    "judge_log",
+    "cmd_timing",
+]

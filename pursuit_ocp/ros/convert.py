@@ -6,6 +6,7 @@ returns None for a message with a non-finite field (the caller drops and
 counts it). Times are Unix seconds (the ROS system clock), positions m,
 angles rad, speeds m/s and rad/s.
 """
+
 from __future__ import annotations
 
 import math
@@ -21,25 +22,51 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from .names import FRAME
 
-__all__ = ["qos", "to_stamp", "from_stamp", "point_msg", "read_point", "odom_msg", "read_odom",
-           "twist_msg", "read_twist", "path_msg", "markers_msg", "string_msg",
-           "Odometry", "PointStamped", "Twist", "Path", "MarkerArray", "String"]
+__all__ = [
+    "qos",
+    "to_stamp",
+    "from_stamp",
+    "point_msg",
+    "read_point",
+    "odom_msg",
+    "read_odom",
+    "twist_msg",
+    "read_twist",
+    "path_msg",
+    "markers_msg",
+    "string_msg",
+    "Odometry",
+    "PointStamped",
+    "Twist",
+    "Path",
+    "MarkerArray",
+    "String",
+]
 
 
 def qos(kind: str) -> QoSProfile:
     """The profile of a QoS kind of :data:`pursuit_ocp.ros.names.QOS`."""
     if kind == "sensor":
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                          reliability=ReliabilityPolicy.BEST_EFFORT,
-                          durability=DurabilityPolicy.VOLATILE)
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=5,
+            reliability=ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.VOLATILE,
+        )
     if kind == "command":
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=10,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
+        )
     if kind == "latched":
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
     raise ValueError(f"unknown QoS kind {kind!r}")
 
 
@@ -91,7 +118,7 @@ def read_odom(msg) -> Optional[tuple[float, float, float, float, float]]:
     try:
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
         t, v = from_stamp(msg.header.stamp), msg.twist.twist.linear.x
-        theta = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y ** 2 + q.z ** 2))
+        theta = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y**2 + q.z**2))
     except (AttributeError, TypeError, ValueError):
         return None
     vals = (t, float(p.x), float(p.y), theta, float(v))
@@ -145,8 +172,12 @@ def _marker(wall: float, ns: str, mid: int, kind: int, rgba) -> Marker:
     return m
 
 
-def markers_msg(wall: float, margins: Sequence[tuple[float, float, float]],
-                tracks: Sequence[np.ndarray], target_end: Sequence[float]) -> MarkerArray:
+def markers_msg(
+    wall: float,
+    margins: Sequence[tuple[float, float, float]],
+    tracks: Sequence[np.ndarray],
+    target_end: Sequence[float],
+) -> MarkerArray:
     """Margins ``(x, y, margin)`` as discs (m), predicted tracks as line strips (each
     ``(k, 2)``, m; the target's first) and the target end as a sphere."""
     out = MarkerArray()

@@ -7,6 +7,7 @@ first message on every input topic, runs the shrinking-horizon loop of
 end (T_int, interception, or an interrupt) publishes a zero Twist and the final
 status. Nothing here prints. Units: s, m/s.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -48,10 +49,15 @@ class RosFlight:
     dropped: dict
 
 
-def fly_ros_mission(scenario: Scenario, namespace: str = DEFAULT_NAMESPACE, *,
-                    nodes: Optional[int] = None, planner: Optional[Planner] = None,
-                    progress: Optional[Callable[[dict], None]] = None,
-                    first_message_timeout: float = FIRST_MESSAGE_TIMEOUT) -> RosFlight:
+def fly_ros_mission(
+    scenario: Scenario,
+    namespace: str = DEFAULT_NAMESPACE,
+    *,
+    nodes: Optional[int] = None,
+    planner: Optional[Planner] = None,
+    progress: Optional[Callable[[dict], None]] = None,
+    first_message_timeout: float = FIRST_MESSAGE_TIMEOUT,
+) -> RosFlight:
     """Fly a scenario closed loop against a ROS 2 robot, in real time.
 
     Parameters
@@ -83,14 +89,20 @@ def fly_ros_mission(scenario: Scenario, namespace: str = DEFAULT_NAMESPACE, *,
     with RosRobot(scenario, namespace, progress=progress) as robot:
         robot.wait_for_inputs(first_message_timeout)
         try:
-            mission = run_mission(scenario, robot=robot, planner=planner, nodes=nodes,
-                                  on_plan=robot.follow)
+            mission = run_mission(
+                scenario, robot=robot, planner=planner, nodes=nodes, on_plan=robot.follow
+            )
         finally:
-            robot.stop()                   # the zero Twist, also on an interrupt
+            robot.stop()  # the zero Twist, also on an interrupt
         robot.outcome = mission.outcome
-        robot.publish_status(wait=0.5)       # reliable: delivered before the node goes
+        robot.publish_status(wait=0.5)  # reliable: delivered before the node goes
         sent = np.array([row[0] for row in robot.cmd_log])
         gaps = np.diff(sent)
         rate = (len(sent) - 1) / (sent[-1] - sent[0]) if len(sent) > 1 else 0.0
-        return RosFlight(mission, len(sent), float(rate),
-                         float(gaps.max()) if gaps.size else 0.0, dict(robot.dropped))
+        return RosFlight(
+            mission,
+            len(sent),
+            float(rate),
+            float(gaps.max()) if gaps.size else 0.0,
+            dict(robot.dropped),
+        )

@@ -22,6 +22,7 @@ name made a valid ROS token by :func:`topic_token`.
 
 Importing this module registers ``robot.kind: ros``.
 """
+
 from __future__ import annotations
 
 import re
@@ -32,10 +33,18 @@ from typing import Optional, Sequence, Union
 from ..errors import ScenarioError
 from ..scenario import registry
 
-__all__ = ["DEFAULT_NAMESPACE", "RosTopics", "topic_token", "parse_ros_robot", "QOS",
-           "FIRST_MESSAGE_TIMEOUT", "FRAME", "check_namespace"]
+__all__ = [
+    "DEFAULT_NAMESPACE",
+    "RosTopics",
+    "topic_token",
+    "parse_ros_robot",
+    "QOS",
+    "FIRST_MESSAGE_TIMEOUT",
+    "FRAME",
+    "check_namespace",
+]
 
-registry.register("robot.kind", ("ros",))          # the ROS planner node (pursuit_ocp.ros)
+registry.register("robot.kind", ("ros",))  # the ROS planner node (pursuit_ocp.ros)
 
 #: The namespace of ``--robot ros``.
 DEFAULT_NAMESPACE = "/pursuit"
@@ -44,8 +53,15 @@ FIRST_MESSAGE_TIMEOUT = 5.0
 #: The fixed frame of every pose, path and marker.
 FRAME = "odom"
 #: QoS kind of every topic (see the module docstring).
-QOS = {"odom": "sensor", "target/point": "sensor", "obstacles/*/point": "sensor",
-       "cmd_vel": "command", "plan": "latched", "markers": "latched", "status": "command"}
+QOS = {
+    "odom": "sensor",
+    "target/point": "sensor",
+    "obstacles/*/point": "sensor",
+    "cmd_vel": "command",
+    "plan": "latched",
+    "markers": "latched",
+    "status": "command",
+}
 
 
 def topic_token(name: str) -> str:
@@ -66,8 +82,9 @@ def parse_ros_robot(spec: str) -> str:
         return DEFAULT_NAMESPACE
     m = re.fullmatch(r"ros:(/[A-Za-z_][A-Za-z0-9_]*(?:/[A-Za-z_][A-Za-z0-9_]*)*)", text)
     if not m:
-        raise ValueError(f"expected --robot ros or --robot ros:/NAMESPACE (e.g. ros:/robot1), "
-                         f"got {spec!r}")
+        raise ValueError(
+            f"expected --robot ros or --robot ros:/NAMESPACE (e.g. ros:/robot1), got {spec!r}"
+        )
     return m.group(1)
 
 
@@ -109,8 +126,12 @@ class RosTopics:
     obstacles: dict
 
     @classmethod
-    def of(cls, namespace: str, obstacle_names: Sequence[str],
-           source: Optional[Union[str, Path]] = None) -> "RosTopics":
+    def of(
+        cls,
+        namespace: str,
+        obstacle_names: Sequence[str],
+        source: Optional[Union[str, Path]] = None,
+    ) -> "RosTopics":
         """The topics of ``namespace`` for these obstacles (of the scenario file ``source``).
 
         Raises
@@ -123,12 +144,20 @@ class RosTopics:
         for name in obstacle_names:
             token = topic_token(name)
             if token in seen:
-                raise ScenarioError(source, "obstacles",
-                                    f"names {seen[token]!r} and {name!r} map to the same ROS "
-                                    f"topic token {token!r}; rename one")
+                raise ScenarioError(
+                    source,
+                    "obstacles",
+                    f"names {seen[token]!r} and {name!r} map to the same ROS "
+                    f"topic token {token!r}; rename one",
+                )
             seen[token] = name
-        return cls(namespace=ns or "/", odom=f"{ns}/odom", target=f"{ns}/target/point",
-                   cmd_vel=f"{ns}/cmd_vel", plan=f"{ns}/plan", markers=f"{ns}/markers",
-                   status=f"{ns}/status",
-                   obstacles={n: f"{ns}/obstacles/{topic_token(n)}/point"
-                              for n in obstacle_names})
+        return cls(
+            namespace=ns or "/",
+            odom=f"{ns}/odom",
+            target=f"{ns}/target/point",
+            cmd_vel=f"{ns}/cmd_vel",
+            plan=f"{ns}/plan",
+            markers=f"{ns}/markers",
+            status=f"{ns}/status",
+            obstacles={n: f"{ns}/obstacles/{topic_token(n)}/point" for n in obstacle_names},
+        )

@@ -19,6 +19,7 @@ Measurement stamps are Unix capture times; those from before the first
 command are the still frames and count as t = 0. A non-finite message is
 dropped and counted. Nothing here prints. Units: s, m, rad, m/s.
 """
+
 from __future__ import annotations
 
 import json
@@ -77,29 +78,35 @@ class RosRobot(Robot):
         Two obstacle names map to one topic token.
     """
 
-    def __init__(self, scenario: Scenario, namespace: str = DEFAULT_NAMESPACE, *,
-                 progress=None, clock=time.monotonic, wall_clock=time.time):
+    def __init__(
+        self,
+        scenario: Scenario,
+        namespace: str = DEFAULT_NAMESPACE,
+        *,
+        progress=None,
+        clock=time.monotonic,
+        wall_clock=time.time,
+    ):
         self.scenario, self.cfg = scenario, scenario.robot
         self.max_speed, self.max_turn_rate = self.cfg.max_speed, self.cfg.max_turn_rate
-        self.topics = RosTopics.of(namespace, [o.name for o in scenario.obstacles],
-                                   scenario.source)
+        self.topics = RosTopics.of(namespace, [o.name for o in scenario.obstacles], scenario.source)
         self.clock, self.wall_clock, self._progress = clock, wall_clock, progress
         self._lock = threading.Lock()
-        self._epoch: Optional[float] = None          # monotonic time of mission t = 0
+        self._epoch: Optional[float] = None  # monotonic time of mission t = 0
         self._epoch_wall: Optional[float] = None
         self._t = 0.0
         # the latest odometry: (stamp, x, y, theta, v)
         self._odom: Optional[tuple[float, float, float, float, float]] = None
-        self._inbox: deque = deque()                 # Measurements, oldest first
+        self._inbox: deque = deque()  # Measurements, oldest first
         self._history = MeasurementHistory([o.name for o in scenario.obstacles])
         self._seen = {"odom": 0, "target": 0, **{n: 0 for n in self.topics.obstacles}}
         self._last_rx = {k: -math.inf for k in self._seen}
         self.dropped = {k: 0 for k in self._seen}
-        self._plan: Optional[tuple[Trajectory, float]] = None   # (reference, v_cap)
+        self._plan: Optional[tuple[Trajectory, float]] = None  # (reference, v_cap)
         self.n_plans = 0
         self._tracker = PIDTracker(self.cfg.pid, self.max_speed, self.max_turn_rate)
         self._last_cmd: Optional[float] = None
-        self.cmd_log: list = []                      # (monotonic, t, v, omega) published
+        self.cmd_log: list = []  # (monotonic, t, v, omega) published
         self.outcome: Optional[str] = None
         self._next_progress = -math.inf
         self._ctx = make_context()
@@ -117,15 +124,16 @@ class RosRobot(Robot):
         tp = self.topics
         node = self.node = rclpy.create_node("pursuit_planner", context=self._ctx)
         node.create_subscription(cv.Odometry, tp.odom, self._on_odom, cv.qos(QOS["odom"]))
-        node.create_subscription(cv.PointStamped, tp.target,
-                                 self._on_point("target", ""), cv.qos("sensor"))
+        node.create_subscription(
+            cv.PointStamped, tp.target, self._on_point("target", ""), cv.qos("sensor")
+        )
         for name, topic in tp.obstacles.items():
-            node.create_subscription(cv.PointStamped, topic, self._on_point("obstacle", name),
-                                     cv.qos("sensor"))
+            node.create_subscription(
+                cv.PointStamped, topic, self._on_point("obstacle", name), cv.qos("sensor")
+            )
         self._cmd_pub = node.create_publisher(cv.Twist, tp.cmd_vel, cv.qos(QOS["cmd_vel"]))
         self._plan_pub = node.create_publisher(cv.Path, tp.plan, cv.qos(QOS["plan"]))
-        self._marker_pub = node.create_publisher(cv.MarkerArray, tp.markers,
-                                                 cv.qos(QOS["markers"]))
+        self._marker_pub = node.create_publisher(cv.MarkerArray, tp.markers, cv.qos(QOS["markers"]))
         self._status_pub = node.create_publisher(cv.String, tp.status, cv.qos(QOS["status"]))
         node.create_timer(CMD_PERIOD, self._on_cmd_timer)
         node.create_timer(STATUS_PERIOD, self.publish_status)
@@ -133,7 +141,7 @@ class RosRobot(Robot):
     def _spin(self) -> None:
         try:
             self._executor.spin()
-        except Exception:                # the context was shut down under it
+        except Exception:  # the context was shut down under it
             pass
 
     # -- callbacks (executor thread) ---------------------------------------------
@@ -159,6 +167,7 @@ class RosRobot(Robot):
             self._inbox.append(Measurement(t, kind, name, np.array([x, y])))
             self._seen[key] += 1
             self._last_rx[key] = self.clock()
+
         return callback
 
     def _mission(self, mono: float) -> float:
@@ -186,11 +195,15 @@ class RosRobot(Robot):
         mono = self.clock()
         stale_after = 3 * self.scenario.controller.sample_period + self.cfg.camera_latency
         stale = [k for k, t in self._last_rx.items() if k != "odom" and mono - t > stale_after]
-        return {"t": round(self._mission(mono), 4), "replans": self.n_plans,
-                "outcome": self.outcome, "commands": len(self.cmd_log),
-                "dropped": dict(self.dropped), "stale": stale,
-                "odom_age": round(mono - self._last_rx["odom"], 4)
-                if self._seen["odom"] else None}
+        return {
+            "t": round(self._mission(mono), 4),
+            "replans": self.n_plans,
+            "outcome": self.outcome,
+            "commands": len(self.cmd_log),
+            "dropped": dict(self.dropped),
+            "stale": stale,
+            "odom_age": round(mono - self._last_rx["odom"], 4) if self._seen["odom"] else None,
+        }
 
     def publish_status(self, wait: float = 0.0) -> None:
         """Publish :meth:`status` as JSON on ``status``; wait up to ``wait`` s for delivery."""
@@ -215,9 +228,11 @@ class RosRobot(Robot):
         tp = self.topics
         names = {"odom": tp.odom, "target": tp.target, **tp.obstacles}
         missing = [names[k] for k, n in self._seen.items() if not n]
-        raise LinkError(f"no message on {', '.join(missing)} within {timeout:g} s of start "
-                        f"(is `pursuit-robot-sim --ros --namespace {tp.namespace}` running "
-                        f"with this scenario, on this ROS_DOMAIN_ID?)")
+        raise LinkError(
+            f"no message on {', '.join(missing)} within {timeout:g} s of start "
+            f"(is `pursuit-robot-sim --ros --namespace {tp.namespace}` running "
+            f"with this scenario, on this ROS_DOMAIN_ID?)"
+        )
 
     def follow(self, reference: Trajectory, v_cap: float) -> None:
         """Make a plan the one in force; the first starts the mission clock (and the commands).
@@ -234,7 +249,7 @@ class RosRobot(Robot):
             self.n_plans += 1
             if self._epoch is None:
                 self._epoch, self._epoch_wall = self.clock() - self._t, self.wall_clock()
-                self._publish_cmd(self.clock())          # mission time 0, for both ends
+                self._publish_cmd(self.clock())  # mission time 0, for both ends
         self._publish_plan(reference)
 
     def _publish_plan(self, reference: Trajectory) -> None:
@@ -244,9 +259,10 @@ class RosRobot(Robot):
         try:
             target, obstacles = self._history.predictions(self.scenario.controller.intent)
             times = np.linspace(t, max(t, self.scenario.mission.t_int), 25)
-            tracks = [np.array([p(tk) for tk in times]).reshape(-1, 2)
-                      for p in (target, *obstacles)]
-        except (ValueError, IndexError):         # nothing measured yet: no markers this time
+            tracks = [
+                np.array([p(tk) for tk in times]).reshape(-1, 2) for p in (target, *obstacles)
+            ]
+        except (ValueError, IndexError):  # nothing measured yet: no markers this time
             return
         margins = [(*track[0], o.margin) for track, o in zip(tracks[1:], self.scenario.obstacles)]
         end = (float(reference.x[-1]), float(reference.y[-1]))

@@ -3,6 +3,7 @@
 No rclpy here: tests and benchmarks read the log of ``pursuit-robot-sim --ros``
 with :func:`judge_log`. Units: s, m, rad, m/s.
 """
+
 from __future__ import annotations
 
 import math
@@ -48,10 +49,16 @@ class RobotLogBook:
     def to_dict(self) -> dict:
         """``t_wall, t_mission, x, y, theta, v, mode, events, cmd_t_wall, dropped_cmd``."""
         rows = np.array(self._rows, dtype=float).reshape(-1, 7)
-        out = {k: _arr(rows[:, i]) for i, k in enumerate(
-            ("t_wall", "t_mission", "x", "y", "theta", "v"))}
-        return out | {"mode": [int(m) for m in rows[:, 6]], "events": list(self.events),
-                      "cmd_t_wall": _arr(self.cmd_t_wall), "dropped_cmd": self.dropped}
+        out = {
+            k: _arr(rows[:, i])
+            for i, k in enumerate(("t_wall", "t_mission", "x", "y", "theta", "v"))
+        }
+        return out | {
+            "mode": [int(m) for m in rows[:, 6]],
+            "events": list(self.events),
+            "cmd_t_wall": _arr(self.cmd_t_wall),
+            "dropped_cmd": self.dropped,
+        }
 
 
 def judge_log(scenario: Scenario, log: dict) -> tuple[Trajectory, Metrics, str]:
@@ -76,23 +83,34 @@ def judge_log(scenario: Scenario, log: dict) -> tuple[Trajectory, Metrics, str]:
     """
     tm = np.array([np.nan if v is None else v for v in log["t_mission"]], float)
     keep = np.flatnonzero(np.isfinite(tm) & (tm >= 0) & (tm <= scenario.mission.t_int + 0.02))
-    keep = keep[np.unique(tm[keep], return_index=True)[1]]    # a tick with no step repeats t
+    keep = keep[np.unique(tm[keep], return_index=True)[1]]  # a tick with no step repeats t
     cols = {k: np.asarray(log[k], float)[keep] for k in ("x", "y", "theta", "v")}
     t = tm[keep]
     window = scenario.mission.t_int - scenario.controller.intercept_window - _EPS
     truth = scenario.target.motion
     end = len(t)
     for i in np.flatnonzero(t >= window):
-        miss = math.hypot(cols["x"][i] - truth.position(t[i])[0],
-                          cols["y"][i] - truth.position(t[i])[1])
+        miss = math.hypot(
+            cols["x"][i] - truth.position(t[i])[0], cols["y"][i] - truth.position(t[i])[1]
+        )
         if miss <= scenario.mission.intercept_radius:
             end = i + 1
             break
-    executed = Trajectory(t=t[:end], x=cols["x"][:end], y=cols["y"][:end], v=cols["v"][:end],
-                          theta=cols["theta"][:end])
+    executed = Trajectory(
+        t=t[:end],
+        x=cols["x"][:end],
+        y=cols["y"][:end],
+        v=cols["v"][:end],
+        theta=cols["theta"][:end],
+    )
     metrics = compute_metrics(executed, scenario)
-    outcome = ("margin_violated" if metrics.margin_violations else
-               "ok" if metrics.intercepted else "missed")
+    outcome = (
+        "margin_violated"
+        if metrics.margin_violations
+        else "ok"
+        if metrics.intercepted
+        else "missed"
+    )
     return executed, metrics, outcome
 
 

@@ -21,6 +21,7 @@
 
 Units: s, m, rad, m/s.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,7 +42,7 @@ from .robot_log import RobotLogBook
 
 __all__ = ["RosRobotSim"]
 
-_REST = 1e-3        # m/s: at rest
+_REST = 1e-3  # m/s: at rest
 
 
 class _BrakingUnicycle(SimulatedUnicycle):
@@ -73,22 +74,26 @@ class RosRobotSim:
         Monotonic and Unix clocks, s.
     """
 
-    def __init__(self, scenario: Scenario, namespace: str = DEFAULT_NAMESPACE, *,
-                 clock: Callable[[], float] = time.monotonic,
-                 wall_clock: Callable[[], float] = time.time):
+    def __init__(
+        self,
+        scenario: Scenario,
+        namespace: str = DEFAULT_NAMESPACE,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        wall_clock: Callable[[], float] = time.time,
+    ):
         self.scenario, self.cfg = scenario, scenario.robot
-        self.topics = RosTopics.of(namespace, [o.name for o in scenario.obstacles],
-                                   scenario.source)
+        self.topics = RosTopics.of(namespace, [o.name for o in scenario.obstacles], scenario.source)
         self.clock, self.wall_clock = clock, wall_clock
         self.plant = _BrakingUnicycle.from_scenario(scenario)
         self.plant.brake_deceleration = self.cfg.stop_deceleration
-        self.still = self.plant.measurements()       # the first frame, delivered at t = 0
+        self.still = self.plant.measurements()  # the first frame, delivered at t = 0
         self._still_wall = wall_clock()
         self.mode = Mode.IDLE
         self.log = RobotLogBook()
         self._cmd = (0.0, 0.0)
         self._omega = 0.0
-        self._epoch: Optional[float] = None              # monotonic time of mission t = 0
+        self._epoch: Optional[float] = None  # monotonic time of mission t = 0
         self._epoch_wall: Optional[float] = None
         self._last_cmd = -math.inf
         self._steps = 0
@@ -103,11 +108,13 @@ class RosRobotSim:
         node, tp = self.node, self.topics
         node.create_subscription(cv.Twist, tp.cmd_vel, self._on_cmd, cv.qos(QOS["cmd_vel"]))
         self._odom_pub = node.create_publisher(cv.Odometry, tp.odom, cv.qos(QOS["odom"]))
-        self._point_pub = {("target", ""): node.create_publisher(
-            cv.PointStamped, tp.target, cv.qos("sensor"))}
+        self._point_pub = {
+            ("target", ""): node.create_publisher(cv.PointStamped, tp.target, cv.qos("sensor"))
+        }
         for name, topic in tp.obstacles.items():
             self._point_pub[("obstacle", name)] = node.create_publisher(
-                cv.PointStamped, topic, cv.qos("sensor"))
+                cv.PointStamped, topic, cv.qos("sensor")
+            )
         node.create_timer(self.cfg.sim_step, self._on_tick)
 
     def _event(self, text: str) -> None:
@@ -149,19 +156,21 @@ class RosRobotSim:
         _, self._omega = plant.command(v, w)
         plant.advance(dt)
         self._steps += 1
-        assert self._epoch_wall is not None         # steps run from the first cmd_vel on
+        assert self._epoch_wall is not None  # steps run from the first cmd_vel on
         for m in plant.measurements():
             self._point_pub[(m.kind, m.name)].publish(
-                cv.point_msg(self._epoch_wall + m.t, *m.position))
+                cv.point_msg(self._epoch_wall + m.t, *m.position)
+            )
 
     def _on_tick(self) -> None:
         now, dt = self.clock(), self.cfg.sim_step
         if self._epoch is None:
-            if now >= self._next_still:                # the world held still
+            if now >= self._next_still:  # the world held still
                 self._next_still = now + self.scenario.controller.sample_period
                 for m in self.still:
                     self._point_pub[(m.kind, m.name)].publish(
-                        cv.point_msg(self._still_wall, *m.position))
+                        cv.point_msg(self._still_wall, *m.position)
+                    )
         else:
             # every step due by now (a late tick catches up: the plant time stays wall time)
             due = int(math.floor((now - self._epoch) / dt + 1e-9)) - self._steps

@@ -9,6 +9,7 @@ of :class:`Key` (``{key: Key(checker, required, attr)}``), validated by
 :mod:`.laws` declare their tables from these pieces, and
 :mod:`.schema` publishes them, so the messages and the schema cannot drift.
 """
+
 from __future__ import annotations
 
 import copy
@@ -24,11 +25,40 @@ import numpy as np
 
 from . import registry
 
-__all__ = ["Invalid", "Checker", "Schema", "described", "join", "show_value", "checker",
-           "real", "integer", "choice", "Registered", "text", "floats", "nonempty_list",
-           "mapping", "known", "require", "Key", "fields", "fields_schema", "section", "is_list",
-           "POSITIVE", "NONNEG", "BOOL", "ANY_TEXT", "RADIANS", "RADIANS_POSITIVE",
-           "RADIANS_NONNEG", "VEC2", "POINT", "ACCELERATION"]
+__all__ = [
+    "Invalid",
+    "Checker",
+    "Schema",
+    "described",
+    "join",
+    "show_value",
+    "checker",
+    "real",
+    "integer",
+    "choice",
+    "Registered",
+    "text",
+    "floats",
+    "nonempty_list",
+    "mapping",
+    "known",
+    "require",
+    "Key",
+    "fields",
+    "fields_schema",
+    "section",
+    "is_list",
+    "POSITIVE",
+    "NONNEG",
+    "BOOL",
+    "ANY_TEXT",
+    "RADIANS",
+    "RADIANS_POSITIVE",
+    "RADIANS_NONNEG",
+    "VEC2",
+    "POINT",
+    "ACCELERATION",
+]
 
 
 class Invalid(Exception):
@@ -64,20 +94,22 @@ class Checker(Protocol):
         """The same rule as a JSON Schema fragment."""
         ...
 
-    def __call__(self, value: Any, path: str) -> Any:
-        ...
+    def __call__(self, value: Any, path: str) -> Any: ...
 
 
-def described(expected: str, schema: Callable[[], Schema]
-              ) -> Callable[[Callable[[Any, str], Any]], Checker]:
+def described(
+    expected: str, schema: Callable[[], Schema]
+) -> Callable[[Callable[[Any, str], Any]], Checker]:
     """Decorator making a ``check(value, path)`` function a :class:`Checker`: it sets the
     function's ``expected`` and ``schema`` attributes and returns the function itself."""
+
     def attach(check: Callable[[Any, str], Any]) -> Checker:
         # Functions take attributes; the type system cannot express adding them, hence
         # setattr and the cast (the function now has what Checker declares).
         setattr(check, "expected", expected)
         setattr(check, "schema", schema)
         return cast(Checker, check)
+
     return attach
 
 
@@ -95,10 +127,13 @@ _REPR.maxstring, _REPR.maxother = 40, 40
 def show_value(value: Any) -> str:
     """A short one-line rendering of a found value, for error messages."""
     if value is None or isinstance(value, (bool, np.bool_)):
-        shown: dict[object, str] = {None: "null", True: "true (a boolean)",
-                                    False: "false (a boolean)"}
-        return shown[value]                 # np.bool_ hashes and compares as bool
-    text = _REPR.repr(value)                # bounded, even for alias-bombed structures
+        shown: dict[object, str] = {
+            None: "null",
+            True: "true (a boolean)",
+            False: "false (a boolean)",
+        }
+        return shown[value]  # np.bool_ hashes and compares as bool
+    text = _REPR.repr(value)  # bounded, even for alias-bombed structures
     text = text if len(text) <= 80 else text[:77] + "..."
     if isinstance(value, str) and re.fullmatch(r"\s*[-+]?\d+[eE][-+]?\d+\s*", value):
         text += " (text: YAML reads 1e3 as a string, write 1.0e3)"
@@ -111,7 +146,7 @@ def _finite(value: Any) -> bool:
         return False
     try:
         return math.isfinite(value)
-    except OverflowError:                   # an int too large for a float
+    except OverflowError:  # an int too large for a float
         return False
 
 
@@ -120,9 +155,13 @@ def is_list(value: Any) -> bool:
     return isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray) and value.ndim == 1)
 
 
-def checker(expected: str, ok: Callable[[Any], Any],
-            convert: Callable[[Any], Any] = lambda v: v,
-            options: tuple[str, ...] = (), schema: Optional[Schema] = None) -> Checker:
+def checker(
+    expected: str,
+    ok: Callable[[Any], Any],
+    convert: Callable[[Any], Any] = lambda v: v,
+    options: tuple[str, ...] = (),
+    schema: Optional[Schema] = None,
+) -> Checker:
     """A checker accepting ``value`` when ``ok(value)``; ``options`` feed 'did you mean'.
 
     Parameters
@@ -138,6 +177,7 @@ def checker(expected: str, ok: Callable[[Any], Any],
     schema : dict, optional
         The JSON Schema fragment of the same rule (default: ``{}``, anything).
     """
+
     @described(expected, lambda: copy.deepcopy(schema or {}))
     def check(value: Any, path: str) -> Any:
         if ok(value):
@@ -145,6 +185,7 @@ def checker(expected: str, ok: Callable[[Any], Any],
         hint = difflib.get_close_matches(str(value), options, n=1) if options else []
         tip = f"; did you mean {hint[0]!r}?" if hint else ""
         raise Invalid(path, f"expected {expected}, got {show_value(value)}{tip}")
+
     return check
 
 
@@ -152,22 +193,34 @@ def real(op: str, bound: float) -> Checker:
     """A finite number ``op bound`` (``op`` is ``'>'`` or ``'>='``), as a float."""
     test = {">": lambda v: v > bound, ">=": lambda v: v >= bound}[op]
     limit = {">": "exclusiveMinimum", ">=": "minimum"}[op]
-    return checker(f"a finite number {op} {bound:g}", lambda v: _finite(v) and test(v), float,
-                   schema={"type": "number", limit: bound})
+    return checker(
+        f"a finite number {op} {bound:g}",
+        lambda v: _finite(v) and test(v),
+        float,
+        schema={"type": "number", limit: bound},
+    )
 
 
 def integer(lo: int) -> Checker:
     """An integer ``>= lo`` (not a bool), as an int."""
-    return checker(f"an integer >= {lo}", lambda v: isinstance(v, numbers.Integral)
-                   and not isinstance(v, (bool, np.bool_)) and int(v) >= lo, int,
-                   schema={"type": "integer", "minimum": lo})
+    return checker(
+        f"an integer >= {lo}",
+        lambda v: (
+            isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_)) and int(v) >= lo
+        ),
+        int,
+        schema={"type": "integer", "minimum": lo},
+    )
 
 
 def choice(*options: str) -> Checker:
     """One of the strings ``options``."""
-    return checker("one of " + ", ".join(map(repr, options)),
-                   lambda v: isinstance(v, str) and v in options, options=options,
-                   schema={"type": "string", "enum": list(options)})
+    return checker(
+        "one of " + ", ".join(map(repr, options)),
+        lambda v: isinstance(v, str) and v in options,
+        options=options,
+        schema={"type": "string", "enum": list(options)},
+    )
 
 
 class Registered:
@@ -198,17 +251,22 @@ class Registered:
 
 def text(pattern: str, expected: str) -> Checker:
     """A string matching ``pattern`` in full (an ECMA-262-compatible regex)."""
-    return checker(expected, lambda v: isinstance(v, str) and re.fullmatch(pattern, v),
-                   schema={"type": "string", "pattern": f"^{pattern}$"})
+    return checker(
+        expected,
+        lambda v: isinstance(v, str) and re.fullmatch(pattern, v),
+        schema={"type": "string", "pattern": f"^{pattern}$"},
+    )
 
 
 def floats(n: int, expected: str, alone: bool = False) -> Checker:
     """n finite numbers as a tuple; with ``alone``, a single number is accepted too."""
     vector = {"type": "array", "items": {"type": "number"}, "minItems": n, "maxItems": n}
-    return checker(expected, lambda v: (alone and _finite(v)) or (
-        is_list(v) and len(v) == n and all(map(_finite, v))),
+    return checker(
+        expected,
+        lambda v: (alone and _finite(v)) or (is_list(v) and len(v) == n and all(map(_finite, v))),
         lambda v: float(v) if _finite(v) else tuple(float(x) for x in v),
-        schema={"anyOf": [{"type": "number"}, vector]} if alone else vector)
+        schema={"anyOf": [{"type": "number"}, vector]} if alone else vector,
+    )
 
 
 def nonempty_list(items: str, item: Checker) -> Checker:
@@ -218,8 +276,9 @@ def nonempty_list(items: str, item: Checker) -> Checker:
     them one by one, to report each entry's own key path.
     """
     check = checker(f"a non-empty list of {items}", lambda v: is_list(v) and len(v) > 0)
-    return described(check.expected,
-                     lambda: {"type": "array", "minItems": 1, "items": item.schema()})(check)
+    return described(
+        check.expected, lambda: {"type": "array", "minItems": 1, "items": item.schema()}
+    )(check)
 
 
 def _degrees(expected: str, ok: Callable[[Any], Any], schema: Schema) -> Checker:
@@ -227,18 +286,26 @@ def _degrees(expected: str, ok: Callable[[Any], Any], schema: Schema) -> Checker
 
 
 POSITIVE, NONNEG = real(">", 0.0), real(">=", 0.0)
-BOOL = checker("true or false", lambda v: isinstance(v, (bool, np.bool_)), bool,
-               schema={"type": "boolean"})
+BOOL = checker(
+    "true or false", lambda v: isinstance(v, (bool, np.bool_)), bool, schema={"type": "boolean"}
+)
 ANY_TEXT = checker("a string", lambda v: isinstance(v, str), schema={"type": "string"})
 RADIANS = _degrees("a finite angle in degrees", _finite, {"type": "number"})
-RADIANS_POSITIVE = _degrees("a finite number of degrees > 0", lambda v: _finite(v) and v > 0,
-                            {"type": "number", "exclusiveMinimum": 0})
-RADIANS_NONNEG = _degrees("a finite number of degrees >= 0", lambda v: _finite(v) and v >= 0,
-                          {"type": "number", "minimum": 0})
+RADIANS_POSITIVE = _degrees(
+    "a finite number of degrees > 0",
+    lambda v: _finite(v) and v > 0,
+    {"type": "number", "exclusiveMinimum": 0},
+)
+RADIANS_NONNEG = _degrees(
+    "a finite number of degrees >= 0",
+    lambda v: _finite(v) and v >= 0,
+    {"type": "number", "minimum": 0},
+)
 VEC2 = floats(2, "[x, y], a list of 2 finite numbers")
 POINT = floats(3, "[t, x, y], a list of 3 finite numbers")
-ACCELERATION = floats(2, "[ax, ay], or a finite number along the initial direction of "
-                         "motion", alone=True)
+ACCELERATION = floats(
+    2, "[ax, ay], or a finite number along the initial direction of motion", alone=True
+)
 
 
 def mapping(value: Any, path: str, expected: str) -> Mapping[Any, Any]:
@@ -255,8 +322,7 @@ def known(data: Mapping[Any, Any], path: str, allowed: Iterable[str]) -> None:
         if key not in allowed:
             hint = difflib.get_close_matches(str(key), allowed, n=1)
             tip = f"; did you mean {hint[0]!r}?" if hint else ""
-            raise Invalid(join(path, key),
-                          f"unknown key{tip} (allowed: {', '.join(allowed)})")
+            raise Invalid(join(path, key), f"unknown key{tip} (allowed: {', '.join(allowed)})")
 
 
 def require(data: Mapping[Any, Any], path: str, key: str, check: Checker) -> Any:
@@ -267,6 +333,7 @@ def require(data: Mapping[Any, Any], path: str, key: str, check: Checker) -> Any
 
 
 # ---------------------------------------------------------- section tables
+
 
 class Key(NamedTuple):
     """One key of a section: its checker, whether required, the field it fills."""
@@ -280,8 +347,11 @@ def fields(data: Any, path: str, spec: Mapping[str, Key]) -> dict[str, Any]:
     """Validate a mapping against ``spec``; return the keys given, as field kwargs."""
     mapping(data, path, f"a mapping with keys {', '.join(spec)}")
     known(data, path, spec)
-    return {k.attr or key: require(data, path, key, k.check)
-            for key, k in spec.items() if k.required or key in data}
+    return {
+        k.attr or key: require(data, path, key, k.check)
+        for key, k in spec.items()
+        if k.required or key in data
+    }
 
 
 def fields_schema(spec: Mapping[str, Key]) -> Schema:
@@ -290,18 +360,24 @@ def fields_schema(spec: Mapping[str, Key]) -> Schema:
     Every key carries its checker's fragment and, as ``description``, its
     ``expected`` text; unknown keys are rejected (``additionalProperties: false``).
     """
-    schema: Schema = {"type": "object",
-              "properties": {key: {"description": k.check.expected, **k.check.schema()}
-                             for key, k in spec.items()},
-              "additionalProperties": False}
+    schema: Schema = {
+        "type": "object",
+        "properties": {
+            key: {"description": k.check.expected, **k.check.schema()} for key, k in spec.items()
+        },
+        "additionalProperties": False,
+    }
     required = [key for key, k in spec.items() if k.required]
     if required:
         schema["required"] = required
     return schema
 
 
-def section(cls: Callable[..., Any], spec: Mapping[str, Key],
-            post: Optional[Callable[[Any, str], None]] = None) -> Checker:
+def section(
+    cls: Callable[..., Any],
+    spec: Mapping[str, Key],
+    post: Optional[Callable[[Any, str], None]] = None,
+) -> Checker:
     """Checker building ``cls`` from a mapping validated against ``spec``.
 
     Parameters
@@ -312,10 +388,12 @@ def section(cls: Callable[..., Any], spec: Mapping[str, Key],
     post : callable, optional
         ``post(obj, path)``, a cross-key check raising :class:`Invalid`.
     """
+
     @described(f"a mapping with keys {', '.join(spec)}", lambda: fields_schema(spec))
     def check(value: Any, path: str) -> Any:
         obj = cls(**fields(value, path, spec))
         if post is not None:
             post(obj, path)
         return obj
+
     return check

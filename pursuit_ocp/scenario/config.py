@@ -5,6 +5,7 @@ These are plain data. They are built and validated by
 receives a :class:`Scenario` can trust every field; no defaults are mutable
 and nothing here reads files.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -16,9 +17,20 @@ from .region import RegionOfInterest
 from .shapes import Shape
 
 __all__ = [
-    "Mission", "Pursuer", "Weights", "Target", "Obstacle", "SolverConfig",
-    "IntentConfig", "ScheduleEntry", "ControllerConfig", "PIDGains", "RobotConfig",
-    "CameraMarkers", "CameraConfig", "Scenario",
+    "Mission",
+    "Pursuer",
+    "Weights",
+    "Target",
+    "Obstacle",
+    "SolverConfig",
+    "IntentConfig",
+    "ScheduleEntry",
+    "ControllerConfig",
+    "PIDGains",
+    "RobotConfig",
+    "CameraMarkers",
+    "CameraConfig",
+    "Scenario",
 ]
 
 
@@ -279,7 +291,7 @@ class RobotConfig:
     odometry_speed_std: float = 0.02
     odometry_turn_std: float = 0.02
     max_speed: float = 1.8
-    max_turn_rate: float = 5.235987755982989     # 300 deg/s
+    max_turn_rate: float = 5.235987755982989  # 300 deg/s
     max_acceleration: float = 3.0
     pid: PIDGains = field(default_factory=PIDGains)
     sim_step: float = 0.02

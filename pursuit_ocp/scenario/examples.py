@@ -6,6 +6,7 @@ there in an installed wheel as in a checkout. ``example:ex2a-transverse`` names
 ``examples/sweeps/ex2a-weights.yaml``, whose relative ``base`` path resolves inside the
 package like any other file's.
 """
+
 from __future__ import annotations
 
 import difflib
@@ -63,12 +64,15 @@ def resolve_example(source: Union[str, Path], kind: Kind = "scenarios") -> Union
     text = str(source)
     if not text.startswith(EXAMPLE_PREFIX):
         return source
-    name = text[len(EXAMPLE_PREFIX):]
+    name = text[len(EXAMPLE_PREFIX) :]
     names = example_names(kind)
     if name not in names:
         hint = difflib.get_close_matches(name, names, n=1)
         tip = f"; did you mean {EXAMPLE_PREFIX}{hint[0]}?" if hint else ""
-        where = ("see pursuit-solve --list-examples" if kind == "scenarios"
-                 else f"shipped {kind}: {', '.join(names)}")
+        where = (
+            "see pursuit-solve --list-examples"
+            if kind == "scenarios"
+            else f"shipped {kind}: {', '.join(names)}"
+        )
         raise ScenarioError(text, "", f"no shipped example of that name{tip} ({where})")
     return EXAMPLES_DIR / kind / f"{name}.yaml"

@@ -10,6 +10,7 @@ normalisation (exact for exact pairs, least squares for more than 4 noisy
 ones); :func:`apply_homography` maps points. No OpenCV here: the core reads a
 calibration without the ``camera`` extra.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -82,8 +83,10 @@ def homography_from_pairs(image_points, plane_points) -> np.ndarray:
         raise DegenerateCalibration("a point is not a finite number")
     for what, pts in (("image", img), ("plane", pln)):
         if _collinear(pts):
-            raise DegenerateCalibration(f"the {what} points are collinear: a homography "
-                                        "needs 4 points, no 3 of them on one line")
+            raise DegenerateCalibration(
+                f"the {what} points are collinear: a homography "
+                "needs 4 points, no 3 of them on one line"
+            )
     ti, tp = _conditioner(img), _conditioner(pln)
     a = np.c_[img, np.ones(len(img))] @ ti.T
     b = np.c_[pln, np.ones(len(pln))] @ tp.T
@@ -92,9 +95,10 @@ def homography_from_pairs(image_points, plane_points) -> np.ndarray:
         rows.append([0, 0, 0, -z * u, -z * v, -z * w, y * u, y * v, y * w])
         rows.append([z * u, z * v, z * w, 0, 0, 0, -x * u, -x * v, -x * w])
     _, sv, vt = np.linalg.svd(np.array(rows))
-    if sv[7] <= _RANK_TOL * sv[0]:           # 2n >= 8 rows: rank 8 fixes H
-        raise DegenerateCalibration("the point pairs do not fix a homography (3 of the "
-                                    "points on one line?)")
+    if sv[7] <= _RANK_TOL * sv[0]:  # 2n >= 8 rows: rank 8 fixes H
+        raise DegenerateCalibration(
+            "the point pairs do not fix a homography (3 of the points on one line?)"
+        )
     h = np.linalg.solve(tp, vt[-1].reshape(3, 3) @ ti)
     h = normalised(h)
     if abs(np.linalg.det(h)) <= 1e-12 * np.abs(h).max() ** 3:

@@ -6,6 +6,7 @@ evaluates it on NumPy times. The problem samples the laws numerically
 metrics, the feasibility checks and every solver share one definition of
 each law. Laws are built and validated by :mod:`pursuit_ocp.scenario.laws`.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,8 +35,9 @@ class MotionLaw:
 
     start: tuple[float, float] = (0.0, 0.0)
 
-    def displacement(self, t: npt.NDArray[np.float64]
-                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    def displacement(
+        self, t: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Offset ``p(t) - p(0)``.
 
         Parameters
@@ -88,8 +90,9 @@ class Static(MotionLaw):
 
     start: tuple[float, float] = (0.0, 0.0)
 
-    def displacement(self, t: npt.NDArray[np.float64]
-                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    def displacement(
+        self, t: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         zero = 0.0 * t
         return zero, zero
 
@@ -109,8 +112,9 @@ class Linear(MotionLaw):
     velocity: tuple[float, float] = (0.0, 0.0)
     acceleration: tuple[float, float] = (0.0, 0.0)
 
-    def displacement(self, t: npt.NDArray[np.float64]
-                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    def displacement(
+        self, t: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         (vx, vy), (ax, ay) = self.velocity, self.acceleration
         return vx * t + 0.5 * ax * t * t, vy * t + 0.5 * ay * t * t
 
@@ -128,14 +132,14 @@ class Arc(MotionLaw):
     heading: float = 0.0
     turn_rate: float = 0.0
 
-    def displacement(self, t: npt.NDArray[np.float64]
-                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    def displacement(
+        self, t: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         s, h0, w = self.speed, self.heading, self.turn_rate
         if w == 0.0:
             return s * math.cos(h0) * t, s * math.sin(h0) * t
         r = s / w
-        return (r * (np.sin(h0 + w * t) - math.sin(h0)),
-                r * (math.cos(h0) - np.cos(h0 + w * t)))
+        return (r * (np.sin(h0 + w * t) - math.sin(h0)), r * (math.cos(h0) - np.cos(h0 + w * t)))
 
 
 @dataclass(frozen=True)
@@ -152,8 +156,9 @@ class Waypoints(MotionLaw):
     def start(self) -> tuple[float, float]:  # type: ignore[override]
         return (self.points[0][1], self.points[0][2])
 
-    def displacement(self, t: npt.NDArray[np.float64]
-                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    def displacement(
+        self, t: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         # Sum of clipped ramps, one per leg: each leg adds its slope times the time spent on it.
         dx = 0.0 * t
         dy = 0.0 * t
@@ -183,8 +188,9 @@ class Phases(MotionLaw):
     start: tuple[float, float] = (0.0, 0.0)
     segments: tuple[Phase, ...] = ()
 
-    def displacement(self, t: npt.NDArray[np.float64]
-                     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    def displacement(
+        self, t: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         dx = 0.0 * t
         dy = 0.0 * t
         t_begin = 0.0

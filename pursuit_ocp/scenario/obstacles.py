@@ -8,6 +8,7 @@ body frame, is kept as ``reference``), and ``clearance`` (m, the gap wanted
 between the two bodies) may replace ``margin``: margin = r_obs + r_pursuer +
 clearance.
 """
+
 from __future__ import annotations
 
 import math
@@ -15,28 +16,55 @@ from typing import Any
 
 import shapely
 
-from .checks import (RADIANS, Invalid, Key, checker, described, fields, floats, is_list, join,
-                     mapping, show_value)
+from .checks import (
+    RADIANS,
+    Invalid,
+    Key,
+    checker,
+    described,
+    fields,
+    floats,
+    is_list,
+    join,
+    mapping,
+    show_value,
+)
 from .config import Obstacle
 from .shapes import ORIENTATIONS, Shape, ShapeCentre
 
 __all__ = ["SHAPE", "obstacle_from_fields", "OBSTACLE_SCHEMA_RULES"]
 
 _POINT = floats(2, "[x, y], a list of 2 finite numbers")
-_SIZE = checker("[s1, s2], a list of 2 finite numbers > 0",
-                lambda v: is_list(v) and len(v) == 2 and all(
-                    isinstance(x, (int, float)) and not isinstance(x, bool)
-                    and math.isfinite(x) and x > 0 for x in v),
-                lambda v: (float(v[0]), float(v[1])),
-                schema={"type": "array", "items": {"type": "number", "exclusiveMinimum": 0},
-                        "minItems": 2, "maxItems": 2})
-_ORIENTATION = checker("one of " + ", ".join(map(repr, ORIENTATIONS)),
-                       lambda v: isinstance(v, str) and v in ORIENTATIONS, options=ORIENTATIONS,
-                       schema={"type": "string", "enum": list(ORIENTATIONS)})
+_SIZE = checker(
+    "[s1, s2], a list of 2 finite numbers > 0",
+    lambda v: (
+        is_list(v)
+        and len(v) == 2
+        and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and x > 0
+            for x in v
+        )
+    ),
+    lambda v: (float(v[0]), float(v[1])),
+    schema={
+        "type": "array",
+        "items": {"type": "number", "exclusiveMinimum": 0},
+        "minItems": 2,
+        "maxItems": 2,
+    },
+)
+_ORIENTATION = checker(
+    "one of " + ", ".join(map(repr, ORIENTATIONS)),
+    lambda v: isinstance(v, str) and v in ORIENTATIONS,
+    options=ORIENTATIONS,
+    schema={"type": "string", "enum": list(ORIENTATIONS)},
+)
 
 
-@described("a simple polygon: a list of 3 or more [x, y] points, m",
-           lambda: {"type": "array", "minItems": 3, "items": _POINT.schema()})
+@described(
+    "a simple polygon: a list of 3 or more [x, y] points, m",
+    lambda: {"type": "array", "minItems": 3, "items": _POINT.schema()},
+)
 def _polygon(value: Any, path: str) -> tuple[tuple[float, float], ...]:
     """The points of a simple polygon (no self-intersection, a non-zero area)."""
     if not is_list(value) or len(value) < 3:
@@ -50,45 +78,66 @@ def _polygon(value: Any, path: str) -> tuple[tuple[float, float], ...]:
     return points
 
 
-_SHAPE_KEYS = {"polygon": Key(_polygon), "box": Key(_SIZE), "ellipse": Key(_SIZE),
-               "orientation": Key(_ORIENTATION), "orientation_deg": Key(RADIANS)}
+_SHAPE_KEYS = {
+    "polygon": Key(_polygon),
+    "box": Key(_SIZE),
+    "ellipse": Key(_SIZE),
+    "orientation": Key(_ORIENTATION),
+    "orientation_deg": Key(RADIANS),
+}
 _KINDS = ("polygon", "box", "ellipse")
 
 
 def _shape_schema() -> dict[str, Any]:
-    props = {k: {"description": key.check.expected, **key.check.schema()}
-             for k, key in _SHAPE_KEYS.items()}
+    props = {
+        k: {"description": key.check.expected, **key.check.schema()}
+        for k, key in _SHAPE_KEYS.items()
+    }
     props["box"]["description"] = "[length, width], full side lengths, m"
     props["ellipse"]["description"] = "[a, b], semi-axes, m"
-    return {"type": "object", "properties": props, "additionalProperties": False,
-            "oneOf": [{"required": [k]} for k in _KINDS]}
+    return {
+        "type": "object",
+        "properties": props,
+        "additionalProperties": False,
+        "oneOf": [{"required": [k]} for k in _KINDS],
+    }
 
 
-@described("a mapping with one of polygon, box, ellipse and optional orientation, "
-           "orientation_deg", _shape_schema)
+@described(
+    "a mapping with one of polygon, box, ellipse and optional orientation, orientation_deg",
+    _shape_schema,
+)
 def SHAPE(value: Any, path: str) -> Shape:
     """``obstacles[i].shape`` as a :class:`Shape` (its circle computed)."""
     mapping(value, path, SHAPE.expected)
     given = fields(value, path, _SHAPE_KEYS)
     kinds = [k for k in _KINDS if k in given]
     if len(kinds) != 1:
-        raise Invalid(path, f"expected exactly one of polygon, box, ellipse, got "
-                            f"{', '.join(kinds) or 'none'}")
-    return Shape.make(kinds[0], given[kinds[0]], given.get("orientation", "fixed"),
-                      given.get("orientation_deg", 0.0))
+        raise Invalid(
+            path, f"expected exactly one of polygon, box, ellipse, got {', '.join(kinds) or 'none'}"
+        )
+    return Shape.make(
+        kinds[0],
+        given[kinds[0]],
+        given.get("orientation", "fixed"),
+        given.get("orientation_deg", 0.0),
+    )
 
 
 #: JSON Schema rules between an obstacle's keys (added to its ``fields_schema``).
-OBSTACLE_SCHEMA_RULES: dict[str, Any] = {"allOf": [
-    {"not": {"required": ["radius", "shape"]}},
-    {"not": {"required": ["margin", "clearance"]}},
-    {"anyOf": [{"required": ["margin"]}, {"required": ["clearance"]}]},
-    {"if": {"required": ["clearance"]}, "then": {"required": ["shape"]}},
-]}
+OBSTACLE_SCHEMA_RULES: dict[str, Any] = {
+    "allOf": [
+        {"not": {"required": ["radius", "shape"]}},
+        {"not": {"required": ["margin", "clearance"]}},
+        {"anyOf": [{"required": ["margin"]}, {"required": ["clearance"]}]},
+        {"if": {"required": ["clearance"]}, "then": {"required": ["shape"]}},
+    ]
+}
 
 
-def obstacle_from_fields(kw: dict[str, Any], path: str, w_b: float,
-                         pursuer_radius: float) -> Obstacle:
+def obstacle_from_fields(
+    kw: dict[str, Any], path: str, w_b: float, pursuer_radius: float
+) -> Obstacle:
     """An :class:`Obstacle` from its validated keys.
 
     Parameters
@@ -111,21 +160,33 @@ def obstacle_from_fields(kw: dict[str, Any], path: str, w_b: float,
     kw = {"w_b": w_b, **kw}
     shape, clearance = kw.get("shape"), kw.pop("clearance", None)
     if shape is not None and "radius" in kw:
-        raise Invalid(join(path, "radius"), "give either radius or shape, not both (a shaped "
-                      f"obstacle's radius is its representative circle's, {shape.radius:.4g} m)")
+        raise Invalid(
+            join(path, "radius"),
+            "give either radius or shape, not both (a shaped "
+            f"obstacle's radius is its representative circle's, {shape.radius:.4g} m)",
+        )
     if clearance is not None and "margin" in kw:
         raise Invalid(join(path, "clearance"), "give either margin or clearance, not both")
     if clearance is not None and shape is None:
-        raise Invalid(join(path, "clearance"), "clearance needs a shape (margin = r_obs + "
-                                               "pursuer radius + clearance)")
+        raise Invalid(
+            join(path, "clearance"),
+            "clearance needs a shape (margin = r_obs + pursuer radius + clearance)",
+        )
     if clearance is None and "margin" not in kw:
-        raise Invalid(join(path, "margin"), "missing required key, expected a finite number > 0"
-                                            " (or clearance, for a shaped obstacle)")
+        raise Invalid(
+            join(path, "margin"),
+            "missing required key, expected a finite number > 0"
+            " (or clearance, for a shaped obstacle)",
+        )
     if shape is None:
         return Obstacle(**kw)
     law = kw["motion"]
-    kw.update(radius=shape.radius, reference=law, clearance=clearance,
-              motion=law if shape.centre == (0.0, 0.0) else ShapeCentre(law, shape))
+    kw.update(
+        radius=shape.radius,
+        reference=law,
+        clearance=clearance,
+        motion=law if shape.centre == (0.0, 0.0) else ShapeCentre(law, shape),
+    )
     if clearance is not None:
         kw["margin"] = shape.radius + pursuer_radius + clearance
     return Obstacle(**kw)

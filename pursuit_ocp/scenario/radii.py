@@ -11,6 +11,7 @@ summary, one entry of the result JSON's ``warnings`` list, and bad input
 The paper asks only the weaker ``d_i^2 > r_obs^2 + r_pursuer^2`` (Sec. 2); each
 message says whether that one holds. Units: m.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -56,14 +57,18 @@ def scenario_warnings(scenario: Scenario) -> tuple[ScenarioWarning, ...]:
     out = []
     for i, obs in enumerate(scenario.obstacles):
         need = obs.radius + r_p
-        if obs.margin < need - 1e-9:          # 0.1 + 0.2 is not 0.3 in floats
-            weak = obs.margin ** 2 > obs.radius ** 2 + r_p ** 2
-            out.append(ScenarioWarning(
-                "radii", f"obstacles[{i}].margin",
-                f"margin {obs.margin:g} m < r_obs {obs.radius:g} m + r_pursuer {r_p:g} m = "
-                f"{need:g} m: the bodies of {obs.name!r} and the pursuer can touch while the "
-                f"margin holds (the paper's d^2 > r_obs^2 + r_pur^2 "
-                f"{'holds' if weak else 'fails too'})"))
+        if obs.margin < need - 1e-9:  # 0.1 + 0.2 is not 0.3 in floats
+            weak = obs.margin**2 > obs.radius**2 + r_p**2
+            out.append(
+                ScenarioWarning(
+                    "radii",
+                    f"obstacles[{i}].margin",
+                    f"margin {obs.margin:g} m < r_obs {obs.radius:g} m + r_pursuer {r_p:g} m = "
+                    f"{need:g} m: the bodies of {obs.name!r} and the pursuer can touch while the "
+                    f"margin holds (the paper's d^2 > r_obs^2 + r_pur^2 "
+                    f"{'holds' if weak else 'fails too'})",
+                )
+            )
     return tuple(out)
 
 
@@ -76,5 +81,6 @@ def strict_check(scenario: Scenario) -> None:
         Naming the scenario's file and the warning's key.
     """
     for warning in scenario_warnings(scenario):
-        raise ScenarioError(scenario.source, warning.key,
-                            warning.message + " (--strict makes this an error)")
+        raise ScenarioError(
+            scenario.source, warning.key, warning.message + " (--strict makes this an error)"
+        )

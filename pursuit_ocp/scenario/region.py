@@ -6,6 +6,7 @@ a disc of ``radius`` m around the pursuer (the sensing range) or a polygon
 fixed in the world (a camera's field of view); absent, the whole workspace.
 Units: m.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -15,8 +16,7 @@ import numpy as np
 import numpy.typing as npt
 import shapely
 
-from .checks import (Invalid, Key, POSITIVE, described, fields, floats, is_list,
-                     mapping, show_value)
+from .checks import Invalid, Key, POSITIVE, described, fields, floats, is_list, mapping, show_value
 
 __all__ = ["RegionOfInterest", "REGION"]
 
@@ -44,8 +44,7 @@ class RegionOfInterest:
         p = np.asarray(point, dtype=float)
         if self.radius is not None:
             return bool(np.hypot(*(p - np.asarray(pursuer, dtype=float))) <= self.radius)
-        return bool(shapely.Polygon(self.polygon).covers(shapely.Point(float(p[0]),
-                                                                       float(p[1]))))
+        return bool(shapely.Polygon(self.polygon).covers(shapely.Point(float(p[0]), float(p[1]))))
 
     def describe(self) -> str:
         """One phrase for messages."""
@@ -54,8 +53,10 @@ class RegionOfInterest:
         return f"inside the {len(self.polygon)}-point field of view"
 
 
-@described("a list of 3 or more [x, y] points of a simple polygon, m",
-           lambda: {"type": "array", "minItems": 3, "items": _POINT.schema()})
+@described(
+    "a list of 3 or more [x, y] points of a simple polygon, m",
+    lambda: {"type": "array", "minItems": 3, "items": _POINT.schema()},
+)
 def _field_of_view(value: Any, path: str) -> tuple[tuple[float, float], ...]:
     if not is_list(value) or len(value) < 3:
         raise Invalid(path, f"expected {_field_of_view.expected}, got {show_value(value)}")
@@ -68,16 +69,23 @@ def _field_of_view(value: Any, path: str) -> tuple[tuple[float, float], ...]:
 _KEYS = {"radius": Key(POSITIVE), "polygon": Key(_field_of_view)}
 
 
-@described("a mapping with one of radius (m, around the pursuer) or polygon (fixed)",
-           lambda: {"type": "object", "additionalProperties": False,
-                    "properties": {k: {"description": key.check.expected, **key.check.schema()}
-                                   for k, key in _KEYS.items()},
-                    "oneOf": [{"required": ["radius"]}, {"required": ["polygon"]}]})
+@described(
+    "a mapping with one of radius (m, around the pursuer) or polygon (fixed)",
+    lambda: {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {
+            k: {"description": key.check.expected, **key.check.schema()} for k, key in _KEYS.items()
+        },
+        "oneOf": [{"required": ["radius"]}, {"required": ["polygon"]}],
+    },
+)
 def REGION(value: Any, path: str) -> RegionOfInterest:
     """``controller.region_of_interest`` as a :class:`RegionOfInterest`."""
     mapping(value, path, REGION.expected)
     given = fields(value, path, _KEYS)
     if len(given) != 1:
-        raise Invalid(path, "expected exactly one of radius, polygon, got "
-                            f"{', '.join(given) or 'none'}")
+        raise Invalid(
+            path, f"expected exactly one of radius, polygon, got {', '.join(given) or 'none'}"
+        )
     return RegionOfInterest(**given)

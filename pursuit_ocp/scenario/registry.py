@@ -9,6 +9,7 @@ the predictors in :mod:`pursuit_ocp.mission.intent`, ...). So the loader, at the
 bottom, never imports upward. Importing :mod:`pursuit_ocp` imports every layer,
 so every list is complete before any scenario is read.
 """
+
 from __future__ import annotations
 
 from typing import Iterable
@@ -16,9 +17,14 @@ from typing import Iterable
 __all__ = ["register", "choices", "REGISTERED_KEYS"]
 
 #: Every key path whose values are registered, in the order the schema lists them.
-REGISTERED_KEYS = ("solver.method", "solver.backend", "solver.margin_constraints",
-                   "controller.mode",
-                   "controller.intent.method", "robot.kind")
+REGISTERED_KEYS = (
+    "solver.method",
+    "solver.backend",
+    "solver.margin_constraints",
+    "controller.mode",
+    "controller.intent.method",
+    "robot.kind",
+)
 
 _CHOICES: dict[str, tuple[str, ...]] = {}
 

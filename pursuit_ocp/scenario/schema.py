@@ -13,6 +13,7 @@ values (increasing times, unique obstacle names, ``window > degree``,
 feasibility) and the loader's rejection of integral floats (``nodes: 40.0``)
 are only checked by the loader.
 """
+
 from __future__ import annotations
 
 from .checks import fields_schema
@@ -48,9 +49,8 @@ def scenario_schema() -> dict:
         "$id": SCHEMA_ID,
         "title": "pursuit-ocp scenario",
         "description": "A scenario of pursuit_ocp (SCENARIO-SPEC v1): mission, pursuer, "
-                       "weights, target and obstacles with their motion laws, and optional "
-                       "solver, controller and robot sections.",
+        "weights, target and obstacles with their motion laws, and optional "
+        "solver, controller and robot sections.",
         **fields_schema(SCENARIO_KEYS),
-        "$defs": {"motion": law_schema(segment=False),
-                  "segment_motion": law_schema(segment=True)},
+        "$defs": {"motion": law_schema(segment=False), "segment_motion": law_schema(segment=True)},
     }

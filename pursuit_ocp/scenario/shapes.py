@@ -14,6 +14,7 @@ heading``; it keeps its last heading while the obstacle stands).
 :class:`ShapeCentre` is the law of the circle's centre, the point every
 planner, metric and prediction works with. Units: m, s, rad.
 """
+
 from __future__ import annotations
 
 import math
@@ -25,8 +26,15 @@ import numpy.typing as npt
 
 from .motion import MotionLaw
 
-__all__ = ["Shape", "ShapeCentre", "convex_hull", "min_enclosing_circle", "motion_heading",
-           "ORIENTATIONS", "ELLIPSE_SIDES"]
+__all__ = [
+    "Shape",
+    "ShapeCentre",
+    "convex_hull",
+    "min_enclosing_circle",
+    "motion_heading",
+    "ORIENTATIONS",
+    "ELLIPSE_SIDES",
+]
 
 #: ``shape.orientation``: fixed in the world, or along the direction of motion.
 ORIENTATIONS = ("fixed", "heading")
@@ -69,6 +77,7 @@ def convex_hull(points: npt.ArrayLike) -> FloatArray:
                 out.pop()
             out.append(p)
         return out
+
     lower, upper = chain(pts), chain(pts[::-1])
     return np.array(lower[:-1] + upper[:-1], dtype=float)
 
@@ -214,8 +223,7 @@ class Shape:
     angle: float = 0.0
 
     @classmethod
-    def make(cls, kind: str, size: Any, orientation: str = "fixed",
-             angle: float = 0.0) -> "Shape":
+    def make(cls, kind: str, size: Any, orientation: str = "fixed", angle: float = 0.0) -> "Shape":
         """A shape from its description: ``polygon`` points (n, 2), ``box`` (length,
         width) or ``ellipse`` (a, b), in m; the circle is computed here."""
         if kind == "ellipse":
@@ -223,16 +231,21 @@ class Shape:
             k = np.arange(ELLIPSE_SIDES) * 2 * math.pi / ELLIPSE_SIDES
             grow = 1.0 / math.cos(math.pi / ELLIPSE_SIDES)
             outline = np.column_stack([a * grow * np.cos(k), b * grow * np.sin(k)])
-            return cls(kind, _pairs(outline), (0.0, 0.0), max(a, b), (a, b), orientation,
-                       angle)
+            return cls(kind, _pairs(outline), (0.0, 0.0), max(a, b), (a, b), orientation, angle)
         if kind == "box":
             hl, hw = 0.5 * float(size[0]), 0.5 * float(size[1])
             outline = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
         else:
             outline = convex_hull(size)
         centre, radius = min_enclosing_circle(outline)
-        return cls(kind, _pairs(outline), (float(centre[0]), float(centre[1])), float(radius),
-                   orientation=orientation, angle=angle)
+        return cls(
+            kind,
+            _pairs(outline),
+            (float(centre[0]), float(centre[1])),
+            float(radius),
+            orientation=orientation,
+            angle=angle,
+        )
 
     @property
     def outline(self) -> FloatArray:

@@ -5,6 +5,7 @@ and sweep files (:mod:`pursuit_ocp.sweeps.spec`) alike. It loads with a safe
 loader that also rejects duplicate mapping keys, which plain YAML would
 silently resolve to the last one.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -29,7 +30,7 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 
 
 def _check_duplicates(node, path: str, seen: set) -> None:
-    if id(node) in seen:                    # aliases share (or loop back to) nodes
+    if id(node) in seen:  # aliases share (or loop back to) nodes
         return
     seen.add(id(node))
     if isinstance(node, yaml.SequenceNode):
@@ -43,14 +44,18 @@ def _check_duplicates(node, path: str, seen: set) -> None:
             if scalar and key.tag != "tag:yaml.org,2002:merge":
                 line = key.start_mark.line + 1
                 if (key.tag, key.value) in first:
-                    raise Invalid(sub, f"duplicate key {key.value!r} (line {line}; "
-                                       f"first at line {first[key.tag, key.value]})")
+                    raise Invalid(
+                        sub,
+                        f"duplicate key {key.value!r} (line {line}; "
+                        f"first at line {first[key.tag, key.value]})",
+                    )
                 first[key.tag, key.value] = line
             _check_duplicates(value, sub, seen)
 
 
-def read_yaml(path: PathLike, what: str, content: Optional[str] = None,
-              error: type = ScenarioError) -> Any:
+def read_yaml(
+    path: PathLike, what: str, content: Optional[str] = None, error: type = ScenarioError
+) -> Any:
     """The YAML document of a file, every reading problem a one-line ``error``.
 
     Duplicate mapping keys are an error (naming their key path and lines),
@@ -77,13 +82,16 @@ def read_yaml(path: PathLike, what: str, content: Optional[str] = None,
     except UnicodeDecodeError as exc:
         raise error(path, "", f"not UTF-8 text (byte {exc.start}); expected {what}") from None
     except OSError as exc:
-        reason = {FileNotFoundError: "no such file",
-                  IsADirectoryError: f"is a directory, expected {what}"}
-        raise error(path, "", reason.get(type(exc), f"cannot read the file: "
-                                                     f"{exc.strerror or exc}")) from None
+        reason = {
+            FileNotFoundError: "no such file",
+            IsADirectoryError: f"is a directory, expected {what}",
+        }
+        raise error(
+            path, "", reason.get(type(exc), f"cannot read the file: {exc.strerror or exc}")
+        ) from None
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)   # noqa: S506 (a SafeLoader)
-    except Invalid as exc:              # a duplicate key
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+    except Invalid as exc:  # a duplicate key
         raise error(path, exc.path, exc.reason) from None
     except yaml.YAMLError as exc:
         raise error(path, "", _yaml_problem(exc)) from None
@@ -97,8 +105,10 @@ def _yaml_problem(exc: yaml.YAMLError) -> str:
     mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
     if mark is None:
         return f"not valid YAML: {exc}"
-    text = f"not valid YAML at line {mark.line + 1}, column {mark.column + 1}: " \
-           f"{getattr(exc, 'problem', None) or exc}"
+    text = (
+        f"not valid YAML at line {mark.line + 1}, column {mark.column + 1}: "
+        f"{getattr(exc, 'problem', None) or exc}"
+    )
     context, cmark = getattr(exc, "context", None), getattr(exc, "context_mark", None)
     if context and cmark is not None and cmark is not mark:
         text += f" ({context} at line {cmark.line + 1})"

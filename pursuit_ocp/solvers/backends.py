@@ -6,6 +6,7 @@ with one of :data:`~pursuit_ocp.solvers.transcription.SOLVERS`) or the condensed
 Newton fast path (:class:`~pursuit_ocp.solvers.newton.CondensedNewton`); both offer
 :class:`~pursuit_ocp.solvers.base.DirectSolver`.
 """
+
 from __future__ import annotations
 
 from ..scenario import registry
@@ -13,8 +14,13 @@ from .base import DirectSolver, cached_build
 from .newton import CondensedNewton
 from .transcription import SOLVERS, DirectTranscription
 
-__all__ = ["get_transcription", "clear_transcriptions", "BACKENDS", "AUTO_BACKEND",
-           "MARGIN_CONSTRAINTS"]
+__all__ = [
+    "get_transcription",
+    "clear_transcriptions",
+    "BACKENDS",
+    "AUTO_BACKEND",
+    "MARGIN_CONSTRAINTS",
+]
 
 #: Every back end: the condensed Newton fast path and the NLP solvers.
 BACKENDS = ("newton", *SOLVERS)
@@ -32,18 +38,41 @@ registry.register("solver.margin_constraints", MARGIN_CONSTRAINTS)
 
 
 @cached_build(maxsize=32)
-def _build(n_obstacles: int, nodes: int, safety_epsilon: float, tolerance: float,
-           solver: str, hard_margins: bool) -> DirectSolver:
+def _build(
+    n_obstacles: int,
+    nodes: int,
+    safety_epsilon: float,
+    tolerance: float,
+    solver: str,
+    hard_margins: bool,
+) -> DirectSolver:
     if solver == "newton":
-        return CondensedNewton(n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                               tolerance=tolerance, hard_margins=hard_margins)
-    return DirectTranscription(n_obstacles, nodes, safety_epsilon=safety_epsilon,
-                               tolerance=tolerance, solver=solver, hard_margins=hard_margins)
+        return CondensedNewton(
+            n_obstacles,
+            nodes,
+            safety_epsilon=safety_epsilon,
+            tolerance=tolerance,
+            hard_margins=hard_margins,
+        )
+    return DirectTranscription(
+        n_obstacles,
+        nodes,
+        safety_epsilon=safety_epsilon,
+        tolerance=tolerance,
+        solver=solver,
+        hard_margins=hard_margins,
+    )
 
 
-def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                      tolerance: float = 1e-8, solver: str = "ipopt",
-                      hard_margins: bool = True) -> tuple[DirectSolver, float]:
+def get_transcription(
+    n_obstacles: int,
+    nodes: int,
+    *,
+    safety_epsilon: float = 1e-4,
+    tolerance: float = 1e-8,
+    solver: str = "ipopt",
+    hard_margins: bool = True,
+) -> tuple[DirectSolver, float]:
     """A built solver of the transcription, from the cache when one exists.
 
     Parameters
@@ -65,8 +94,14 @@ def get_transcription(n_obstacles: int, nodes: int, *, safety_epsilon: float = 1
     build_time_s : float
         Time spent building for this call: 0 when it came from the cache.
     """
-    return _build(int(n_obstacles), int(nodes), float(safety_epsilon), float(tolerance), solver,
-                  bool(hard_margins))
+    return _build(
+        int(n_obstacles),
+        int(nodes),
+        float(safety_epsilon),
+        float(tolerance),
+        solver,
+        bool(hard_margins),
+    )
 
 
 def clear_transcriptions() -> None:

@@ -11,6 +11,7 @@ expensive to build and cheap to call): the direct transcriptions
 (:func:`~pursuit_ocp.solvers.backends.get_transcription`), the PMP systems
 (:func:`~pursuit_ocp.solvers.pmp.pmp_system`) and the ICQO transcriptions.
 """
+
 from __future__ import annotations
 
 import functools
@@ -22,8 +23,14 @@ import numpy as np
 from ..model.problem import ProblemData
 from ..model.solution import PlanResult
 
-__all__ = ["RawSolution", "DirectPlan", "DirectSolver", "SIGMA_MAX", "reference_samples",
-           "cached_build"]
+__all__ = [
+    "RawSolution",
+    "DirectPlan",
+    "DirectSolver",
+    "SIGMA_MAX",
+    "reference_samples",
+    "cached_build",
+]
 
 #: The speed cap as a fraction of v_max, ``v <= SIGMA_MAX v_max``: the velocity barrier
 #: ``-log(v_max - v)`` of eq. (4) stays finite on every admissible speed.
@@ -96,9 +103,16 @@ class DirectSolver(Protocol):
     def reference(self, data: ProblemData) -> np.ndarray:
         """Target and obstacle positions on the half-grid, shape (2(1+m), 2N+1), m."""
 
-    def solve(self, data: ProblemData, X0: np.ndarray, V0: np.ndarray, Theta0: np.ndarray,
-              *, reference: Optional[np.ndarray] = None,
-              lam_g: Optional[np.ndarray] = None) -> RawSolution:
+    def solve(
+        self,
+        data: ProblemData,
+        X0: np.ndarray,
+        V0: np.ndarray,
+        Theta0: np.ndarray,
+        *,
+        reference: Optional[np.ndarray] = None,
+        lam_g: Optional[np.ndarray] = None,
+    ) -> RawSolution:
         """Solve from a guess: positions X0 (2, N+1) m, speeds V0 (N,) m/s, headings
         Theta0 (N,) rad."""
 
@@ -155,6 +169,7 @@ def cached_build(maxsize: int) -> Callable[[Callable[..., Built]], CachedBuilder
         build time when this call built it, 0 when it came from the cache. It has
         ``cache_clear()``.
     """
+
     def decorate(build: Callable[..., Built]) -> CachedBuilder[Built]:
         cached = functools.lru_cache(maxsize=maxsize)(build)
 
@@ -163,8 +178,10 @@ def cached_build(maxsize: int) -> Callable[[Callable[..., Built]], CachedBuilder
             hits = cached.cache_info().hits
             built = cached(*args)
             return built, (0.0 if cached.cache_info().hits > hits else built.build_time_s)
+
         # A function carrying an attribute: mypy knows no such callable, hence the
         # ignore and the cast to the Protocol that describes it.
         get.cache_clear = cached.cache_clear  # type: ignore[attr-defined]
         return cast(CachedBuilder[Built], get)
+
     return decorate

@@ -28,6 +28,7 @@ The kink at ``v = 0`` (choice and reason)
 
 Seeds: :mod:`pursuit_ocp.solvers.seeds` (from a direct plan, or the paper's cold start).
 """
+
 from __future__ import annotations
 
 import math
@@ -56,8 +57,10 @@ _BVP_STATUS = {0: "converged", 1: "max_nodes", 2: "singular_jacobian", 3: "bc_to
 #: Output grid: mesh intervals are subdivided to at most horizon / OUTPUT_SAMPLES.
 OUTPUT_SAMPLES = 400
 #: How to read :attr:`PlanResult.costates` of an indirect plan.
-COSTATE_CONVENTION = ("paper (maximum principle): heading = atan2(lam2, lam1), "
-                      "lam = -(multiplier of PursuitProblem.hamiltonian)")
+COSTATE_CONVENTION = (
+    "paper (maximum principle): heading = atan2(lam2, lam1), "
+    "lam = -(multiplier of PursuitProblem.hamiltonian)"
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -120,9 +123,12 @@ def _cost_and_margins(prob: BvpInstance, sol, grid: np.ndarray):
     tar, obs = mesh_reference(prob.data, tt)
     sysm, data = prob.system, prob.data
     n = tt.size
-    L = np.asarray(sysm.problem.running_cost.map(n)(
-        zq[0:2], np.vstack([v, th]), tar, obs, data.margins, data.weights)).ravel()
-    J = float(np.dot(wq, L[:tq.size]))
+    L = np.asarray(
+        sysm.problem.running_cost.map(n)(
+            zq[0:2], np.vstack([v, th]), tar, obs, data.margins, data.weights
+        )
+    ).ravel()
+    J = float(np.dot(wq, L[: tq.size]))
     g_min = np.inf
     if data.n_obstacles:
         g = np.asarray(sysm.problem.margins.map(n)(zq[0:2], obs, data.margins))
@@ -136,24 +142,48 @@ class _Run:
     def __init__(self, tol: float, max_nodes: int):
         self.tol, self.max_nodes = tol, max_nodes
         self.log: list = []
-        self.last: tuple[Any, BvpInstance] | None = None   # (solve_bvp's result, instance)
+        self.last: tuple[Any, BvpInstance] | None = None  # (solve_bvp's result, instance)
 
     def attempt(self, prob: BvpInstance, t, z, label: str, barrier_scale=None):
         t_call = time.perf_counter()
-        res = solve_bvp(prob.fun, prob.bc, t, z, fun_jac=prob.fun_jac, bc_jac=prob.bc_jac,
-                        tol=self.tol, max_nodes=self.max_nodes)
+        res = solve_bvp(
+            prob.fun,
+            prob.bc,
+            t,
+            z,
+            fun_jac=prob.fun_jac,
+            bc_jac=prob.bc_jac,
+            tol=self.tol,
+            max_nodes=self.max_nodes,
+        )
         ok = res.status == 0 and bool(np.all(np.isfinite(res.y)))
-        self.log.append({"stage": label, "eps": prob.eps, "barrier_scale": barrier_scale,
-                         "status": int(res.status), "message": str(res.message),
-                         "niter": int(res.niter), "nodes": int(res.x.size), "success": ok,
-                         "time_s": time.perf_counter() - t_call})
+        self.log.append(
+            {
+                "stage": label,
+                "eps": prob.eps,
+                "barrier_scale": barrier_scale,
+                "status": int(res.status),
+                "message": str(res.message),
+                "niter": int(res.niter),
+                "nodes": int(res.x.size),
+                "success": ok,
+                "time_s": time.perf_counter() - t_call,
+            }
+        )
         self.last = (res, BvpInstance(prob.data, prob.system, prob.w.copy(), prob.eps))
         return res, ok
 
 
-def solve_indirect(data: ProblemData, *, seed: Union[PlanResult, RawSolution, None] = None,
-                   tol: float = 1e-6, max_nodes: int = 2000, cold: bool = False,
-                   continuation: bool = True, exact_first: bool = True) -> IndirectPlan:
+def solve_indirect(
+    data: ProblemData,
+    *,
+    seed: Union[PlanResult, RawSolution, None] = None,
+    tol: float = 1e-6,
+    max_nodes: int = 2000,
+    cold: bool = False,
+    continuation: bool = True,
+    exact_first: bool = True,
+) -> IndirectPlan:
     """Solve the PMP boundary value problem of eq. (9) with ``scipy.integrate.solve_bvp``.
 
     Parameters
@@ -197,30 +227,40 @@ def solve_indirect(data: ProblemData, *, seed: Union[PlanResult, RawSolution, No
     if not data.t_final > data.t0:
         raise SolverError(f"empty horizon: t0={data.t0} >= t_final={data.t_final}")
     if seed is None and not cold:
-        raise SolverError("seed is required unless cold=True (seed with a direct plan, "
-                          "pursuit_ocp.planning.multistart.plan_direct)")
+        raise SolverError(
+            "seed is required unless cold=True (seed with a direct plan, "
+            "pursuit_ocp.planning.multistart.plan_direct)"
+        )
     sysm, build_time = pmp_system(data.n_obstacles)
     t_seed = time.perf_counter()
     if cold:
         t, z = straight_line_seed(data)
         seed_kind = "straight line"
     else:
-        assert seed is not None         # checked above
+        assert seed is not None  # checked above
         t, z = seed_from_plan(data, seed)
         seed_kind = "seed"
     t_start = time.perf_counter()
     seed_time = t_start - t_seed
     run = _Run(tol, max_nodes)
-    res, prob, ok, smoothed = _solve_stages(run, data, sysm, t, z, continuation=continuation,
-                                            exact_first=exact_first)
+    res, prob, ok, smoothed = _solve_stages(
+        run, data, sysm, t, z, continuation=continuation, exact_first=exact_first
+    )
     solve_time = time.perf_counter() - t_start
-    return _indirect_plan(run.log, res, prob, ok=ok, smoothed=smoothed is not None,
-                          seed_kind=seed_kind,
-                          times=(solve_time, build_time, seed_time))
+    return _indirect_plan(
+        run.log,
+        res,
+        prob,
+        ok=ok,
+        smoothed=smoothed is not None,
+        seed_kind=seed_kind,
+        times=(solve_time, build_time, seed_time),
+    )
 
 
-def _solve_stages(run: _Run, data: ProblemData, sysm: PMPSystem, t, z, *,
-                  continuation: bool, exact_first: bool):
+def _solve_stages(
+    run: _Run, data: ProblemData, sysm: PMPSystem, t, z, *, continuation: bool, exact_first: bool
+):
     """The exact law from the seed, then (if needed) the continuations and the exact law
     from their end. Returns the result to report, its instance, whether the exact law
     converged, and the last converged smoothed ``(result, instance)`` or None."""
@@ -244,13 +284,14 @@ def _solve_stages(run: _Run, data: ProblemData, sysm: PMPSystem, t, z, *,
     elif smoothed is not None:
         res, prob = smoothed
     else:
-        assert run.last is not None     # an attempt always ran
+        assert run.last is not None  # an attempt always ran
         res, prob = run.last
     return res, prob, ok, smoothed
 
 
-def _indirect_plan(log: list, res, prob: BvpInstance, *, ok: bool, smoothed: bool,
-                   seed_kind: str, times: tuple) -> IndirectPlan:
+def _indirect_plan(
+    log: list, res, prob: BvpInstance, *, ok: bool, smoothed: bool, seed_kind: str, times: tuple
+) -> IndirectPlan:
     """The plan of the reported ``solve_bvp`` result: trajectory on the output grid,
     dense cost, status. ``times`` = (solve, build, seed) seconds."""
     solve_time, build_time, seed_time = times
@@ -266,41 +307,82 @@ def _indirect_plan(log: list, res, prob: BvpInstance, *, ok: bool, smoothed: boo
     else:
         traj, cost, g_min, costates = None, float("nan"), -np.inf, None
     status, success, message = _verdict(
-        log, res, prob, ok=ok, planned=traj is not None, smoothed=smoothed,
-        keeps_margins=g_min > 0 and np.isfinite(cost), seed_kind=seed_kind)
-    stats = SolverStats(name="solve_bvp", status=status, iterations=iterations,
-                        solve_time_s=solve_time, build_time_s=build_time)
+        log,
+        res,
+        prob,
+        ok=ok,
+        planned=traj is not None,
+        smoothed=smoothed,
+        keeps_margins=g_min > 0 and np.isfinite(cost),
+        seed_kind=seed_kind,
+    )
+    stats = SolverStats(
+        name="solve_bvp",
+        status=status,
+        iterations=iterations,
+        solve_time_s=solve_time,
+        build_time_s=build_time,
+    )
     return IndirectPlan(
-        success=success, status=status, message=message, method="indirect",
-        trajectory=traj, cost=cost, stats=stats, costates=costates,
-        bvp=res, mesh=res.x, eps=prob.eps, stages=tuple(log), seed_time_s=seed_time)
+        success=success,
+        status=status,
+        message=message,
+        method="indirect",
+        trajectory=traj,
+        cost=cost,
+        stats=stats,
+        costates=costates,
+        bvp=res,
+        mesh=res.x,
+        eps=prob.eps,
+        stages=tuple(log),
+        seed_time_s=seed_time,
+    )
 
 
-def _verdict(log: list, res, prob: BvpInstance, *, ok: bool, planned: bool, smoothed: bool,
-             keeps_margins: bool, seed_kind: str) -> tuple[str, bool, str]:
+def _verdict(
+    log: list,
+    res,
+    prob: BvpInstance,
+    *,
+    ok: bool,
+    planned: bool,
+    smoothed: bool,
+    keeps_margins: bool,
+    seed_kind: str,
+) -> tuple[str, bool, str]:
     """``(status, success, message)`` of an indirect solve."""
     success = False
     last = log[-1]
     if ok and planned and keeps_margins:
         status, success = "converged", True
-        message = (f"solve_bvp converged from the {seed_kind} ({len(log)} stage(s), "
-                   f"{res.x.size} mesh nodes, max rms residual {np.max(res.rms_residuals):.1e})")
+        message = (
+            f"solve_bvp converged from the {seed_kind} ({len(log)} stage(s), "
+            f"{res.x.size} mesh nodes, max rms residual {np.max(res.rms_residuals):.1e})"
+        )
     elif ok and planned:
         status = "margin_violated"
         message = "the BVP solution enters an obstacle margin"
     elif smoothed:
         status = "smoothed_only"
-        message = (f"only the smoothed law (eps = {prob.eps:.2g} m/s) converged; the exact "
-                   f"law failed from it: {last['message']}")
+        message = (
+            f"only the smoothed law (eps = {prob.eps:.2g} m/s) converged; the exact "
+            f"law failed from it: {last['message']}"
+        )
     elif not planned:
         status = "nonfinite"
         message = f"solve_bvp produced non-finite values from the {seed_kind}"
     else:
-        status = (_BVP_STATUS.get(res.status, f"status_{res.status}") if res.status != 0
-                  else "continuation_incomplete")
-        message = (f"solve_bvp did not converge from the {seed_kind}: {last['message']} "
-                   f"(last stage {last['stage']}, eps = {last['eps']:.2g}, "
-                   f"barrier scale {last['barrier_scale'] or 1:.2g})")
+        status = (
+            _BVP_STATUS.get(res.status, f"status_{res.status}")
+            if res.status != 0
+            else "continuation_incomplete"
+        )
+        message = (
+            f"solve_bvp did not converge from the {seed_kind}: {last['message']} "
+            f"(last stage {last['stage']}, eps = {last['eps']:.2g}, "
+            f"barrier scale {last['barrier_scale'] or 1:.2g})"
+        )
     return status, success, message
 
 
@@ -310,7 +392,7 @@ def _ramp_barrier(run: _Run, prob: BvpInstance, t, z, w_full, max_stages: int = 
 
     def solve_at(scale, t, z):
         prob.w = w_full.copy()
-        prob.w[3:3 + m] *= scale
+        prob.w[3 : 3 + m] *= scale
         return run.attempt(prob, t, z, "barrier", barrier_scale=scale)
 
     scale = BARRIER_START
@@ -355,5 +437,3 @@ def _ramp_eps(run: _Run, prob: BvpInstance, cur, eps0, eps1, max_stages: int = 2
                 break
     prob.eps = eps
     return cur, eps <= eps1 * (1 + 1e-9)
-
-

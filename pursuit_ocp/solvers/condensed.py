@@ -14,6 +14,7 @@ They read and write fixed NumPy buffers through CasADi's buffer API (a plain cal
 converts every argument, ~150 us here; this is ~20-70 us), and switch to compiled
 code (:mod:`pursuit_ocp.solvers.jit`) when it is there.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -56,9 +57,9 @@ def _path(m: int, N: int, margin_slots: slice, moving_slots: slice, n_par: int) 
     n_ref = 2 * (1 + m) * (2 * N + 1)
     par = ca.SX.sym("par", n_par)
     p0, p_end, h = par[0:2], par[2:4], par[4]
-    w = par[5:8 + m]
+    w = par[5 : 8 + m]
     d = par[margin_slots]
-    ref = ca.reshape(par[8 + 2 * m:8 + 2 * m + n_ref], 2 * (1 + m), 2 * N + 1)
+    ref = ca.reshape(par[8 + 2 * m : 8 + 2 * m + n_ref], 2 * (1 + m), 2 * N + 1)
     moving = par[moving_slots].T
     free = ca.SX.sym("P", 2 * (N - 1))
     X = ca.horzcat(p0, ca.reshape(free, 2, N - 1), p_end)
@@ -72,23 +73,46 @@ def _path(m: int, N: int, margin_slots: slice, moving_slots: slice, n_par: int) 
         return prob.margins_along(P, ref[2:, cols], d)
 
     g_mid = margins(mid, slice(1, 2 * N, 2)) if m else ca.SX(0, N)
-    return _Path(problem=prob, par=par, free=free, h=h, w=w, ref=ref, X=X, step=step, speed=speed,
-                 mid=mid, g_mid=g_mid, margins=margins)
+    return _Path(
+        problem=prob,
+        par=par,
+        free=free,
+        h=h,
+        w=w,
+        ref=ref,
+        X=X,
+        step=step,
+        speed=speed,
+        mid=mid,
+        g_mid=g_mid,
+        margins=margins,
+    )
 
 
-def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict,
-                    hard_margins: bool = True):
+def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict, hard_margins: bool = True):
     """``newton_fgh``, ``newton_f`` and the band indices of the Hessian's nonzeros."""
-    prob, ref, w, free, par, speed = (path.problem, path.ref, path.w, path.free, path.par,
-                                      path.speed)
+    prob, ref, w, free, par, speed = (
+        path.problem,
+        path.ref,
+        path.w,
+        path.free,
+        path.par,
+        path.speed,
+    )
     g_node = path.margins(path.X[:, 1:], slice(2, 2 * N + 1, 2)) if m else ca.SX(0, N)
     controls = ca.vertcat(speed, ca.SX.zeros(1, N))  # heading does not enter the cost
-    cost = path.h * ca.sum2(prob.stage_cost_lifted.map(N)(
-        path.mid, controls, ref[0:2, 1::2], path.g_mid, ca.repmat(w, 1, N)))
+    cost = path.h * ca.sum2(
+        prob.stage_cost_lifted.map(N)(
+            path.mid, controls, ref[0:2, 1::2], path.g_mid, ca.repmat(w, 1, N)
+        )
+    )
     # The domain: positive iff every simple bound of the lifted NLP holds strictly.
     # Barrier-only (the paper's formulation): the nodes' margins are no bounds.
-    room = ca.vertcat(ca.vec(SIGMA_MAX * w[2] - speed), ca.vec(path.g_mid - eps),
-                      ca.vec(g_node - eps) if hard_margins else ca.SX(0, 1))
+    room = ca.vertcat(
+        ca.vec(SIGMA_MAX * w[2] - speed),
+        ca.vec(path.g_mid - eps),
+        ca.vec(g_node - eps) if hard_margins else ca.SX(0, 1),
+    )
     domain = ca.mmin(room)
     hess, grad = ca.hessian(cost, free)
     lower = ca.tril(hess)
@@ -100,8 +124,12 @@ def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict,
     # Flat indices into LAPACK's lower band storage ab[i - j, j] = H[i, j].
     band_index = (rows - cols) * n + cols
     # (CasADi's stubs leave SXElem, what SX.nonzeros() gives, out of vertcat's arguments.)
-    fgh = ca.Function("newton_fgh", [free, par], [ca.vertcat(
-        cost, domain, grad, ca.vertcat(*lower.nonzeros()))], opts)  # type: ignore[call-overload]
+    fgh = ca.Function(
+        "newton_fgh",
+        [free, par],
+        [ca.vertcat(cost, domain, grad, ca.vertcat(*lower.nonzeros()))],
+        opts,
+    )  # type: ignore[call-overload]
     f = ca.Function("newton_f", [free, par], [ca.vertcat(cost, domain)], opts)
     return fgh, f, band_index
 
@@ -113,19 +141,31 @@ def _solution_function(path: _Path, m: int, N: int, opts: dict) -> ca.Function:
     # NLP (CasADi's sign, L = J + lam^T g): stationarity in (v_k, theta_k) gives
     # lam_k = dl_k/dv e_theta + (h/2) grad_mid l_k, l_k the integrand of interval k.
     mid_s, speed_s = ca.SX.sym("mid", 2, N), ca.SX.sym("v", 1, N)
-    integrand = ca.sum2(prob.stage_cost_lifted.map(N)(
-        mid_s, ca.vertcat(speed_s, ca.SX.zeros(1, N)), ref[0:2, 1::2],
-        path.margins(mid_s, slice(1, 2 * N, 2)) if m else ca.SX(0, N), ca.repmat(w, 1, N)))
+    integrand = ca.sum2(
+        prob.stage_cost_lifted.map(N)(
+            mid_s,
+            ca.vertcat(speed_s, ca.SX.zeros(1, N)),
+            ref[0:2, 1::2],
+            path.margins(mid_s, slice(1, 2 * N, 2)) if m else ca.SX(0, N),
+            ca.repmat(w, 1, N),
+        )
+    )
     dl_dmid = ca.reshape(ca.gradient(integrand, ca.vec(mid_s)), 2, N)
     dl_dv = ca.reshape(ca.gradient(integrand, ca.vec(speed_s)), 1, N)
     heading = path.step / ca.repmat(ca.fmax(speed * h, 1e-300), 2, 1)
     lam = ca.repmat(dl_dv, 2, 1) * heading + 0.5 * h * dl_dmid
-    lam = ca.substitute(lam, ca.vertcat(ca.vec(mid_s), ca.vec(speed_s)),
-                        ca.vertcat(ca.vec(mid), ca.vec(speed)))
-    dl_dmid = ca.substitute(dl_dmid, ca.vertcat(ca.vec(mid_s), ca.vec(speed_s)),
-                            ca.vertcat(ca.vec(mid), ca.vec(speed)))
-    return ca.Function("newton_solution", [path.free, path.par], [
-        ca.vertcat(ca.vec(path.g_mid), ca.vec(lam), ca.vec(dl_dmid))], opts)
+    lam = ca.substitute(
+        lam, ca.vertcat(ca.vec(mid_s), ca.vec(speed_s)), ca.vertcat(ca.vec(mid), ca.vec(speed))
+    )
+    dl_dmid = ca.substitute(
+        dl_dmid, ca.vertcat(ca.vec(mid_s), ca.vec(speed_s)), ca.vertcat(ca.vec(mid), ca.vec(speed))
+    )
+    return ca.Function(
+        "newton_solution",
+        [path.free, path.par],
+        [ca.vertcat(ca.vec(path.g_mid), ca.vec(lam), ca.vec(dl_dmid))],
+        opts,
+    )
 
 
 class CondensedFunctions:
@@ -172,8 +212,9 @@ class CondensedFunctions:
         Held while the buffers are in use and while compiled functions are adopted.
     """
 
-    def __init__(self, n_obstacles: int, nodes: int, safety_epsilon: float,
-                 hard_margins: bool = True):
+    def __init__(
+        self, n_obstacles: int, nodes: int, safety_epsilon: float, hard_margins: bool = True
+    ):
         m, N = n_obstacles, nodes
         n_ref = 2 * (1 + m) * (2 * N + 1)
         self.margin_slots = slice(8 + m, 8 + 2 * m)
@@ -182,8 +223,9 @@ class CondensedFunctions:
         n_par = 8 + 2 * m + n_ref + N
         path = _path(m, N, self.margin_slots, self.moving_slots, n_par)
         opts = {"cse": False}
-        self._fgh, self._f, self.band_index = _cost_functions(path, m, N, safety_epsilon, opts,
-                                                              hard_margins)
+        self._fgh, self._f, self.band_index = _cost_functions(
+            path, m, N, safety_epsilon, opts, hard_margins
+        )
         self._solution = _solution_function(path, m, N, opts)
         n = self.n_free = 2 * (N - 1)
         self.x, self.trial = np.zeros(n), np.zeros(n)
@@ -221,8 +263,9 @@ class CondensedFunctions:
         """Switch to compiled functions, building them if needed (see
         :meth:`~pursuit_ocp.solvers.newton.CondensedNewton.compile`)."""
         if not self.compiled:
-            ready = jit.compiled(self.functions, self.key, wait=wait,
-                                 on_ready=None if wait else self._adopt)
+            ready = jit.compiled(
+                self.functions, self.key, wait=wait, on_ready=None if wait else self._adopt
+            )
             if ready:
                 self._adopt(ready)
         return self.compiled
@@ -238,12 +281,22 @@ class CondensedFunctions:
         """
         N = self.moving_slots.stop - self.moving_slots.start
         h = (data.t_final - data.t0) / N
-        return np.concatenate([data.start, ref[0:2, -1], [h], data.weights, data.margins,
-                               ref.ravel(order="F"), np.ones(N)])
+        return np.concatenate(
+            [
+                data.start,
+                ref[0:2, -1],
+                [h],
+                data.weights,
+                data.margins,
+                ref.ravel(order="F"),
+                np.ones(N),
+            ]
+        )
 
 
-def cache_key(n_obstacles: int, nodes: int, safety_epsilon: float,
-              hard_margins: bool = True) -> str:
+def cache_key(
+    n_obstacles: int, nodes: int, safety_epsilon: float, hard_margins: bool = True
+) -> str:
     """The name of the compiled functions of one (m, N, ε, margin mode) in the compiled cache
     (:mod:`pursuit_ocp.solvers.jit`): a digest of everything they depend on (this
     module, the model, the platform)."""

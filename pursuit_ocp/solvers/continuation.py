@@ -5,6 +5,7 @@ cost: Newton's method (:mod:`pursuit_ocp.solvers.newton`) cannot start there.
 :func:`enter_domain` solves it by continuation in the bounds instead, moving the
 margins and the barrier back to the true ones round by round.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -29,9 +30,15 @@ MARGIN_GROWTH, MARGIN_ROUNDS = 0.8, 40
 MIN_SPEED_DROP = 0.05
 
 
-def enter_domain(iterate: Callable, fns: CondensedFunctions, X0: np.ndarray,
-                 data: ProblemData, ref: np.ndarray, budget: int, safety_epsilon: float
-                 ) -> tuple[np.ndarray, str, bool, int]:
+def enter_domain(
+    iterate: Callable,
+    fns: CondensedFunctions,
+    X0: np.ndarray,
+    data: ProblemData,
+    ref: np.ndarray,
+    budget: int,
+    safety_epsilon: float,
+) -> tuple[np.ndarray, str, bool, int]:
     """Solve from a guess outside the domain, by continuation in the bounds.
 
     Every margin is shrunk below the path's clearance of that obstacle
@@ -72,14 +79,19 @@ def enter_domain(iterate: Callable, fns: CondensedFunctions, X0: np.ndarray,
     m, N = data.n_obstacles, X0.shape[1] - 1
     X = np.array(X0, dtype=float)
     X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
-    path = _Path(data, ref[0:2, -1], fns.par[fns.moving_slots] > 0.5,
-                 (data.t_final - data.t0) / N, ref[2:].reshape(m, 2, 2 * N + 1))
+    path = _Path(
+        data,
+        ref[0:2, -1],
+        fns.par[fns.moving_slots] > 0.5,
+        (data.t_final - data.t0) / N,
+        ref[2:].reshape(m, 2, 2 * N + 1),
+    )
     speed = np.hypot(*np.diff(X, axis=1))[path.moving] / path.h / data.v_max
     if speed.size and speed.min() < GUESS_SPEEDS[0]:
         return X0[:, 1:-1].ravel(order="F"), "guess outside the domain", False, 0
     floor = 2 * safety_epsilon
     P = X[:, 1:-1].ravel(order="F")
-    margin_sq = np.minimum(data.margins ** 2, path.clearance(X) - floor)
+    margin_sq = np.minimum(data.margins**2, path.clearance(X) - floor)
     v_cur = max(data.v_max, path.fastest(X) / GUESS_SPEEDS[1])
     if np.any(margin_sq < 0) or not np.all(np.isfinite(margin_sq)):
         return P, "guess outside the domain", False, 0
@@ -91,10 +103,10 @@ class _Path:
     """What the continuation measures on a path: speeds and clearances."""
 
     data: ProblemData
-    end: np.ndarray           # (2,) the target at t_final, m
-    moving: np.ndarray        # (N,) bool, the intervals that move
-    h: float                  # interval length, s
-    obstacles: np.ndarray     # (m, 2, 2N+1) obstacle positions on the half-grid, m
+    end: np.ndarray  # (2,) the target at t_final, m
+    moving: np.ndarray  # (N,) bool, the intervals that move
+    h: float  # interval length, s
+    obstacles: np.ndarray  # (m, 2, 2N+1) obstacle positions on the half-grid, m
 
     def fastest(self, Y: np.ndarray) -> float:
         """The fastest moving interval of nodes Y (2, N+1), m/s."""
@@ -110,23 +122,31 @@ class _Path:
         N = Y.shape[1] - 1
         pts = np.empty((2, 2 * N + 1))
         pts[:, 0::2], pts[:, 1::2] = Y, 0.5 * (Y[:, :-1] + Y[:, 1:])
-        return np.min(np.sum((pts[None, :, 1:] - self.obstacles[:, :, 1:]) ** 2, axis=1),
-                      axis=1)
+        return np.min(np.sum((pts[None, :, 1:] - self.obstacles[:, :, 1:]) ** 2, axis=1), axis=1)
 
 
-def _rounds(iterate: Callable, fns: CondensedFunctions, path: _Path, P: np.ndarray,
-            margin_sq: np.ndarray, v_cur: float, budget: int, floor: float):
+def _rounds(
+    iterate: Callable,
+    fns: CondensedFunctions,
+    path: _Path,
+    P: np.ndarray,
+    margin_sq: np.ndarray,
+    v_cur: float,
+    budget: int,
+    floor: float,
+):
     """The continuation's rounds from margins ``margin_sq`` (m^2) and barrier ``v_cur``
     (m/s) to the true ones; restores them in ``fns.par``. Returns as :func:`enter_domain`."""
     data = path.data
-    true_sq, v_true = data.margins ** 2, data.v_max
+    true_sq, v_true = data.margins**2, data.v_max
     total = 0
     for _ in range(MARGIN_ROUNDS):
         done = bool(np.all(margin_sq >= true_sq)) and v_cur <= v_true
         fns.par[fns.margin_slots] = np.sqrt(np.minimum(margin_sq, true_sq))
         fns.par[fns.v_max_slot] = v_cur
         P, status, converged, it = iterate(
-            P, tolerance=None if done else 1.0, max_iter=budget - total)
+            P, tolerance=None if done else 1.0, max_iter=budget - total
+        )
         total += it
         if done or not converged or total >= budget:
             break
@@ -135,7 +155,7 @@ def _rounds(iterate: Callable, fns: CondensedFunctions, path: _Path, P: np.ndarr
         margin_sq = np.minimum(true_sq, margin_sq + MARGIN_GROWTH * np.maximum(gap, 0.0))
         v_next = max(v_true, v_cur - MARGIN_GROWTH * (v_cur - path.fastest(Y) / SIGMA_MAX))
         if v_next > v_true and v_next > (1 - MIN_SPEED_DROP) * v_cur:
-            status = "the barrier continuation stalls"    # the path will not slow down
+            status = "the barrier continuation stalls"  # the path will not slow down
             break
         v_cur = v_next
     fns.par[fns.margin_slots] = data.margins

@@ -20,6 +20,7 @@ else ``~/.cache/pursuit_ocp``. ``PURSUIT_OCP_JIT=0`` turns compiled functions
 off; without a C compiler (``$CC``, else ``cc``) nothing is compiled, but
 cached entries are still loaded.
 """
+
 from __future__ import annotations
 
 import os
@@ -36,7 +37,7 @@ import casadi as ca
 
 try:
     import fcntl
-except ImportError:                     # not a POSIX system: nothing is compiled
+except ImportError:  # not a POSIX system: nothing is compiled
     fcntl = None  # type: ignore[assignment]  # the optional-import idiom: None off POSIX
 
 __all__ = ["cache_dir", "enabled", "load", "compiled", "platform_tag", "FLAGS"]
@@ -47,7 +48,7 @@ FLAGS = ("-O1", "-shared", "-fPIC")
 COMPILE_TIMEOUT_S = 900
 
 _lock = threading.Lock()
-_waiting: dict[str, list] = {}      # key -> callbacks of a build in progress here
+_waiting: dict[str, list] = {}  # key -> callbacks of a build in progress here
 _done: dict[str, threading.Event] = {}
 
 
@@ -93,8 +94,13 @@ def load(functions: Sequence[ca.Function], key: str) -> Optional[dict]:
         return None
 
 
-def compiled(functions: Sequence[ca.Function], key: str, *, wait: bool = False,
-             on_ready: Optional[Callable[[dict], None]] = None) -> Optional[dict]:
+def compiled(
+    functions: Sequence[ca.Function],
+    key: str,
+    *,
+    wait: bool = False,
+    on_ready: Optional[Callable[[dict], None]] = None,
+) -> Optional[dict]:
     """The compiled twins of ``functions``, from the cache or compiled now.
 
     Parameters
@@ -128,8 +134,9 @@ def compiled(functions: Sequence[ca.Function], key: str, *, wait: bool = False,
             _waiting[key].append(on_ready)
         done = _done[key]
     if starting:
-        threading.Thread(target=_build_and_tell, args=(functions, key), name=f"jit-{key[:12]}",
-                         daemon=True).start()
+        threading.Thread(
+            target=_build_and_tell, args=(functions, key), name=f"jit-{key[:12]}", daemon=True
+        ).start()
     if not wait:
         return None
     done.wait(COMPILE_TIMEOUT_S)
@@ -139,7 +146,7 @@ def compiled(functions: Sequence[ca.Function], key: str, *, wait: bool = False,
 def _build_and_tell(functions, key: str) -> None:
     try:
         ok = _build(functions, key)
-    except Exception:                   # nothing may escape a background thread
+    except Exception:  # nothing may escape a background thread
         ok = False
     with _lock:
         callbacks = _waiting.pop(key, [])
@@ -148,7 +155,7 @@ def _build_and_tell(functions, key: str) -> None:
     for tell in callbacks if result is not None else ():
         try:
             tell(result)
-        except Exception:               # a caller's callback: its failure is its own
+        except Exception:  # a caller's callback: its failure is its own
             pass
 
 
@@ -169,11 +176,11 @@ def _build(functions, key: str) -> bool:
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:         # another build of it runs: wait for that one
+        except BlockingIOError:  # another build of it runs: wait for that one
             return _await(fd, path)
-        if path.exists():               # it finished while we looked
+        if path.exists():  # it finished while we looked
             return True
-        for leftover in folder.glob(f".{key}.*"):   # of builds that died
+        for leftover in folder.glob(f".{key}.*"):  # of builds that died
             leftover.unlink(missing_ok=True)
         stem = f".{key}.{os.getpid()}"
         gen = ca.CodeGenerator("pursuit_functions.c", {"with_header": False})
@@ -183,22 +190,29 @@ def _build(functions, key: str) -> bool:
         source.write_text(gen.dump())
         binary = folder / f"{stem}.so.tmp"
         compiler = _compiler()
-        if compiler is None:            # gone since enabled() looked: no build
+        if compiler is None:  # gone since enabled() looked: no build
             return False
         # The compiler outlives this process if need be (it holds the lock), installs
         # the entry by renaming, then removes its source.
-        script = (f"{shlex.quote(compiler)} {' '.join(FLAGS)} -o {shlex.quote(str(binary))} "
-                  f"{shlex.quote(str(source))} && mv -f {shlex.quote(str(binary))} "
-                  f"{shlex.quote(str(path))}; rm -f {shlex.quote(str(source))} "
-                  f"{shlex.quote(str(binary))}")
-        proc = subprocess.Popen(["sh", "-c", script], start_new_session=True, pass_fds=(fd,),
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        script = (
+            f"{shlex.quote(compiler)} {' '.join(FLAGS)} -o {shlex.quote(str(binary))} "
+            f"{shlex.quote(str(source))} && mv -f {shlex.quote(str(binary))} "
+            f"{shlex.quote(str(path))}; rm -f {shlex.quote(str(source))} "
+            f"{shlex.quote(str(binary))}"
+        )
+        proc = subprocess.Popen(
+            ["sh", "-c", script],
+            start_new_session=True,
+            pass_fds=(fd,),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         proc.wait(COMPILE_TIMEOUT_S)
         return path.exists()
     except (OSError, RuntimeError, subprocess.SubprocessError):
         return False
     finally:
-        os.close(fd)                    # our hold ends; a running compiler keeps its own
+        os.close(fd)  # our hold ends; a running compiler keeps its own
 
 
 def _await(fd: int, path: Path) -> bool:

@@ -38,6 +38,7 @@ to IPOPT: guesses it cannot enter (crawling just above a standstill), optima
 where a node presses its margin bound (the nodes' margins are bounds without a
 barrier), and searches that stall.
 """
+
 from __future__ import annotations
 
 import time
@@ -105,8 +106,16 @@ class CondensedNewton:
 
     solver = "newton"
 
-    def __init__(self, n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                 tolerance: float = 1e-8, max_iter: int = 80, hard_margins: bool = True):
+    def __init__(
+        self,
+        n_obstacles: int,
+        nodes: int,
+        *,
+        safety_epsilon: float = 1e-4,
+        tolerance: float = 1e-8,
+        max_iter: int = 80,
+        hard_margins: bool = True,
+    ):
         if nodes < 2:
             raise SolverError(f"nodes must be >= 2, got {nodes}")
         t_build = time.perf_counter()
@@ -123,8 +132,9 @@ class CondensedNewton:
         self._out, self._out_f, self._band = fns.out, fns.out_f, fns.band
         self._groups: Grouping | None = None
         self._seconds_solving = 0.0
-        self._jit_after_s = JIT_AFTER * COMPILE_S_PER_INSTRUCTION * sum(
-            f.n_instructions() for f in fns.functions)
+        self._jit_after_s = (
+            JIT_AFTER * COMPILE_S_PER_INSTRUCTION * sum(f.n_instructions() for f in fns.functions)
+        )
         self.build_time_s = time.perf_counter() - t_build
 
     @property
@@ -155,8 +165,9 @@ class CondensedNewton:
         """Target and obstacle positions on the half-grid, shape (2(1+m), 2N+1), m."""
         return reference_samples(data, self.nodes)
 
-    def objective(self, data: ProblemData, X: np.ndarray,
-                  standing: np.ndarray | None = None) -> tuple[float, float]:
+    def objective(
+        self, data: ProblemData, X: np.ndarray, standing: np.ndarray | None = None
+    ) -> tuple[float, float]:
         """The condensed objective at node positions ``X``, as the line search sees it.
 
         Parameters
@@ -182,8 +193,9 @@ class CondensedNewton:
             self._fns.eval_f()
             return float(self._out_f[0]), float(self._out_f[1])
 
-    def gradient(self, data: ProblemData, X: np.ndarray,
-                 standing: np.ndarray | None = None) -> np.ndarray:
+    def gradient(
+        self, data: ProblemData, X: np.ndarray, standing: np.ndarray | None = None
+    ) -> np.ndarray:
         """dJ/dP of :meth:`objective` at the interior nodes of ``X`` (arguments as there).
 
         Returns
@@ -194,24 +206,35 @@ class CondensedNewton:
         with self._fns.lock:
             self._load(data, X, standing)
             self._fns.eval_fgh()
-            return self._out[2:2 + self._fns.n_free].copy()
+            return self._out[2 : 2 + self._fns.n_free].copy()
 
     def _load(self, data: ProblemData, X: np.ndarray, standing: np.ndarray | None) -> None:
         """Put an instance, a standing set and interior nodes into the buffers."""
         if data.n_obstacles != self.n_obstacles:
-            raise SolverError(f"data has {data.n_obstacles} obstacles, "
-                              f"this solver {self.n_obstacles}")
+            raise SolverError(
+                f"data has {data.n_obstacles} obstacles, this solver {self.n_obstacles}"
+            )
         X = np.asarray(X, dtype=float)
         if X.shape != (2, self.nodes + 1):
             raise SolverError(f"X must have shape (2, {self.nodes + 1}), got {X.shape}")
         self._par[:] = self._fns.parameters(data, self.reference(data))
-        self._set_standing(np.zeros(self.nodes, dtype=bool) if standing is None
-                           else np.asarray(standing, dtype=bool))
+        self._set_standing(
+            np.zeros(self.nodes, dtype=bool)
+            if standing is None
+            else np.asarray(standing, dtype=bool)
+        )
         self._x[:] = X[:, 1:-1].ravel(order="F")
 
-    def solve(self, data: ProblemData, X0: np.ndarray, V0: np.ndarray | None = None,
-              Theta0: np.ndarray | None = None, *, reference: np.ndarray | None = None,
-              lam_g: np.ndarray | None = None) -> RawSolution:
+    def solve(
+        self,
+        data: ProblemData,
+        X0: np.ndarray,
+        V0: np.ndarray | None = None,
+        Theta0: np.ndarray | None = None,
+        *,
+        reference: np.ndarray | None = None,
+        lam_g: np.ndarray | None = None,
+    ) -> RawSolution:
         """Solve from the node positions of a guess.
 
         Parameters
@@ -243,33 +266,43 @@ class CondensedNewton:
         with self._fns.lock:
             t_start = time.perf_counter()
             self._par[:] = self._fns.parameters(data, ref)
-            self._v_true = data.v_max       # the continuation raises the barrier in _par
+            self._v_true = data.v_max  # the continuation raises the barrier in _par
             X, standing, status, converged, it = self._active_set(X0, data, ref)
             self._x[:] = X[:, 1:-1].ravel(order="F")
-            if not converged:     # report cost and the rest at the returned point
+            if not converged:  # report cost and the rest at the returned point
                 self._set_standing(standing)
                 self._fns.eval_fgh()
             cost = self._out[0]
             self._fns.eval_solution()
             # Copies: the buffers are overwritten by the next solve.
-            S = self._fns.out_solution[:m * N].reshape(m, N, order="F").copy()
-            lam = self._fns.out_solution[m * N:(m + 2) * N].reshape(2, N, order="F").copy()
-            dl_dmid = self._fns.out_solution[(m + 2) * N:].reshape(2, N, order="F")
+            S = self._fns.out_solution[: m * N].reshape(m, N, order="F").copy()
+            lam = self._fns.out_solution[m * N : (m + 2) * N].reshape(2, N, order="F").copy()
+            dl_dmid = self._fns.out_solution[(m + 2) * N :].reshape(2, N, order="F")
             if standing.any():
                 lam = standing_multipliers(lam, dl_dmid, standing, self._par[4])
             elapsed = time.perf_counter() - t_start
         self._seconds_solving += elapsed
         if not self.compiled and self._seconds_solving >= self._jit_after_s:
-            self._seconds_solving = -np.inf      # ask once
+            self._seconds_solving = -np.inf  # ask once
             self.compile(wait=False)
         dX = X[:, 1:] - X[:, :-1]
         V = np.hypot(dX[0], dX[1]) / ((data.t_final - data.t0) / N)
         if standing.any():
             V[standing] = 0.0
         return RawSolution(
-            X=X, V=V, Theta=headings(dX, standing), S=S, cost=float(cost), lam_dyn=lam,
-            lam_g=np.zeros(0), status=status, success=converged, iterations=it,
-            solve_time_s=elapsed, solver=self.solver)
+            X=X,
+            V=V,
+            Theta=headings(dX, standing),
+            S=S,
+            cost=float(cost),
+            lam_dyn=lam,
+            lam_g=np.zeros(0),
+            status=status,
+            success=converged,
+            iterations=it,
+            solve_time_s=elapsed,
+            solver=self.solver,
+        )
 
     def _active_set(self, X0: np.ndarray, data: ProblemData, ref: np.ndarray):
         """Newton's method with the standing intervals as an active set.
@@ -285,19 +318,19 @@ class CondensedNewton:
         N = self.nodes
         X = np.array(X0, dtype=float)
         X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
-        unit = self._par[4] * data.v_max                    # h v_max, m
+        unit = self._par[4] * data.v_max  # h v_max, m
         step = X[:, 1:] - X[:, :-1]
         standing = step[0] ** 2 + step[1] ** 2 < (STANDSTILL * unit) ** 2
         X = merged(X, standing)
         total = 0
         for _ in range(ACTIVE_SET_CHANGES + 1):
             self._set_standing(standing)
-            budget = self.max_iter - total       # all rounds share one iteration limit
-            P, status, converged, it = self._iterate(X[:, 1:-1].ravel(order="F"),
-                                                     max_iter=budget)
+            budget = self.max_iter - total  # all rounds share one iteration limit
+            P, status, converged, it = self._iterate(X[:, 1:-1].ravel(order="F"), max_iter=budget)
             if status == "guess outside the domain":
                 P, status, converged, it = enter_domain(
-                    self._iterate, self._fns, X, data, ref, budget, self.safety_epsilon)
+                    self._iterate, self._fns, X, data, ref, budget, self.safety_epsilon
+                )
             total += it
             X = np.column_stack([X[:, 0], P.reshape(2, N - 1, order="F"), X[:, -1]])
             if total >= self.max_iter and not converged:
@@ -312,10 +345,10 @@ class CondensedNewton:
                 continue
             if not converged:
                 return X, standing, status, False, total
-            release = releases(self._out[2:2 + P.size], standing, data.w_v / data.v_max)
+            release = releases(self._out[2 : 2 + P.size], standing, data.w_v / data.v_max)
             if not release:
                 return X, standing, status, True, total
-            before = standing.copy()      # each split measured on the round's runs
+            before = standing.copy()  # each split measured on the round's runs
             for k, direction in release:
                 X = split(X, before, k, direction * SPLIT * unit)
                 standing[k] = False
@@ -325,8 +358,9 @@ class CondensedNewton:
         self._par[self._fns.moving_slots] = ~standing
         self._groups = Grouping(standing) if standing.any() else None
 
-    def _iterate(self, P: np.ndarray, *, tolerance: float | None = None,
-                 max_iter: int | None = None) -> tuple[np.ndarray, str, bool, int]:
+    def _iterate(
+        self, P: np.ndarray, *, tolerance: float | None = None, max_iter: int | None = None
+    ) -> tuple[np.ndarray, str, bool, int]:
         """Damped Newton from interior nodes ``P``; ``self._par`` holds the instance.
 
         ``tolerance`` and ``max_iter`` default to the solver's; a standstill
@@ -345,20 +379,20 @@ class CondensedNewton:
         if not (out[1] > 0 and np.isfinite(out[0])):
             return x.copy(), "guess outside the domain", False, 0
         groups = self._groups
-        if groups is not None and groups.n_groups == 0:    # every node tied to an end
-            if groups.standing.all():                        # p_0 = p_N: not this path's case
+        if groups is not None and groups.n_groups == 0:  # every node tied to an end
+            if groups.standing.all():  # p_0 = p_N: not this path's case
                 return x.copy(), "every interval standing", False, 0
-            return x.copy(), "converged", True, 0            # nothing free; releases decide
+            return x.copy(), "converged", True, 0  # nothing free; releases decide
         shift, damped, pinned = 0.0, 0, 0
         start_room = out[1]
         for it in range(max_iter + 1):
-            cost, grad = out[0], out[2:2 + n].copy()
-            if not np.isfinite(out.sum()):   # a NaN or inf: e.g. a moving interval of length 0
+            cost, grad = out[0], out[2 : 2 + n].copy()
+            if not np.isfinite(out.sum()):  # a NaN or inf: e.g. a moving interval of length 0
                 return x.copy(), "derivatives not finite", False, it
             self._band.fill(0.0)
-            flat[self._fns.band_index] = out[2 + n:]
+            flat[self._fns.band_index] = out[2 + n :]
             band = self._band
-            if groups is not None:    # standing intervals: the merged nodes' variables
+            if groups is not None:  # standing intervals: the merged nodes' variables
                 band, grad = groups.reduce_band(band), groups.reduce(grad)
             factor, shift = shifted_cholesky(band, shift)
             if factor is None:
@@ -368,8 +402,11 @@ class CondensedNewton:
             decrement = -float(grad @ direction)
             if groups is not None:
                 direction = groups.expand(direction)
-            if shift == 0.0 and 0.5 * decrement <= 1e-3 * tolerance * max(1.0, abs(cost)) \
-                    and np.abs(grad).max() <= tolerance:
+            if (
+                shift == 0.0
+                and 0.5 * decrement <= 1e-3 * tolerance * max(1.0, abs(cost))
+                and np.abs(grad).max() <= tolerance
+            ):
                 return x.copy(), "converged", True, it
             if it == max_iter:
                 break
@@ -403,8 +440,9 @@ class CondensedNewton:
                 return x.copy(), "a margin bound is active", False, it + 1
         return x.copy(), "max_iter", False, max_iter
 
-    def _backtrack(self, keep: np.ndarray, direction: np.ndarray, cost: float,
-                   decrement: float) -> tuple[float | None, float]:
+    def _backtrack(
+        self, keep: np.ndarray, direction: np.ndarray, cost: float, decrement: float
+    ) -> tuple[float | None, float]:
         """Armijo backtracking from ``keep`` along ``direction``, halving from 1/2.
 
         Leaves the accepted point in ``self._trial`` and returns its step length and

@@ -37,6 +37,7 @@ Augmented system
     times. ``fun_jac`` (shape (4, 4, M)) and ``bc_jac`` are CasADi's exact Jacobians of the
     composite (chain rule through the control law included).
 """
+
 from __future__ import annotations
 
 import math
@@ -101,11 +102,17 @@ class PMPSystem:
 
         # Paper's Hamiltonian from the project's minimum-principle one.
         H = -prob.hamiltonian(p, -lam, u, p_tar, P_obs, d, w)
-        self.hamiltonian = ca.Function("H_pmp", [p, lam, u] + data_in, [H],
-                                       ["p", "lam", "u"] + data_names, ["H"])
+        self.hamiltonian = ca.Function(
+            "H_pmp", [p, lam, u] + data_in, [H], ["p", "lam", "u"] + data_names, ["H"]
+        )
         lam_dot_u = -ca.gradient(H, p)
-        self.costate_rhs = ca.Function("lam_dot", [p, lam, u] + data_in, [lam_dot_u],
-                                       ["p", "lam", "u"] + data_names, ["lam_dot"])
+        self.costate_rhs = ca.Function(
+            "lam_dot",
+            [p, lam, u] + data_in,
+            [lam_dot_u],
+            ["p", "lam", "u"] + data_names,
+            ["lam_dot"],
+        )
 
         # Heading: dH/dtheta = A cos(theta) + B sin(theta)  ->  maximiser atan2(A, -B).
         H_th = ca.gradient(H, theta)
@@ -118,43 +125,63 @@ class PMPSystem:
         beta_r = ca.jacobian(E, r)
         beta = ca.substitute(beta_r, r, 1)
         alpha = ca.substitute(E - beta_r * r, r, 1)
-        v_u = v_max + beta / alpha           # root of alpha + beta / (v_max - v) = 0
+        v_u = v_max + beta / alpha  # root of alpha + beta / (v_max - v) = 0
         v_exact = ca.fmax(0, v_u)
         # Smooth max (v_u + sqrt(v_u^2 + eps^2)) / 2, without cancellation for v_u << 0.
         s = ca.sqrt(v_u * v_u + eps * eps)
         v_smooth = ca.if_else(v_u >= 0, 0.5 * (v_u + s), 0.5 * eps * eps / (s - v_u))
 
         self._structure_fns = ca.Function(
-            "structure", [p, lam, u, r] + data_in,
-            [H_th, A, B, E, ca.jacobian(ca.gradient(H, v), v), ca.jacobian(H_th, theta)])
+            "structure",
+            [p, lam, u, r] + data_in,
+            [H_th, A, B, E, ca.jacobian(ca.gradient(H, v), v), ca.jacobian(H_th, theta)],
+        )
         self.speed_unprojected = ca.Function("v_u", [lam, w], [v_u], ["lam", "w"], ["v_u"])
-        self.controls = ca.Function("u_star", [lam, w], [v_exact, theta_star],
-                                    ["lam", "w"], ["v", "theta"])
-        self.controls_smooth = ca.Function("u_star_eps", [lam, w, eps], [v_smooth, theta_star],
-                                           ["lam", "w", "eps"], ["v", "theta"])
+        self.controls = ca.Function(
+            "u_star", [lam, w], [v_exact, theta_star], ["lam", "w"], ["v", "theta"]
+        )
+        self.controls_smooth = ca.Function(
+            "u_star_eps", [lam, w, eps], [v_smooth, theta_star], ["lam", "w", "eps"], ["v", "theta"]
+        )
 
         z = ca.SX.sym("z", 4)
         names = ["z"] + data_names
-        for suffix, v_star, extra, extra_names in (("", v_exact, [], []),
-                                                    ("_smooth", v_smooth, [eps], ["eps"])):
+        for suffix, v_star, extra, extra_names in (
+            ("", v_exact, [], []),
+            ("_smooth", v_smooth, [eps], ["eps"]),
+        ):
             u_star = ca.vertcat(v_star, theta_star)
-            rhs = ca.vertcat(prob.dynamics(p, u_star),
-                             ca.substitute(lam_dot_u, u, u_star))
+            rhs = ca.vertcat(prob.dynamics(p, u_star), ca.substitute(lam_dot_u, u, u_star))
             rhs = ca.substitute(rhs, ca.vertcat(p, lam), z)
             args = [z] + data_in + extra
-            setattr(self, "rhs" + suffix,
-                    ca.Function("rhs" + suffix, args, [rhs], names + extra_names, ["z_dot"]))
-            setattr(self, "jac" + suffix,
-                    ca.Function("rhs_jac" + suffix, args, [ca.jacobian(rhs, z)],
-                                names + extra_names, ["dz_dot_dz"]))
+            setattr(
+                self,
+                "rhs" + suffix,
+                ca.Function("rhs" + suffix, args, [rhs], names + extra_names, ["z_dot"]),
+            )
+            setattr(
+                self,
+                "jac" + suffix,
+                ca.Function(
+                    "rhs_jac" + suffix,
+                    args,
+                    [ca.jacobian(rhs, z)],
+                    names + extra_names,
+                    ["dz_dot_dz"],
+                ),
+            )
 
         za, zb = ca.SX.sym("za", 4), ca.SX.sym("zb", 4)
         p0, pT = ca.SX.sym("p0", 2), ca.SX.sym("pT", 2)
         res = ca.vertcat(za[0:2] - p0, prob.terminal(zb[0:2], pT))
         self.bc = ca.Function("bc", [za, zb, p0, pT], [res], ["za", "zb", "p0", "pT"], ["res"])
-        self.bc_jac = ca.Function("bc_jac", [za, zb, p0, pT],
-                                  [ca.jacobian(res, za), ca.jacobian(res, zb)],
-                                  ["za", "zb", "p0", "pT"], ["dres_dza", "dres_dzb"])
+        self.bc_jac = ca.Function(
+            "bc_jac",
+            [za, zb, p0, pT],
+            [ca.jacobian(res, za), ca.jacobian(res, zb)],
+            ["za", "zb", "p0", "pT"],
+            ["dres_dza", "dres_dzb"],
+        )
         self._maps: dict = {}
         self._verify_structure()
         self.build_time_s = time.perf_counter() - t_build
@@ -167,26 +194,35 @@ class PMPSystem:
             p = rng.normal(0, 2, 2)
             lam = rng.normal(0, 2, 2)
             u = np.array([rng.uniform(0.1, 1.0), rng.uniform(-np.pi, np.pi)])
-            w = np.concatenate([[rng.uniform(0, 1), rng.uniform(0.5, 1.5), rng.uniform(1.2, 2)],
-                                rng.uniform(0.2, 1.5, m)])
+            w = np.concatenate(
+                [
+                    [rng.uniform(0, 1), rng.uniform(0.5, 1.5), rng.uniform(1.2, 2)],
+                    rng.uniform(0.2, 1.5, m),
+                ]
+            )
             u[0] *= w[2]
             P = p[:, None] + rng.normal(0, 3, (2, m))
             d = rng.uniform(0.1, 0.5, m)
             args = [rng.normal(0, 2, 2), P, d, w]
             outs = []
             for rr in (0.5, 1.0, 2.0):
-                outs.append([float(np.asarray(o).item()) for o in
-                             self._structure_fns(p, lam, u, rr, *args)])
+                outs.append(
+                    [float(np.asarray(o).item()) for o in self._structure_fns(p, lam, u, rr, *args)]
+                )
             H_th, A, B, _, H_vv, H_thth = outs[0]
             E = [o[3] for o in outs]
             scale = 1 + abs(A) + abs(B)
-            ok = (abs(H_th - u[0] * (A * np.cos(u[1]) + B * np.sin(u[1]))) < 1e-9 * scale
-                  and abs((E[1] - E[0]) / 0.5 - (E[2] - E[1]) / 1.0) < 1e-9 * (1 + max(map(abs, E)))
-                  and H_vv < 0)
+            ok = (
+                abs(H_th - u[0] * (A * np.cos(u[1]) + B * np.sin(u[1]))) < 1e-9 * scale
+                and abs((E[1] - E[0]) / 0.5 - (E[2] - E[1]) / 1.0) < 1e-9 * (1 + max(map(abs, E)))
+                and H_vv < 0
+            )
             if not ok:
-                raise RuntimeError("the Hamiltonian of PursuitProblem no longer has the structure "
-                                   "the closed-form control law assumes (sinusoidal in theta, "
-                                   "dH/dv affine in 1/(v_max - v), concave in v)")
+                raise RuntimeError(
+                    "the Hamiltonian of PursuitProblem no longer has the structure "
+                    "the closed-form control law assumes (sinusoidal in theta, "
+                    "dH/dv affine in 1/(v_max - v), concave in v)"
+                )
 
     def mapped(self, name: str, n: int) -> ca.Function:
         """``getattr(self, name).map(n)``, cached per mesh size."""
@@ -252,7 +288,7 @@ class BvpInstance:
     data: ProblemData
     system: PMPSystem
     w: np.ndarray
-    eps: float = 0.0          # 0: exact law
+    eps: float = 0.0  # 0: exact law
     p0: np.ndarray = field(init=False)
     pT: np.ndarray = field(init=False)
 

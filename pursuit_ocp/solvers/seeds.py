@@ -12,6 +12,7 @@ Seeding
     Cold start: the paper's straight line at constant speed ``L/T`` with constant costates
     pointing at the target, ``|lam| = w_v/(v_max - L/T)``.
 """
+
 from __future__ import annotations
 
 from typing import Union
@@ -48,8 +49,9 @@ def straight_line_seed(data: ProblemData, n: int = 51):
     return t, np.vstack([X, np.repeat(lam[:, None], n, axis=1)])
 
 
-def seed_from_plan(data: ProblemData, seed: Union[PlanResult, RawSolution], *,
-                   max_points: int = 401):
+def seed_from_plan(
+    data: ProblemData, seed: Union[PlanResult, RawSolution], *, max_points: int = 401
+):
     """Mesh and augmented-state guess from a direct (or earlier indirect) solution.
 
     Costates: from ``lam_dyn`` of a :class:`RawSolution` (``lam(t_{k+1}) ~ lam_dyn[:, k]``,
@@ -79,7 +81,7 @@ def seed_from_plan(data: ProblemData, seed: Union[PlanResult, RawSolution], *,
         z = np.vstack([X, lam])
     else:
         tr = seed.trajectory
-        assert tr is not None           # checked above
+        assert tr is not None  # checked above
         t = tr.t
         if seed.costates is not None:
             lam = np.asarray(seed.costates, float).T

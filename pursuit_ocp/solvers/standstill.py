@@ -16,12 +16,12 @@ releases one; :func:`standing_multipliers` and :func:`headings` complete a
 solution on its standing intervals. Node arrays are ``X`` (2, N+1), m;
 ``standing`` is a bool array (N,).
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Grouping", "runs", "merged", "releases", "split", "standing_multipliers",
-           "headings"]
+__all__ = ["Grouping", "runs", "merged", "releases", "split", "standing_multipliers", "headings"]
 
 
 class Grouping:
@@ -44,7 +44,7 @@ class Grouping:
         standing = np.asarray(standing, dtype=bool)
         N = standing.size
         # Node i (0..N) starts a new run unless interval i-1 stands.
-        run = np.cumsum(np.concatenate([[True], ~standing]))    # run id of nodes 0..N
+        run = np.cumsum(np.concatenate([[True], ~standing]))  # run id of nodes 0..N
         run_of_interior = run[1:-1]
         tied = (run_of_interior == run[0]) | (run_of_interior == run[-1])
         ids, group = np.unique(np.where(tied, -1, run_of_interior), return_inverse=True)
@@ -66,8 +66,7 @@ class Grouping:
     def reduce(self, v: np.ndarray) -> np.ndarray:
         """``E^T v``: per-node 2-vectors (2(N-1),) summed per group, (2 n_groups,)."""
         nodes = v.reshape(-1, 2)[self._free_nodes]
-        return np.add.reduceat(nodes, self._starts, axis=0).ravel() if nodes.size else \
-            np.zeros(0)
+        return np.add.reduceat(nodes, self._starts, axis=0).ravel() if nodes.size else np.zeros(0)
 
     def expand(self, z: np.ndarray) -> np.ndarray:
         """``E z``: each free node moves with its group; tied nodes do not move."""
@@ -78,10 +77,10 @@ class Grouping:
     def reduce_band(self, band: np.ndarray) -> np.ndarray:
         """``E^T H E`` in lower band storage, shape (4, 2 n_groups)."""
         n = band.shape[1] // 2
-        D = np.empty((n, 2, 2))                  # node diagonal blocks
+        D = np.empty((n, 2, 2))  # node diagonal blocks
         D[:, 0, 0], D[:, 1, 1] = band[0, 0::2], band[0, 1::2]
         D[:, 1, 0] = D[:, 0, 1] = band[1, 0::2]
-        C = np.empty((n - 1, 2, 2))              # C[a] = H[node a+1, node a]
+        C = np.empty((n - 1, 2, 2))  # C[a] = H[node a+1, node a]
         C[:, 0, 0], C[:, 0, 1] = band[2, 0:-2:2], band[1, 1:-2:2]
         C[:, 1, 0], C[:, 1, 1] = band[3, 0:-2:2], band[2, 1:-2:2]
         k = self.n_groups
@@ -124,8 +123,7 @@ def merged(X: np.ndarray, standing: np.ndarray) -> np.ndarray:
     return X
 
 
-def releases(grad: np.ndarray, standing: np.ndarray, threshold: float, per_run: int = 3
-             ) -> list:
+def releases(grad: np.ndarray, standing: np.ndarray, threshold: float, per_run: int = 3) -> list:
     """Standing intervals that would rather move: ``(k, unit direction)``, ascending k.
 
     Splitting run ``first..last`` at interval k moves the nodes after it
@@ -136,18 +134,18 @@ def releases(grad: np.ndarray, standing: np.ndarray, threshold: float, per_run: 
     """
     if not standing.any():
         return []
-    g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])   # nodes 0..N
+    g = np.vstack([np.zeros(2), grad.reshape(-1, 2), np.zeros(2)])  # nodes 0..N
     N = standing.size
     out = []
     for first, last in runs(standing):
         if first == 0 and last == N - 1:
             continue
-        if last < N - 1:    # nodes k+1..last+1 move
-            G = np.cumsum(g[first + 1:last + 2][::-1], axis=0)[::-1]
+        if last < N - 1:  # nodes k+1..last+1 move
+            G = np.cumsum(g[first + 1 : last + 2][::-1], axis=0)[::-1]
             ks = np.arange(first, last + 1)
             sign = 1.0
-        else:               # tied to p_N: nodes first..k move
-            G = np.cumsum(g[first:last + 1], axis=0)
+        else:  # tied to p_N: nodes first..k move
+            G = np.cumsum(g[first : last + 1], axis=0)
             ks = np.arange(first, last + 1)
             sign = -1.0
         size = np.hypot(*G.T)
@@ -175,9 +173,9 @@ def split(X: np.ndarray, standing: np.ndarray, k: int, delta: np.ndarray) -> np.
     while first > 0 and standing[first - 1]:
         first -= 1
     if last < N - 1:
-        X[:, k + 1:last + 2] += delta[:, None]
+        X[:, k + 1 : last + 2] += delta[:, None]
     else:
-        X[:, first:k + 1] -= delta[:, None]
+        X[:, first : k + 1] -= delta[:, None]
     return X
 
 
@@ -203,9 +201,9 @@ def headings(dX: np.ndarray, standing: np.ndarray) -> np.ndarray:
     theta = np.arctan2(dX[1], dX[0])
     if standing.any() and not standing.all():
         idx = np.where(~standing, np.arange(standing.size), standing.size)
-        nxt = np.minimum.accumulate(idx[::-1])[::-1]          # next moving interval
+        nxt = np.minimum.accumulate(idx[::-1])[::-1]  # next moving interval
         prev = np.maximum.accumulate(np.where(~standing, np.arange(standing.size), -1))
-        nxt = np.where(nxt < standing.size, nxt, prev)        # none ahead: the last one
+        nxt = np.where(nxt < standing.size, nxt, prev)  # none ahead: the last one
         theta = theta[nxt]
     # np.unwrap's result (jumps over pi taken out), at a fraction of its cost.
     theta[1:] -= 2 * np.pi * np.cumsum(np.round(np.diff(theta) / (2 * np.pi)))

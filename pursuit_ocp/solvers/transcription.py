@@ -23,6 +23,7 @@ and the sampled target/obstacle trajectories — and cached
 (:func:`~pursuit_ocp.solvers.backends.get_transcription`), so replans and weight
 sweeps re-solve without rebuilding.
 """
+
 from __future__ import annotations
 
 import time
@@ -40,16 +41,32 @@ __all__ = ["DirectTranscription", "SOLVERS"]
 
 #: Solver back ends: (CasADi plugin, plugin options given the tolerance and iteration cap).
 SOLVERS: dict[str, Callable[[float, int], tuple[str, dict[str, Any], dict[str, Any]]]] = {
-    "ipopt": lambda tol, it: ("ipopt", {"detect_simple_bounds": True}, {
-        "print_level": 0, "sb": "yes", "tol": tol, "max_iter": it, "mu_strategy": "adaptive"}),
-    "fatrop": lambda tol, it: ("fatrop", {"structure_detection": "auto", "fatrop": {
-        "print_level": 0, "tol": tol, "max_iter": it}}, {}),
-    "sqp": lambda tol, it: ("sqpmethod", {
-        "qpsol": "qrqp", "convexify_strategy": "regularize", "max_iter": it,
-        "tol_pr": tol, "tol_du": tol, "print_header": False, "print_iteration": False,
-        "print_status": False, "detect_simple_bounds": True,
-        "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}},
-        {}),
+    "ipopt": lambda tol, it: (
+        "ipopt",
+        {"detect_simple_bounds": True},
+        {"print_level": 0, "sb": "yes", "tol": tol, "max_iter": it, "mu_strategy": "adaptive"},
+    ),
+    "fatrop": lambda tol, it: (
+        "fatrop",
+        {"structure_detection": "auto", "fatrop": {"print_level": 0, "tol": tol, "max_iter": it}},
+        {},
+    ),
+    "sqp": lambda tol, it: (
+        "sqpmethod",
+        {
+            "qpsol": "qrqp",
+            "convexify_strategy": "regularize",
+            "max_iter": it,
+            "tol_pr": tol,
+            "tol_du": tol,
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "detect_simple_bounds": True,
+            "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+        },
+        {},
+    ),
 }
 
 
@@ -81,9 +98,17 @@ class DirectTranscription:
         For ``nodes`` < 2 or an unknown ``solver``.
     """
 
-    def __init__(self, n_obstacles: int, nodes: int, *, safety_epsilon: float = 1e-4,
-                 tolerance: float = 1e-8, max_iter: int = 500, solver: str = "ipopt",
-                 hard_margins: bool = True):
+    def __init__(
+        self,
+        n_obstacles: int,
+        nodes: int,
+        *,
+        safety_epsilon: float = 1e-4,
+        tolerance: float = 1e-8,
+        max_iter: int = 500,
+        solver: str = "ipopt",
+        hard_margins: bool = True,
+    ):
         if nodes < 2:
             raise SolverError(f"nodes must be >= 2, got {nodes}")
         if solver not in SOLVERS:
@@ -110,8 +135,8 @@ class DirectTranscription:
         # k < N, then x_N. Column k of Z is stage k.
         nz = 4 + m
         z = opti.variable(N * nz + 2)
-        Z = ca.reshape(z[:N * nz], nz, N)
-        x_last = z[N * nz:]
+        Z = ca.reshape(z[: N * nz], nz, N)
+        x_last = z[N * nz :]
         X = Z[0:2, :]
         X_next = ca.horzcat(Z[0:2, 1:], x_last)
         sigma, theta, S = Z[2, :], Z[3, :], Z[4:, :]
@@ -119,8 +144,10 @@ class DirectTranscription:
 
         step = prob.dynamics.map(N)(X, U)
         mid = X + 0.5 * h * step
-        opti.minimize(h * ca.sum2(prob.stage_cost_lifted.map(N)(
-            mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N))))
+        opti.minimize(
+            h
+            * ca.sum2(prob.stage_cost_lifted.map(N)(mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N)))
+        )
 
         def margins(P, cols):  # g (m, n) at positions P (2, n), obstacles at ref columns
             return prob.margins_along(P, ref[2:, cols], d)
@@ -130,8 +157,12 @@ class DirectTranscription:
         at_nodes = margins(X[:, 1:], slice(2, 2 * N, 2)) if m else ca.MX(0, N - 1)
         # Each stage's dynamics gap first, then its path constraints (fatrop's layout).
         blocks: list[tuple[ca.MX, npt.ArrayLike, npt.ArrayLike]] = [  # (expression, lower, upper)
-            (gap[:, 0], 0, 0), (X[:, 0] - p0, 0, 0), (sigma[0], 0, SIGMA_MAX),
-            (lifted[:, 0], 0, 0), (S[:, 0], eps, ca.inf)]
+            (gap[:, 0], 0, 0),
+            (X[:, 0] - p0, 0, 0),
+            (sigma[0], 0, SIGMA_MAX),
+            (lifted[:, 0], 0, 0),
+            (S[:, 0], eps, ca.inf),
+        ]
         body = ca.vertcat(gap[:, 1:], sigma[1:], lifted[:, 1:], S[:, 1:], at_nodes)
         body_lb = np.concatenate([[0, 0, 0], np.zeros(m), np.full(m, eps), np.full(m, node_lb)])
         body_ub = np.concatenate([[0, 0, SIGMA_MAX], np.zeros(m), np.full(2 * m, np.inf)])
@@ -141,33 +172,47 @@ class DirectTranscription:
             blocks.append((margins(x_last, slice(2 * N, 2 * N + 1)), node_lb, ca.inf))
         g = ca.vertcat(*[b[0] for b in blocks])
         sizes = [b[0].shape[0] for b in blocks]
-        lbg = np.concatenate([np.broadcast_to(np.asarray(b[1], float), (n,))
-                              for b, n in zip(blocks, sizes)])
-        ubg = np.concatenate([np.broadcast_to(np.asarray(b[2], float), (n,))
-                              for b, n in zip(blocks, sizes)])
+        lbg = np.concatenate(
+            [np.broadcast_to(np.asarray(b[1], float), (n,)) for b, n in zip(blocks, sizes)]
+        )
+        ubg = np.concatenate(
+            [np.broadcast_to(np.asarray(b[2], float), (n,)) for b, n in zip(blocks, sizes)]
+        )
         opti.subject_to(opti.bounded(lbg, g, ubg))
         # Rows of the dynamics gaps, for their multipliers: stage 0, then the body's.
         body_rows = 3 + 3 * m
-        self._gap_rows = np.concatenate([[0, 1], 5 + 2 * m + np.add.outer(
-            body_rows * np.arange(N - 1), [0, 1]).ravel()]).astype(int)
+        self._gap_rows = np.concatenate(
+            [[0, 1], 5 + 2 * m + np.add.outer(body_rows * np.arange(N - 1), [0, 1]).ravel()]
+        ).astype(int)
 
         plugin, options, plugin_options = SOLVERS[solver](tolerance, max_iter)
         if plugin == "fatrop":
             options = {**options, "equality": (lbg == ubg).tolist()}
-        opti.solver(plugin, {"expand": True, "print_time": False, "error_on_fail": False,
-                             **options}, plugin_options)
+        opti.solver(
+            plugin,
+            {"expand": True, "print_time": False, "error_on_fail": False, **options},
+            plugin_options,
+        )
         self.n_constraints = g.shape[0]
-        self._fn = opti.to_function("pursuit_direct", [p0, h, w, d, ref, z, opti.lam_g],
-                                    [z, opti.f, opti.lam_g])
+        self._fn = opti.to_function(
+            "pursuit_direct", [p0, h, w, d, ref, z, opti.lam_g], [z, opti.f, opti.lam_g]
+        )
         self.build_time_s = time.perf_counter() - t_build
 
     def reference(self, data: ProblemData) -> np.ndarray:
         """Target and obstacle positions on the half-grid, shape (2(1+m), 2N+1), m."""
         return reference_samples(data, self.nodes)
 
-    def solve(self, data: ProblemData, X0: np.ndarray, V0: np.ndarray, Theta0: np.ndarray,
-              *, reference: np.ndarray | None = None, lam_g: np.ndarray | None = None
-              ) -> RawSolution:
+    def solve(
+        self,
+        data: ProblemData,
+        X0: np.ndarray,
+        V0: np.ndarray,
+        Theta0: np.ndarray,
+        *,
+        reference: np.ndarray | None = None,
+        lam_g: np.ndarray | None = None,
+    ) -> RawSolution:
         """Solve from an initial guess.
 
         Parameters
@@ -194,34 +239,60 @@ class DirectTranscription:
         S0 = np.zeros((m, N))
         mid = 0.5 * (X0[:, :-1] + X0[:, 1:])
         for i in range(m):
-            rel = mid - ref[2 + 2 * i:4 + 2 * i, 1::2]
+            rel = mid - ref[2 + 2 * i : 4 + 2 * i, 1::2]
             g = np.sum(rel * rel, axis=0) - data.margins[i] ** 2
             floor = 10 * self.safety_epsilon if lam_g is not None else 0.05 * data.margins[i] ** 2
             S0[i] = np.maximum(g, max(floor, 10 * self.safety_epsilon))
-        z0 = np.concatenate([np.vstack([X0[:, :-1], sigma0, np.asarray(Theta0, float), S0]
-                                       ).ravel(order="F"), X0[:, -1]])
+        z0 = np.concatenate(
+            [
+                np.vstack([X0[:, :-1], sigma0, np.asarray(Theta0, float), S0]).ravel(order="F"),
+                X0[:, -1],
+            ]
+        )
         t = time.perf_counter()
         try:
-            out = self._fn(data.start, h, data.weights, data.margins, ref, z0,
-                           np.zeros(self.n_constraints) if lam_g is None else lam_g)
+            out = self._fn(
+                data.start,
+                h,
+                data.weights,
+                data.margins,
+                ref,
+                z0,
+                np.zeros(self.n_constraints) if lam_g is None else lam_g,
+            )
         except RuntimeError as exc:  # an evaluation error inside the solver: data, not a crash
             return RawSolution(
-                X=np.asarray(X0, float), V=np.asarray(V0, float),
-                Theta=np.asarray(Theta0, float), S=S0, cost=float("nan"),
-                lam_dyn=np.zeros((2, N)), lam_g=np.zeros(self.n_constraints),
+                X=np.asarray(X0, float),
+                V=np.asarray(V0, float),
+                Theta=np.asarray(Theta0, float),
+                S=S0,
+                cost=float("nan"),
+                lam_dyn=np.zeros((2, N)),
+                lam_g=np.zeros(self.n_constraints),
                 status="evaluation_failed: " + str(exc).strip().splitlines()[-1][-100:],
-                success=False, iterations=-1, solve_time_s=time.perf_counter() - t,
-                solver=self.solver)
+                success=False,
+                iterations=-1,
+                solve_time_s=time.perf_counter() - t,
+                solver=self.solver,
+            )
         elapsed = time.perf_counter() - t
         stats = self._fn.stats()
         z, f, lam_g = (np.array(o, dtype=float).ravel() for o in out)
-        Z = z[:N * (4 + m)].reshape(4 + m, N, order="F")
-        X = np.column_stack([Z[0:2], z[N * (4 + m):]])
+        Z = z[: N * (4 + m)].reshape(4 + m, N, order="F")
+        X = np.column_stack([Z[0:2], z[N * (4 + m) :]])
         status = str(stats.get("return_status", "unknown"))
         finite = bool(np.all(np.isfinite(z)) and np.isfinite(f).all())
         return RawSolution(
-            X=X, V=data.v_max * Z[2], Theta=Z[3], S=Z[4:], cost=float(f[0]),
-            lam_dyn=lam_g[self._gap_rows].reshape(2, N, order="F"), lam_g=lam_g,
-            status=status, success=bool(stats.get("success", False)) and finite,
-            iterations=int(stats.get("iter_count", -1)), solve_time_s=elapsed,
-            solver=self.solver)
+            X=X,
+            V=data.v_max * Z[2],
+            Theta=Z[3],
+            S=Z[4:],
+            cost=float(f[0]),
+            lam_dyn=lam_g[self._gap_rows].reshape(2, N, order="F"),
+            lam_g=lam_g,
+            status=status,
+            success=bool(stats.get("success", False)) and finite,
+            iterations=int(stats.get("iter_count", -1)),
+            solve_time_s=elapsed,
+            solver=self.solver,
+        )

@@ -12,6 +12,7 @@ parent stops them) and exit when the parent dies. Dask: ``scheduler=
 ``distributed`` extra); start workers with ``--nthreads 1`` and as many
 ``--nworkers`` as cores, since one worker process runs one point at a time.
 """
+
 from __future__ import annotations
 
 import concurrent.futures as cf
@@ -55,8 +56,11 @@ class LocalPool:
 
     def _start(self) -> None:
         self.pool = cf.ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-            initializer=init_pool_worker, initargs=(self.spec, os.getpid()))
+            max_workers=self.workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=init_pool_worker,
+            initargs=(self.spec, os.getpid()),
+        )
 
     def submit(self, key: str, data: dict[str, Any], timeout: Optional[float]) -> PointFuture:
         """Run :func:`~pursuit_ocp.sweeps.worker.run_point` on ``data``; a future."""
@@ -73,7 +77,7 @@ class LocalPool:
 
     def close(self, now: bool = False) -> None:
         """Shut down; ``now``: terminate running points instead of waiting for them."""
-        if now:                         # do not wait for running points
+        if now:  # do not wait for running points
             for proc in list(getattr(self.pool, "_processes", {}).values()):
                 proc.terminate()
         self.pool.shutdown(wait=True, cancel_futures=True)
@@ -102,27 +106,32 @@ class DaskCluster:
         try:
             import distributed
         except ImportError:
-            raise ClusterError("--scheduler needs Dask: pip install 'pursuit-ocp[distributed]' "
-                               "(or: pip install '.[distributed]')") from None
+            raise ClusterError(
+                "--scheduler needs Dask: pip install 'pursuit-ocp[distributed]' "
+                "(or: pip install '.[distributed]')"
+            ) from None
         try:
             self.client = distributed.Client(address, timeout=20, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise ClusterError(f"cannot connect to the Dask scheduler at {address}: "
-                               f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
+            raise ClusterError(
+                f"cannot connect to the Dask scheduler at {address}: "
+                f"{' '.join(str(exc).split()) or type(exc).__name__}"
+            ) from None
         self._done = distributed.as_completed(loop=self.client.loop, raise_errors=False)
         threads = sum(self.client.nthreads().values())
         self.window = max(2, WINDOW_PER_WORKER * threads)
         self.name = address
         try:
-            self.client.run(warm_solvers, spec)    # once per worker process, now
-        except Exception:               # pragma: no cover - workers build on first use then
+            self.client.run(warm_solvers, spec)  # once per worker process, now
+        except Exception:  # pragma: no cover - workers build on first use then
             pass
 
     def submit(self, key: str, data: dict[str, Any], timeout: Optional[float]) -> Any:
         """Run :func:`~pursuit_ocp.sweeps.worker.run_point` on ``data`` as task
         ``pursuit-point-<key>``; a future."""
-        future = self.client.submit(run_point, data, timeout, key=f"pursuit-point-{key}",
-                                    pure=False)
+        future = self.client.submit(
+            run_point, data, timeout, key=f"pursuit-point-{key}", pure=False
+        )
         self._done.add(future)
         return future
 
@@ -145,6 +154,9 @@ def result_of(future: PointFuture) -> dict[str, Any]:
         return future.result()
     except BrokenProcessPool:
         raise
-    except Exception as exc:            # e.g. Dask's KilledWorker
-        return {"status": "failed", "error": " ".join(f"{type(exc).__name__}: {exc}".split())
-                [:500], "worker": None}
+    except Exception as exc:  # e.g. Dask's KilledWorker
+        return {
+            "status": "failed",
+            "error": " ".join(f"{type(exc).__name__}: {exc}".split())[:500],
+            "worker": None,
+        }

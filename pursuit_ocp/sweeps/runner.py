@@ -9,6 +9,7 @@ and the parent records every result as it arrives, one commit each. A worker
 that dies loses its points, which are run once more; Ctrl-C stops the run
 cleanly, and re-running on the same store resumes.
 """
+
 from __future__ import annotations
 
 import collections
@@ -91,10 +92,16 @@ class SweepRun:
     interrupted: bool = False
 
 
-def run_sweep(sweep: Sweep, store: PathLike, *, workers: Optional[int] = None,
-              scheduler: Optional[str] = None, retry_failed: bool = False,
-              timeout: Optional[float] = None,
-              progress: Optional[Callable[[SweepProgress], None]] = None) -> SweepRun:
+def run_sweep(
+    sweep: Sweep,
+    store: PathLike,
+    *,
+    workers: Optional[int] = None,
+    scheduler: Optional[str] = None,
+    retry_failed: bool = False,
+    timeout: Optional[float] = None,
+    progress: Optional[Callable[[SweepProgress], None]] = None,
+) -> SweepRun:
     """Run every unfinished point of a sweep, recording each in the store as it finishes.
 
     Parameters
@@ -144,13 +151,13 @@ def run_sweep(sweep: Sweep, store: PathLike, *, workers: Optional[int] = None,
             if run.todo:
                 backend = _start_backend(sweep, scheduler, workers, len(run.todo))
             while run.todo or run.in_flight:
-                assert backend is not None      # started: there are points to run
+                assert backend is not None  # started: there are points to run
                 try:
                     run.hand_out(backend, timeout)
                     run.collect(backend)
-                except LocalPool.broken:    # a pool worker died: its points are redone (once)
+                except LocalPool.broken:  # a pool worker died: its points are redone (once)
                     run.requeue_lost()
-                    assert isinstance(backend, LocalPool)    # Dask reruns lost tasks itself
+                    assert isinstance(backend, LocalPool)  # Dask reruns lost tasks itself
                     backend.restart()
         except KeyboardInterrupt:
             interrupted = True
@@ -160,16 +167,23 @@ def run_sweep(sweep: Sweep, store: PathLike, *, workers: Optional[int] = None,
                 backend.close(now=interrupted)
         status = db.statuses(keys)
     counts = collections.Counter(status.values())
-    return SweepRun(store=Path(store), total=len(keys), done=counts["done"],
-                    failed=counts["failed"], pending=counts["pending"] + counts["running"],
-                    ran=run.ran, skipped=run.initial, redone=run.redone,
-                    given_up=run.given_up,
-                    workers=backend.name if backend is not None else "none",
-                    wall_time_s=time.perf_counter() - wall, interrupted=interrupted)
+    return SweepRun(
+        store=Path(store),
+        total=len(keys),
+        done=counts["done"],
+        failed=counts["failed"],
+        pending=counts["pending"] + counts["running"],
+        ran=run.ran,
+        skipped=run.initial,
+        redone=run.redone,
+        given_up=run.given_up,
+        workers=backend.name if backend is not None else "none",
+        wall_time_s=time.perf_counter() - wall,
+        interrupted=interrupted,
+    )
 
 
-def _start_backend(sweep: Sweep, scheduler: Optional[str], workers: int,
-                   pending: int) -> Backend:
+def _start_backend(sweep: Sweep, scheduler: Optional[str], workers: int, pending: int) -> Backend:
     """The Dask cluster at ``scheduler``, or a local pool of at most ``pending`` workers."""
     spec = solver_spec(sweep)
     return DaskCluster(scheduler, spec) if scheduler else LocalPool(min(workers, pending), spec)
@@ -182,8 +196,14 @@ class _Run:
     left ``running``, and counts what is finished already.
     """
 
-    def __init__(self, sweep: Sweep, db: ResultStore, keys: list[str], retry_failed: bool,
-                 progress: Optional[Callable[[SweepProgress], None]]):
+    def __init__(
+        self,
+        sweep: Sweep,
+        db: ResultStore,
+        keys: list[str],
+        retry_failed: bool,
+        progress: Optional[Callable[[SweepProgress], None]],
+    ):
         self.sweep, self.db, self.progress, self.total = sweep, db, progress, len(keys)
         db.add(sweep)
         self.redone, self.given_up = db.recover(retry_failed=retry_failed)
@@ -192,14 +212,13 @@ class _Run:
         self.failed = sum(s == "failed" for s in status.values())
         self.initial = self.finished = len(keys) - len(self.todo)
         self.ran, self.run_id = 0, worker_name()
-        self.in_flight: dict[Any, SweepPoint] = {}   # future (local or Dask) -> point
-        self.handing: Optional[SweepPoint] = None    # the point being submitted
+        self.in_flight: dict[Any, SweepPoint] = {}  # future (local or Dask) -> point
+        self.handing: Optional[SweepPoint] = None  # the point being submitted
 
     def report(self, last: Optional[dict[str, Any]] = None) -> None:
         """Tell the ``progress`` callback (if any) where the run stands."""
         if self.progress is not None:
-            self.progress(SweepProgress(self.total, self.finished, self.failed, self.initial,
-                                        last))
+            self.progress(SweepProgress(self.total, self.finished, self.failed, self.initial, last))
 
     def hand_out(self, backend: Backend, timeout: Optional[float]) -> None:
         """Submit pending points until the back end's window is full."""
@@ -223,8 +242,9 @@ class _Run:
     def requeue_lost(self) -> None:
         """After a worker died: its points go back to pending once, then count as failed."""
         points = list(self.in_flight.values()) + ([self.handing] if self.handing else [])
-        again = set(self.db.release([p.key for p in points],
-                                    "a worker process died while running it"))
+        again = set(
+            self.db.release([p.key for p in points], "a worker process died while running it")
+        )
         self.todo.extendleft(reversed([p for p in points if p.key in again]))
         self.finished += len(points) - len(again)
         self.failed += len(points) - len(again)
@@ -233,5 +253,6 @@ class _Run:
 
     def unfinished_keys(self) -> list[str]:
         """Keys of the points in flight or being submitted (to unmark on Ctrl-C)."""
-        return [p.key for p in self.in_flight.values()] + \
-            ([self.handing.key] if self.handing else [])
+        return [p.key for p in self.in_flight.values()] + (
+            [self.handing.key] if self.handing else []
+        )

@@ -6,6 +6,7 @@ varies, its configurations (``{key: value}`` each; ``[{}]`` for a missing
 section) and ``(where, key, value)`` for every value alone, so that a bad
 value can be named exactly. See :mod:`pursuit_ocp.sweeps.spec` for the file.
 """
+
 from __future__ import annotations
 
 import difflib
@@ -36,8 +37,10 @@ def known_keys(data: Mapping[Any, Any], path: str, allowed: Sequence[str], fail:
         if key not in allowed:
             hint = difflib.get_close_matches(str(key), allowed, n=1)
             tip = f"; did you mean {hint[0]!r}?" if hint else ""
-            fail(f"{path}.{key}" if path else str(key),
-                 f"unknown key{tip} (allowed: {', '.join(allowed)})")
+            fail(
+                f"{path}.{key}" if path else str(key),
+                f"unknown key{tip} (allowed: {', '.join(allowed)})",
+            )
 
 
 _KEY = re.compile(r"[^.\s][^.]*(\.[^.\s][^.]*)*")
@@ -57,8 +60,10 @@ def value_list(value: Any, path: str, fail: Fail) -> list[Any]:
     texts = [json.dumps(v, sort_keys=True, default=str) for v in value]
     for i, text in enumerate(texts):
         if text in texts[:i]:
-            fail(f"{path}[{i}]", f"duplicate value {show_value(value[i])} (also "
-                                 f"{path}[{texts.index(text)}])")
+            fail(
+                f"{path}[{i}]",
+                f"duplicate value {show_value(value[i])} (also {path}[{texts.index(text)}])",
+            )
     return list(value)
 
 
@@ -71,8 +76,9 @@ def read_grid(grid: Any, fail: Fail) -> Section:
         fail("grid", f"expected a mapping {{dotted key: [values]}}, got {show_value(grid)}")
     keys = [dotted_key(k, f"grid.{k}", fail) for k in grid]
     lists = [value_list(grid[k], f"grid.{k}", fail) for k in keys]
-    singles = [(f"grid.{k}[{i}]", k, v) for k, values in zip(keys, lists)
-               for i, v in enumerate(values)]
+    singles = [
+        (f"grid.{k}[{i}]", k, v) for k, values in zip(keys, lists) for i, v in enumerate(values)
+    ]
     return keys, [dict(zip(keys, combo)) for combo in itertools.product(*lists)], singles
 
 
@@ -81,8 +87,10 @@ def read_cases(cases: Any, fail: Fail) -> Section:
     if cases is None:
         return [], [{}], []
     if not isinstance(cases, (list, tuple)) or not cases:
-        fail("cases", f"expected a non-empty list of {{dotted key: value}} mappings, "
-                      f"got {show_value(cases)}")
+        fail(
+            "cases",
+            f"expected a non-empty list of {{dotted key: value}} mappings, got {show_value(cases)}",
+        )
     keys: list[str] = []
     for i, case in enumerate(cases):
         if not isinstance(case, Mapping) or not case:
@@ -91,15 +99,21 @@ def read_cases(cases: Any, fail: Fail) -> Section:
         if i == 0:
             keys = mine
         elif set(mine) != set(keys):
-            fail(f"cases[{i}]", f"sets {', '.join(mine)} but cases[0] sets "
-                                f"{', '.join(keys)}: every case must set the same keys")
+            fail(
+                f"cases[{i}]",
+                f"sets {', '.join(mine)} but cases[0] sets "
+                f"{', '.join(keys)}: every case must set the same keys",
+            )
     texts = [json.dumps({k: c[k] for k in keys}, sort_keys=True, default=str) for c in cases]
     for i, text in enumerate(texts):
         if text in texts[:i]:
             fail(f"cases[{i}]", f"duplicate case (same as cases[{texts.index(text)}])")
     configs = [{k: c[k] for k in keys} for c in cases]
-    return keys, configs, [(f"cases[{i}].{k}", k, c[k]) for i, c in enumerate(configs)
-                           for k in keys]
+    return (
+        keys,
+        configs,
+        [(f"cases[{i}].{k}", k, c[k]) for i, c in enumerate(configs) for k in keys],
+    )
 
 
 def read_random(spec: Any, fail: Fail) -> Section:
@@ -111,33 +125,49 @@ def read_random(spec: Any, fail: Fail) -> Section:
         fail("random", f"expected a mapping with keys n, seed, ranges, got {show_value(spec)}")
     known_keys(spec, "random", _RANDOM, fail)
     for key, lo in (("n", 1), ("seed", 0)):
-        if key in spec and (isinstance(spec[key], bool) or not isinstance(spec[key], int)
-                            or spec[key] < lo):
+        if key in spec and (
+            isinstance(spec[key], bool) or not isinstance(spec[key], int) or spec[key] < lo
+        ):
             fail(f"random.{key}", f"expected an integer >= {lo}, got {show_value(spec[key])}")
     for key in ("n", "ranges"):
         if key not in spec:
             fail(f"random.{key}", "missing required key")
     ranges = spec["ranges"]
     if not isinstance(ranges, Mapping) or not ranges:
-        fail("random.ranges",
-             f"expected a mapping {{dotted key: [lo, hi]}}, got {show_value(ranges)}")
+        fail(
+            "random.ranges",
+            f"expected a mapping {{dotted key: [lo, hi]}}, got {show_value(ranges)}",
+        )
     keys = [dotted_key(k, f"random.ranges.{k}", fail) for k in ranges]
     for key in keys:
         r = ranges[key]
-        ok = isinstance(r, (list, tuple)) and len(r) == 2 and all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-            for x in r)
+        ok = (
+            isinstance(r, (list, tuple))
+            and len(r) == 2
+            and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                for x in r
+            )
+        )
         if not ok or not r[0] < r[1]:
-            fail(f"random.ranges.{key}", f"expected [lo, hi], two finite numbers with lo < hi, "
-                                         f"got {show_value(r)}")
-    rng = random.Random(spec.get("seed", 0))    # stable across Python versions
+            fail(
+                f"random.ranges.{key}",
+                f"expected [lo, hi], two finite numbers with lo < hi, got {show_value(r)}",
+            )
+    rng = random.Random(spec.get("seed", 0))  # stable across Python versions
     samples = []
     for _ in range(spec["n"]):
         sample: dict[str, Any] = {}
         for key in keys:
             lo, hi = ranges[key]
-            sample[key] = rng.randint(lo, hi) if isinstance(lo, int) and isinstance(hi, int) \
+            sample[key] = (
+                rng.randint(lo, hi)
+                if isinstance(lo, int) and isinstance(hi, int)
                 else lo + (hi - lo) * rng.random()
+            )
         samples.append(sample)
-    return keys, samples, [(f"random.ranges.{k}[{j}]", k, ranges[k][j]) for k in keys
-                           for j in (0, 1)]
+    return (
+        keys,
+        samples,
+        [(f"random.ranges.{k}[{j}]", k, ranges[k][j]) for k in keys for j in (0, 1)],
+    )

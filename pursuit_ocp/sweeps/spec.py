@@ -29,6 +29,7 @@ base scenario's content: the store (:mod:`pursuit_ocp.sweeps.store`) uses it to
 resume. All points share the obstacle count and the solver settings, so the
 solvers built once per worker serve every point.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -43,6 +44,7 @@ from types import MappingProxyType
 from typing import Any, NoReturn, Optional, Union
 
 from ..scenario.config import Scenario
+
 # Sweep files read and report exactly like scenario files (duplicate keys, YAML positions,
 # short renderings of found values).
 from ..errors import ScenarioError, SweepError
@@ -61,7 +63,6 @@ MAX_POINTS = 10_000
 _SECTIONS = ("name", "description", "base", "grid", "cases", "random")
 #: Solver settings every point must share with the base (one built solver per worker).
 _STRUCTURE = ("nodes", "safety_epsilon", "tolerance", "backend")
-
 
 
 @dataclass(frozen=True)
@@ -131,6 +132,7 @@ class Sweep:
 
 # ------------------------------------------------------------------ reading
 
+
 def load_sweep(path: PathLike) -> Sweep:
     """Read and validate a sweep file and its base scenario.
 
@@ -154,8 +156,9 @@ def load_sweep(path: PathLike) -> Sweep:
     return sweep_from_dict(read_yaml(path, "a YAML sweep file", error=SweepError), source=path)
 
 
-def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
-                    base_dir: Optional[PathLike] = None) -> Sweep:
+def sweep_from_dict(
+    data: Any, source: Optional[PathLike] = None, base_dir: Optional[PathLike] = None
+) -> Sweep:
     """Validate a sweep given as plain data (e.g. parsed YAML).
 
     Parameters
@@ -177,23 +180,33 @@ def sweep_from_dict(data: Any, source: Optional[PathLike] = None,
     ScenarioError
         See :func:`load_sweep`.
     """
+
     def fail(path: str, reason: str) -> NoReturn:
         raise SweepError(source, path, reason)
 
     name, description = _read_header(data, source, fail)
     base_path, base, base_json = _read_base(data, source, base_dir, fail)
-    sections = {"grid": read_grid(data.get("grid"), fail),
-                "cases": read_cases(data.get("cases"), fail),
-                "random": read_random(data.get("random"), fail)}
+    sections = {
+        "grid": read_grid(data.get("grid"), fail),
+        "cases": read_cases(data.get("cases"), fail),
+        "random": read_random(data.get("random"), fail),
+    }
     keys = _varied_keys(sections, fail)
     checker = _Checker(base, base_path, base_json, fail)
-    for _, _, singles in sections.values():     # every value alone: a bad one named exactly
+    for _, _, singles in sections.values():  # every value alone: a bad one named exactly
         for where, key, value in singles:
             checker.check({key: value}, where, key)
     points = _points(sections, keys, checker, base_json)
-    return Sweep(name=name, description=description,
-                 source=None if source in (None, "") else Path(source), base_path=base_path,
-                 base=base, keys=tuple(keys), points=tuple(points), _base_json=base_json)
+    return Sweep(
+        name=name,
+        description=description,
+        source=None if source in (None, "") else Path(source),
+        base_path=base_path,
+        base=base,
+        keys=tuple(keys),
+        points=tuple(points),
+        _base_json=base_json,
+    )
 
 
 def _read_header(data: Any, source: Optional[PathLike], fail: Fail) -> tuple[str, str]:
@@ -210,12 +223,15 @@ def _read_header(data: Any, source: Optional[PathLike], fail: Fail) -> tuple[str
     return name, description
 
 
-def _read_base(data: Mapping[str, Any], source: Optional[PathLike],
-               base_dir: Optional[PathLike], fail: Fail) -> tuple[Path, Scenario, str]:
+def _read_base(
+    data: Mapping[str, Any], source: Optional[PathLike], base_dir: Optional[PathLike], fail: Fail
+) -> tuple[Path, Scenario, str]:
     """The base scenario: its file, the validated scenario and its data as canonical JSON."""
     if "base" not in data:
-        fail("base", "missing required key, expected the base scenario file (relative to "
-                     "the sweep file)")
+        fail(
+            "base",
+            "missing required key, expected the base scenario file (relative to the sweep file)",
+        )
     if not isinstance(data["base"], str) or not data["base"].strip():
         fail("base", f"expected a file name, got {show_value(data['base'])}")
     folder = Path(source).parent if source not in (None, "") else Path(base_dir or ".")
@@ -227,8 +243,11 @@ def _read_base(data: Mapping[str, Any], source: Optional[PathLike],
     base_json = json.dumps(base_data, sort_keys=True, separators=(",", ":"), default=str)
 
     if base.closed_loop and base.robot.kind != "unicycle":
-        fail("base", f"the base scenario flies robot.kind {base.robot.kind!r}; a sweep runs "
-                     "the simulated robot (unicycle)")
+        fail(
+            "base",
+            f"the base scenario flies robot.kind {base.robot.kind!r}; a sweep runs "
+            "the simulated robot (unicycle)",
+        )
     return base_path, base, base_json
 
 
@@ -239,8 +258,10 @@ def _varied_keys(sections: dict[str, Section], fail: Fail) -> list[str]:
         for key in section_keys:
             if key in keys:
                 where = {"grid": "grid", "cases": "cases[0]", "random": "random.ranges"}
-                fail(f"{where[section]}.{key}", "this key is varied twice (in two of grid, "
-                                                "cases, random)")
+                fail(
+                    f"{where[section]}.{key}",
+                    "this key is varied twice (in two of grid, cases, random)",
+                )
             keys.append(key)
     if not keys:
         fail("grid", "nothing to vary: give grid, cases or random")
@@ -250,8 +271,9 @@ def _varied_keys(sections: dict[str, Section], fail: Fail) -> list[str]:
     return keys
 
 
-def _points(sections: dict[str, Section], keys: list[str], checker: "_Checker",
-            base_json: str) -> list[SweepPoint]:
+def _points(
+    sections: dict[str, Section], keys: list[str], checker: "_Checker", base_json: str
+) -> list[SweepPoint]:
     """The unique points: every case x grid combination x random sample, checked."""
     points: list[SweepPoint] = []
     seen: set[str] = set()
@@ -274,6 +296,7 @@ def _default_name(source: Optional[PathLike]) -> str:
 
 # ----------------------------------------------------------- dotted keys
 
+
 class _KeyProblem(Exception):
     """A dotted key that does not fit the base scenario's data."""
 
@@ -286,7 +309,7 @@ def _assign(data: dict[str, Any], key: str, value: Any) -> None:
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         where = ".".join(walked) or "the scenario"
-        if isinstance(node, MutableMapping):     # JSON data: dicts
+        if isinstance(node, MutableMapping):  # JSON data: dicts
             if last:
                 node[part] = value
             else:
@@ -295,27 +318,34 @@ def _assign(data: dict[str, Any], key: str, value: Any) -> None:
             if walked == ["obstacles"]:
                 names = [o.get("name") for o in node if isinstance(o, Mapping)]
                 if part not in names:
-                    raise _KeyProblem(f"no obstacle named {part!r} in the base scenario "
-                                      f"(obstacles: {', '.join(map(str, names)) or 'none'})")
+                    raise _KeyProblem(
+                        f"no obstacle named {part!r} in the base scenario "
+                        f"(obstacles: {', '.join(map(str, names)) or 'none'})"
+                    )
                 index = names.index(part)
             else:
                 if not re.fullmatch(r"\d+", part) or int(part) >= len(node):
-                    raise _KeyProblem(f"{where} is a list of {len(node)} in the base scenario: "
-                                      f"expected an index 0..{len(node) - 1}, got {part!r}")
+                    raise _KeyProblem(
+                        f"{where} is a list of {len(node)} in the base scenario: "
+                        f"expected an index 0..{len(node) - 1}, got {part!r}"
+                    )
                 index = int(part)
             if last:
                 node[index] = value
             else:
                 node = node[index]
         else:
-            raise _KeyProblem(f"{where} is {show_value(node)} in the base scenario, not a mapping "
-                              f"or list, so it has no {part!r}")
+            raise _KeyProblem(
+                f"{where} is {show_value(node)} in the base scenario, not a mapping "
+                f"or list, so it has no {part!r}"
+            )
         walked.append(part)
 
 
 def _digest(base_json: str, params: Mapping[str, Any]) -> str:
-    text = json.dumps({"base": base_json, "params": params}, sort_keys=True,
-                      separators=(",", ":"), default=str)
+    text = json.dumps(
+        {"base": base_json, "params": params}, sort_keys=True, separators=(",", ":"), default=str
+    )
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
@@ -333,23 +363,34 @@ class _Checker:
                 _assign(data, k, value)
         except _KeyProblem as exc:
             self.fail(where, str(exc))
-        what = f"{show_value(params[key])}" if key is not None else \
-            "{" + ", ".join(f"{k}: {show_value(v)}" for k, v in params.items()) + "}"
+        what = (
+            f"{show_value(params[key])}"
+            if key is not None
+            else "{" + ", ".join(f"{k}: {show_value(v)}" for k, v in params.items()) + "}"
+        )
         try:
             scenario = scenario_from_dict(data)
         except ScenarioError as exc:
             at = f"{exc.key_path}: " if exc.key_path else ""
-            self.fail(where, f"{what} makes the base scenario ({self.base_path}) invalid: "
-                             f"{at}{exc.reason}")
+            self.fail(
+                where,
+                f"{what} makes the base scenario ({self.base_path}) invalid: {at}{exc.reason}",
+            )
         names = ("obstacles", *(f"solver.{s}" for s in _STRUCTURE), "robot.kind")
         for name, mine, theirs in zip(names, _shape(scenario), self.shape):
             if mine != theirs:
-                self.fail(where, f"{what} changes {name} ({theirs} -> {mine}); every point "
-                                 "of a sweep shares the obstacles and the solver settings "
-                                 "(one built solver per worker) and runs the simulated robot")
+                self.fail(
+                    where,
+                    f"{what} changes {name} ({theirs} -> {mine}); every point "
+                    "of a sweep shares the obstacles and the solver settings "
+                    "(one built solver per worker) and runs the simulated robot",
+                )
 
 
 def _shape(scenario: Scenario) -> tuple[Any, ...]:
     kind = scenario.robot.kind if scenario.closed_loop else "unicycle"
-    return (tuple(o.name for o in scenario.obstacles),
-            *(getattr(scenario.solver, s) for s in _STRUCTURE), kind)
+    return (
+        tuple(o.name for o in scenario.obstacles),
+        *(getattr(scenario.solver, s) for s in _STRUCTURE),
+        kind,
+    )

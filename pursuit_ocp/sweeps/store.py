@@ -16,6 +16,7 @@ still ``running`` belongs to a dead run: it is redone, once (see
 share a store: a point is the same point whenever its parameters and base
 scenario are (its key).
 """
+
 from __future__ import annotations
 
 import csv
@@ -30,16 +31,22 @@ from typing import IO, Any, Iterable, Optional, TypeVar, Union
 from ..errors import StoreError
 from .spec import Sweep
 
-try:                                    # POSIX; elsewhere runs are not locked
+try:  # POSIX; elsewhere runs are not locked
     import fcntl
-except ImportError:                     # pragma: no cover
+except ImportError:  # pragma: no cover
     fcntl = None  # type: ignore[assignment]  # not on Windows: checked before use
 
-__all__ = ["ResultStore", "MAX_ATTEMPTS", "sweep_rows", "write_csv",
-           "metric_columns", "pareto_front"]
+__all__ = [
+    "ResultStore",
+    "MAX_ATTEMPTS",
+    "sweep_rows",
+    "write_csv",
+    "metric_columns",
+    "pareto_front",
+]
 
 PathLike = Union[str, Path]
-_Row = TypeVar("_Row", bound=Mapping[str, Any])   # a row of sweep_rows (or any mapping like it)
+_Row = TypeVar("_Row", bound=Mapping[str, Any])  # a row of sweep_rows (or any mapping like it)
 
 #: A point interrupted while running is redone until it has been started this often.
 MAX_ATTEMPTS = 2
@@ -58,7 +65,6 @@ CREATE TABLE IF NOT EXISTS points (
     created REAL NOT NULL, started REAL, finished REAL
 );
 """
-
 
 
 def _clean(value: Any) -> Any:
@@ -96,15 +102,20 @@ class ResultStore:
                 self._take_lock()
             self.db = sqlite3.connect(str(self.path), timeout=30, isolation_level=None)
             self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.execute("PRAGMA synchronous=NORMAL")   # durable against process death
+            self.db.execute("PRAGMA synchronous=NORMAL")  # durable against process death
             self.db.executescript(_SCHEMA)
             row = self.db.execute("SELECT value FROM meta WHERE name = 'schema'").fetchone()
             if row is None:
-                self.db.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)",
-                                (str(SCHEMA_VERSION),))
+                self.db.execute(
+                    "INSERT OR IGNORE INTO meta VALUES ('schema', ?)", (str(SCHEMA_VERSION),)
+                )
             elif row[0] != str(SCHEMA_VERSION):
-                raise StoreError(self.path, "", f"store schema version {row[0]}, this "
-                                                f"version of pursuit-ocp reads {SCHEMA_VERSION}")
+                raise StoreError(
+                    self.path,
+                    "",
+                    f"store schema version {row[0]}, this "
+                    f"version of pursuit-ocp reads {SCHEMA_VERSION}",
+                )
         except sqlite3.DatabaseError as exc:
             self.close()
             raise StoreError(self.path, "", f"not a usable sweep store: {exc}") from None
@@ -119,15 +130,19 @@ class ResultStore:
         try:
             self._lock_file = open(lock_path, "a+")
         except OSError as exc:
-            raise StoreError(self.path, "", f"cannot create the lock file {lock_path}: "
-                                            f"{exc.strerror or exc}") from None
+            raise StoreError(
+                self.path, "", f"cannot create the lock file {lock_path}: {exc.strerror or exc}"
+            ) from None
         try:
             fcntl.flock(self._lock_file, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             self._lock_file.close()
             self._lock_file = None
-            raise StoreError(self.path, "", "in use by another pursuit-sweep run (wait "
-                                            "for it, or use another store)") from None
+            raise StoreError(
+                self.path,
+                "",
+                "in use by another pursuit-sweep run (wait for it, or use another store)",
+            ) from None
 
     def close(self) -> None:
         """Close the database and release the run lock."""
@@ -136,7 +151,7 @@ class ResultStore:
             db.close()
             self.db = None  # type: ignore[assignment]  # closed: not to be used again
         if self._lock_file is not None:
-            self._lock_file.close()     # releases the flock
+            self._lock_file.close()  # releases the flock
             self._lock_file = None
 
     def __enter__(self) -> "ResultStore":
@@ -152,8 +167,9 @@ class ResultStore:
         rows = [(p.key, json.dumps(dict(p.params), default=str), now) for p in sweep.points]
         with self.db:
             self.db.execute("BEGIN IMMEDIATE")
-            self.db.executemany("INSERT OR IGNORE INTO points (key, params, created) "
-                                "VALUES (?, ?, ?)", rows)
+            self.db.executemany(
+                "INSERT OR IGNORE INTO points (key, params, created) VALUES (?, ?, ?)", rows
+            )
 
     def recover(self, *, retry_failed: bool = False) -> tuple[int, int]:
         """Points left ``running`` by a dead run: :meth:`release` them.
@@ -167,12 +183,14 @@ class ResultStore:
         -------
         redone, given_up : int
         """
-        running = [k for (k,) in self.db.execute("SELECT key FROM points "
-                                                 "WHERE status = 'running'")]
+        running = [k for (k,) in self.db.execute("SELECT key FROM points WHERE status = 'running'")]
         redone = self.release(running, "interrupted while running")
         if retry_failed:
-            self.db.execute("UPDATE points SET status = 'pending', attempts = MIN(attempts, ?) "
-                            "WHERE status = 'failed'", (MAX_ATTEMPTS - 1,))
+            self.db.execute(
+                "UPDATE points SET status = 'pending', attempts = MIN(attempts, ?) "
+                "WHERE status = 'failed'",
+                (MAX_ATTEMPTS - 1,),
+            )
         return len(redone), len(running) - len(redone)
 
     def release(self, keys: Iterable[str], reason: str) -> list[str]:
@@ -192,23 +210,30 @@ class ResultStore:
                     "UPDATE points SET status = CASE WHEN attempts >= ? THEN 'failed' "
                     "ELSE 'pending' END, error = CASE WHEN attempts >= ? THEN ? || ', ' || "
                     "attempts || ' times' ELSE error END WHERE key = ? AND status = 'running'",
-                    (MAX_ATTEMPTS, MAX_ATTEMPTS, reason, key))
-            status = dict(self.db.execute("SELECT key, status FROM points WHERE status = "
-                                          "'pending'"))
+                    (MAX_ATTEMPTS, MAX_ATTEMPTS, reason, key),
+                )
+            status = dict(
+                self.db.execute("SELECT key, status FROM points WHERE status = 'pending'")
+            )
         return [k for k in keys if k in status]
 
     def mark_running(self, key: str, run: str) -> None:
         """The point was handed to a worker (one more attempt); ``run`` names the run."""
-        self.db.execute("UPDATE points SET status = 'running', attempts = attempts + 1, "
-                        "started = ?, worker = ? WHERE key = ?", (time.time(), run, key))
+        self.db.execute(
+            "UPDATE points SET status = 'running', attempts = attempts + 1, "
+            "started = ?, worker = ? WHERE key = ?",
+            (time.time(), run, key),
+        )
 
     def unmark(self, keys: Iterable[str]) -> None:
         """Points handed out but not run (a clean stop): back to ``pending``, attempt undone."""
         with self.db:
             self.db.execute("BEGIN IMMEDIATE")
-            self.db.executemany("UPDATE points SET status = 'pending', attempts = "
-                                "MAX(attempts - 1, 0) WHERE key = ? AND status = 'running'",
-                                [(k,) for k in keys])
+            self.db.executemany(
+                "UPDATE points SET status = 'pending', attempts = "
+                "MAX(attempts - 1, 0) WHERE key = ? AND status = 'running'",
+                [(k,) for k in keys],
+            )
 
     def record(self, key: str, result: Mapping[str, Any]) -> None:
         """Write a finished point (``result`` from :func:`~pursuit_ocp.sweeps.worker.run_point`)."""
@@ -216,10 +241,19 @@ class ResultStore:
             "UPDATE points SET status = ?, outcome = ?, metrics = ?, solve_time_s = ?, "
             "build_time_s = ?, wall_time_s = ?, worker = ?, error = ?, finished = ? "
             "WHERE key = ?",
-            (result["status"], result.get("outcome"),
-             json.dumps(_clean(result.get("metrics")), allow_nan=False),
-             result.get("solve_time_s"), result.get("build_time_s"), result.get("wall_time_s"),
-             result.get("worker"), result.get("error"), time.time(), key))
+            (
+                result["status"],
+                result.get("outcome"),
+                json.dumps(_clean(result.get("metrics")), allow_nan=False),
+                result.get("solve_time_s"),
+                result.get("build_time_s"),
+                result.get("wall_time_s"),
+                result.get("worker"),
+                result.get("error"),
+                time.time(),
+                key,
+            ),
+        )
 
     # -- reading ----------------------------------------------------------------
     def statuses(self, keys: Optional[Iterable[str]] = None) -> dict[str, str]:
@@ -246,11 +280,23 @@ class ResultStore:
 
 # ------------------------------------------------------------------- tables
 
+
 def metric_columns(obstacle_names: Iterable[str]) -> list[str]:
     """The metric columns of :func:`sweep_rows` after the sweep's keys."""
-    return (["rmste", "ce", "pv"] + [f"msm_{n}" for n in obstacle_names]
-            + ["final_miss", "intercepted", "kept_margins", "outcome", "solve_time_s",
-               "wall_time_s", "status", "attempts"])
+    return (
+        ["rmste", "ce", "pv"]
+        + [f"msm_{n}" for n in obstacle_names]
+        + [
+            "final_miss",
+            "intercepted",
+            "kept_margins",
+            "outcome",
+            "solve_time_s",
+            "wall_time_s",
+            "status",
+            "attempts",
+        ]
+    )
 
 
 def sweep_rows(sweep: Sweep, store: PathLike) -> list[dict[str, Any]]:
@@ -282,11 +328,16 @@ def sweep_rows(sweep: Sweep, store: PathLike) -> list[dict[str, Any]]:
         row.update(rmste=m.get("rmste"), ce=m.get("ce"), pv=m.get("pv"))
         row.update({f"msm_{n}": msm.get(n) for n in names})
         done = rec.get("status") == "done" and bool(m)
-        row.update(final_miss=m.get("final_miss"), intercepted=m.get("intercepted"),
-                   kept_margins=(not m.get("margin_violations")) if done else None,
-                   outcome=rec.get("outcome"), solve_time_s=rec.get("solve_time_s"),
-                   wall_time_s=rec.get("wall_time_s"), status=rec.get("status", "pending"),
-                   attempts=rec.get("attempts", 0))
+        row.update(
+            final_miss=m.get("final_miss"),
+            intercepted=m.get("intercepted"),
+            kept_margins=(not m.get("margin_violations")) if done else None,
+            outcome=rec.get("outcome"),
+            solve_time_s=rec.get("solve_time_s"),
+            wall_time_s=rec.get("wall_time_s"),
+            status=rec.get("status", "pending"),
+            attempts=rec.get("attempts", 0),
+        )
         out.append(row)
     return out
 
@@ -313,11 +364,17 @@ def write_csv(sweep: Sweep, store: PathLike, path: PathLike) -> Path:
         writer = csv.writer(fh)
         writer.writerow(columns)
         for row in sweep_rows(sweep, store):
-            writer.writerow(["" if row[c] is None else
-                             json.dumps(row[c]) if isinstance(row[c], (list, dict)) else
-                             row[c] for c in columns])
+            writer.writerow(
+                [
+                    ""
+                    if row[c] is None
+                    else json.dumps(row[c])
+                    if isinstance(row[c], (list, dict))
+                    else row[c]
+                    for c in columns
+                ]
+            )
     return path
-
 
 
 def pareto_front(rows: Iterable[_Row]) -> list[_Row]:
@@ -333,8 +390,14 @@ def pareto_front(rows: Iterable[_Row]) -> list[_Row]:
     -------
     list of dict
     """
-    kept = sorted((r for r in rows if r.get("kept_margins") and r.get("rmste") is not None
-                   and r.get("ce") is not None), key=lambda r: (r["rmste"], r["ce"]))
+    kept = sorted(
+        (
+            r
+            for r in rows
+            if r.get("kept_margins") and r.get("rmste") is not None and r.get("ce") is not None
+        ),
+        key=lambda r: (r["rmste"], r["ce"]),
+    )
     front: list[_Row] = []
     best_ce = math.inf
     for row in kept:

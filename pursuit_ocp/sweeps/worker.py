@@ -9,6 +9,7 @@ the transcriptions are cached per process by
 point reuses them. A point's ``timeout`` is enforced by an interval timer in
 the process's main thread (see :func:`run_point`).
 """
+
 from __future__ import annotations
 
 import os
@@ -27,7 +28,7 @@ __all__ = ["run_point", "warm_solvers", "init_pool_worker", "solver_spec", "work
 #: ``(n_obstacles, nodes, safety_epsilon, tolerance, backend)``: what a worker builds.
 SolverSpec = tuple[int, int, float, float, str]
 
-_RUN_LOCK = threading.Lock()            # one point at a time per process (Dask threads)
+_RUN_LOCK = threading.Lock()  # one point at a time per process (Dask threads)
 
 
 def worker_name() -> str:
@@ -61,14 +62,16 @@ def warm_solvers(spec: SolverSpec) -> float:
     m, nodes, eps, tol, backend = spec
     primary = AUTO_BACKEND if backend == "auto" else backend
     with _RUN_LOCK:
-        return sum(get_transcription(m, nodes, safety_epsilon=eps, tolerance=tol, solver=s)[1]
-                   for s in dict.fromkeys((primary, "ipopt")))
+        return sum(
+            get_transcription(m, nodes, safety_epsilon=eps, tolerance=tol, solver=s)[1]
+            for s in dict.fromkeys((primary, "ipopt"))
+        )
 
 
 def _watch_parent(parent: int) -> None:
     while True:
         time.sleep(0.5)
-        if os.getppid() != parent:      # the parent died (even by kill -9): stop at once
+        if os.getppid() != parent:  # the parent died (even by kill -9): stop at once
             os._exit(1)
 
 
@@ -84,7 +87,7 @@ def init_pool_worker(spec: SolverSpec, parent: int) -> None:
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     devnull = os.open(os.devnull, os.O_WRONLY)
-    for fd in (1, 2):                   # CasADi/IPOPT warnings would garble the progress bar
+    for fd in (1, 2):  # CasADi/IPOPT warnings would garble the progress bar
         os.dup2(devnull, fd)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
     warm_solvers(spec)
@@ -131,7 +134,7 @@ def _disarm() -> None:
             signal.setitimer(signal.ITIMER_REAL, 0.0)
             sys.settrace(None)
             return
-        except _PointTimeout:           # fired before the flag was down: try again
+        except _PointTimeout:  # fired before the flag was down: try again
             continue
 
 
@@ -159,12 +162,18 @@ def run_point(data: dict[str, Any], timeout: Optional[float] = None) -> dict[str
     with _RUN_LOCK:
         start = time.perf_counter()
         out: dict[str, Any] = {
-            "status": "failed", "outcome": None, "metrics": None, "solve_time_s": None,
-            "build_time_s": None, "worker": worker_name(), "error": None}
+            "status": "failed",
+            "outcome": None,
+            "metrics": None,
+            "solve_time_s": None,
+            "build_time_s": None,
+            "worker": worker_name(),
+            "error": None,
+        }
         try:
             try:
                 if alarm:
-                    assert timeout is not None      # alarm needs a timeout
+                    assert timeout is not None  # alarm needs a timeout
                     _arm(float(timeout))
                 out.update(_run(data), status="done")
             finally:
@@ -172,7 +181,7 @@ def run_point(data: dict[str, Any], timeout: Optional[float] = None) -> dict[str
                     _disarm()
         except _PointTimeout:
             out.update(status="failed", error=f"timeout: not finished after {timeout:g} s")
-        except Exception as exc:        # one bad point must not end the sweep
+        except Exception as exc:  # one bad point must not end the sweep
             text = " ".join(f"{type(exc).__name__}: {exc}".split())
             out["error"] = text[:500]
         out["wall_time_s"] = time.perf_counter() - start
@@ -189,8 +198,13 @@ def _run(data: dict[str, Any]) -> dict[str, Any]:
     metrics = run.metrics.to_dict() if run.metrics is not None else None
     if run.mission is not None:
         replans = run.mission.replans
-        assert metrics is not None          # a mission always has its metrics
-        metrics = dict(metrics, replans=len(replans),
-                       fallbacks=sum(bool(r["fallback"]) for r in replans))
-    return {"outcome": run.outcome, "metrics": metrics, "solve_time_s": run.solve_time_s,
-            "build_time_s": run.build_time_s}
+        assert metrics is not None  # a mission always has its metrics
+        metrics = dict(
+            metrics, replans=len(replans), fallbacks=sum(bool(r["fallback"]) for r in replans)
+        )
+    return {
+        "outcome": run.outcome,
+        "metrics": metrics,
+        "solve_time_s": run.solve_time_s,
+        "build_time_s": run.build_time_s,
+    }

@@ -6,6 +6,7 @@ SVG renderer shipped as package data in ``viewer/static``), the result JSON embe
 once as ``<script type="application/json" id="mission-data">``, and no network fetch
 of any kind. See docs/viewer.md.
 """
+
 from .page import compare_page, embed_json, mission_page, scene_dict, sweep_page
 
 __all__ = ["mission_page", "compare_page", "sweep_page", "scene_dict", "embed_json"]

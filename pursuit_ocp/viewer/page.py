@@ -8,6 +8,7 @@ string holding ``</script>`` cannot close the element). Non-finite numbers are
 embedded as ``null`` (:func:`~pursuit_ocp.evaluation.results.finite_json`).
 Nothing here writes a file.
 """
+
 from __future__ import annotations
 
 import html
@@ -30,8 +31,9 @@ SCENE_SAMPLES = 401
 def static_text(name: str) -> str:
     """The text of one file of ``pursuit_ocp/viewer/static``."""
     # one name per joinpath: Python 3.10's Traversable takes no more
-    return resources.files(__package__).joinpath("static").joinpath(name).read_text(
-        encoding="utf-8")
+    return (
+        resources.files(__package__).joinpath("static").joinpath(name).read_text(encoding="utf-8")
+    )
 
 
 def embed_json(value) -> str:
@@ -65,25 +67,36 @@ def scene_dict(scenario: Scenario, samples: int = SCENE_SAMPLES) -> dict:
     def path(motion) -> dict:
         p = np.asarray(motion.position(t), dtype=float)
         return {"x": p[:, 0].tolist(), "y": p[:, 1].tolist()}
-    return {"name": scenario.name, "t_int": float(scenario.mission.t_int),
-            "intercept_radius": float(scenario.mission.intercept_radius),
-            "start": [float(v) for v in scenario.pursuer.start], "t": t.tolist(),
-            "target": path(scenario.target.motion),
-            "obstacles": [{"name": o.name, "margin": float(o.margin), **path(o.motion)}
-                          for o in scenario.obstacles]}
+
+    return {
+        "name": scenario.name,
+        "t_int": float(scenario.mission.t_int),
+        "intercept_radius": float(scenario.mission.intercept_radius),
+        "start": [float(v) for v in scenario.pursuer.start],
+        "t": t.tolist(),
+        "target": path(scenario.target.motion),
+        "obstacles": [
+            {"name": o.name, "margin": float(o.margin), **path(o.motion)}
+            for o in scenario.obstacles
+        ],
+    }
 
 
 def _page(title: str, body: str, script: str, data: dict) -> str:
     """The HTML document: CSS, the body, the data elements, then ``plot.js`` and the
     page's script."""
-    blocks = "\n".join(f'<script type="application/json" id="{key}">{embed_json(value)}'
-                       f"</script>" for key, value in data.items())
-    return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
-            f'<meta name="viewport" content="width=device-width, initial-scale=1">\n'
-            f'<link rel="icon" href="data:,">\n<title>{html.escape(title)}</title>\n'
-            f"<style>\n{static_text('viewer.css')}"
-            f"</style>\n</head>\n<body>\n{body}\n{blocks}\n<script>\n"
-            f"{static_text('plot.js')}\n{static_text(script)}</script>\n</body>\n</html>\n")
+    blocks = "\n".join(
+        f'<script type="application/json" id="{key}">{embed_json(value)}</script>'
+        for key, value in data.items()
+    )
+    return (
+        f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        f'<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        f'<link rel="icon" href="data:,">\n<title>{html.escape(title)}</title>\n'
+        f"<style>\n{static_text('viewer.css')}"
+        f"</style>\n</head>\n<body>\n{body}\n{blocks}\n<script>\n"
+        f"{static_text('plot.js')}\n{static_text(script)}</script>\n</body>\n</html>\n"
+    )
 
 
 _MISSION_BODY = """<header><h1>{title}</h1><p id="subtitle"></p></header>
@@ -126,8 +139,12 @@ def mission_page(scenario: Scenario, result: dict, *, title: Optional[str] = Non
         The HTML document.
     """
     title = title or f"{scenario.name}: {result.get('outcome', '')}"
-    return _page(title, _MISSION_BODY.format(title=html.escape(title)), "viewer.js",
-                 {"mission-data": result, "scene-data": scene_dict(scenario)})
+    return _page(
+        title,
+        _MISSION_BODY.format(title=html.escape(title)),
+        "viewer.js",
+        {"mission-data": result, "scene-data": scene_dict(scenario)},
+    )
 
 
 def compare_page(scenario: Scenario, comparison: dict, *, title: Optional[str] = None) -> str:
@@ -146,8 +163,12 @@ def compare_page(scenario: Scenario, comparison: dict, *, title: Optional[str] =
     str
     """
     title = title or f"{scenario.name}: {len(comparison.get('methods', {}))} methods compared"
-    return _page(title, _MISSION_BODY.format(title=html.escape(title)), "viewer.js",
-                 {"mission-data": comparison, "scene-data": scene_dict(scenario)})
+    return _page(
+        title,
+        _MISSION_BODY.format(title=html.escape(title)),
+        "viewer.js",
+        {"mission-data": comparison, "scene-data": scene_dict(scenario)},
+    )
 
 
 _SWEEP_BODY = """<header><h1>{title}</h1><p>RMSTE against CE of every point that finished;
@@ -177,7 +198,11 @@ def sweep_page(rows: Sequence[dict], keys: Sequence[str], *, title: str = "sweep
     """
     done = [dict(r) for r in rows if r.get("rmste") is not None and r.get("ce") is not None]
     front = {id(r) for r in pareto_front(done)}
-    data = {"keys": list(keys), "rows": done,
-            "front": [i for i, r in enumerate(done) if id(r) in front]}
-    return _page(title, _SWEEP_BODY.format(title=html.escape(title)), "sweep.js",
-                 {"sweep-data": data})
+    data = {
+        "keys": list(keys),
+        "rows": done,
+        "front": [i for i, r in enumerate(done) if id(r) in front],
+    }
+    return _page(
+        title, _SWEEP_BODY.format(title=html.escape(title)), "sweep.js", {"sweep-data": data}
+    )

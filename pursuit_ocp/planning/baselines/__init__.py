@@ -29,10 +29,30 @@ Methods (names as used by ``pursuit-compare --methods``):
 from .catalog import METHODS, make_planner
 from .icqo import ICQOPlan, ICQOPlanner, ICQOTranscription
 from .laws import ArtificialPotentialField, DeviatedPursuit, RendezvousGuidance
-from .reactive import (ReactiveDiagnostics, ReactivePlan, ReactivePlanner, Situation,
-                       collision_cones, heading_reversals, nearest_admissible)
+from .reactive import (
+    ReactiveDiagnostics,
+    ReactivePlan,
+    ReactivePlanner,
+    Situation,
+    collision_cones,
+    heading_reversals,
+    nearest_admissible,
+)
 
-__all__ = ["METHODS", "make_planner", "ReactivePlanner", "ReactivePlan", "ReactiveDiagnostics",
-           "Situation", "ArtificialPotentialField", "DeviatedPursuit", "RendezvousGuidance",
-           "ICQOPlanner", "ICQOPlan", "ICQOTranscription", "collision_cones",
-           "nearest_admissible", "heading_reversals"]
+__all__ = [
+    "METHODS",
+    "make_planner",
+    "ReactivePlanner",
+    "ReactivePlan",
+    "ReactiveDiagnostics",
+    "Situation",
+    "ArtificialPotentialField",
+    "DeviatedPursuit",
+    "RendezvousGuidance",
+    "ICQOPlanner",
+    "ICQOPlan",
+    "ICQOTranscription",
+    "collision_cones",
+    "nearest_admissible",
+    "heading_reversals",
+]

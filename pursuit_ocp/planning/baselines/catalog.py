@@ -3,6 +3,7 @@
 Every method is a :data:`~pursuit_ocp.planning.plan.Planner`; see
 :mod:`pursuit_ocp.planning.baselines` for the interface and the methods.
 """
+
 from __future__ import annotations
 
 from typing import Callable
@@ -18,8 +19,11 @@ __all__ = ["METHODS", "make_planner"]
 #: Method names, in the order ``pursuit-compare`` runs and prints them.
 METHODS = ("log-barrier", "apf", "deviated-pursuit", "rendezvous", "icqo")
 
-_REACTIVE = {"apf": ArtificialPotentialField, "deviated-pursuit": DeviatedPursuit,
-             "rendezvous": RendezvousGuidance}
+_REACTIVE = {
+    "apf": ArtificialPotentialField,
+    "deviated-pursuit": DeviatedPursuit,
+    "rendezvous": RendezvousGuidance,
+}
 
 
 def make_planner(method: str, scenario: Scenario, **params) -> Planner:
@@ -51,8 +55,11 @@ def make_planner(method: str, scenario: Scenario, **params) -> Planner:
             raise SolverError(f"log-barrier takes its settings from the scenario, got {params}")
         return default_planner(scenario)
     if method == "icqo":
-        params = {"nodes": scenario.solver.nodes,
-                  "max_starts": min(8, scenario.solver.max_starts), **params}
+        params = {
+            "nodes": scenario.solver.nodes,
+            "max_starts": min(8, scenario.solver.max_starts),
+            **params,
+        }
         cls: Callable[..., Planner] = ICQOPlanner
     elif method in _REACTIVE:
         cls = _REACTIVE[method]

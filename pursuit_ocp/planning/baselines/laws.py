@@ -10,6 +10,7 @@ predicted obstacles, ``d_i`` their margins, ``lambda = atan2(q - p)`` the
 line-of-sight (LOS) angle, ``rho_i = |p - o_i| - d_i`` the clearance beyond
 the margin, ``rho0`` the region of influence.
 """
+
 from __future__ import annotations
 
 import math
@@ -69,7 +70,7 @@ class ArtificialPotentialField(ReactivePlanner):
             dist = math.hypot(r[0], r[1])
             rho = max(dist - d, 1e-3)
             if rho <= self.rho0 and dist > 1e-12:
-                u = u + self.k_rep * (1 / rho - 1 / self.rho0) / rho ** 2 * (r / dist)
+                u = u + self.k_rep * (1 / rho - 1 / self.rho0) / rho**2 * (r / dist)
         return u
 
 

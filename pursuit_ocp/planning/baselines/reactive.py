@@ -30,6 +30,7 @@ Two shared layers sit between the law and the step (both reported in
 Speeds are clipped to ``SIGMA_MAX v_max`` (the barrier of eq. (4);
 :data:`~pursuit_ocp.solvers.base.SIGMA_MAX`).
 """
+
 from __future__ import annotations
 
 import math
@@ -44,12 +45,20 @@ from ...model.problem import ProblemData
 from ...model.solution import FloatArray, PlanResult, SolverStats, Trajectory
 from ...solvers.base import SIGMA_MAX
 
-__all__ = ["Situation", "ReactivePlanner", "ReactivePlan", "ReactiveDiagnostics",
-           "collision_cones", "nearest_admissible", "heading_reversals"]
+__all__ = [
+    "Situation",
+    "ReactivePlanner",
+    "ReactivePlan",
+    "ReactiveDiagnostics",
+    "collision_cones",
+    "nearest_admissible",
+    "heading_reversals",
+]
 
 #: Heading offsets tried by the guard and the collision-cone search, nearest first, rad.
-_OFFSETS = np.radians(np.concatenate([[0.0], np.repeat(np.arange(5, 181, 5), 2)
-                                      * np.tile([1, -1], 36)]))
+_OFFSETS = np.radians(
+    np.concatenate([[0.0], np.repeat(np.arange(5, 181, 5), 2) * np.tile([1, -1], 36)])
+)
 
 
 @dataclass(frozen=True)
@@ -132,8 +141,9 @@ class Situation(NamedTuple):
 _Hits = npt.NDArray[np.bool_]
 
 
-def collision_cones(s: Situation, u: npt.ArrayLike, rho0: float, buffer: float,
-                    relative: bool = True) -> Union[bool, _Hits]:
+def collision_cones(
+    s: Situation, u: npt.ArrayLike, rho0: float, buffer: float, relative: bool = True
+) -> Union[bool, _Hits]:
     """Which obstacles' collision cones contain the velocity ``u`` (or candidates).
 
     After Chakravarthy & Ghose (1998), "Obstacle avoidance in a dynamic
@@ -160,11 +170,12 @@ def collision_cones(s: Situation, u: npt.ArrayLike, rho0: float, buffer: float,
         True where ``u`` is inside at least one cone.
     """
     u = np.asarray(u, dtype=float)
-    if u.ndim == 1:                          # one velocity: plain floats (the hot path)
+    if u.ndim == 1:  # one velocity: plain floats (the hot path)
         ux, uy = float(u[0]), float(u[1])
         px, py = float(s.p[0]), float(s.p[1])
-        for (ox, oy), (vx, vy), d in zip(s.obstacles.tolist(), s.obstacle_vel.tolist(),
-                                         s.margins.tolist()):
+        for (ox, oy), (vx, vy), d in zip(
+            s.obstacles.tolist(), s.obstacle_vel.tolist(), s.margins.tolist()
+        ):
             rx, ry = ox - px, oy - py
             dist = math.hypot(rx, ry)
             if dist - d > rho0 or dist < 1e-12:
@@ -189,8 +200,9 @@ def collision_cones(s: Situation, u: npt.ArrayLike, rho0: float, buffer: float,
     return hit
 
 
-def nearest_admissible(s: Situation, u: np.ndarray, rho0: float, buffer: float,
-                       relative: bool = True) -> tuple[np.ndarray, bool]:
+def nearest_admissible(
+    s: Situation, u: np.ndarray, rho0: float, buffer: float, relative: bool = True
+) -> tuple[np.ndarray, bool]:
     """The velocity outside every collision cone with the heading nearest to ``u``'s.
 
     Candidates keep the speed ``|u|``: for each threatening cone, the two
@@ -223,8 +235,10 @@ def nearest_admissible(s: Situation, u: np.ndarray, rho0: float, buffer: float,
         stacked = np.array(cands)
         ok = ~cast(_Hits, collision_cones(s, stacked, rho0, buffer, relative))  # (n, 2) in
         if ok.any():
-            turn = np.abs((np.arctan2(stacked[:, 1], stacked[:, 0]) - theta_u + math.pi)
-                          % (2 * math.pi) - math.pi)
+            turn = np.abs(
+                (np.arctan2(stacked[:, 1], stacked[:, 0]) - theta_u + math.pi) % (2 * math.pi)
+                - math.pi
+            )
             turn[~ok] = np.inf
             return stacked[int(np.argmin(turn))], True
     theta = theta_u + _OFFSETS
@@ -257,14 +271,19 @@ def _guard(p, u, h, obstacles, margins, buffer, v_cap):
         return u, False
     need = margins + buffer
     nx, ny = float(p[0] + h * u[0]), float(p[1] + h * u[1])
-    if all(math.hypot(nx - ox, ny - oy) >= r for (ox, oy), r in zip(obstacles.tolist(),
-                                                                     need.tolist())):
-        return u, False                      # the usual case, in plain floats
+    if all(
+        math.hypot(nx - ox, ny - oy) >= r for (ox, oy), r in zip(obstacles.tolist(), need.tolist())
+    ):
+        return u, False  # the usual case, in plain floats
 
     def ok(cand):
         nxt = p + h * cand
-        gaps = np.hypot(nxt[:, None, 0] - obstacles[None, :, 0],
-                        nxt[:, None, 1] - obstacles[None, :, 1]) - need[None, :]
+        gaps = (
+            np.hypot(
+                nxt[:, None, 0] - obstacles[None, :, 0], nxt[:, None, 1] - obstacles[None, :, 1]
+            )
+            - need[None, :]
+        )
         return np.all(gaps >= 0, axis=1), gaps.min(axis=1)
 
     speed = math.hypot(u[0], u[1])
@@ -275,7 +294,7 @@ def _guard(p, u, h, obstacles, margins, buffer, v_cap):
         good, gaps = ok(cand)
         if good.any():
             return cand[int(np.argmax(good))], True
-    good, gaps = ok(v_cap * ring)          # nothing keeps the margin: flee (largest gap)
+    good, gaps = ok(v_cap * ring)  # nothing keeps the margin: flee (largest gap)
     return v_cap * ring[int(np.argmax(gaps))], True
 
 
@@ -343,19 +362,21 @@ class ReactivePlanner:
             p = P[k]
             t_go = T - t[k]
             if homing_from is None:
-                s = Situation(t[k], t_go, p, q[k], q_dot[k], e, obs[:, k], obs_vel[:, k], d,
-                              data.v_max)
+                s = Situation(
+                    t[k], t_go, p, q[k], q_dot[k], e, obs[:, k], obs_vel[:, k], d, data.v_max
+                )
                 u = np.asarray(self.velocity(s), dtype=float)
                 u = u if math.isfinite(u[0]) and math.isfinite(u[1]) else np.zeros(2)
                 u, hit = _guard(p, _clip(u, v_cap), h, obs[:, k + 1], d, self.guard_buffer, v_cap)
                 gap = math.hypot(e[0] - p[0] - h * u[0], e[1] - p[1] - h * u[1])
                 if k + 1 == K or gap >= self.homing_ratio * v_cap * (T - t[k + 1]):
-                    homing_from = float(t[k])    # the law would leave too little time
+                    homing_from = float(t[k])  # the law would leave too little time
                 else:
                     guarded += hit
             if homing_from is not None:
-                u, hit = _guard(p, _clip((e - p) / t_go, v_cap), h, obs[:, k + 1], d,
-                                self.guard_buffer, v_cap)
+                u, hit = _guard(
+                    p, _clip((e - p) / t_go, v_cap), h, obs[:, k + 1], d, self.guard_buffer, v_cap
+                )
                 guarded += hit
             speed = math.hypot(u[0], u[1])
             if speed > 1e-12:
@@ -365,38 +386,65 @@ class ReactivePlanner:
         if np.hypot(*(P[-1] - e)) < 1e-9:
             P[-1] = e
         TH = np.unwrap(TH)
-        traj = Trajectory(t=t, x=P[:, 0], y=P[:, 1], v=np.append(V, V[-1]),
-                          theta=np.append(TH, TH[-1]), piecewise_constant_controls=True)
+        traj = Trajectory(
+            t=t,
+            x=P[:, 0],
+            y=P[:, 1],
+            v=np.append(V, V[-1]),
+            theta=np.append(TH, TH[-1]),
+            piecewise_constant_controls=True,
+        )
         found = self._diagnose(t, P, TH, q, homing_from, guarded, K)
-        message = (f"{self.method}: {K} steps of {h * 1e3:.0f} ms"
-                   + (f", homing from t = {homing_from:.2f} s" if homing_from is not None else "")
-                   + (f", guard active on {guarded} steps" if guarded else "")
-                   + (f", {found.heading_reversals} heading reversals" +
-                      (" (OSCILLATING)" if found.oscillating else ""))
-                   + (f", STUCK for {found.stuck_time:.1f} s" if found.stuck_time else ""))
+        message = (
+            f"{self.method}: {K} steps of {h * 1e3:.0f} ms"
+            + (f", homing from t = {homing_from:.2f} s" if homing_from is not None else "")
+            + (f", guard active on {guarded} steps" if guarded else "")
+            + (
+                f", {found.heading_reversals} heading reversals"
+                + (" (OSCILLATING)" if found.oscillating else "")
+            )
+            + (f", STUCK for {found.stuck_time:.1f} s" if found.stuck_time else "")
+        )
         elapsed = time.perf_counter() - wall
-        return ReactivePlan(True, "simulated", message, self.method, traj,
-                            float(np.sum(V * V) * h),
-                            SolverStats(self.method, "simulated", K, elapsed, 0.0),
-                            diagnostics=found)
+        return ReactivePlan(
+            True,
+            "simulated",
+            message,
+            self.method,
+            traj,
+            float(np.sum(V * V) * h),
+            SolverStats(self.method, "simulated", K, elapsed, 0.0),
+            diagnostics=found,
+        )
 
     def _diagnose(self, t, P, TH, q, homing_from, guarded, K) -> ReactiveDiagnostics:
         """Oscillation and stuck detection on the simulated plan (see :meth:`__call__`)."""
         h = t[1] - t[0]
         n_law = K if homing_from is None else int(round((homing_from - t[0]) / h))
-        rev = heading_reversals(t[:n_law + 1], np.append(TH[:n_law], TH[max(n_law - 1, 0)]),
-                                self.reversal_threshold) if n_law > 2 else 0
+        rev = (
+            heading_reversals(
+                t[: n_law + 1],
+                np.append(TH[:n_law], TH[max(n_law - 1, 0)]),
+                self.reversal_threshold,
+            )
+            if n_law > 2
+            else 0
+        )
         w = max(1, int(round(1.0 / h)))
         stuck = 0.0
         if n_law > w:
-            net = np.hypot(*(P[w:n_law + 1] - P[:n_law + 1 - w]).T)
-            far = np.hypot(*(P[w:n_law + 1] - q[w:n_law + 1]).T) > 0.5
+            net = np.hypot(*(P[w : n_law + 1] - P[: n_law + 1 - w]).T)
+            far = np.hypot(*(P[w : n_law + 1] - q[w : n_law + 1]).T) > 0.5
             stuck = float(np.count_nonzero((net < 0.05) & far) * h)
         duration = max(n_law * h, 1e-9)
         return ReactiveDiagnostics(
-            guard_steps=int(guarded), homing_from=homing_from, heading_reversals=rev,
-            stuck_time=stuck, law_steps=n_law,
-            oscillating=bool(rev >= 3 and rev / duration > 0.5))
+            guard_steps=int(guarded),
+            homing_from=homing_from,
+            heading_reversals=rev,
+            stuck_time=stuck,
+            law_steps=n_law,
+            oscillating=bool(rev >= 3 and rev / duration > 0.5),
+        )
 
 
 def _clip(u: np.ndarray, v_cap: float) -> np.ndarray:

@@ -69,23 +69,10 @@ def plan_cost_terms(
         ``total`` is +inf (and ``feasible`` False) when some ``v_k >= v_max``
         or some barrier argument is <= 0 at a node or quadrature point.
     """
-    t = np.asarray(t, dtype=float)
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if t.ndim != 1 or t.shape != x.shape or t.shape != y.shape or t.size < 2:
-        raise ValueError("t, x, y must be 1-D arrays of equal length >= 2")
-    dt = np.diff(t)
-    if np.any(dt <= 0):
-        raise ValueError("t must be strictly increasing")
+    t, x, y, dt = _plan_nodes(t, x, y)
     v_max = float(scenario.pursuer.v_max if v_max is None else v_max)
     w = scenario.weights if weights is None else weights
-    w_b = (
-        [o.w_b for o in scenario.obstacles]
-        if obstacle_w_b is None
-        else [float(b) for b in obstacle_w_b]
-    )
-    if len(w_b) != len(scenario.obstacles):
-        raise ValueError("obstacle_w_b must have one entry per obstacle")
+    w_b = _barrier_weights(scenario, obstacle_w_b)
 
     speeds = np.hypot(np.diff(x), np.diff(y)) / dt
     out: dict[str, Any] = {
@@ -106,16 +93,8 @@ def plan_cost_terms(
     tar = scenario.target.motion.position(tq)
     out["tracking"] = float(w.w_d * np.sum(wt * ((xq - tar[:, 0]) ** 2 + (yq - tar[:, 1]) ** 2)))
 
-    for obs, wb in zip(scenario.obstacles, w_b):
-        q = obs.motion.position(tq)
-        arg = (xq - q[:, 0]) ** 2 + (yq - q[:, 1]) ** 2 - obs.margin**2
-        qn = obs.motion.position(t)
-        arg_nodes = (x - qn[:, 0]) ** 2 + (y - qn[:, 1]) ** 2 - obs.margin**2
-        if np.any(arg <= 0) or np.any(arg_nodes <= 0):
-            feasible = False
-            out["barrier"][obs.name] = math.inf
-        else:
-            out["barrier"][obs.name] = float(-wb * np.sum(wt * np.log(arg)))
+    out["barrier"], outside_margins = _barrier_terms(scenario, w_b, (t, x, y), (tq, xq, yq, wt))
+    feasible = feasible and outside_margins
 
     out["feasible"] = feasible
     if feasible:
@@ -160,6 +139,89 @@ def plan_cost(
         "total"
     ]
     return total
+
+
+def _plan_nodes(
+    t: npt.ArrayLike, x: npt.ArrayLike, y: npt.ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The plan's node times and positions as float arrays, and the intervals ``dt`` (s).
+
+    Raises
+    ------
+    ValueError
+        Unless ``t, x, y`` are 1-D of equal length >= 2 and ``t`` is strictly increasing.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.ndim != 1 or t.shape != x.shape or t.shape != y.shape or t.size < 2:
+        raise ValueError("t, x, y must be 1-D arrays of equal length >= 2")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        raise ValueError("t must be strictly increasing")
+    return t, x, y, dt
+
+
+def _barrier_weights(scenario: Scenario, obstacle_w_b: Optional[Sequence[float]]) -> list[float]:
+    """The barrier weights w_b,i: ``obstacle_w_b`` if given, else ``obstacles[i].w_b``.
+
+    Raises
+    ------
+    ValueError
+        When ``obstacle_w_b`` has not one entry per obstacle.
+    """
+    w_b = (
+        [o.w_b for o in scenario.obstacles]
+        if obstacle_w_b is None
+        else [float(b) for b in obstacle_w_b]
+    )
+    if len(w_b) != len(scenario.obstacles):
+        raise ValueError("obstacle_w_b must have one entry per obstacle")
+    return w_b
+
+
+def _barrier_terms(
+    scenario: Scenario,
+    w_b: Sequence[float],
+    nodes: tuple[FloatArray, FloatArray, FloatArray],
+    quadrature: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+) -> tuple[dict[str, float], bool]:
+    """Each obstacle's barrier term ``-w_b,i ln(|p - p_obs,i|^2 - d_i^2)``, by name.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The obstacles' laws and margins.
+    w_b : sequence of float
+        The barrier weights, one per obstacle.
+    nodes : tuple of ndarray
+        ``(t, x, y)``, the plan's nodes.
+    quadrature : tuple of ndarray
+        ``(tq, xq, yq, wt)`` of :func:`_quadrature_points`.
+
+    Returns
+    -------
+    terms : dict
+        ``{name: float}``; +inf for an obstacle whose barrier argument is <= 0 at a
+        node or quadrature point.
+    outside : bool
+        False when some term is +inf.
+    """
+    t, x, y = nodes
+    tq, xq, yq, wt = quadrature
+    terms: dict[str, float] = {}
+    outside = True
+    for obs, wb in zip(scenario.obstacles, w_b):
+        q = obs.motion.position(tq)
+        arg = (xq - q[:, 0]) ** 2 + (yq - q[:, 1]) ** 2 - obs.margin**2
+        qn = obs.motion.position(t)
+        arg_nodes = (x - qn[:, 0]) ** 2 + (y - qn[:, 1]) ** 2 - obs.margin**2
+        if np.any(arg <= 0) or np.any(arg_nodes <= 0):
+            outside = False
+            terms[obs.name] = math.inf
+        else:
+            terms[obs.name] = float(-wb * np.sum(wt * np.log(arg)))
+    return terms, outside
 
 
 def _quadrature_points(

@@ -2,11 +2,8 @@
 
 * :func:`replan_problem` -- pure: the :class:`~pursuit_ocp.model.problem.ProblemData`
   from the robot's position to the predicted target at T_int, with the silent
-  problem repairs (the barrier capped at the saturation speed and raised when
-  the predicted target end is out of reach; a margin the start or the
-  predicted end already violates shrunk to 90 % of that distance; with
-  ``controller.adaptive_rules`` the encounter rules of
-  :mod:`~pursuit_ocp.mission.rules`) returned as log notes.
+  problem repairs returned as log notes (defined in
+  :mod:`~pursuit_ocp.mission.replan_setup`, re-exported here).
 * :func:`check_plan` -- why a plan must not be adopted.
 * :func:`warm_guess`, :func:`tracking_reference`, :func:`hold_plan` -- the
   warm start, the reference the tracker follows, the stand-in without a plan.
@@ -38,7 +35,7 @@ from ..planning.initial import Guess, guess_from_path, homotopy_guesses
 from ..planning.plan import Planner
 from ..scenario.config import Scenario
 from .intent import Prediction
-from .rules import LOOKAHEAD, Settings, adapt_settings, classify_encounter, scheduled_settings
+from .replan_setup import replan_problem
 
 __all__ = [
     "Replanner",
@@ -54,126 +51,6 @@ __all__ = [
 
 #: A replan may dip below a (predicted) margin between nodes by at most this, m.
 MARGIN_TOLERANCE = 2e-3
-
-
-# -- the problem ----------------------------------------------------------------------
-def replan_problem(
-    scenario: Scenario,
-    t: float,
-    start: np.ndarray,
-    target: Prediction,
-    obstacles: tuple,
-    *,
-    max_speed: float,
-    current: Optional[Trajectory] = None,
-) -> tuple[ProblemData, list[str]]:
-    """The problem of a replan at ``t`` from ``start`` to the predicted target at T_int.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Weights, margins, schedule and controller settings.
-    t : float
-        Replan time, s.
-    start : ndarray, shape (2,)
-        The robot's position estimate, m.
-    target : Prediction
-    obstacles : tuple of Prediction
-        In scenario order.
-    max_speed : float
-        The robot's saturation speed, m/s.
-    current : Trajectory, optional
-        The plan in force (the route the encounter rules judge); without one a
-        straight constant-speed route to the predicted target end is judged.
-
-    Returns
-    -------
-    data : ProblemData
-    notes : list of str
-        The repairs made, in order, one log line each (without the time stamp).
-    """
-    t_int = scenario.mission.t_int
-    ctl = scenario.controller
-    notes: list[str] = []
-    settings = scheduled_settings(scenario, t)
-    margins = np.array([o.margin for o in scenario.obstacles]) + ctl.margin_inflation
-    if ctl.adaptive_rules and scenario.obstacles:
-        settings = _adapted(
-            scenario, t, start, target, obstacles, settings, margins, max_speed, current, notes
-        )
-    end = np.asarray(target(np.array([t_int])))[0]
-    v_max = _speed_limit(settings.v_max, start, end, t_int - t, max_speed, notes)
-    _repair_margins(scenario, t, start, end, obstacles, margins, notes)
-    data = ProblemData(
-        start=np.asarray(start, dtype=float),
-        t0=float(t),
-        t_final=float(t_int),
-        target=target,
-        obstacles=obstacles,
-        margins=margins,
-        w_b=settings.w_b,
-        w_d=float(scenario.weights.w_d),
-        w_v=float(scenario.weights.w_v),
-        v_max=float(v_max),
-        names=tuple(o.name for o in scenario.obstacles),
-    )
-    return data, notes
-
-
-def _adapted(
-    scenario, t, start, target, obstacles, settings: Settings, margins, max_speed, current, notes
-) -> Settings:
-    """The settings after the encounter rules, judged on the route over the lookahead."""
-    t_int = scenario.mission.t_int
-    tt = np.linspace(t, min(t_int, t + LOOKAHEAD), 61)
-    if current is not None:
-        s = current.sample(tt)
-        route = np.column_stack([s["x"], s["y"]])
-        vel = np.column_stack([s["v"] * np.cos(s["theta"]), s["v"] * np.sin(s["theta"])])
-    else:  # straight constant-speed route to the target end
-        end = np.asarray(target(np.array([t_int])))[0]
-        u = (end - start) / (t_int - t)
-        route = start + np.outer(tt - t, u)
-        vel = np.tile(u, (tt.size, 1))
-    encounters = [
-        classify_encounter(o.name, tt, route, vel, obs, margins[i])
-        for i, (o, obs) in enumerate(zip(scenario.obstacles, obstacles))
-    ]
-    adapted, decisions = adapt_settings(settings, encounters, max_speed)
-    notes.extend("rules: " + line for line in decisions)
-    return adapted
-
-
-def _speed_limit(v_max: float, start, end, horizon: float, max_speed: float, notes: list) -> float:
-    """The barrier capped at the saturation speed, raised (up to it) when the end is far."""
-    if v_max > max_speed:
-        notes.append(f"v_max {v_max:.3g} capped at the saturation speed {max_speed:.3g} m/s")
-        v_max = max_speed
-    need = float(np.hypot(*(end - start))) / horizon
-    if need >= 0.95 * v_max:
-        raised = min(max_speed * 0.999, need / 0.9)
-        notes.append(
-            f"predicted target end needs {need:.3g} m/s: v_max {v_max:.3g} -> "
-            f"{max(raised, v_max):.3g} m/s"
-        )
-        v_max = max(raised, v_max)
-    return v_max
-
-
-def _repair_margins(scenario, t, start, end, obstacles, margins, notes) -> None:
-    """Shrink (in place) a margin the start or the predicted end already violates."""
-    t_int = scenario.mission.t_int
-    for i, obs in enumerate(obstacles):
-        name = scenario.obstacles[i].name
-        for when, p in ((t, start), (t_int, end)):
-            d = float(np.hypot(*(p - np.asarray(obs(np.array([when])))[0])))
-            if d <= margins[i] * 1.01:
-                what = "the start" if when == t else "the predicted target end"
-                notes.append(
-                    f"{what} is {d:.3f} m from predicted {name!r}: margin "
-                    f"{margins[i]:.3f} -> {0.9 * d:.3f} m for this replan"
-                )
-                margins[i] = 0.9 * d
 
 
 # -- plans ------------------------------------------------------------------------------

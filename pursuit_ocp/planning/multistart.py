@@ -131,40 +131,25 @@ def plan_direct(
     guesses, raws, build_time, coarse_optima = _search(
         data, nodes, max_starts, initial_guesses, opts
     )
-    n_coarse = sum(r.X.shape[1] != nodes + 1 for r in raws)
-    fine = [r for r in raws if r.X.shape[1] == nodes + 1]
-    solve_time = sum(r.solve_time_s for r in raws)
-    iterations = sum(max(r.iterations, 0) for r in raws)
-    optima = distinct_optima(fine)
-    best: RawSolution | None
-    if optima:
-        best = _unstick(
-            optima[0],
-            data,
-            safety_epsilon=safety_epsilon,
-            tolerance=tolerance,
-            hard_margins=hard_margins,
-        )
-        if best is not optima[0]:
-            raws.append(best)
-            solve_time += best.solve_time_s
-            iterations += max(best.iterations, 0)
-        message = f"best of {len(optima)} local optima from {len(fine)} starts"
-        if n_coarse:
-            message = (
-                f"{len(coarse_optima)} local optima from {n_coarse} starts on a "
-                f"{COARSE_NODES}-interval grid; best {len(fine)} refined"
-            )
-    else:
-        finite = [r for r in fine if np.all(np.isfinite(r.X)) and np.isfinite(r.cost)]
-        best = min(finite, key=lambda r: r.cost) if finite else None
-        message = (
-            f"no start converged ({len(raws)} tried; statuses: "
-            + ", ".join(sorted({r.status for r in raws}))
-            + ")"
-        )
+    return _direct_plan(data, guesses, raws, build_time, coarse_optima, nodes, opts)
+
+
+def _direct_plan(
+    data: ProblemData,
+    guesses: list[Guess],
+    raws: list[RawSolution],
+    build_time: float,
+    coarse_optima: list[RawSolution],
+    nodes: int,
+    opts: dict[str, Any],
+) -> DirectPlan:
+    """The :class:`~pursuit_ocp.solvers.base.DirectPlan` of the search's solves (see
+    :func:`plan_direct`); ``raws`` gains the re-solve of :func:`_unstick` if it is kept."""
+    best, optima, message, solve_time, iterations = _best_optimum(
+        data, raws, nodes, coarse_optima, opts
+    )
     stats = SolverStats(
-        name=best.solver if best else primary,
+        name=best.solver if best else opts["primary"],
         status=best.status if best else raws[0].status,
         iterations=iterations,
         solve_time_s=solve_time,
@@ -185,6 +170,55 @@ def plan_direct(
         labels=tuple(g.label for g in guesses),
         starts=tuple(raws),
     )
+
+
+def _best_optimum(
+    data: ProblemData,
+    raws: list[RawSolution],
+    nodes: int,
+    coarse_optima: list[RawSolution],
+    opts: dict[str, Any],
+) -> tuple[RawSolution | None, list[RawSolution], str, float, int]:
+    """The chosen solution of the search's solves: the cheapest distinct optimum on the
+    fine grid (re-solved by :func:`_unstick`, appended to ``raws`` when that changes it),
+    else the least-bad finite iterate (None if there is none).
+
+    Returns the chosen solution, the distinct fine optima, the plan's message, and the
+    total solve time (s) and iterations.
+    """
+    n_coarse = sum(r.X.shape[1] != nodes + 1 for r in raws)
+    fine = [r for r in raws if r.X.shape[1] == nodes + 1]
+    solve_time = sum(r.solve_time_s for r in raws)
+    iterations = sum(max(r.iterations, 0) for r in raws)
+    optima = distinct_optima(fine)
+    best: RawSolution | None
+    if optima:
+        best = _unstick(
+            optima[0],
+            data,
+            safety_epsilon=opts["safety_epsilon"],
+            tolerance=opts["tolerance"],
+            hard_margins=opts["hard_margins"],
+        )
+        if best is not optima[0]:
+            raws.append(best)
+            solve_time += best.solve_time_s
+            iterations += max(best.iterations, 0)
+        message = f"best of {len(optima)} local optima from {len(fine)} starts"
+        if n_coarse:
+            message = (
+                f"{len(coarse_optima)} local optima from {n_coarse} starts on a "
+                f"{COARSE_NODES}-interval grid; best {len(fine)} refined"
+            )
+    else:
+        finite = [r for r in fine if np.all(np.isfinite(r.X)) and np.isfinite(r.cost)]
+        best = min(finite, key=lambda r: r.cost) if finite else None
+        message = (
+            f"no start converged ({len(raws)} tried; statuses: "
+            + ", ".join(sorted({r.status for r in raws}))
+            + ")"
+        )
+    return best, optima, message, solve_time, iterations
 
 
 def _check_arguments(data: ProblemData, nodes: object, max_starts: object, backend: str) -> None:

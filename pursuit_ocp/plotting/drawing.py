@@ -137,8 +137,8 @@ def draw_obstacle_at(
     # Circle's stub says xy: tuple[float, float]; any 2-sequence (an (2,) array) works.
     ax.add_patch(
         Circle(
-            centre,
-            obstacle.margin,  # type: ignore[arg-type]
+            centre,  # type: ignore[arg-type]
+            obstacle.margin,
             fill=False,
             ls="--",
             lw=lw,
@@ -148,8 +148,8 @@ def draw_obstacle_at(
     if obstacle.shape is None or t is None:
         ax.add_patch(
             Circle(
-                centre,
-                obstacle.radius,  # type: ignore[arg-type]
+                centre,  # type: ignore[arg-type]
+                obstacle.radius,
                 color=colour,
                 alpha=alpha,
             )
@@ -157,8 +157,8 @@ def draw_obstacle_at(
         return
     ax.add_patch(
         Circle(
-            centre,
-            obstacle.radius,  # type: ignore[arg-type]
+            centre,  # type: ignore[arg-type]
+            obstacle.radius,
             fill=False,
             ls=":",
             lw=0.8,
@@ -181,8 +181,8 @@ def draw_intercept_ball(ax: Axes, centre: FloatArray, radius: float) -> None:
 
     ax.add_patch(
         Circle(
-            centre,
-            radius,  # type: ignore[arg-type]  # stub: xy a tuple; (2,) array works
+            centre,  # type: ignore[arg-type]  # stub: xy a tuple; (2,) array works
+            radius,
             fill=False,
             color=TARGET,
             lw=0.8,

@@ -127,9 +127,9 @@ def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict, hard_ma
     fgh = ca.Function(
         "newton_fgh",
         [free, par],
-        [ca.vertcat(cost, domain, grad, ca.vertcat(*lower.nonzeros()))],
+        [ca.vertcat(cost, domain, grad, ca.vertcat(*lower.nonzeros()))],  # type: ignore[call-overload]
         opts,
-    )  # type: ignore[call-overload]
+    )
     f = ca.Function("newton_f", [free, par], [ca.vertcat(cost, domain)], opts)
     return fgh, f, band_index
 

@@ -23,7 +23,8 @@ NLP IPOPT solves, whose KKT multipliers follow in closed form.
 
 Standing still (``v_k = 0``, the bound ``v >= 0`` of the control
 formulation active) is a kink of ``|p_k+1 - p_k|``; it is handled as an
-active set (:mod:`pursuit_ocp.solvers.standstill` merges the nodes of standing
+active set (:mod:`pursuit_ocp.solvers.active_set`;
+:mod:`pursuit_ocp.solvers.standstill` merges the nodes of standing
 intervals): an interval the search drives to a standstill is made to stand,
 and one that would rather move is released
 (:func:`~pursuit_ocp.solvers.standstill.releases`, the subgradient test of the kink).
@@ -31,7 +32,8 @@ A guess outside the domain (through an obstacle, faster than the barrier) is
 entered by continuation in the margins and the velocity barrier
 (:func:`~pursuit_ocp.solvers.continuation.enter_domain`).
 The CasADi functions it evaluates are built by
-:class:`~pursuit_ocp.solvers.condensed.CondensedFunctions`.
+:class:`~pursuit_ocp.solvers.condensed.CondensedFunctions`; the iteration
+itself is :func:`~pursuit_ocp.solvers.damped_newton.damped_newton`.
 
 What it cannot do, it reports as non-convergence and the planner fails over
 to IPOPT: guesses it cannot enter (crawling just above a standstill), optima
@@ -44,37 +46,23 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.linalg.lapack import dpbtrs
 
 from ..errors import SolverError
 from .base import RawSolution, reference_samples
-from .condensed import CondensedFunctions, shifted_cholesky
-from .continuation import enter_domain
-from .standstill import Grouping, headings, merged, releases, split, standing_multipliers
+from .active_set import solve_with_active_set
+from .condensed import CondensedFunctions
+from .damped_newton import damped_newton
+from .standstill import Grouping, headings, standing_multipliers
 from ..model.problem import ProblemData
 
 __all__ = ["CondensedNewton"]
 
-#: Armijo sufficient-decrease constant and the smallest step tried.
-ARMIJO = 1e-4
-MIN_STEP = 1e-12
-#: Relative size of the rounding error of J (N terms of order |J|/N, summed).
-ROUNDING = 1e-13
-#: Room to the domain's edge, as a fraction of the starting room, below which damped
-#: steps mean a bound without a barrier is being pressed.
-PINNED = 1e-3
-#: Slower than this fraction of v_max, damped steps mean a standstill optimum
-#: is being approached (v = 0 is a kink here): IPOPT handles that better.
-STANDSTILL = 0.02
 #: A solver compiles its functions in the background (:mod:`pursuit_ocp.solvers.jit`;
 #: once per machine, ~10x faster evaluation after) once it has spent this
 #: fraction of the expected compile time solving ...
 JIT_AFTER = 0.1
 #: ... which is about this many seconds per instruction of its functions (gcc -O1 here).
 COMPILE_S_PER_INSTRUCTION = 2e-4
-#: Most changes of the standing set in one solve, and the length (in units of
-#: h v_max) by which a released interval's nodes are split apart.
-ACTIVE_SET_CHANGES, SPLIT = 12, 0.05
 
 
 class CondensedNewton:
@@ -304,55 +292,21 @@ class CondensedNewton:
             solver=self.solver,
         )
 
-    def _active_set(self, X0: np.ndarray, data: ProblemData, ref: np.ndarray):
-        """Newton's method with the standing intervals as an active set.
-
-        Intervals of zero length in the guess stand still; an interval that a
-        damped search drives towards a standstill (:data:`STANDSTILL`) is made
-        to stand; at a minimum with the standing ones fixed, one that would
-        rather move — splitting its nodes lowers the rest of the cost faster
-        than its velocity barrier rises, ``|dJ/d split| > w_v / v_max`` — is
-        released. Returns the nodes ``X`` (2, N+1), the standing intervals,
-        the status, whether it converged and the Newton steps taken.
-        """
-        N = self.nodes
-        X = np.array(X0, dtype=float)
-        X[:, 0], X[:, -1] = data.start, ref[0:2, -1]
-        unit = self._par[4] * data.v_max  # h v_max, m
-        step = X[:, 1:] - X[:, :-1]
-        standing = step[0] ** 2 + step[1] ** 2 < (STANDSTILL * unit) ** 2
-        X = merged(X, standing)
-        total = 0
-        for _ in range(ACTIVE_SET_CHANGES + 1):
-            self._set_standing(standing)
-            budget = self.max_iter - total  # all rounds share one iteration limit
-            P, status, converged, it = self._iterate(X[:, 1:-1].ravel(order="F"), max_iter=budget)
-            if status == "guess outside the domain":
-                P, status, converged, it = enter_domain(
-                    self._iterate, self._fns, X, data, ref, budget, self.safety_epsilon
-                )
-            total += it
-            X = np.column_stack([X[:, 0], P.reshape(2, N - 1, order="F"), X[:, -1]])
-            if total >= self.max_iter and not converged:
-                return X, standing, status, False, total
-            if status == "standstill coming":
-                speed = np.hypot(*np.diff(X, axis=1)) / unit
-                more = standing | (speed < STANDSTILL)
-                if not (more & ~standing).any():
-                    return X, standing, "standstill coming, nothing to stop", False, total
-                standing = more
-                X = merged(X, standing)
-                continue
-            if not converged:
-                return X, standing, status, False, total
-            release = releases(self._out[2 : 2 + P.size], standing, data.w_v / data.v_max)
-            if not release:
-                return X, standing, status, True, total
-            before = standing.copy()  # each split measured on the round's runs
-            for k, direction in release:
-                X = split(X, before, k, direction * SPLIT * unit)
-                standing[k] = False
-        return X, standing, "active set did not settle", False, total
+    def _active_set(
+        self, X0: np.ndarray, data: ProblemData, ref: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, str, bool, int]:
+        """:func:`~pursuit_ocp.solvers.active_set.solve_with_active_set` with this solver's
+        iteration, buffers and limits, from the guess ``X0``."""
+        return solve_with_active_set(
+            self._iterate,
+            self._set_standing,
+            self._fns,
+            X0,
+            data,
+            ref,
+            self.max_iter,
+            self.safety_epsilon,
+        )
 
     def _set_standing(self, standing: np.ndarray) -> None:
         self._par[self._fns.moving_slots] = ~standing
@@ -361,107 +315,11 @@ class CondensedNewton:
     def _iterate(
         self, P: np.ndarray, *, tolerance: float | None = None, max_iter: int | None = None
     ) -> tuple[np.ndarray, str, bool, int]:
-        """Damped Newton from interior nodes ``P``; ``self._par`` holds the instance.
+        """:func:`~pursuit_ocp.solvers.damped_newton.damped_newton` from interior nodes ``P``.
 
-        ``tolerance`` and ``max_iter`` default to the solver's; a standstill
-        coming (a segment slower than :data:`STANDSTILL` of v_max taking
-        damped steps three times running) ends it early.
-
-        Returns the last iterate, the status, whether it converged and the
-        number of steps taken; ``self._out`` holds ``(J, domain, g, H)`` there.
+        ``tolerance`` and ``max_iter`` default to the solver's; ``self._par`` holds the
+        instance, and ``self._out`` holds ``(J, domain, g, H)`` at the returned iterate.
         """
         tolerance = self.tolerance if tolerance is None else tolerance
         max_iter = self.max_iter if max_iter is None else max_iter
-        x, trial, out, n = self._x, self._trial, self._out, P.size
-        flat = self._band.reshape(-1)
-        x[:] = P
-        self._fns.eval_fgh()
-        if not (out[1] > 0 and np.isfinite(out[0])):
-            return x.copy(), "guess outside the domain", False, 0
-        groups = self._groups
-        if groups is not None and groups.n_groups == 0:  # every node tied to an end
-            if groups.standing.all():  # p_0 = p_N: not this path's case
-                return x.copy(), "every interval standing", False, 0
-            return x.copy(), "converged", True, 0  # nothing free; releases decide
-        shift, damped, pinned = 0.0, 0, 0
-        start_room = out[1]
-        for it in range(max_iter + 1):
-            cost, grad = out[0], out[2 : 2 + n].copy()
-            if not np.isfinite(out.sum()):  # a NaN or inf: e.g. a moving interval of length 0
-                return x.copy(), "derivatives not finite", False, it
-            self._band.fill(0.0)
-            flat[self._fns.band_index] = out[2 + n :]
-            band = self._band
-            if groups is not None:  # standing intervals: the merged nodes' variables
-                band, grad = groups.reduce_band(band), groups.reduce(grad)
-            factor, shift = shifted_cholesky(band, shift)
-            if factor is None:
-                return x.copy(), "Hessian not positive definite", False, it
-            direction, _ = dpbtrs(factor, grad, lower=1)
-            direction *= -1.0
-            decrement = -float(grad @ direction)
-            if groups is not None:
-                direction = groups.expand(direction)
-            if (
-                shift == 0.0
-                and 0.5 * decrement <= 1e-3 * tolerance * max(1.0, abs(cost))
-                and np.abs(grad).max() <= tolerance
-            ):
-                return x.copy(), "converged", True, it
-            if it == max_iter:
-                break
-            # The full step is evaluated with derivatives (it is nearly always
-            # taken); shorter ones with the cost alone.
-            np.add(x, direction, out=trial)
-            x[:], keep = trial, x.copy()
-            self._fns.eval_fgh()
-            # Below J's rounding the cost cannot judge a step: Newton's model is exact there.
-            negligible = 0.5 * decrement <= ROUNDING * max(1.0, abs(cost))
-            if out[1] > 0 and (out[0] <= cost - ARMIJO * decrement or negligible):
-                damped = 0
-                continue
-            if self._slowest(keep) < STANDSTILL:
-                damped += 1
-                if damped >= 3:
-                    x[:] = keep
-                    self._fns.eval_fgh()
-                    return x.copy(), "standstill coming", False, it
-            alpha, room = self._backtrack(keep, direction, cost, decrement)
-            if alpha is None:
-                x[:] = keep
-                self._fns.eval_fgh()
-                return x.copy(), "line search failed", False, it
-            x[:] = trial
-            self._fns.eval_fgh()
-            # Short steps that end next to a bound without a barrier (a node's margin):
-            # the optimum has that bound active, which IPOPT handles.
-            pinned = pinned + 1 if alpha < 1e-2 and room < PINNED * start_room else 0
-            if pinned >= 3:
-                return x.copy(), "a margin bound is active", False, it + 1
-        return x.copy(), "max_iter", False, max_iter
-
-    def _backtrack(
-        self, keep: np.ndarray, direction: np.ndarray, cost: float, decrement: float
-    ) -> tuple[float | None, float]:
-        """Armijo backtracking from ``keep`` along ``direction``, halving from 1/2.
-
-        Leaves the accepted point in ``self._trial`` and returns its step length and
-        domain room; the step is None when it fell below :data:`MIN_STEP`.
-        """
-        alpha = 0.5
-        while True:
-            np.add(keep, alpha * direction, out=self._trial)
-            self._fns.eval_f()
-            value, room = self._out_f
-            if room > 0 and value <= cost - ARMIJO * alpha * decrement:
-                return alpha, room
-            alpha *= 0.5
-            if alpha < MIN_STEP:
-                return None, room
-
-    def _slowest(self, P: np.ndarray) -> float:
-        """The slowest moving interval's speed through interior nodes ``P`` / v_max."""
-        start, end, h, v_max = self._par[0:2], self._par[2:4], self._par[4], self._v_true
-        Y = np.column_stack([start, P.reshape(2, -1, order="F"), end])
-        speed = np.hypot(*np.diff(Y, axis=1))[self._par[self._fns.moving_slots] > 0.5]
-        return float(speed.min() / (h * v_max)) if speed.size else np.inf
+        return damped_newton(self._fns, self._groups, P, tolerance, max_iter, self._v_true)

@@ -53,6 +53,50 @@ from ..model.problem import ProblemData, PursuitProblem
 __all__ = ["PMPSystem", "pmp_system", "BvpInstance", "mesh_reference"]
 
 
+@dataclass(frozen=True)
+class _Symbols:
+    """The CasADi symbols :class:`PMPSystem` builds its expressions in (one time point).
+
+    ``p``, ``lam``, ``u = (v, theta)`` (2,) each; the data columns ``p_tar`` (2,),
+    ``P_obs`` (2, m), ``d`` (m,), ``w = (w_d, w_v, v_max, w_b_1..m)``; the smoothing
+    ``eps`` and ``r = 1/(v_max - v)`` of the speed law.
+    """
+
+    p: ca.SX
+    lam: ca.SX
+    u: ca.SX
+    p_tar: ca.SX
+    P_obs: ca.SX
+    d: ca.SX
+    w: ca.SX
+    eps: ca.SX
+    r: ca.SX
+
+    @classmethod
+    def create(cls, m: int) -> _Symbols:
+        """Fresh symbols for ``m`` obstacles."""
+        p = ca.SX.sym("p", 2)
+        lam = ca.SX.sym("lam", 2)
+        u = ca.SX.sym("u", 2)
+        p_tar = ca.SX.sym("p_tar", 2)
+        P_obs = ca.SX.sym("P_obs", 2, m)
+        d = ca.SX.sym("d", m)
+        w = ca.SX.sym("w", 3 + m)
+        eps = ca.SX.sym("eps")
+        r = ca.SX.sym("r")
+        return cls(p, lam, u, p_tar, P_obs, d, w, eps, r)
+
+    @property
+    def data_in(self) -> list:
+        """The data inputs of the functions, in order."""
+        return [self.p_tar, self.P_obs, self.d, self.w]
+
+    @property
+    def data_names(self) -> list[str]:
+        """Their names."""
+        return ["p_tar", "P_obs", "d", "w"]
+
+
 class PMPSystem:
     """The optimality system of eq. (5) for ``n_obstacles`` obstacles, as CasADi functions.
 
@@ -85,23 +129,25 @@ class PMPSystem:
     def __init__(self, n_obstacles: int):
         t_build = time.perf_counter()
         m = self.n_obstacles = int(n_obstacles)
-        self.problem = prob = PursuitProblem(m)
-        p = ca.SX.sym("p", 2)
-        lam = ca.SX.sym("lam", 2)
-        u = ca.SX.sym("u", 2)
-        p_tar = ca.SX.sym("p_tar", 2)
-        P_obs = ca.SX.sym("P_obs", 2, m)
-        d = ca.SX.sym("d", m)
-        w = ca.SX.sym("w", 3 + m)
-        eps = ca.SX.sym("eps")
-        r = ca.SX.sym("r")
-        v, theta = u[0], u[1]
-        v_max = w[2]
-        data_in = [p_tar, P_obs, d, w]
-        data_names = ["p_tar", "P_obs", "d", "w"]
+        self.problem = PursuitProblem(m)
+        sym = _Symbols.create(m)
+        H, lam_dot_u = self._build_hamiltonian(sym)
+        theta_star, v_exact, v_smooth = self._build_control_law(sym, H)
+        self._build_augmented_system(sym, lam_dot_u, theta_star, v_exact, v_smooth)
+        self._build_boundary_conditions()
+        self._maps: dict = {}
+        self._verify_structure()
+        self.build_time_s = time.perf_counter() - t_build
 
-        # Paper's Hamiltonian from the project's minimum-principle one.
-        H = -prob.hamiltonian(p, -lam, u, p_tar, P_obs, d, w)
+    def _build_hamiltonian(self, sym: _Symbols) -> tuple[ca.SX, ca.SX]:
+        """The paper's Hamiltonian from the project's minimum-principle one, and lam' at u.
+
+        Sets :attr:`hamiltonian` and :attr:`costate_rhs`; returns ``H_pmp`` and
+        ``lam' = -dH_pmp/dp`` as expressions in the symbols.
+        """
+        p, lam, u = sym.p, sym.lam, sym.u
+        data_in, data_names = sym.data_in, sym.data_names
+        H = -self.problem.hamiltonian(p, -lam, u, *data_in)
         self.hamiltonian = ca.Function(
             "H_pmp", [p, lam, u] + data_in, [H], ["p", "lam", "u"] + data_names, ["H"]
         )
@@ -113,7 +159,18 @@ class PMPSystem:
             ["p", "lam", "u"] + data_names,
             ["lam_dot"],
         )
+        return H, lam_dot_u
 
+    def _build_control_law(self, sym: _Symbols, H: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """The maximiser of ``H`` (see the module docstring), exact and smoothed.
+
+        Sets :attr:`speed_unprojected`, :attr:`controls`, :attr:`controls_smooth`
+        and the structure checks :meth:`_verify_structure` evaluates; returns
+        ``theta*``, ``v* = max(0, v_u)`` and its smooth version (in ``sym.eps``).
+        """
+        p, lam, u, r, eps, w = sym.p, sym.lam, sym.u, sym.r, sym.eps, sym.w
+        v, theta = u[0], u[1]
+        v_max = w[2]
         # Heading: dH/dtheta = A cos(theta) + B sin(theta)  ->  maximiser atan2(A, -B).
         H_th = ca.gradient(H, theta)
         A = ca.substitute(H_th, ca.vertcat(v, theta), ca.vertcat(1, 0))
@@ -133,7 +190,7 @@ class PMPSystem:
 
         self._structure_fns = ca.Function(
             "structure",
-            [p, lam, u, r] + data_in,
+            [p, lam, u, r] + sym.data_in,
             [H_th, A, B, E, ca.jacobian(ca.gradient(H, v), v), ca.jacobian(H_th, theta)],
         )
         self.speed_unprojected = ca.Function("v_u", [lam, w], [v_u], ["lam", "w"], ["v_u"])
@@ -143,7 +200,19 @@ class PMPSystem:
         self.controls_smooth = ca.Function(
             "u_star_eps", [lam, w, eps], [v_smooth, theta_star], ["lam", "w", "eps"], ["v", "theta"]
         )
+        return theta_star, v_exact, v_smooth
 
+    def _build_augmented_system(
+        self,
+        sym: _Symbols,
+        lam_dot_u: ca.SX,
+        theta_star: ca.SX,
+        v_exact: ca.SX,
+        v_smooth: ca.SX,
+    ) -> None:
+        """Sets :attr:`rhs`, :attr:`jac` and their ``_smooth`` versions: ``z' (z)`` at ``u*``."""
+        p, lam, u, eps = sym.p, sym.lam, sym.u, sym.eps
+        data_in, data_names = sym.data_in, sym.data_names
         z = ca.SX.sym("z", 4)
         names = ["z"] + data_names
         for suffix, v_star, extra, extra_names in (
@@ -151,7 +220,7 @@ class PMPSystem:
             ("_smooth", v_smooth, [eps], ["eps"]),
         ):
             u_star = ca.vertcat(v_star, theta_star)
-            rhs = ca.vertcat(prob.dynamics(p, u_star), ca.substitute(lam_dot_u, u, u_star))
+            rhs = ca.vertcat(self.problem.dynamics(p, u_star), ca.substitute(lam_dot_u, u, u_star))
             rhs = ca.substitute(rhs, ca.vertcat(p, lam), z)
             args = [z] + data_in + extra
             setattr(
@@ -171,9 +240,11 @@ class PMPSystem:
                 ),
             )
 
+    def _build_boundary_conditions(self) -> None:
+        """Sets :attr:`bc` and :attr:`bc_jac`: start and interception, eq. (2)."""
         za, zb = ca.SX.sym("za", 4), ca.SX.sym("zb", 4)
         p0, pT = ca.SX.sym("p0", 2), ca.SX.sym("pT", 2)
-        res = ca.vertcat(za[0:2] - p0, prob.terminal(zb[0:2], pT))
+        res = ca.vertcat(za[0:2] - p0, self.problem.terminal(zb[0:2], pT))
         self.bc = ca.Function("bc", [za, zb, p0, pT], [res], ["za", "zb", "p0", "pT"], ["res"])
         self.bc_jac = ca.Function(
             "bc_jac",
@@ -182,9 +253,6 @@ class PMPSystem:
             ["za", "zb", "p0", "pT"],
             ["dres_dza", "dres_dzb"],
         )
-        self._maps: dict = {}
-        self._verify_structure()
-        self.build_time_s = time.perf_counter() - t_build
 
     def _verify_structure(self, n_points: int = 8) -> None:
         """Check the assumptions behind the closed-form maximiser at random points."""

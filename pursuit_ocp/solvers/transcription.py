@@ -27,6 +27,7 @@ sweeps re-solve without rebuilding.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import casadi as ca
@@ -68,6 +69,98 @@ SOLVERS: dict[str, Callable[[float, int], tuple[str, dict[str, Any], dict[str, A
         {},
     ),
 }
+
+
+@dataclass(frozen=True)
+class _NLPSymbols:
+    """The parameters and decision variables of the NLP, and views of the variables."""
+
+    p0: ca.MX
+    h: ca.MX
+    w: ca.MX
+    d: ca.MX
+    ref: ca.MX
+    z: ca.MX
+    X: ca.MX
+    X_next: ca.MX
+    x_last: ca.MX
+    sigma: ca.MX
+    S: ca.MX
+    U: ca.MX
+
+    @classmethod
+    def create(cls, opti: ca.Opti, m: int, N: int) -> _NLPSymbols:
+        """Declare the parameters and the variables of ``opti`` (their order is the NLP's)."""
+        p0 = opti.parameter(2)
+        h = opti.parameter()
+        w = opti.parameter(3 + m)
+        d = opti.parameter(m)
+        # Rows: target (2), then obstacle i at rows 2+2i, 3+2i; columns: the
+        # half-grid t0 + j h / 2, j = 0..2N (even j: nodes, odd j: midpoints).
+        ref = opti.parameter(2 * (1 + m), 2 * N + 1)
+
+        # One decision vector, stage by stage: (x_k, sigma_k, theta_k, s_k) for
+        # k < N, then x_N. Column k of Z is stage k.
+        nz = 4 + m
+        z = opti.variable(N * nz + 2)
+        Z = ca.reshape(z[: N * nz], nz, N)
+        x_last = z[N * nz :]
+        X = Z[0:2, :]
+        X_next = ca.horzcat(Z[0:2, 1:], x_last)
+        sigma, theta, S = Z[2, :], Z[3, :], Z[4:, :]
+        U = ca.vertcat(w[2] * sigma, theta)
+        return cls(p0, h, w, d, ref, z, X, X_next, x_last, sigma, S, U)
+
+
+def _stacked(
+    blocks: list[tuple[ca.MX, npt.ArrayLike, npt.ArrayLike]],
+) -> tuple[ca.MX, np.ndarray, np.ndarray]:
+    """The blocks stacked: constraint vector g and its bounds (each broadcast to its block)."""
+    g = ca.vertcat(*[b[0] for b in blocks])
+    sizes = [b[0].shape[0] for b in blocks]
+    lbg = np.concatenate(
+        [np.broadcast_to(np.asarray(b[1], float), (n,)) for b, n in zip(blocks, sizes)]
+    )
+    ubg = np.concatenate(
+        [np.broadcast_to(np.asarray(b[2], float), (n,)) for b, n in zip(blocks, sizes)]
+    )
+    return g, lbg, ubg
+
+
+def _gap_rows(m: int, N: int) -> np.ndarray:
+    """Rows of the dynamics gaps, for their multipliers: stage 0, then the body's."""
+    body_rows = 3 + 3 * m
+    return np.concatenate(
+        [[0, 1], 5 + 2 * m + np.add.outer(body_rows * np.arange(N - 1), [0, 1]).ravel()]
+    ).astype(int)
+
+
+def _solver_function(
+    opti: ca.Opti,
+    nlp: _NLPSymbols,
+    equality: np.ndarray,
+    solver: str,
+    tolerance: float,
+    max_iter: int,
+) -> ca.Function:
+    """Attach the back end to ``opti`` and return the NLP as one function.
+
+    ``(p0, h, w, d, ref, z0, lam_g0) -> (z, f, lam_g)``; ``equality`` marks the
+    equality rows (fatrop's structure detection needs them).
+    """
+    plugin, options, plugin_options = SOLVERS[solver](tolerance, max_iter)
+    if plugin == "fatrop":
+        options = {**options, "equality": equality.tolist()}
+    opti.solver(
+        plugin,
+        {"expand": True, "print_time": False, "error_on_fail": False, **options},
+        plugin_options,
+    )
+    return opti.to_function(
+        "pursuit_direct",
+        [nlp.p0, nlp.h, nlp.w, nlp.d, nlp.ref, nlp.z, opti.lam_g],
+        [nlp.z, opti.f, opti.lam_g],
+    )
 
 
 class DirectTranscription:
@@ -123,31 +216,33 @@ class DirectTranscription:
         self.problem = prob = PursuitProblem(m)
 
         opti = ca.Opti()
-        p0 = opti.parameter(2)
-        h = opti.parameter()
-        w = opti.parameter(3 + m)
-        d = opti.parameter(m)
-        # Rows: target (2), then obstacle i at rows 2+2i, 3+2i; columns: the
-        # half-grid t0 + j h / 2, j = 0..2N (even j: nodes, odd j: midpoints).
-        ref = opti.parameter(2 * (1 + m), 2 * N + 1)
-
-        # One decision vector, stage by stage: (x_k, sigma_k, theta_k, s_k) for
-        # k < N, then x_N. Column k of Z is stage k.
-        nz = 4 + m
-        z = opti.variable(N * nz + 2)
-        Z = ca.reshape(z[: N * nz], nz, N)
-        x_last = z[N * nz :]
-        X = Z[0:2, :]
-        X_next = ca.horzcat(Z[0:2, 1:], x_last)
-        sigma, theta, S = Z[2, :], Z[3, :], Z[4:, :]
-        U = ca.vertcat(w[2] * sigma, theta)
-
+        nlp = _NLPSymbols.create(opti, m, N)
+        X, U, S, h, w, ref = nlp.X, nlp.U, nlp.S, nlp.h, nlp.w, nlp.ref
         step = prob.dynamics.map(N)(X, U)
         mid = X + 0.5 * h * step
         opti.minimize(
             h
             * ca.sum2(prob.stage_cost_lifted.map(N)(mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N)))
         )
+        g, lbg, ubg = _stacked(self._constraint_blocks(nlp, step, mid, node_lb))
+        opti.subject_to(opti.bounded(lbg, g, ubg))
+        self._gap_rows = _gap_rows(m, N)
+        self._fn = _solver_function(opti, nlp, lbg == ubg, solver, tolerance, max_iter)
+        self.n_constraints = g.shape[0]
+        self.build_time_s = time.perf_counter() - t_build
+
+    def _constraint_blocks(
+        self, nlp: _NLPSymbols, step: ca.MX, mid: ca.MX, node_lb: float
+    ) -> list[tuple[ca.MX, npt.ArrayLike, npt.ArrayLike]]:
+        """The constraints as ``(expression, lower, upper)`` blocks, in the NLP's row order.
+
+        Each stage's dynamics gap first, then its path constraints (fatrop's
+        layout): stage 0 with the start, the body of stages 1..N-1 interleaved,
+        then the interception, eq. (2), and the last node's margins.
+        """
+        m, N, eps = self.n_obstacles, self.nodes, self.safety_epsilon
+        prob, ref, d, h = self.problem, nlp.ref, nlp.d, nlp.h
+        X, X_next, x_last, sigma, S = nlp.X, nlp.X_next, nlp.x_last, nlp.sigma, nlp.S
 
         def margins(P, cols):  # g (m, n) at positions P (2, n), obstacles at ref columns
             return prob.margins_along(P, ref[2:, cols], d)
@@ -158,7 +253,7 @@ class DirectTranscription:
         # Each stage's dynamics gap first, then its path constraints (fatrop's layout).
         blocks: list[tuple[ca.MX, npt.ArrayLike, npt.ArrayLike]] = [  # (expression, lower, upper)
             (gap[:, 0], 0, 0),
-            (X[:, 0] - p0, 0, 0),
+            (X[:, 0] - nlp.p0, 0, 0),
             (sigma[0], 0, SIGMA_MAX),
             (lifted[:, 0], 0, 0),
             (S[:, 0], eps, ca.inf),
@@ -170,38 +265,68 @@ class DirectTranscription:
         blocks.append((x_last - ref[0:2, 2 * N], 0, 0))
         if m:
             blocks.append((margins(x_last, slice(2 * N, 2 * N + 1)), node_lb, ca.inf))
-        g = ca.vertcat(*[b[0] for b in blocks])
-        sizes = [b[0].shape[0] for b in blocks]
-        lbg = np.concatenate(
-            [np.broadcast_to(np.asarray(b[1], float), (n,)) for b, n in zip(blocks, sizes)]
-        )
-        ubg = np.concatenate(
-            [np.broadcast_to(np.asarray(b[2], float), (n,)) for b, n in zip(blocks, sizes)]
-        )
-        opti.subject_to(opti.bounded(lbg, g, ubg))
-        # Rows of the dynamics gaps, for their multipliers: stage 0, then the body's.
-        body_rows = 3 + 3 * m
-        self._gap_rows = np.concatenate(
-            [[0, 1], 5 + 2 * m + np.add.outer(body_rows * np.arange(N - 1), [0, 1]).ravel()]
-        ).astype(int)
-
-        plugin, options, plugin_options = SOLVERS[solver](tolerance, max_iter)
-        if plugin == "fatrop":
-            options = {**options, "equality": (lbg == ubg).tolist()}
-        opti.solver(
-            plugin,
-            {"expand": True, "print_time": False, "error_on_fail": False, **options},
-            plugin_options,
-        )
-        self.n_constraints = g.shape[0]
-        self._fn = opti.to_function(
-            "pursuit_direct", [p0, h, w, d, ref, z, opti.lam_g], [z, opti.f, opti.lam_g]
-        )
-        self.build_time_s = time.perf_counter() - t_build
+        return blocks
 
     def reference(self, data: ProblemData) -> np.ndarray:
         """Target and obstacle positions on the half-grid, shape (2(1+m), 2N+1), m."""
         return reference_samples(data, self.nodes)
+
+    def _initial_point(
+        self,
+        data: ProblemData,
+        X0: np.ndarray,
+        V0: np.ndarray,
+        Theta0: np.ndarray,
+        ref: np.ndarray,
+        *,
+        warm: bool,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The decision vector z0 of a guess (arguments as for :meth:`solve`), and its S0.
+
+        Speeds are clipped into ``[0, 0.95 v_max]``; the lifted margins S0 (m, N) start at
+        the guess's midpoint margins, floored above ε (further when not ``warm``).
+        """
+        m, N = self.n_obstacles, self.nodes
+        sigma0 = np.clip(np.asarray(V0, float) / data.v_max, 0.0, 0.95)
+        S0 = np.zeros((m, N))
+        mid = 0.5 * (X0[:, :-1] + X0[:, 1:])
+        for i in range(m):
+            rel = mid - ref[2 + 2 * i : 4 + 2 * i, 1::2]
+            g = np.sum(rel * rel, axis=0) - data.margins[i] ** 2
+            floor = 10 * self.safety_epsilon if warm else 0.05 * data.margins[i] ** 2
+            S0[i] = np.maximum(g, max(floor, 10 * self.safety_epsilon))
+        z0 = np.concatenate(
+            [
+                np.vstack([X0[:, :-1], sigma0, np.asarray(Theta0, float), S0]).ravel(order="F"),
+                X0[:, -1],
+            ]
+        )
+        return z0, S0
+
+    def _evaluation_failed(
+        self,
+        exc: RuntimeError,
+        X0: np.ndarray,
+        V0: np.ndarray,
+        Theta0: np.ndarray,
+        S0: np.ndarray,
+        solve_time_s: float,
+    ) -> RawSolution:
+        """The unsuccessful solution of a solve an evaluation error ended: the guess itself."""
+        return RawSolution(
+            X=np.asarray(X0, float),
+            V=np.asarray(V0, float),
+            Theta=np.asarray(Theta0, float),
+            S=S0,
+            cost=float("nan"),
+            lam_dyn=np.zeros((2, self.nodes)),
+            lam_g=np.zeros(self.n_constraints),
+            status="evaluation_failed: " + str(exc).strip().splitlines()[-1][-100:],
+            success=False,
+            iterations=-1,
+            solve_time_s=solve_time_s,
+            solver=self.solver,
+        )
 
     def solve(
         self,
@@ -235,20 +360,7 @@ class DirectTranscription:
             raise SolverError(f"data has {data.n_obstacles} obstacles, this transcription {m}")
         ref = self.reference(data) if reference is None else reference
         h = (data.t_final - data.t0) / N
-        sigma0 = np.clip(np.asarray(V0, float) / data.v_max, 0.0, 0.95)
-        S0 = np.zeros((m, N))
-        mid = 0.5 * (X0[:, :-1] + X0[:, 1:])
-        for i in range(m):
-            rel = mid - ref[2 + 2 * i : 4 + 2 * i, 1::2]
-            g = np.sum(rel * rel, axis=0) - data.margins[i] ** 2
-            floor = 10 * self.safety_epsilon if lam_g is not None else 0.05 * data.margins[i] ** 2
-            S0[i] = np.maximum(g, max(floor, 10 * self.safety_epsilon))
-        z0 = np.concatenate(
-            [
-                np.vstack([X0[:, :-1], sigma0, np.asarray(Theta0, float), S0]).ravel(order="F"),
-                X0[:, -1],
-            ]
-        )
+        z0, S0 = self._initial_point(data, X0, V0, Theta0, ref, warm=lam_g is not None)
         t = time.perf_counter()
         try:
             out = self._fn(
@@ -261,20 +373,7 @@ class DirectTranscription:
                 np.zeros(self.n_constraints) if lam_g is None else lam_g,
             )
         except RuntimeError as exc:  # an evaluation error inside the solver: data, not a crash
-            return RawSolution(
-                X=np.asarray(X0, float),
-                V=np.asarray(V0, float),
-                Theta=np.asarray(Theta0, float),
-                S=S0,
-                cost=float("nan"),
-                lam_dyn=np.zeros((2, N)),
-                lam_g=np.zeros(self.n_constraints),
-                status="evaluation_failed: " + str(exc).strip().splitlines()[-1][-100:],
-                success=False,
-                iterations=-1,
-                solve_time_s=time.perf_counter() - t,
-                solver=self.solver,
-            )
+            return self._evaluation_failed(exc, X0, V0, Theta0, S0, time.perf_counter() - t)
         elapsed = time.perf_counter() - t
         stats = self._fn.stats()
         z, f, lam_g = (np.array(o, dtype=float).ravel() for o in out)

@@ -1,0 +1,192 @@
+"""The damped Newton iteration of the condensed solver, on its buffers.
+
+One Newton step is a banded Cholesky factorisation of the Hessian in the interior
+nodes (repaired by a Levenberg shift, :func:`~pursuit_ocp.solvers.condensed.shifted_cholesky`),
+damped by an Armijo backtracking that never leaves the domain. The functions work in
+place in the buffers of a :class:`~pursuit_ocp.solvers.condensed.CondensedFunctions`
+(``fns.par`` holds the instance, the standing set included); the solver built on it is
+:class:`~pursuit_ocp.solvers.newton.CondensedNewton`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg.lapack import dpbtrs
+
+from .active_set import STANDSTILL
+from .condensed import CondensedFunctions, shifted_cholesky
+from .standstill import Grouping
+
+__all__ = [
+    "damped_newton",
+    "backtrack",
+    "slowest_speed",
+    "ARMIJO",
+    "MIN_STEP",
+    "ROUNDING",
+    "PINNED",
+]
+
+#: Armijo sufficient-decrease constant and the smallest step tried.
+ARMIJO = 1e-4
+MIN_STEP = 1e-12
+#: Relative size of the rounding error of J (N terms of order |J|/N, summed).
+ROUNDING = 1e-13
+#: Room to the domain's edge, as a fraction of the starting room, below which damped
+#: steps mean a bound without a barrier is being pressed.
+PINNED = 1e-3
+
+
+def damped_newton(
+    fns: CondensedFunctions,
+    groups: Grouping | None,
+    P: np.ndarray,
+    tolerance: float,
+    max_iter: int,
+    v_max: float,
+) -> tuple[np.ndarray, str, bool, int]:
+    """Damped Newton from interior nodes ``P`` (2(N-1),) m; ``fns.par`` holds the instance.
+
+    ``groups`` merges the nodes of the standing intervals (None: none stands);
+    ``tolerance`` is as for :class:`~pursuit_ocp.solvers.newton.CondensedNewton`;
+    ``v_max`` is the true speed limit (a continuation may raise the barrier's in
+    ``fns.par``). A standstill coming (a segment slower than :data:`STANDSTILL` of
+    ``v_max`` taking damped steps three times running) ends it early.
+
+    Returns
+    -------
+    tuple
+        The last iterate, the status, whether it converged and the number of
+        steps taken; ``fns.out`` holds ``(J, domain, g, H)`` there.
+    """
+    x, trial, out, n = fns.x, fns.trial, fns.out, P.size
+    x[:] = P
+    fns.eval_fgh()
+    not_started = _start_status(out, groups)
+    if not_started is not None:
+        return x.copy(), not_started[0], not_started[1], 0
+    shift, damped, pinned = 0.0, 0, 0
+    start_room = out[1]
+    for it in range(max_iter + 1):
+        cost, grad = out[0], out[2 : 2 + n].copy()
+        if not np.isfinite(out.sum()):  # a NaN or inf: e.g. a moving interval of length 0
+            return x.copy(), "derivatives not finite", False, it
+        step = newton_step(fns, groups, grad, shift)
+        if step is None:
+            return x.copy(), "Hessian not positive definite", False, it
+        direction, decrement, grad, shift = step
+        if (
+            shift == 0.0
+            and 0.5 * decrement <= 1e-3 * tolerance * max(1.0, abs(cost))
+            and np.abs(grad).max() <= tolerance
+        ):
+            return x.copy(), "converged", True, it
+        if it == max_iter:
+            break
+        # The full step is evaluated with derivatives (it is nearly always
+        # taken); shorter ones with the cost alone.
+        np.add(x, direction, out=trial)
+        x[:], keep = trial, x.copy()
+        fns.eval_fgh()
+        # Below J's rounding the cost cannot judge a step: Newton's model is exact there.
+        negligible = 0.5 * decrement <= ROUNDING * max(1.0, abs(cost))
+        if out[1] > 0 and (out[0] <= cost - ARMIJO * decrement or negligible):
+            damped = 0
+            continue
+        if slowest_speed(fns, keep, v_max) < STANDSTILL:
+            damped += 1
+            if damped >= 3:
+                x[:] = keep
+                fns.eval_fgh()
+                return x.copy(), "standstill coming", False, it
+        alpha, room = backtrack(fns, keep, direction, cost, decrement)
+        if alpha is None:
+            x[:] = keep
+            fns.eval_fgh()
+            return x.copy(), "line search failed", False, it
+        x[:] = trial
+        fns.eval_fgh()
+        # Short steps that end next to a bound without a barrier (a node's margin):
+        # the optimum has that bound active, which IPOPT handles.
+        pinned = pinned + 1 if alpha < 1e-2 and room < PINNED * start_room else 0
+        if pinned >= 3:
+            return x.copy(), "a margin bound is active", False, it + 1
+    return x.copy(), "max_iter", False, max_iter
+
+
+def _start_status(out: np.ndarray, groups: Grouping | None) -> tuple[str, bool] | None:
+    """Status and convergence when Newton cannot or need not start from ``out``, else None.
+
+    Outside the domain (no finite cost) it cannot; with every node tied to an end
+    point by standing intervals there is nothing free to move.
+    """
+    if not (out[1] > 0 and np.isfinite(out[0])):
+        return "guess outside the domain", False
+    if groups is not None and groups.n_groups == 0:  # every node tied to an end
+        if groups.standing.all():  # p_0 = p_N: not this path's case
+            return "every interval standing", False
+        return "converged", True  # nothing free; releases decide
+    return None
+
+
+def newton_step(
+    fns: CondensedFunctions, groups: Grouping | None, grad: np.ndarray, shift: float
+) -> tuple[np.ndarray, float, np.ndarray, float] | None:
+    """The Newton direction at the point ``fns.out`` holds the derivatives of.
+
+    The banded Hessian is put together from ``fns.out`` in ``fns.band``, reduced to the
+    merged nodes' variables when intervals stand (``groups``), and factorised with
+    the Levenberg ``shift`` of the last step to start from.
+
+    Returns
+    -------
+    tuple or None
+        ``(direction, decrement, grad, shift)``: the direction in all interior nodes,
+        the Newton decrement ``-grad . direction``, the gradient in the free
+        variables and the shift used; None when no shift made the Hessian
+        positive definite.
+    """
+    n = grad.size
+    flat = fns.band.reshape(-1)
+    fns.band.fill(0.0)
+    flat[fns.band_index] = fns.out[2 + n :]
+    band = fns.band
+    if groups is not None:  # standing intervals: the merged nodes' variables
+        band, grad = groups.reduce_band(band), groups.reduce(grad)
+    factor, shift = shifted_cholesky(band, shift)
+    if factor is None:
+        return None
+    direction, _ = dpbtrs(factor, grad, lower=1)
+    direction *= -1.0
+    decrement = -float(grad @ direction)
+    if groups is not None:
+        direction = groups.expand(direction)
+    return direction, decrement, grad, shift
+
+
+def backtrack(
+    fns: CondensedFunctions, keep: np.ndarray, direction: np.ndarray, cost: float, decrement: float
+) -> tuple[float | None, float]:
+    """Armijo backtracking from ``keep`` along ``direction``, halving from 1/2.
+
+    Leaves the accepted point in ``fns.trial`` and returns its step length and
+    domain room; the step is None when it fell below :data:`MIN_STEP`.
+    """
+    alpha = 0.5
+    while True:
+        np.add(keep, alpha * direction, out=fns.trial)
+        fns.eval_f()
+        value, room = fns.out_f
+        if room > 0 and value <= cost - ARMIJO * alpha * decrement:
+            return alpha, room
+        alpha *= 0.5
+        if alpha < MIN_STEP:
+            return None, room
+
+
+def slowest_speed(fns: CondensedFunctions, P: np.ndarray, v_max: float) -> float:
+    """The slowest moving interval's speed through interior nodes ``P``, over ``v_max``."""
+    start, end, h = fns.par[0:2], fns.par[2:4], fns.par[4]
+    Y = np.column_stack([start, P.reshape(2, -1, order="F"), end])
+    speed = np.hypot(*np.diff(Y, axis=1))[fns.par[fns.moving_slots] > 0.5]
+    return float(speed.min() / (h * v_max)) if speed.size else np.inf

@@ -26,7 +26,7 @@ import math
 import select
 import socket
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable, Optional, cast
 
 import numpy as np
@@ -36,7 +36,7 @@ from ..scenario.motion import Static
 from ..model.solution import FloatArray
 from .messages import REASONS, Feedback, Mode, MsgType, Plan
 from .protocol import RobotEndpoint
-from ..mission.plant import SimulatedUnicycle
+from ..mission.plant import BrakingUnicycle
 from ..mission.robot import PIDTracker
 
 __all__ = ["RobotServer", "RobotLog", "FEEDBACK_PERIOD", "SESSION_IDLE"]
@@ -46,22 +46,6 @@ FEEDBACK_PERIOD = 0.04
 #: No FEEDBACK once the client has been silent this long, s.
 SESSION_IDLE = 5.0
 _REST = 1e-3  # m/s: at rest
-
-
-class _Plant(SimulatedUnicycle):
-    """The simulated unicycle, whose speed may fall at the braking limit while stopping."""
-
-    braking = False
-    brake_deceleration = 0.0
-
-    def advance(self, dt: float) -> None:
-        normal = self.config
-        if self.braking and self.brake_deceleration > normal.max_acceleration:
-            self.config = replace(normal, max_acceleration=self.brake_deceleration)
-        try:
-            super().advance(dt)
-        finally:
-            self.config = normal
 
 
 @dataclass(frozen=True)
@@ -149,7 +133,7 @@ class RobotServer:
         self.endpoint = RobotEndpoint(key)
         self.clock, self.wall_clock = clock, wall_clock
         self._wall_offset = wall_clock() - clock()
-        self.plant = _Plant(start, heading, cfg, Static(start=(0.0, 0.0)))
+        self.plant = BrakingUnicycle(start, heading, cfg, Static(start=(0.0, 0.0)))
         self.plant.brake_deceleration = cfg.stop_deceleration
         self.pid = PIDTracker(cfg.pid, cfg.max_speed, cfg.max_turn_rate)
         self.mode = Mode.IDLE

@@ -2,7 +2,7 @@
 
 :mod:`.intent` (predictions from measurements), :mod:`.rules` (encounter rules),
 :mod:`.robot` (the Robot interface, PIDTracker), :mod:`.camera` (SimulatedCamera),
-:mod:`.plant` (SimulatedUnicycle), :mod:`.history` (measurement history),
+:mod:`.plant` (SimulatedUnicycle, BrakingUnicycle), :mod:`.history` (measurement history),
 :mod:`.replan` (one replan and the replan policy), :mod:`.replan_setup` (the replan
 problem from history), :mod:`.sensing` (the region of interest), :mod:`.loop` (run_mission),
 :mod:`.sources` (the measurement-source interface the loop reads from).
@@ -12,7 +12,7 @@ from .camera import SimulatedCamera
 from .history import MeasurementHistory
 from .intent import PREDICTORS, Prediction, predict
 from .loop import MODES, MissionResult, run_mission
-from .plant import SimulatedUnicycle
+from .plant import BrakingUnicycle, SimulatedUnicycle
 from .replan import (
     MARGIN_TOLERANCE,
     Replanner,
@@ -36,6 +36,7 @@ __all__ = [
     "MissionResult",
     "run_mission",
     "SimulatedUnicycle",
+    "BrakingUnicycle",
     "MARGIN_TOLERANCE",
     "Replanner",
     "check_plan",

@@ -8,6 +8,7 @@ the plant of the UDP robot server. Units: m, s, rad; poses are ``(x, y, theta)``
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Sequence, TypeVar
 
 import numpy as np
@@ -20,7 +21,7 @@ from ..scenario.motion import MotionLaw
 from .camera import SimulatedCamera
 from .robot import Measurement, Robot, wrap_angle
 
-__all__ = ["SimulatedUnicycle"]
+__all__ = ["SimulatedUnicycle", "BrakingUnicycle"]
 
 registry.register("robot.kind", ("unicycle",))  # SimulatedUnicycle
 
@@ -150,3 +151,22 @@ class SimulatedUnicycle(Robot):
 
     def measurements(self) -> list[Measurement]:
         return self.camera.deliver(self._t)
+
+
+class BrakingUnicycle(SimulatedUnicycle):
+    """The simulated unicycle of the robot servers (UDP and ROS 2), which can brake harder
+    than it accelerates: while ``braking`` is set, the speed may fall at
+    ``brake_deceleration`` (m/s², their watchdog's ``robot.stop_deceleration``) where it
+    exceeds ``config.max_acceleration``."""
+
+    braking = False
+    brake_deceleration = 0.0
+
+    def advance(self, dt: float) -> None:
+        normal = self.config
+        if self.braking and self.brake_deceleration > normal.max_acceleration:
+            self.config = replace(normal, max_acceleration=self.brake_deceleration)
+        try:
+            super().advance(dt)
+        finally:
+            self.config = normal

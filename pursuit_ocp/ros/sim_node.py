@@ -26,14 +26,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
 from typing import Callable, Optional
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
 from ..bridge.messages import Mode
-from ..mission.plant import SimulatedUnicycle
+from ..mission.plant import BrakingUnicycle
 from ..scenario.config import Scenario
 from . import convert as cv
 from .names import DEFAULT_NAMESPACE, QOS, RosTopics
@@ -43,22 +42,6 @@ from .robot_log import RobotLogBook
 __all__ = ["RosRobotSim"]
 
 _REST = 1e-3  # m/s: at rest
-
-
-class _BrakingUnicycle(SimulatedUnicycle):
-    """The simulated unicycle, whose speed may fall at the braking limit while stopping."""
-
-    braking = False
-    brake_deceleration = 0.0
-
-    def advance(self, dt: float) -> None:
-        normal = self.config
-        if self.braking and self.brake_deceleration > normal.max_acceleration:
-            self.config = replace(normal, max_acceleration=self.brake_deceleration)
-        try:
-            super().advance(dt)
-        finally:
-            self.config = normal
 
 
 class RosRobotSim:
@@ -85,7 +68,7 @@ class RosRobotSim:
         self.scenario, self.cfg = scenario, scenario.robot
         self.topics = RosTopics.of(namespace, [o.name for o in scenario.obstacles], scenario.source)
         self.clock, self.wall_clock = clock, wall_clock
-        self.plant = _BrakingUnicycle.from_scenario(scenario)
+        self.plant = BrakingUnicycle.from_scenario(scenario)
         self.plant.brake_deceleration = self.cfg.stop_deceleration
         self.still = self.plant.measurements()  # the first frame, delivered at t = 0
         self._still_wall = wall_clock()

@@ -29,7 +29,7 @@ from scipy.stats import spearmanr
 
 from pursuit_ocp.sweeps.spec import sweep_from_dict
 from pursuit_ocp.sweeps.runner import run_sweep
-from pursuit_ocp.sweeps.store import sweep_rows
+from pursuit_ocp.sweeps.export import sweep_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 FACTORS = (1 / 16, 1 / 8, 1 / 4, 1 / 2, 1, 2, 4, 8, 16)

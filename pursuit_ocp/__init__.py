@@ -70,7 +70,8 @@ from .mission.loop import MissionResult, run_mission
 from . import bridge  # noqa: F401  (registers robot.kind 'udp')
 from . import ros  # noqa: F401  (registers robot.kind 'ros'; rclpy only when a node is made)
 from .sweeps.spec import load_sweep, sweep_from_dict
-from .sweeps.store import ResultStore, pareto_front, sweep_rows, write_csv
+from .sweeps.export import pareto_front, sweep_rows, write_csv
+from .sweeps.store import ResultStore
 from .sweeps.runner import run_sweep
 from .sweeps.worker import run_point
 from .plotting import plot_pareto, plot_sweep_guideline

@@ -17,7 +17,7 @@ from pursuit_ocp.bridge.client import fly_mission, parse_robot_url
 from pursuit_ocp.bridge.messages import Mode, MsgType, Plan
 from pursuit_ocp.bridge.protocol import ClientEndpoint, RobotEndpoint
 from pursuit_ocp.bridge.server import RobotServer
-from pursuit_ocp.bridge.udp_robot import plan_piece
+from pursuit_ocp.bridge.tracking import plan_piece
 from pursuit_ocp.scenario.config import RobotConfig
 from pursuit_ocp.scenario.loader import load_scenario
 from pursuit_ocp.model.solution import Trajectory

@@ -9,9 +9,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from pursuit_ocp.bridge.keys import KEY_SIZE, direction_keys, load_key, session_keys
 from pursuit_ocp.bridge.messages import (
     HEADER,
-    KEY_SIZE,
     MAC_SIZE,
     MAGIC,
     MAX_SAMPLES,
@@ -22,11 +22,8 @@ from pursuit_ocp.bridge.messages import (
     MsgType,
     Plan,
     Stop,
-    direction_keys,
     encode,
-    load_key,
     seal_datagram,
-    session_keys,
 )
 from pursuit_ocp.bridge.protocol import ClientEndpoint, RobotEndpoint
 from pursuit_ocp.errors import KeyFileError

@@ -19,13 +19,8 @@ from pursuit_ocp import StoreError
 from pursuit_ocp.cli.sweep import main
 from pursuit_ocp.sweeps.runner import run_sweep
 from pursuit_ocp.sweeps.worker import run_point
-from pursuit_ocp.sweeps.store import (
-    MAX_ATTEMPTS,
-    ResultStore,
-    metric_columns,
-    pareto_front,
-    sweep_rows,
-)
+from pursuit_ocp.sweeps.export import metric_columns, pareto_front, sweep_rows
+from pursuit_ocp.sweeps.store import MAX_ATTEMPTS, ResultStore
 
 ROOT = Path(__file__).resolve().parents[1]
 EX2A = ROOT / "scenarios" / "ex2a-transverse.yaml"  # open loop, ~10 ms a point

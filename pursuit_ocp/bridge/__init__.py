@@ -1,7 +1,7 @@
 """The UDP robot bridge: the datagram protocol, the client (a Robot adapter) and the server."""
 
 from .client import FlightResult, fly_mission, parse_robot_url
-from .messages import load_key
+from .keys import load_key
 from .server import RobotServer
 from .udp_robot import LinkStatus, UdpRobot
 

@@ -22,7 +22,8 @@ Keys: from the 32-byte pre-shared key ``psk`` each direction has its own key,
 (HELLO, HELLO_ACK) is authenticated with those; everything after it with
 session keys bound to both fresh nonces and the session id,
 ``HMAC(K_dir, "session" | client_nonce | server_nonce | session_id)``, so a
-datagram of an old session is useless in a new one.
+datagram of an old session is useless in a new one. The key derivations and the
+key file are :mod:`pursuit_ocp.bridge.keys` (re-exported here).
 
 Messages and payloads:
 
@@ -49,12 +50,11 @@ import hmac
 import struct
 from dataclasses import dataclass
 from enum import IntEnum
-from pathlib import Path
 from typing import NamedTuple, Optional, Union
 
 import numpy as np
 
-from ..errors import KeyFileError
+from .keys import KEY_HINT, KEY_SIZE, direction_keys, load_key, session_keys
 
 __all__ = [
     "MAGIC",
@@ -90,7 +90,6 @@ __all__ = [
 
 MAGIC = b"POCP"
 VERSION = 1
-KEY_SIZE = 32
 NONCE_SIZE = 16
 MAC_SIZE = 32
 #: magic, version, type, session, seq, send time, payload length (28 bytes).
@@ -114,12 +113,6 @@ MAX_SAMPLES = 48
 DEFAULT_MAX_AGE = 0.5
 #: Largest accepted difference between a HELLO's wall time and the robot's, s.
 HELLO_MAX_SKEW = 30.0
-#: How to make a key (for error messages).
-KEY_HINT = (
-    "make a 32-byte pre-shared key with `head -c 32 /dev/urandom > robot.key` (or "
-    "python -c \"import os; open('robot.key', 'wb').write(os.urandom(32))\"), give the "
-    "same file to both ends with --key-file robot.key and keep it private"
-)
 
 _LIMIT = 1e6  # |x|, |y| bound, m
 _U32 = 0xFFFFFFFF
@@ -376,56 +369,3 @@ def seal_datagram(
     body = HEADER.pack(MAGIC, VERSION, mtype, session, seq, float(send_time), len(payload))
     body += payload
     return body + mac(key, body)
-
-
-# ------------------------------------------------------------------ keys
-
-
-def direction_keys(psk: bytes) -> tuple[bytes, bytes]:
-    """``(K_c2r, K_r2c)``: the per-direction keys derived from the pre-shared key."""
-    return (
-        hmac.new(psk, b"client->robot", hashlib.sha256).digest(),
-        hmac.new(psk, b"robot->client", hashlib.sha256).digest(),
-    )
-
-
-def session_keys(
-    psk: bytes, client_nonce: bytes, server_nonce: bytes, session: int
-) -> tuple[bytes, bytes]:
-    """``(c2r, r2c)`` keys of one session, bound to both nonces and the session id."""
-    ctx = b"session" + client_nonce + server_nonce + struct.pack("!I", session)
-    c2r, r2c = (hmac.new(k, ctx, hashlib.sha256).digest() for k in direction_keys(psk))
-    return c2r, r2c
-
-
-def load_key(path) -> bytes:
-    """Read a pre-shared key file.
-
-    Parameters
-    ----------
-    path : str or Path or None
-
-    Returns
-    -------
-    bytes
-        The 32-byte key.
-
-    Raises
-    ------
-    KeyFileError
-        No path, an unreadable file, or not exactly 32 bytes; the message says
-        how to make a key.
-    """
-    if path is None:
-        raise KeyFileError(f"no key file given: {KEY_HINT}")
-    try:
-        key = Path(path).read_bytes()
-    except OSError as exc:
-        raise KeyFileError(
-            f"cannot read key file {path}: {exc.strerror or exc}; {KEY_HINT}"
-        ) from None
-    if len(key) != KEY_SIZE:
-        raise KeyFileError(
-            f"key file {path} holds {len(key)} bytes, expected exactly {KEY_SIZE}; {KEY_HINT}"
-        )
-    return key

@@ -6,11 +6,11 @@ tested, fuzzed and reasoned about on its own. :mod:`pursuit_ocp.bridge.client`
 socket; the datagrams themselves are :mod:`pursuit_ocp.bridge.messages`.
 
 Keys: from the 32-byte pre-shared key ``psk`` each direction has its own key
-(:func:`~pursuit_ocp.bridge.messages.direction_keys`), so a datagram reflected
+(:func:`~pursuit_ocp.bridge.keys.direction_keys`), so a datagram reflected
 back at its sender fails the MAC. The handshake (HELLO, HELLO_ACK) is
 authenticated with those; everything after it with session keys bound to both
 fresh nonces and the session id
-(:func:`~pursuit_ocp.bridge.messages.session_keys`), so a datagram of an old
+(:func:`~pursuit_ocp.bridge.keys.session_keys`), so a datagram of an old
 session is useless in a new one.
 
 Acceptance: a receiver checks, in order, size (``short``), ``magic``,
@@ -32,11 +32,11 @@ import os
 from collections import Counter, deque
 from typing import Optional, Union
 
+from .keys import KEY_SIZE, direction_keys, session_keys
 from .messages import (
     DEFAULT_MAX_AGE,
     HEADER,
     HELLO_MAX_SKEW,
-    KEY_SIZE,
     MAC_SIZE,
     MAGIC,
     NONCE_SIZE,
@@ -50,13 +50,11 @@ from .messages import (
     Received,
     Stop,
     decode,
-    direction_keys,
     encode,
     finite,
     length_fits,
     mac,
     seal_datagram,
-    session_keys,
 )
 
 __all__ = ["ClientEndpoint", "RobotEndpoint"]

@@ -16,7 +16,8 @@ speaking :mod:`pursuit_ocp.bridge.protocol`), so the shrinking-horizon loop of
   the link is reset: a new handshake every 0.25 s until one is answered, while
   planning carries on from the best estimate -- the last feedback moved
   along the plan the robot is following until its watchdog would have
-  tripped, then along a braking ramp.
+  tripped, then along a braking ramp (:func:`~pursuit_ocp.bridge.tracking.dead_reckon`;
+  the PLAN pieces: :func:`~pursuit_ocp.bridge.tracking.plan_piece`).
 * target and obstacles are measured here, by the overhead camera
   :class:`~pursuit_ocp.mission.camera.SimulatedCamera` of the scenario (as
   :class:`~pursuit_ocp.mission.plant.SimulatedUnicycle` has: period
@@ -46,17 +47,14 @@ from ..mission.robot import Robot
 from ..model.solution import Trajectory
 from ..scenario import registry
 from ..scenario.config import Scenario
-from .messages import MAX_SAMPLES, REASONS, Feedback, Mode, MsgType, Plan, Stop
+from .messages import REASONS, Feedback, Mode, MsgType, Plan, Stop
 from .protocol import ClientEndpoint
+from .tracking import SAMPLE_SPACING, dead_reckon, plan_piece
 
 __all__ = ["UdpRobot", "LinkStatus", "plan_piece", "HELLO_RETRY", "SAMPLE_SPACING"]
 
 #: Handshake retry period while the link is down, s.
 HELLO_RETRY = 0.25
-#: Spacing of the reference samples in a PLAN datagram (at least), s.
-SAMPLE_SPACING = 0.05
-_LEAD = 0.1  # each PLAN starts this long before "now" (latency), s
-_REST = 1e-3
 registry.register("robot.kind", ("udp",))  # UdpRobot
 
 
@@ -95,44 +93,6 @@ class LinkStatus:
     sessions: int
     rejects: dict
     robot_rejects: dict
-
-
-def plan_piece(
-    plan_id: int, reference: Trajectory, v_cap: float, t: float, *, window: float, max_speed: float
-) -> Plan:
-    """The PLAN message carrying a reference from just before ``t`` to ``window`` s ahead.
-
-    Parameters
-    ----------
-    plan_id : int
-        The plan's id (u32).
-    reference : Trajectory
-        The plan, in mission time.
-    v_cap : float
-        Its speed limit, m/s (``inf``: ``max_speed``).
-    t : float
-        Mission time now, s (the message's ``t_base``).
-    window : float
-        How far ahead of ``t`` the samples reach, s (``robot.plan_window``).
-    max_speed : float
-        The robot's speed limit, m/s.
-
-    Returns
-    -------
-    Plan
-        Samples ``SAMPLE_SPACING`` s apart or closer (at most ``MAX_SAMPLES``),
-        from ``t - 0.1`` s to ``t + window`` (clipped to the reference's span),
-        speeds clipped at 0; the robot's checks accept it.
-    """
-    t1 = min(reference.t[-1], max(t, reference.t[0]) + window)
-    t0 = min(max(reference.t[0], t - _LEAD), t1)
-    n = int(min(MAX_SAMPLES, math.ceil((t1 - t0) / SAMPLE_SPACING) + 1))
-    n = n if t1 - t0 >= 1e-3 else 1
-    times = np.linspace(t0, t1, n) if n > 1 else np.array([t1])
-    s = reference.sample(times)
-    samples = np.column_stack([times, s["x"], s["y"], s["theta"], np.maximum(s["v"], 0.0)])
-    cap = v_cap if math.isfinite(v_cap) else max_speed
-    return Plan(plan_id, float(max(cap, 0.0)), float(t), samples)
 
 
 class UdpRobot(Robot):
@@ -368,32 +328,11 @@ class UdpRobot(Robot):
     # -- state estimate ------------------------------------------------------------
     def _estimate(self, t: float) -> np.ndarray:
         """``(x, y, theta, v)`` at mission time ``t`` from the latest FEEDBACK (see module)."""
-        fb, cfg = self._fb, self.cfg
+        fb = self._fb
         if fb is None:
             sc = self.scenario.pursuer
             return np.array([*sc.start, sc.heading, 0.0])
-        p, th, v = np.array([fb.x, fb.y]), fb.theta, max(fb.v, 0.0)
-        tf = fb.t if fb.t >= 0 else t
-        if t <= tf or fb.mode in (Mode.IDLE, Mode.STOPPED) or v <= _REST:
-            return np.array([*p, th, v])
-        t = min(t, tf + 3.0)  # dead reckoning no further than this
-        t_follow = tf
-        if fb.mode == Mode.TRACKING and fb.plan_id in self._plans:
-            ref = self._plans[fb.plan_id][0]
-            assert self._epoch is not None  # follow() set it before storing any plan
-            trip = min(fb.echo_time - self._epoch + cfg.watchdog_timeout, ref.t[-1])
-            t_follow = min(t, max(trip, tf))
-            if t_follow > tf:
-                s = ref.sample(np.array([tf, t_follow]))
-                p = p + [s["x"][1] - s["x"][0], s["y"][1] - s["y"][0]]
-                th, v = float(s["theta"][1]), float(s["v"][1])
-        tau = min(t - t_follow, v / cfg.stop_deceleration)  # then the braking ramp
-        if tau > 0:
-            p = p + (v * tau - 0.5 * cfg.stop_deceleration * tau**2) * np.array(
-                [math.cos(th), math.sin(th)]
-            )
-            v = v - cfg.stop_deceleration * tau
-        return np.array([*p, th, max(v, 0.0)])
+        return dead_reckon(fb, t, self._plans, self._epoch, self.cfg)
 
     # -- Robot interface -------------------------------------------------------------
     @property

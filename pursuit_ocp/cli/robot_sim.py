@@ -24,7 +24,7 @@ from typing import Optional, Sequence
 
 from .common import OneLineParser, fail
 from ..scenario.config import RobotConfig
-from ..bridge.messages import load_key
+from ..bridge.keys import load_key
 from ..errors import KeyFileError, ScenarioError
 
 DEFAULT_LISTEN = "127.0.0.1:47800"

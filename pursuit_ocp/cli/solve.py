@@ -255,7 +255,7 @@ def _camera_summary(source, mission, args) -> str:
 def _fly(args, scenario, source=None, wrap=None):
     """``--robot``: fly against a robot server; the MissionResult, or an exit code."""
     from ..bridge.client import fly_mission, parse_robot_url
-    from ..bridge.messages import load_key
+    from ..bridge.keys import load_key
 
     if not args.robot:
         return _fail(

@@ -19,7 +19,7 @@ from .common import OneLineParser, fail
 from ..errors import ClusterError, ScenarioError, StoreError
 from ..sweeps.spec import load_sweep
 from ..sweeps.runner import run_sweep
-from ..sweeps.store import sweep_rows, write_csv
+from ..sweeps.export import sweep_rows, write_csv
 
 if TYPE_CHECKING:
     from tqdm import tqdm

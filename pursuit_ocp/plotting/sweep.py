@@ -20,7 +20,7 @@ __all__ = ["plot_sweep_guideline", "plot_pareto"]
 SWEEP_METRICS = {"rmste": "RMSTE [m]", "ce": "CE [m^2/s]", "pv": "PV [m/s]"}
 
 PathLike = Union[str, Path]
-#: A row of :func:`pursuit_ocp.sweeps.store.sweep_rows`.
+#: A row of :func:`pursuit_ocp.sweeps.export.sweep_rows`.
 Row = Mapping[str, Any]
 
 
@@ -66,7 +66,7 @@ def plot_sweep_guideline(
     Parameters
     ----------
     rows : sequence of dict
-        From :func:`pursuit_ocp.sweeps.store.sweep_rows`; points not done are skipped.
+        From :func:`pursuit_ocp.sweeps.export.sweep_rows`; points not done are skipped.
     keys : sequence of str
         The sweep's keys (non-numeric ones and ``by`` get no column).
     path : str or Path
@@ -173,7 +173,7 @@ def plot_pareto(
     rows: Sequence[Row], keys: Sequence[str], path: PathLike, *, title: Optional[str] = None
 ) -> Path:
     """Write the RMSTE-CE scatter of a sweep with the Pareto front of the points that
-    kept every margin (see :func:`pursuit_ocp.sweeps.store.pareto_front`).
+    kept every margin (see :func:`pursuit_ocp.sweeps.export.pareto_front`).
 
     Points that violated a margin are red crosses, the others dots (hollow when
     the target was missed); front points are joined and labelled with their
@@ -182,7 +182,7 @@ def plot_pareto(
     Parameters
     ----------
     rows : sequence of dict
-        From :func:`pursuit_ocp.sweeps.store.sweep_rows`.
+        From :func:`pursuit_ocp.sweeps.export.sweep_rows`.
     keys : sequence of str
         The sweep's keys, for the labels.
     path : str or Path
@@ -195,7 +195,7 @@ def plot_pareto(
     """
     from matplotlib.figure import Figure
 
-    from ..sweeps.store import pareto_front
+    from ..sweeps.export import pareto_front
 
     path = output_path(path)
     done = [
@@ -205,6 +205,22 @@ def plot_pareto(
     ]
     fig = Figure(figsize=(7.5, 5.5), dpi=100, layout="constrained")
     ax = fig.add_subplot()
+    _scatter_groups(ax, done)
+    _draw_front(ax, pareto_front(done), keys)
+    ax.set_xlabel("RMSTE [m]")
+    ax.set_ylabel("CE [m^2/s]")
+    ax.grid(True, alpha=0.3)
+    if done:
+        ax.legend(fontsize=8, loc="best")
+    ax.set_title(
+        f"{title + ': ' if title else ''}RMSTE against CE, {len(done)} points", fontsize=10
+    )
+    return save_png(fig, path)
+
+
+def _scatter_groups(ax: "Axes", done: Sequence[Row]) -> None:
+    """The points of ``done``: dots (hollow when the target was missed), red crosses
+    where a margin was violated."""
     groups: tuple[tuple[str, Callable[[Row], Any], dict[str, Any]], ...] = (
         (
             "kept margins, intercepted",
@@ -228,7 +244,10 @@ def plot_pareto(
             ax.scatter(
                 [r["rmste"] for r in sel], [r["ce"] for r in sel], label=label, alpha=0.7, **style
             )
-    front = pareto_front(done)
+
+
+def _draw_front(ax: "Axes", front: Sequence[Row], keys: Sequence[str]) -> None:
+    """The Pareto front as a step line, labelled with the parameters (at most 12 labels)."""
     if front:
         ax.step(
             [r["rmste"] for r in front],
@@ -247,12 +266,3 @@ def plot_pareto(
                 xytext=(4, 4),
                 textcoords="offset points",
             )
-    ax.set_xlabel("RMSTE [m]")
-    ax.set_ylabel("CE [m^2/s]")
-    ax.grid(True, alpha=0.3)
-    if done:
-        ax.legend(fontsize=8, loc="best")
-    ax.set_title(
-        f"{title + ': ' if title else ''}RMSTE against CE, {len(done)} points", fontsize=10
-    )
-    return save_png(fig, path)

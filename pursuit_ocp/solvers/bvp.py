@@ -27,6 +27,7 @@ The kink at ``v = 0`` (choice and reason)
     the margin and no continuation moves a path across it (seed from a direct plan then).
 
 Seeds: :mod:`pursuit_ocp.solvers.seeds` (from a direct plan, or the paper's cold start).
+The continuations: :mod:`pursuit_ocp.solvers.bvp_continuation`.
 """
 
 from __future__ import annotations
@@ -37,21 +38,17 @@ from dataclasses import dataclass
 from typing import Any, Union
 
 import numpy as np
-from scipy.integrate import solve_bvp
 
 from ..errors import SolverError
 from .base import RawSolution
 from .seeds import seed_from_plan, straight_line_seed
-from .pmp import BvpInstance, PMPSystem, mesh_reference, pmp_system
+from .bvp_continuation import BvpRun, solve_stages
+from .pmp import BvpInstance, mesh_reference, pmp_system
 from ..model.problem import ProblemData
 from ..model.solution import PlanResult, SolverStats, Trajectory
 
 __all__ = ["IndirectPlan", "solve_indirect", "COSTATE_CONVENTION"]
 
-#: Smoothing continuation: first and last eps, as fractions of v_max.
-EPS_START, EPS_END = 0.3, 1e-4
-#: Barrier-weight continuation: first scale of w_b.
-BARRIER_START = 0.05
 #: solve_bvp status codes -> status words.
 _BVP_STATUS = {0: "converged", 1: "max_nodes", 2: "singular_jacobian", 3: "bc_tolerance"}
 #: Output grid: mesh intervals are subdivided to at most horizon / OUTPUT_SAMPLES.
@@ -136,44 +133,6 @@ def _cost_and_margins(prob: BvpInstance, sol, grid: np.ndarray):
     return J, g_min
 
 
-class _Run:
-    """solve_bvp attempts of one solve_indirect call: settings, log, last attempt."""
-
-    def __init__(self, tol: float, max_nodes: int):
-        self.tol, self.max_nodes = tol, max_nodes
-        self.log: list = []
-        self.last: tuple[Any, BvpInstance] | None = None  # (solve_bvp's result, instance)
-
-    def attempt(self, prob: BvpInstance, t, z, label: str, barrier_scale=None):
-        t_call = time.perf_counter()
-        res = solve_bvp(
-            prob.fun,
-            prob.bc,
-            t,
-            z,
-            fun_jac=prob.fun_jac,
-            bc_jac=prob.bc_jac,
-            tol=self.tol,
-            max_nodes=self.max_nodes,
-        )
-        ok = res.status == 0 and bool(np.all(np.isfinite(res.y)))
-        self.log.append(
-            {
-                "stage": label,
-                "eps": prob.eps,
-                "barrier_scale": barrier_scale,
-                "status": int(res.status),
-                "message": str(res.message),
-                "niter": int(res.niter),
-                "nodes": int(res.x.size),
-                "success": ok,
-                "time_s": time.perf_counter() - t_call,
-            }
-        )
-        self.last = (res, BvpInstance(prob.data, prob.system, prob.w.copy(), prob.eps))
-        return res, ok
-
-
 def solve_indirect(
     data: ProblemData,
     *,
@@ -233,17 +192,11 @@ def solve_indirect(
         )
     sysm, build_time = pmp_system(data.n_obstacles)
     t_seed = time.perf_counter()
-    if cold:
-        t, z = straight_line_seed(data)
-        seed_kind = "straight line"
-    else:
-        assert seed is not None  # checked above
-        t, z = seed_from_plan(data, seed)
-        seed_kind = "seed"
+    t, z, seed_kind = _seed(data, seed, cold)
     t_start = time.perf_counter()
     seed_time = t_start - t_seed
-    run = _Run(tol, max_nodes)
-    res, prob, ok, smoothed = _solve_stages(
+    run = BvpRun(tol, max_nodes)
+    res, prob, ok, smoothed = solve_stages(
         run, data, sysm, t, z, continuation=continuation, exact_first=exact_first
     )
     solve_time = time.perf_counter() - t_start
@@ -258,35 +211,16 @@ def solve_indirect(
     )
 
 
-def _solve_stages(
-    run: _Run, data: ProblemData, sysm: PMPSystem, t, z, *, continuation: bool, exact_first: bool
-):
-    """The exact law from the seed, then (if needed) the continuations and the exact law
-    from their end. Returns the result to report, its instance, whether the exact law
-    converged, and the last converged smoothed ``(result, instance)`` or None."""
-    w_full = data.weights.astype(float)
-    exact = BvpInstance(data, sysm, w_full.copy(), 0.0)
-    res, ok, smoothed = None, False, None
-    if exact_first or not continuation:
-        res, ok = run.attempt(exact, t, z, "exact")
-    if not ok and continuation:
-        prob = BvpInstance(data, sysm, w_full.copy(), EPS_START * data.v_max)
-        cur, ok_c = run.attempt(prob, t, z, "smooth")
-        if not ok_c and data.n_obstacles:
-            cur, ok_c = _ramp_barrier(run, prob, t, z, w_full)
-        if ok_c:
-            cur, ok_c = _ramp_eps(run, prob, cur, EPS_START * data.v_max, EPS_END * data.v_max)
-        if ok_c:
-            smoothed = (cur, BvpInstance(data, sysm, w_full.copy(), prob.eps))
-            res, ok = run.attempt(exact, cur.x, cur.y, "exact")
-    if ok:
-        res, prob = res, exact
-    elif smoothed is not None:
-        res, prob = smoothed
+def _seed(data: ProblemData, seed: Union[PlanResult, RawSolution, None], cold: bool):
+    """The mesh and augmented state to start from, and what they came from."""
+    if cold:
+        t, z = straight_line_seed(data)
+        seed_kind = "straight line"
     else:
-        assert run.last is not None  # an attempt always ran
-        res, prob = run.last
-    return res, prob, ok, smoothed
+        assert seed is not None  # checked by solve_indirect
+        t, z = seed_from_plan(data, seed)
+        seed_kind = "seed"
+    return t, z, seed_kind
 
 
 def _indirect_plan(
@@ -384,56 +318,3 @@ def _verdict(
             f"barrier scale {last['barrier_scale'] or 1:.2g})"
         )
     return status, success, message
-
-
-def _ramp_barrier(run: _Run, prob: BvpInstance, t, z, w_full, max_stages: int = 20):
-    """Raise the obstacle weights from BARRIER_START * w_b to w_b (adaptive steps)."""
-    m = prob.data.n_obstacles
-
-    def solve_at(scale, t, z):
-        prob.w = w_full.copy()
-        prob.w[3 : 3 + m] *= scale
-        return run.attempt(prob, t, z, "barrier", barrier_scale=scale)
-
-    scale = BARRIER_START
-    while True:
-        cur, ok = solve_at(scale, t, z)
-        if ok or scale < 0.01:
-            break
-        scale *= 0.1
-    if ok:
-        step = math.log(1 / scale) / 3
-        for _ in range(max_stages):
-            if scale >= 1.0:
-                break
-            trial = min(1.0, scale * math.exp(step))
-            res, ok_t = solve_at(trial, cur.x, cur.y)
-            if ok_t:
-                cur, scale = res, trial
-                step *= 1.5
-            else:
-                step *= 0.3
-                if step < 1e-3:
-                    break
-    prob.w = w_full.copy()
-    return cur, ok and scale >= 1.0
-
-
-def _ramp_eps(run: _Run, prob: BvpInstance, cur, eps0, eps1, max_stages: int = 20):
-    """Lower eps from eps0 to eps1 geometrically, shrinking the step on failure."""
-    eps = eps0
-    step = math.log(eps0 / eps1) / 3
-    for _ in range(max_stages):
-        if eps <= eps1 * (1 + 1e-9):
-            break
-        prob.eps = trial = max(eps1, eps * math.exp(-step))
-        res, ok = run.attempt(prob, cur.x, cur.y, "smooth")
-        if ok:
-            cur, eps = res, trial
-            step *= 1.5
-        else:
-            step *= 0.3
-            if step < 1e-3:
-                break
-    prob.eps = eps
-    return cur, eps <= eps1 * (1 + 1e-9)

@@ -135,37 +135,70 @@ def run_sweep(
     KeyboardInterrupt
         Never: Ctrl-C stops the run cleanly (``interrupted`` is True).
     """
-    if scheduler is not None and workers is not None:
-        raise ValueError("give workers or scheduler, not both")
-    workers = max(1, os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
+    workers = _worker_count(workers, scheduler)
     wall = time.perf_counter()
     keys = [p.key for p in sweep.points]
     with ResultStore(store) as db:
         run = _Run(sweep, db, keys, retry_failed, progress)
         run.report()
-        interrupted = False
-        backend: Optional[Backend] = None
-        try:
-            if run.todo:
-                backend = _start_backend(sweep, scheduler, workers, len(run.todo))
-            while run.todo or run.in_flight:
-                assert backend is not None  # started: there are points to run
-                try:
-                    run.hand_out(backend, timeout)
-                    run.collect(backend)
-                except LocalPool.broken:  # a pool worker died: its points are redone (once)
-                    run.requeue_lost()
-                    assert isinstance(backend, LocalPool)  # Dask reruns lost tasks itself
-                    backend.restart()
-        except KeyboardInterrupt:
-            interrupted = True
-            db.unmark(run.unfinished_keys())
-        finally:
-            if backend is not None:
-                backend.close(now=interrupted)
+        backend, interrupted = _drive(run, sweep, scheduler, workers, timeout)
         status = db.statuses(keys)
+    return _summary(run, store, keys, status, backend, wall, interrupted)
+
+
+def _worker_count(workers: Optional[int], scheduler: Optional[str]) -> int:
+    """The local worker count (default ``os.cpu_count()``), checked against ``scheduler``."""
+    if scheduler is not None and workers is not None:
+        raise ValueError("give workers or scheduler, not both")
+    workers = max(1, os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    return workers
+
+
+def _drive(
+    run: _Run,
+    sweep: Sweep,
+    scheduler: Optional[str],
+    workers: int,
+    timeout: Optional[float],
+) -> tuple[Optional[Backend], bool]:
+    """Run the pending points to the end (or Ctrl-C); the back end used (closed by now,
+    None if nothing was pending) and whether the run was interrupted."""
+    db = run.db
+    interrupted = False
+    backend: Optional[Backend] = None
+    try:
+        if run.todo:
+            backend = _start_backend(sweep, scheduler, workers, len(run.todo))
+        while run.todo or run.in_flight:
+            assert backend is not None  # started: there are points to run
+            try:
+                run.hand_out(backend, timeout)
+                run.collect(backend)
+            except LocalPool.broken:  # a pool worker died: its points are redone (once)
+                run.requeue_lost()
+                assert isinstance(backend, LocalPool)  # Dask reruns lost tasks itself
+                backend.restart()
+    except KeyboardInterrupt:
+        interrupted = True
+        db.unmark(run.unfinished_keys())
+    finally:
+        if backend is not None:
+            backend.close(now=interrupted)
+    return backend, interrupted
+
+
+def _summary(
+    run: _Run,
+    store: PathLike,
+    keys: list[str],
+    status: dict[str, str],
+    backend: Optional[Backend],
+    wall: float,
+    interrupted: bool,
+) -> SweepRun:
+    """The :class:`SweepRun` of a finished run (``wall``: its start, perf_counter s)."""
     counts = collections.Counter(status.values())
     return SweepRun(
         store=Path(store),

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..evaluation.results import finite_json
 from ..scenario.config import Scenario
-from ..sweeps.store import pareto_front
+from ..sweeps.export import pareto_front
 
 __all__ = ["mission_page", "compare_page", "sweep_page", "scene_dict", "embed_json"]
 
@@ -187,7 +187,7 @@ def sweep_page(rows: Sequence[dict], keys: Sequence[str], *, title: str = "sweep
     Parameters
     ----------
     rows : sequence of dict
-        :func:`~pursuit_ocp.sweeps.store.sweep_rows` (points not done are left out).
+        :func:`~pursuit_ocp.sweeps.export.sweep_rows` (points not done are left out).
     keys : sequence of str
         The swept keys (shown on hover).
     title : str, optional

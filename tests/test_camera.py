@@ -260,12 +260,15 @@ def test_calibration_from_exact_pairs_matches_the_true_homography(cv2, tmp_path,
     assert "reprojection error" in capsys.readouterr().out
     fitted = np.array(yaml.safe_load(out.read_text())["camera"]["homography"])
     np.testing.assert_allclose(fitted / fitted[2, 2], h / h[2, 2], atol=1e-6, rtol=0)
+    # every entry, the small perspective ones too, to 1e-9 of itself (exact pairs: ~1e-15)
+    np.testing.assert_allclose(fitted / fitted[2, 2], h / h[2, 2], rtol=1e-9, atol=0)
     # the scenario's calibration key fits the same homography
     data = camera_dict()
     del data["camera"]["homography"]
     data["camera"]["calibration"] = np.c_[uv, xy].tolist()
     got = np.array(po.scenario_from_dict(data).camera.homography)
     np.testing.assert_allclose(got, h / h[2, 2], atol=1e-6, rtol=0)
+    np.testing.assert_allclose(got, h / h[2, 2], rtol=1e-9, atol=0)
 
 
 def po_apply(h, uv):

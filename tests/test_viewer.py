@@ -13,6 +13,7 @@ import re
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -190,6 +191,16 @@ def distinct_colours(png: bytes) -> int:
     return len(image.getcolors(maxcolors=1 << 24) or ())
 
 
+def coloured_share(png: bytes) -> float:
+    """The share of pixels that are clearly coloured (max - min channel > 60): the drawn
+    paths, margins and plans; a plot with only its axes, grid and labels (greys) has none."""
+    from PIL import Image
+    import io
+
+    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)
+    return float(np.mean(rgb.max(axis=2) - rgb.min(axis=2) > 60))
+
+
 def test_mission_page_replays_every_replan(browser, closed_loop):
     result, path = closed_loop
     page, errors, requests = open_page(browser, path)
@@ -214,7 +225,9 @@ def test_mission_page_replays_every_replan(browser, closed_loop):
                 assert max(abs(a - b) for a, b in zip(state["plan"][axis], r["plan"][axis])) <= 1e-9
     assert len(readouts) == 2 * len(replans)  # the readout follows the slider
     assert f"replan {len(replans)}/{len(replans)}" in page.text_content("#time-readout")
-    assert distinct_colours(page.screenshot()) > 50  # not blank
+    assert distinct_colours(page.screenshot()) > 50  # not a blank page
+    # not a blank plot: the plan view shows coloured paths (an empty one would be grey only)
+    assert coloured_share(page.locator("#plan").screenshot()) > 0.001  # ~0.005 drawn, 0 hidden
     page.click("#play")
     page.wait_for_timeout(300)
     page.click("#play")

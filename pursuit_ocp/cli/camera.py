@@ -233,3 +233,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 def entry_point() -> None:
     """Console-script entry: ``sys.exit(main())``."""
     sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry_point()

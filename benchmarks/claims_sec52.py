@@ -28,14 +28,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from pursuit_ocp.app import run_scenario
+from pursuit_ocp.evaluation.metrics import compute_metrics
+from pursuit_ocp.planning.plan import plan
+from pursuit_ocp.scenario.loader import scenario_from_dict
+from pursuit_ocp.scenario.yaml_io import read_yaml
 
-from pursuit_ocp.app import run_scenario  # noqa: E402
-from pursuit_ocp.evaluation.metrics import compute_metrics  # noqa: E402
-from pursuit_ocp.planning.plan import plan  # noqa: E402
-from pursuit_ocp.scenario.loader import scenario_from_dict  # noqa: E402
-from pursuit_ocp.scenario.yaml_io import read_yaml  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 MODES = ("hard", "barrier-only")
 

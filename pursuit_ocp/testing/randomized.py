@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from .model.problem import ProblemData
-from .planning.initial import Guess, guess_from_path
-from .scenario.config import Scenario
-from .scenario.loader import scenario_from_dict
+from ..model.problem import ProblemData
+from ..planning.initial import Guess, guess_from_path
+from ..scenario.config import Scenario
+from ..scenario.loader import scenario_from_dict
 
 __all__ = ["random_scenario", "random_mission", "exhaustive_guesses"]
 

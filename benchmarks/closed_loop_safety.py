@@ -1,0 +1,127 @@
+"""Closed-loop safety and replan times on hard missions (issues 13 and 14).
+
+Usage: ``PURSUIT_OCP_JIT=0 python benchmarks/closed_loop_safety.py --n 200 --seed0 0
+[--workers 2] [--quiet]``
+
+Flies ``--n`` missions of :func:`pursuit_ocp.testing.hard_mission`, seeds
+``seed0 .. seed0 + n - 1``, closed loop (:func:`pursuit_ocp.run_mission`, the
+missions' default settings) in a process pool of ``--workers``. Set
+``PURSUIT_OCP_JIT=0`` (CasADi's VM, no compiled code) for the figures the
+issues quote.
+
+Prints one line per mission, then:
+
+* margins entered: missions whose executed path comes inside a margin by more
+  than 1 mm, judged against ground truth (``metrics.msm`` of the executed path
+  against the true obstacle laws, minus the margin), their count and the worst
+  depth (m); and the count deeper than 1 cm;
+* intercepted: final miss <= ``mission.intercept_radius``;
+* safe interceptions: intercepted with no margin entered (1 mm tolerance), count
+  and %; the outcomes;
+* the pooled ``replans[].solve_time_s`` of every replan after t = 0 (p50, p99,
+  max) and of the first plans (t = 0: median, max), ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import numpy as np
+
+from pursuit_ocp import run_mission
+from pursuit_ocp.testing import hard_mission
+
+#: A margin counts as entered when the executed path comes deeper than this, m.
+TOLERANCE = 1e-3
+
+
+def fly(seed: int) -> dict[str, Any]:
+    """One hard mission closed loop: its outcome, margin depth, miss and solve times."""
+    t0 = time.perf_counter()
+    scenario = hard_mission(seed)
+    mission = run_mission(scenario)
+    m = mission.metrics
+    depth = max(o.margin - m.msm[o.name] for o in scenario.obstacles)
+    return {
+        "seed": seed,
+        "outcome": mission.outcome,
+        "depth": float(depth),
+        "final_miss": float(m.final_miss),
+        "intercepted": bool(m.final_miss <= scenario.mission.intercept_radius),
+        "first": [r["solve_time_s"] for r in mission.replans if r["t"] <= 0.0],
+        "replans": [r["solve_time_s"] for r in mission.replans if r["t"] > 0.0],
+        "obstacles": len(scenario.obstacles),
+        "wall": time.perf_counter() - t0,
+    }
+
+
+def summary(rows: list[dict[str, Any]]) -> list[str]:
+    """The report's lines (see the module docstring)."""
+    n = len(rows)
+    entered = [r for r in rows if r["depth"] > TOLERANCE]
+    worst_row = max(rows, key=lambda r: r["depth"])
+    worst = worst_row["depth"]
+    slowest = max(rows, key=lambda r: max(r["replans"], default=0.0))
+    deep = sum(r["depth"] > 0.01 for r in rows)
+    intercepted = sum(r["intercepted"] for r in rows)
+    safe = sum(r["intercepted"] and r["depth"] <= TOLERANCE for r in rows)
+    outcomes = Counter(r["outcome"] for r in rows)
+    replans = np.array([t for r in rows for t in r["replans"]]) * 1e3
+    first = np.array([t for r in rows for t in r["first"]]) * 1e3
+    lines = [
+        f"missions: {n}",
+        f"margins entered (> 1 mm): {len(entered)}; worst depth {max(worst, 0.0):.3f} m "
+        f"(seed {worst_row['seed']}); deeper than 1 cm: {deep}",
+        f"intercepted (final miss <= intercept_radius): {intercepted}",
+        f"safe interceptions: {safe}/{n} = {100 * safe / n:.1f} %",
+        "outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(outcomes.items())),
+    ]
+    if replans.size:
+        lines.append(
+            f"replans after t = 0: {replans.size}; solve time p50 {np.percentile(replans, 50):.2f}"
+            f" ms, p99 {np.percentile(replans, 99):.1f} ms, max {replans.max():.1f} ms"
+            f" (seed {slowest['seed']})"
+        )
+    if first.size:
+        lines.append(
+            f"first plans: {first.size}; solve time median {np.median(first):.1f} ms, "
+            f"max {first.max():.1f} ms"
+        )
+    return lines
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=200, help="number of missions")
+    ap.add_argument("--seed0", type=int, default=0, help="first mission seed")
+    ap.add_argument("--workers", type=int, default=2, help="processes")
+    ap.add_argument("--quiet", action="store_true", help="no line per mission")
+    args = ap.parse_args()
+    t_all = time.perf_counter()
+    seeds = range(args.seed0, args.seed0 + args.n)
+    rows = []
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        for r in pool.map(fly, seeds):
+            rows.append(r)
+            if not args.quiet:
+                print(
+                    f"{r['seed']:4d} {r['outcome']:<16} obstacles {r['obstacles']} "
+                    f"replans {len(r['replans']) + len(r['first']):3d} "
+                    f"miss {r['final_miss']:.3f} m depth {r['depth']:+.3f} m "
+                    f"({r['wall']:.1f} s)",
+                    flush=True,
+                )
+    for line in summary(rows):
+        print(line)
+    print(
+        f"seeds {args.seed0}-{args.seed0 + args.n - 1}, {args.workers} workers, "
+        f"{time.perf_counter() - t_all:.0f} s"
+    )
+
+
+if __name__ == "__main__":
+    main()

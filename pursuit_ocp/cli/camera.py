@@ -23,10 +23,13 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .common import OneLineParser, fail
+from ..camera.frames import open_frames
+from ..camera.markers import marker_image, opencv, read_image
+from ..camera.source import FrameSource, LiveSource
 from ..errors import CameraError
 from ..scenario.camera import ARUCO_DICTIONARIES, ARUCO_SIZES
 from ..scenario.homography import DegenerateCalibration, apply_homography, homography_from_pairs
+from .common import OneLineParser, fail
 
 __all__ = ["main", "entry_point", "camera_source"]
 
@@ -101,8 +104,6 @@ def _ids(text: str, size: int) -> list[int]:
 
 
 def _markers(args) -> int:
-    from ..camera.markers import marker_image, opencv
-
     try:
         ids = _ids(args.ids, ARUCO_SIZES[args.dictionary])
         if not 16 <= args.pixels <= 10000:
@@ -148,8 +149,6 @@ def read_pairs(path) -> np.ndarray:
 
 
 def _calibrate(args) -> int:
-    from ..camera.markers import read_image
-
     try:
         pairs = read_pairs(args.points)
         h = homography_from_pairs(pairs[:, :2], pairs[:, 2:])
@@ -199,9 +198,6 @@ def camera_source(scenario, frames: Optional[str], fps: Optional[float], device:
     (source or None, str or None)
         The source, or the one-line reason it cannot be made.
     """
-    from ..camera.frames import open_frames
-    from ..camera.source import FrameSource, LiveSource
-
     if scenario.camera is None:
         return None, (
             f"{scenario.source}: --frames/--camera need the scenario's camera section "

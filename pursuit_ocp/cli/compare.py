@@ -15,10 +15,12 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from ..compare import compare
+from ..errors import ScenarioError
 from ..evaluation.results import write_result_json
 from ..planning.baselines import METHODS
-from ..errors import ScenarioError
+from ..plotting import plot_comparison
 from ..scenario.loader import load_scenario
+from ..viewer import compare_page
 from .common import OneLineParser, fail
 
 __all__ = ["main", "entry_point"]
@@ -95,14 +97,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.json:
             write_result_json(result.to_dict(compact=args.compact), args.json)
         if args.html:
-            from ..viewer import compare_page
-
             Path(args.html).write_text(
                 compare_page(result.scenario, result.to_dict()), encoding="utf-8"
             )
         if args.plot:
-            from ..plotting import plot_comparison
-
             runs = result.runs.items()
             plot_comparison(
                 result.scenario,

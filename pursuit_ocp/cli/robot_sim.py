@@ -22,10 +22,13 @@ import signal
 import sys
 from typing import Optional, Sequence
 
-from .common import OneLineParser, fail
-from ..scenario.config import RobotConfig
 from ..bridge.keys import load_key
+from ..bridge.server import RobotServer
 from ..errors import KeyFileError, ScenarioError
+from ..ros.names import check_namespace
+from ..scenario.config import RobotConfig
+from ..scenario.loader import load_scenario
+from .common import OneLineParser, fail
 
 DEFAULT_LISTEN = "127.0.0.1:47800"
 
@@ -88,8 +91,6 @@ def _listen(text: str) -> tuple[str, int]:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run ``pursuit-robot-sim``; returns the exit code."""
-    from ..bridge.server import RobotServer
-
     args = _parser().parse_args(argv)
     if args.ros:
         return _main_ros(args)
@@ -101,8 +102,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     config, heading = RobotConfig(), 0.0
     start: tuple[float, ...] = (0.0, 0.0)
     if args.scenario:
-        from ..scenario.loader import load_scenario
-
         try:
             sc = load_scenario(args.scenario)
         except ScenarioError as exc:
@@ -146,9 +145,6 @@ def _write_log(path: Optional[str], log: dict) -> int:
 
 def _main_ros(args) -> int:
     """``--ros``: the simulated robot as a ROS 2 node, until SIGINT or SIGTERM."""
-    from ..ros.names import check_namespace
-    from ..scenario.loader import load_scenario
-
     if not args.scenario:
         return _fail("--ros needs --scenario SCENARIO.yaml (the world it simulates)")
     if args.start:

@@ -8,19 +8,28 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
 
-from .common import fail
-from .solve_parser import solve_parser
-from ..errors import KeyFileError, LinkError, ScenarioError
 from ..app import ScenarioRun, run_scenario
+from ..bridge.client import fly_mission, parse_robot_url
+from ..bridge.keys import load_key
+from ..camera.source import MarkerPosedRobot
+from ..errors import KeyFileError, LinkError, ScenarioError
+from ..evaluation.results import EXIT_CODES, write_result_json
+from ..mission.plant import SimulatedUnicycle
+from ..plotting import animate_mission, plot_mission, plot_plan
+from ..ros.names import parse_ros_robot
+from ..scenario.examples import example_names
 from ..scenario.loader import load_scenario
 from ..scenario.radii import scenario_warnings, strict_check
-from ..scenario.examples import example_names
 from ..scenario.schema import scenario_schema
-from ..evaluation.results import EXIT_CODES, write_result_json
+from ..viewer import mission_page
+from .camera import camera_source
+from .common import fail
+from .solve_parser import solve_parser
 
 
 def _fail(message: str) -> int:
@@ -121,8 +130,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.html:
             _write_html(scenario, run.to_dict(), args.html)
         if args.plot and result.trajectory is not None:
-            from ..plotting import plot_plan
-
             plot_plan(
                 scenario, result.trajectory, metrics, args.plot, title=f"{scenario.name}: {outcome}"
             )
@@ -169,13 +176,10 @@ def _closed_loop(args, scenario) -> int:
         )
     source = wrap = None
     if args.frames is not None or args.camera is not None:
-        from .camera import camera_source
-
         source, problem = camera_source(scenario, args.frames, args.fps, args.camera)
         if problem:
             return _fail(problem)
         if args.camera is not None and scenario.camera.markers.pursuer is not None:
-            from ..camera.source import MarkerPosedRobot
 
             def wrap(robot):
                 return MarkerPosedRobot(robot, source)
@@ -188,8 +192,6 @@ def _closed_loop(args, scenario) -> int:
     else:
         robot = None
         if wrap is not None:
-            from ..mission.plant import SimulatedUnicycle
-
             robot = wrap(SimulatedUnicycle.from_scenario(scenario))
         run = run_scenario(scenario, nodes=args.nodes, robot=robot, source=source)
         mission = run.mission
@@ -202,12 +204,8 @@ def _closed_loop(args, scenario) -> int:
         if args.html:
             _write_html(scenario, run.to_dict(), args.html)
         if args.plot:
-            from ..plotting import plot_mission
-
             plot_mission(scenario, mission, args.plot)
         if args.animate:
-            from ..plotting import animate_mission
-
             animate_mission(scenario, mission, args.animate)
     except OSError as exc:
         return _fail(f"cannot write output: {exc}")
@@ -216,10 +214,6 @@ def _closed_loop(args, scenario) -> int:
 
 def _write_html(scenario, result: dict, path) -> None:
     """``--html``: the viewer page of the run (always with the replan details)."""
-    from pathlib import Path
-
-    from ..viewer import mission_page
-
     Path(path).write_text(mission_page(scenario, result), encoding="utf-8")
 
 
@@ -254,9 +248,6 @@ def _camera_summary(source, mission, args) -> str:
 
 def _fly(args, scenario, source=None, wrap=None):
     """``--robot``: fly against a robot server; the MissionResult, or an exit code."""
-    from ..bridge.client import fly_mission, parse_robot_url
-    from ..bridge.keys import load_key
-
     if not args.robot:
         return _fail(
             f"{args.scenario}: robot.kind 'udp' needs --robot udp://HOST:PORT and --key-file FILE"
@@ -298,8 +289,6 @@ def _fly(args, scenario, source=None, wrap=None):
 
 def _fly_ros(args, scenario):
     """``--robot ros[:/NS]``: fly as a ROS 2 node; the MissionResult, or an exit code."""
-    from ..ros.names import parse_ros_robot
-
     if not args.robot:
         return _fail(
             f"{args.scenario}: robot.kind 'ros' needs --robot ros or --robot ros:/NAMESPACE"

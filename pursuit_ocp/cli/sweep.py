@@ -15,11 +15,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Optional, Sequence
 
-from .common import OneLineParser, fail
 from ..errors import ClusterError, ScenarioError, StoreError
-from ..sweeps.spec import load_sweep
-from ..sweeps.runner import run_sweep
+from ..plotting import plot_pareto, plot_sweep_guideline
 from ..sweeps.export import sweep_rows, write_csv
+from ..sweeps.runner import run_sweep
+from ..sweeps.spec import load_sweep
+from ..viewer import sweep_page
+from .common import OneLineParser, fail
 
 if TYPE_CHECKING:
     from tqdm import tqdm
@@ -185,8 +187,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.csv:
             write_csv(sweep, args.store, args.csv)
         if args.plot:
-            from ..plotting import plot_pareto, plot_sweep_guideline
-
             plot = Path(args.plot)
             plot_sweep_guideline(rows, sweep.keys, plot, by=args.plot_by, title=sweep.name)
             plot_pareto(
@@ -196,8 +196,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 title=sweep.name,
             )
         if args.html:
-            from ..viewer import sweep_page
-
             Path(args.html).write_text(
                 sweep_page(rows, sweep.keys, title=sweep.name), encoding="utf-8"
             )

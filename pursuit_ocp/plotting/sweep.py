@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 import numpy as np
 
 from ..model.solution import FloatArray
+from ..sweeps.export import pareto_front
 from .drawing import obstacle_colour, output_path, save_png
 
 if TYPE_CHECKING:
@@ -194,8 +195,6 @@ def plot_pareto(
     Path
     """
     from matplotlib.figure import Figure
-
-    from ..sweeps.export import pareto_front
 
     path = output_path(path)
     done = [

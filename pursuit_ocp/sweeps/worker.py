@@ -21,6 +21,9 @@ import time
 from types import FrameType
 from typing import Any, Optional
 
+from ..app import run_scenario
+from ..scenario.loader import scenario_from_dict
+from ..solvers.backends import AUTO_BACKEND, get_transcription
 from .spec import Sweep
 
 __all__ = ["run_point", "warm_solvers", "init_pool_worker", "solver_spec", "worker_name"]
@@ -56,9 +59,6 @@ def warm_solvers(spec: SolverSpec) -> float:
     float
         Seconds spent building (0 when they were built already).
     """
-    from ..solvers.backends import get_transcription
-    from ..solvers.backends import AUTO_BACKEND
-
     m, nodes, eps, tol, backend = spec
     primary = AUTO_BACKEND if backend == "auto" else backend
     with _RUN_LOCK:
@@ -191,9 +191,6 @@ def run_point(data: dict[str, Any], timeout: Optional[float] = None) -> dict[str
 def _run(data: dict[str, Any]) -> dict[str, Any]:
     """The point's scenario run (:func:`~pursuit_ocp.app.run_scenario`, not certified) as
     the result fields of :func:`run_point`."""
-    from ..app import run_scenario
-    from ..scenario.loader import scenario_from_dict
-
     run = run_scenario(scenario_from_dict(data), certify=False)
     metrics = run.metrics.to_dict() if run.metrics is not None else None
     if run.mission is not None:

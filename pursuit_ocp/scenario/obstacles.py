@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import shapely
 
 from .checks import (
     RADIANS,
@@ -23,18 +22,16 @@ from .checks import (
     checker,
     described,
     fields,
-    floats,
     is_list,
     join,
     mapping,
-    show_value,
 )
 from .config import Obstacle
+from .polygons import simple_polygon
 from .shapes import ORIENTATIONS, Shape, ShapeCentre
 
 __all__ = ["SHAPE", "obstacle_from_fields", "OBSTACLE_SCHEMA_RULES"]
 
-_POINT = floats(2, "[x, y], a list of 2 finite numbers")
 _SIZE = checker(
     "[s1, s2], a list of 2 finite numbers > 0",
     lambda v: (
@@ -61,25 +58,8 @@ _ORIENTATION = checker(
 )
 
 
-@described(
-    "a simple polygon: a list of 3 or more [x, y] points, m",
-    lambda: {"type": "array", "minItems": 3, "items": _POINT.schema()},
-)
-def _polygon(value: Any, path: str) -> tuple[tuple[float, float], ...]:
-    """The points of a simple polygon (no self-intersection, a non-zero area)."""
-    if not is_list(value) or len(value) < 3:
-        raise Invalid(path, f"expected {_polygon.expected}, got {show_value(value)}")
-    points = tuple(_POINT(p, f"{path}[{i}]") for i, p in enumerate(value))
-    ring = shapely.LinearRing(points)
-    if not ring.is_simple:
-        raise Invalid(path, "expected a simple polygon, got one whose edges cross")
-    if shapely.Polygon(points).area <= 1e-12:
-        raise Invalid(path, "expected a polygon of non-zero area, got collinear points")
-    return points
-
-
 _SHAPE_KEYS = {
-    "polygon": Key(_polygon),
+    "polygon": Key(simple_polygon),
     "box": Key(_SIZE),
     "ellipse": Key(_SIZE),
     "orientation": Key(_ORIENTATION),

@@ -16,11 +16,10 @@ import numpy as np
 import numpy.typing as npt
 import shapely
 
-from .checks import Invalid, Key, POSITIVE, described, fields, floats, is_list, mapping, show_value
+from .checks import Invalid, Key, POSITIVE, described, fields, mapping
+from .polygons import simple_polygon
 
 __all__ = ["RegionOfInterest", "REGION"]
-
-_POINT = floats(2, "[x, y], a list of 2 finite numbers")
 
 
 @dataclass(frozen=True)
@@ -53,20 +52,7 @@ class RegionOfInterest:
         return f"inside the {len(self.polygon)}-point field of view"
 
 
-@described(
-    "a list of 3 or more [x, y] points of a simple polygon, m",
-    lambda: {"type": "array", "minItems": 3, "items": _POINT.schema()},
-)
-def _field_of_view(value: Any, path: str) -> tuple[tuple[float, float], ...]:
-    if not is_list(value) or len(value) < 3:
-        raise Invalid(path, f"expected {_field_of_view.expected}, got {show_value(value)}")
-    points = tuple(_POINT(p, f"{path}[{i}]") for i, p in enumerate(value))
-    if not shapely.LinearRing(points).is_simple or shapely.Polygon(points).area <= 1e-12:
-        raise Invalid(path, "expected a simple polygon of non-zero area")
-    return points
-
-
-_KEYS = {"radius": Key(POSITIVE), "polygon": Key(_field_of_view)}
+_KEYS = {"radius": Key(POSITIVE), "polygon": Key(simple_polygon)}
 
 
 @described(

@@ -44,30 +44,25 @@ __all__ = [
 ]
 
 
+#: QoS kind -> (history depth, reliability, durability); the kinds of names.QOS.
+_PROFILES = {
+    "sensor": (5, ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE),
+    "command": (10, ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE),
+    "latched": (1, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
+}
+
+
 def qos(kind: str) -> QoSProfile:
     """The profile of a QoS kind of :data:`pursuit_ocp.ros.names.QOS`."""
-    if kind == "sensor":
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=5,
-            reliability=ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.VOLATILE,
-        )
-    if kind == "command":
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=10,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.VOLATILE,
-        )
-    if kind == "latched":
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=1,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
-    raise ValueError(f"unknown QoS kind {kind!r}")
+    if kind not in _PROFILES:
+        raise ValueError(f"unknown QoS kind {kind!r}")
+    depth, reliability, durability = _PROFILES[kind]
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=reliability,
+        durability=durability,
+    )
 
 
 def to_stamp(wall: float) -> Time:

@@ -32,7 +32,7 @@ from .evaluation.metrics import Metrics, compute_metrics
 from .evaluation.results import outcome_of, result_to_dict
 from .mission.loop import MissionResult, run_mission
 from .mission.robot import Robot
-from .mission.sources import MeasurementSource
+from .mission.sources import MeasurementSource, RecordingSource
 from .model.problem import problem_from_scenario
 from .model.solution import PlanResult
 from .planning.certify import certify as certify_plan
@@ -117,10 +117,9 @@ class ScenarioRun:
         )
         out["outcome"] = m.outcome
         out["log"] = list(m.log)
-        if self.source is not None and hasattr(self.source, "records"):
+        if isinstance(self.source, RecordingSource):
             out["measurements"] = list(self.source.records)
-            if hasattr(self.source, "summary"):
-                out["camera"] = self.source.summary()
+            out["camera"] = self.source.summary()
         return out
 
 

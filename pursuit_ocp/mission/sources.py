@@ -15,17 +15,18 @@ Implementations:
   recorded frames, a video, or a camera device; the ``camera`` extra).
 
 A source may also deliver measurements of kind ``'pursuer'`` (a marker on the
-pursuer); the history ignores them. A source with a ``records`` attribute (a
-list of dicts) has its records added to the result JSON as ``measurements``.
+pursuer); the history ignores them. A :class:`RecordingSource` (one that keeps a
+record of every detection, as the frame and live sources do) has its records added to
+the result JSON as ``measurements`` and its summary as ``camera``.
 """
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from .robot import Measurement, Robot
 
-__all__ = ["MeasurementSource", "RobotCamera"]
+__all__ = ["MeasurementSource", "RecordingSource", "RobotCamera"]
 
 
 @runtime_checkable
@@ -35,6 +36,22 @@ class MeasurementSource(Protocol):
     def take(self, t: float) -> list[Measurement]:
         """The measurements delivered by mission time ``t`` (s), not yet returned, oldest
         first."""
+
+
+@runtime_checkable
+class RecordingSource(MeasurementSource, Protocol):
+    """A source that also keeps a record of what it measured.
+
+    Attributes
+    ----------
+    records : list of dict
+        One per detection: ``t`` (s), the marker id, the plane position (m), the residual (m).
+    """
+
+    records: list[dict[str, Any]]
+
+    def summary(self) -> dict[str, Any]:
+        """Counts and figures of the whole run (frames read, detections, residuals)."""
 
 
 class RobotCamera:

@@ -116,7 +116,7 @@ class ScenarioRun:
             compact=compact,
         )
         out["outcome"] = m.outcome
-        out["log"] = list(m.log)
+        out["log"] = [e.to_dict() for e in m.log]
         if isinstance(self.source, RecordingSource):
             out["measurements"] = list(self.source.records)
             out["camera"] = self.source.summary()

@@ -168,7 +168,7 @@ def test_duplicates_dropped_unreadable_skipped_missing_markers_go_stale(cv2, tmp
     assert counts["frames"] == 8 and counts["unreadable"] == 1
     assert counts["duplicates_dropped"] == 2
     assert any("2 markers with id 1: all dropped" in e for e in source.events)
-    stale = [line for line in mission.log if "stale: obstacle 'moving'" in line]
+    stale = [e for e in mission.log if e.kind == "stale" and e.data["name"] == "moving"]
     assert len(stale) == 1
     assert mission.outcome in ("ok", "margin_violated", "missed", "solver_failed")
 

@@ -11,6 +11,7 @@ import pytest
 from pursuit_ocp import scenario_from_dict
 from pursuit_ocp.scenario.config import PIDGains, RobotConfig
 from pursuit_ocp.mission import (
+    LOG_KINDS,
     PIDTracker,
     Settings,
     SimulatedCamera,
@@ -324,7 +325,7 @@ def test_failed_replans_keep_the_previous_plan(mode):
     assert len(failed) >= 2 and all(r["fallback"] for r in failed)
     assert all(not r["fallback"] for r in mission.replans if not 1.5 <= r["t"] < 3.3)
     assert all(CONTRACT_REPLAN_KEYS <= set(r) for r in mission.replans)
-    assert sum("keeping the previous plan" in line for line in mission.log) == len(failed)
+    assert sum("keeping the previous plan" in e.text for e in mission.log) == len(failed)
     # each failure tried the warm start and one multi-start search
     assert len(planner.calls) == len(mission.replans) + len(failed)
     # the mission continued: later replans adopted, the robot reached the end
@@ -360,7 +361,7 @@ def test_on_plan_hears_every_plan_in_force_and_only_those():
 def test_first_plan_failure_holds_then_recovers():
     sc = small()
     mission = run_mission(sc, planner=failing_between(0.0, 0.1, "raise"))
-    assert mission.replans[0]["fallback"] and "holding position" in mission.log[1]
+    assert mission.replans[0]["fallback"] and "holding position" in mission.log[1].text
     assert mission.plan is mission.plans[0] and mission.plan.trajectory.t[0] > 0
     assert np.all(mission.commands[mission.commands[:, 0] < mission.plan.trajectory.t[0], 1] == 0)
     assert_commands_sane(mission)
@@ -432,3 +433,11 @@ def test_cli_closed_loop_json_plot_and_animation(tmp_path):
     assert m["final_miss"] == pytest.approx(res["metrics"]["final_miss"])
     assert m["msm"] == pytest.approx(res["metrics"]["msm"])
     assert png.stat().st_size > 10_000 and gif.read_bytes()[:3] == b"GIF"
+    log = res["log"]  # structured: {t, kind, text, ...}; the last entry is the outcome
+    assert all({"t", "kind", "text"} <= set(e) for e in log)
+    assert {e["kind"] for e in log} <= set(LOG_KINDS)
+    assert log[-1]["kind"] == "outcome" and log[-1]["outcome"] == res["outcome"]
+    assert log[-1]["final_miss"] == pytest.approx(res["metrics"]["final_miss"])
+    assert [e["t"] for e in log] == sorted(e["t"] for e in log)
+    adopted = [e["t"] for e in log if e["kind"] == "replan"]
+    assert adopted == [r["t"] for r in res["replans"] if not r["fallback"]]

@@ -395,3 +395,13 @@ def test_quoted_flags_are_accepted(script):
         if not listed(flag, output)
     ]
     assert missing == [], f"not in `{script} --help`:\n" + "\n".join(missing)
+
+
+def test_every_log_kind_is_documented():
+    """docs/closed-loop.md lists every kind of mission log entry, and no other."""
+    from pursuit_ocp.mission.events import LOG_KINDS
+
+    text = (ROOT / "docs" / "closed-loop.md").read_text()
+    section = text.split("## The mission log", 1)[1].split("\n## ", 1)[0]
+    listed = re.findall(r"^\| `([a-z-]+)` \|", section, flags=re.M)
+    assert listed == list(LOG_KINDS)

@@ -50,9 +50,9 @@ def test_an_obstacle_from_outside_the_range_is_ignored_until_seen_and_avoided_af
     assert compute_metrics(_plan_of(first), scenario).msm["intruder"] < margin  # ... and hits
     later = [r for r in out["replans"] if "intruder" in r["margins"]]
     assert later and later[0]["t"] > 0
-    entered = [line for line in out["log"] if "roi-enter: obstacle 'intruder'" in line]
+    entered = [e for e in out["log"] if e["kind"] == "roi-enter" and e["name"] == "intruder"]
     assert len(entered) == 1
-    seen_at = float(entered[0].split()[1])
+    seen_at = entered[0]["t"]
     assert 0 < seen_at <= later[0]["t"]
     assert out["outcome"] == "ok" and out["metrics"]["msm"]["intruder"] >= margin
 

@@ -157,11 +157,7 @@ def _mission_summary(scenario, mission, verbose: bool) -> str:
         + (f"; VIOLATED: {', '.join(m.margin_violations)}" if m.margin_violations else "")
     )
     lines += _extra_lines(scenario, m)
-    events = (
-        mission.log
-        if verbose
-        else [e for e in mission.log if "adopted" not in e and "rules:" not in e]
-    )
+    events = [str(e) for e in mission.log if verbose or e.kind not in ("replan", "rules")]
     lines += [f"  | {e}" for e in events]
     return "\n".join(lines)
 

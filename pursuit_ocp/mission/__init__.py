@@ -5,10 +5,12 @@
 :mod:`.plant` (SimulatedUnicycle, BrakingUnicycle), :mod:`.history` (measurement history),
 :mod:`.replan` (one replan and the replan policy), :mod:`.replan_setup` (the replan
 problem from history), :mod:`.sensing` (the region of interest), :mod:`.loop` (run_mission),
-:mod:`.sources` (the measurement-source interface the loop reads from).
+:mod:`.sources` (the measurement-source interface the loop reads from), :mod:`.events`
+(the structured log).
 """
 
 from .camera import SimulatedCamera
+from .events import LOG_KINDS, LogEntry, Note
 from .history import MeasurementHistory
 from .intent import PREDICTORS, Prediction, predict
 from .loop import MODES, MissionResult, run_mission
@@ -28,6 +30,9 @@ from .rules import Encounter, Settings, adapt_settings, classify_encounter, sche
 
 __all__ = [
     "SimulatedCamera",
+    "LOG_KINDS",
+    "LogEntry",
+    "Note",
     "MeasurementHistory",
     "PREDICTORS",
     "Prediction",

@@ -60,6 +60,7 @@ from ..model.solution import FloatArray, PlanResult, Trajectory
 from ..planning.plan import Planner, default_planner
 from ..scenario import registry
 from ..scenario.config import Scenario
+from .events import LogEntry, Note
 from .history import TARGET, MeasurementHistory
 from .plant import SimulatedUnicycle
 from .replan import Replanner
@@ -95,8 +96,9 @@ class MissionResult:
         margins, target_end, reason`` and the viewer's ``plan, adopted,
         rejected_plan, predicted``
         (:func:`~pursuit_ocp.mission.replan.replan_details`).
-    log : tuple of str
-        What happened, one line per event.
+    log : tuple of LogEntry
+        What happened, one entry per event ({t, kind, text, ...data};
+        :data:`~pursuit_ocp.mission.events.LOG_KINDS`).
     commands : ndarray, shape (n, 3)
         ``(t, v, omega)`` of every applied command (s, m/s, rad/s).
     estimated : ndarray, shape (n, 4)
@@ -113,7 +115,7 @@ class MissionResult:
     plan: Optional[PlanResult]
     plans: tuple[PlanResult, ...]
     replans: tuple[dict[str, Any], ...]
-    log: tuple[str, ...]
+    log: tuple[LogEntry, ...]
     commands: FloatArray
     estimated: FloatArray
     measurements: dict[tuple[str, str], tuple[FloatArray, FloatArray]]
@@ -143,17 +145,17 @@ class _Mission:
         self.sensing = RegionFilter(
             scenario.controller.region_of_interest, scenario.controller.stale_after
         )
-        self.log: list[str] = []
+        self.log: list[LogEntry] = []
 
-    def note(self, t: float, text: str) -> None:
-        self.log.append(f"t={t:7.3f} {text}")
+    def note(self, t: float, note: Note) -> None:
+        self.log.append(LogEntry.stamp(t, note))
 
     def collect(self) -> None:
         """Take the source's new measurements; log objects going stale and coming back."""
         t = self.robot.time
         taken, notes = self.sensing.admit(self.source.take(t), self.robot.pose()[:2], t)
-        for text in notes:
-            self.note(t, text)
+        for note in notes:
+            self.note(t, note)
         self.history.collect(taken)
         limit, region = self.ctl.stale_after, self.ctl.region_of_interest is not None
         for key in self.history.keys():
@@ -169,14 +171,16 @@ class _Mission:
                     if region and key != TARGET
                     else "predicting on from its history"
                 )
-                self.note(
-                    t,
+                text = (
                     f"stale: {what} unseen for {age:.2f} s (> controller.stale_after "
-                    f"{limit:g} s); {then}",
+                    f"{limit:g} s); {then}"
                 )
+                self.note(t, Note("stale", text, {"object": key[0], "name": key[1], "age": age}))
             elif key in self._stale and age <= limit + _EPS:
                 self._stale.discard(key)
-                self.note(t, f"seen again: {what}")
+                self.note(
+                    t, Note("seen-again", f"seen again: {what}", {"object": key[0], "name": key[1]})
+                )
 
     def replan(self, t: float) -> None:
         """One replan from the pose estimate; ``on_plan`` once the state is complete."""
@@ -186,8 +190,8 @@ class _Mission:
         active = self.sensing.in_plan(self.history, names, t)
         target, obstacles = self.history.predictions(self.ctl.intent, only=active)
         in_force = rp.reference
-        for text in rp.replan(t, start, target, obstacles, active=active):
-            self.note(t, text)
+        for note in rp.replan(t, start, target, obstacles, active=active):
+            self.note(t, note)
         reference = rp.reference  # never None after a replan
         if self.on_plan is not None and reference is not None and reference is not in_force:
             self.on_plan(reference, rp.speed_cap)
@@ -202,18 +206,18 @@ class _Mission:
             and self.history.count(*TARGET) >= 2
         )
         if early:  # the first velocity estimate is available
-            self.note(t, "second camera frame in: early replan")
+            self.note(t, Note("early-replan", "second camera frame in: early replan"))
             self.replan(t)
         elif t >= next_replan - _EPS:
             if self.replanner.current is None or self.t_int - t >= ctl.min_horizon:
                 self.replan(t)
                 next_replan = t + ctl.replan_period
             else:
-                self.note(
-                    t,
+                text = (
                     f"{self.t_int - t:.3f} s left (< min_horizon "
-                    f"{ctl.min_horizon:g} s): following the last plan to the end",
+                    f"{ctl.min_horizon:g} s): following the last plan to the end"
                 )
+                self.note(t, Note("final", text))
                 next_replan = math.inf
         return next_replan
 
@@ -245,10 +249,11 @@ class _Mission:
                 miss = float(np.hypot(*(state[:2] - truth.position(tn))))
                 if miss <= sc.mission.intercept_radius:
                     ended = tn
-                    self.note(tn, f"intercepted: {miss:.3f} m from the true target")
+                    text = f"intercepted: {miss:.3f} m from the true target"
+                    self.note(tn, Note("intercepted", text, {"miss": miss}))
                     break
         if ended is None:
-            self.note(robot.time, "reached T_int")
+            self.note(robot.time, Note("end", "reached T_int"))
         return self.result(np.array(samples), np.array(estimated), np.array(commands))
 
     def result(
@@ -262,12 +267,13 @@ class _Mission:
         )
         metrics = compute_metrics(executed, self.sc)
         outcome = outcome_of(rp.first_success, metrics)
-        self.note(
-            executed.t[-1],
+        fallbacks = sum(r["fallback"] for r in rp.replans)
+        text = (
             f"outcome {outcome}: final miss {metrics.final_miss:.3f} m, "
-            f"{sum(r['fallback'] for r in rp.replans)} fallbacks in "
-            f"{len(rp.replans)} replans",
+            f"{fallbacks} fallbacks in {len(rp.replans)} replans"
         )
+        data = {"outcome": outcome, "final_miss": float(metrics.final_miss)}
+        self.note(executed.t[-1], Note("outcome", text, data))
         return MissionResult(
             executed=executed,
             plan=rp.first_success,

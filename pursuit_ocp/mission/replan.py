@@ -34,6 +34,7 @@ from ..model.solution import PlanResult, SolverStats, Trajectory
 from ..planning.initial import Guess, guess_from_path, homotopy_guesses
 from ..planning.plan import Planner
 from ..scenario.config import Scenario
+from .events import Note
 from .intent import Prediction
 from .replan_setup import replan_problem
 
@@ -246,7 +247,7 @@ class Replanner:
         target: Prediction,
         obstacles: tuple,
         active: Optional[tuple[str, ...]] = None,
-    ) -> list[str]:
+    ) -> list[Note]:
         """Replan at ``t`` s from ``start`` (m) against the predictions; adopt the plan or
         fall back, append the ``replans`` entry. Returns the log notes, in order.
 
@@ -273,16 +274,16 @@ class Replanner:
                 status="unreachable",
                 reason=f"the predicted target end needs {need:.3g} m/s > v_max",
             )
-            notes.append(f"replan skipped: {entry['reason']}")
+            notes.append(Note("skipped", f"replan skipped: {entry['reason']}"))
         adopted, rejected = self._solve(attempts, data, entry, notes)
         if adopted is not None:
             self._adopt(t, adopted, data, entry, notes)
         elif self.current is None:
             self.current, self.speed_cap = hold_plan(start, t, self.t_int), 0.0
             self.reference = self.current.trajectory
-            notes.append("no plan could be produced: holding position")
+            notes.append(Note("fallback", "no plan could be produced: holding position"))
         else:
-            notes.append("keeping the previous plan (fallback)")
+            notes.append(Note("fallback", "keeping the previous plan (fallback)"))
         assert self.current is not None and self.current.trajectory is not None  # set above
         entry.update(replan_details(data, self.current.trajectory, adopted is not None, rejected))
         self.replans.append(entry)
@@ -341,7 +342,7 @@ class Replanner:
             if result is not None and result.trajectory is not None:
                 rejected = result.trajectory
             entry["reason"] = f"{kind}: {why}"
-            notes.append(f"replan ({kind}) rejected: {why}")
+            notes.append(Note("rejected", f"replan ({kind}) rejected: {why}"))
         return None, rejected
 
     def _adopt(
@@ -355,7 +356,10 @@ class Replanner:
         if self.first_success is None:
             self.first_success = adopted
         notes.append(
-            f"replan adopted ({'warm' if not entry['multistart'] else 'multi-start'}"
-            f", {entry['iterations']} it, {entry['solve_time_s'] * 1e3:.0f} ms, "
-            f"J {adopted.cost:.4g}, horizon {self.t_int - t:.2f} s)"
+            Note(
+                "replan",
+                f"replan adopted ({'warm' if not entry['multistart'] else 'multi-start'}"
+                f", {entry['iterations']} it, {entry['solve_time_s'] * 1e3:.0f} ms, "
+                f"J {adopted.cost:.4g}, horizon {self.t_int - t:.2f} s)",
+            )
         )

@@ -21,6 +21,7 @@ import numpy as np
 from ..model.problem import ProblemData
 from ..model.solution import Trajectory
 from ..scenario.config import Scenario
+from .events import Note
 from .intent import Prediction
 from .rules import LOOKAHEAD, Settings, adapt_settings, classify_encounter, scheduled_settings
 
@@ -36,7 +37,7 @@ def replan_problem(
     *,
     max_speed: float,
     current: Optional[Trajectory] = None,
-) -> tuple[ProblemData, list[str]]:
+) -> tuple[ProblemData, list[Note]]:
     """The problem of a replan at ``t`` from ``start`` to the predicted target at T_int.
 
     Parameters
@@ -59,12 +60,12 @@ def replan_problem(
     Returns
     -------
     data : ProblemData
-    notes : list of str
-        The repairs made, in order, one log line each (without the time stamp).
+    notes : list of Note
+        The adjustments made, in order (kinds ``rules`` and ``adjust``).
     """
     t_int = scenario.mission.t_int
     ctl = scenario.controller
-    notes: list[str] = []
+    notes: list[Note] = []
     settings = scheduled_settings(scenario, t)
     margins = np.array([o.margin for o in scenario.obstacles]) + ctl.margin_inflation
     if ctl.adaptive_rules and scenario.obstacles:
@@ -110,21 +111,26 @@ def _adapted(
         for i, (o, obs) in enumerate(zip(scenario.obstacles, obstacles))
     ]
     adapted, decisions = adapt_settings(settings, encounters, max_speed)
-    notes.extend("rules: " + line for line in decisions)
+    notes.extend(Note("rules", "rules: " + line) for line in decisions)
     return adapted
 
 
-def _speed_limit(v_max: float, start, end, horizon: float, max_speed: float, notes: list) -> float:
+def _speed_limit(v_max: float, start, end, horizon: float, max_speed: float, notes) -> float:
     """The barrier capped at the saturation speed, raised (up to it) when the end is far."""
     if v_max > max_speed:
-        notes.append(f"v_max {v_max:.3g} capped at the saturation speed {max_speed:.3g} m/s")
+        notes.append(
+            Note("adjust", f"v_max {v_max:.3g} capped at the saturation speed {max_speed:.3g} m/s")
+        )
         v_max = max_speed
     need = float(np.hypot(*(end - start))) / horizon
     if need >= 0.95 * v_max:
         raised = min(max_speed * 0.999, need / 0.9)
         notes.append(
-            f"predicted target end needs {need:.3g} m/s: v_max {v_max:.3g} -> "
-            f"{max(raised, v_max):.3g} m/s"
+            Note(
+                "adjust",
+                f"predicted target end needs {need:.3g} m/s: v_max {v_max:.3g} -> "
+                f"{max(raised, v_max):.3g} m/s",
+            )
         )
         v_max = max(raised, v_max)
     return v_max
@@ -140,7 +146,10 @@ def _repair_margins(scenario, t, start, end, obstacles, margins, notes) -> None:
             if d <= margins[i] * 1.01:
                 what = "the start" if when == t else "the predicted target end"
                 notes.append(
-                    f"{what} is {d:.3f} m from predicted {name!r}: margin "
-                    f"{margins[i]:.3f} -> {0.9 * d:.3f} m for this replan"
+                    Note(
+                        "adjust",
+                        f"{what} is {d:.3f} m from predicted {name!r}: margin "
+                        f"{margins[i]:.3f} -> {0.9 * d:.3f} m for this replan",
+                    )
                 )
                 margins[i] = 0.9 * d

@@ -24,6 +24,7 @@ from typing import Iterable, Optional
 import numpy as np
 
 from ..scenario.region import RegionOfInterest
+from .events import Note
 from .history import MeasurementHistory
 from .robot import Measurement
 
@@ -54,7 +55,7 @@ class RegionFilter:
 
     def admit(
         self, measurements: Iterable[Measurement], pursuer: np.ndarray, t: float
-    ) -> tuple[list[Measurement], list[str]]:
+    ) -> tuple[list[Measurement], list[Note]]:
         """The measurements made inside the region, and the ``roi-`` log notes.
 
         Parameters
@@ -69,7 +70,8 @@ class RegionFilter:
         first, self._started = not self._started, True
         if self.region is None:
             return ms, []
-        kept, notes = [], []
+        kept: list[Measurement] = []
+        notes: list[Note] = []
         for m in ms:
             key = (m.kind, m.name)
             if m.kind not in ("target", "obstacle"):
@@ -79,14 +81,22 @@ class RegionFilter:
             was = self._inside.get(key)
             if inside and not was and not (first and was is None):
                 notes.append(
-                    f"roi-enter: {describe_object(key)} measured at "
-                    f"({m.position[0]:.2f}, {m.position[1]:.2f}) m, "
-                    f"{self.region.describe()}"
+                    Note(
+                        "roi-enter",
+                        f"roi-enter: {describe_object(key)} measured at "
+                        f"({m.position[0]:.2f}, {m.position[1]:.2f}) m, "
+                        f"{self.region.describe()}",
+                        {"object": key[0], "name": key[1]},
+                    )
                 )
             elif not inside and was:
                 notes.append(
-                    f"roi-exit: {describe_object(key)} left the region of interest "
-                    "(not measured; its prediction ages)"
+                    Note(
+                        "roi-exit",
+                        f"roi-exit: {describe_object(key)} left the region of interest "
+                        "(not measured; its prediction ages)",
+                        {"object": key[0], "name": key[1]},
+                    )
                 )
             self._inside[key] = inside
             if inside or (first and m.kind == "target"):  # the mission starts knowing it

@@ -54,6 +54,11 @@ class MeasurementHistory:
         h = self._series[(kind, name)]
         return h[-1][0] if h else float("-inf")
 
+    def series(self, kind: str, name: str = "") -> tuple[FloatArray, FloatArray]:
+        """``(times (k,), positions (k, 2))`` of one object's measurements, s and m."""
+        h = self._series[(kind, name)]
+        return np.array([t for t, _ in h]), np.array([p for _, p in h]).reshape(-1, 2)
+
     def keys(self) -> tuple:
         """The ``(kind, name)`` of every object: the target, then the obstacles in order."""
         return tuple(self._series)
@@ -75,7 +80,4 @@ class MeasurementHistory:
 
     def as_arrays(self) -> dict[tuple[str, str], tuple[FloatArray, FloatArray]]:
         """``(kind, name) -> (times (k,), positions (k, 2))`` of everything collected, s and m."""
-        return {
-            k: (np.array([t for t, _ in h]), np.array([p for _, p in h]).reshape(-1, 2))
-            for k, h in self._series.items()
-        }
+        return {k: self.series(*k) for k in self._series}

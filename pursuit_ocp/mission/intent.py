@@ -1,7 +1,8 @@
 """Intent: predicted trajectories of target and obstacles from measured histories.
 
 A predictor turns one object's measurement history -- capture times ``(k,)``
-(s) and positions ``(k, 2)`` (m) -- into a :class:`Prediction`, a callable
+(s) and positions ``(k, 2)`` (m; any ``(k, d)`` works the same, column by
+column) -- into a :class:`Prediction`, a callable
 ``t (n,) -> (n, 2)`` that the planner reads exactly like a motion law
 (:data:`pursuit_ocp.model.problem.TrajectoryFn`). Three predictors:
 
@@ -157,7 +158,8 @@ class Prediction:
 
 def _history(times: npt.ArrayLike, positions: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
     t = np.asarray(times, dtype=float).ravel()
-    p = np.asarray(positions, dtype=float).reshape(-1, 2)
+    p = np.asarray(positions, dtype=float)
+    p = p.reshape(-1, 2) if p.ndim < 2 else p  # (k, d): any d; positions have d = 2
     if t.size == 0 or t.size != p.shape[0]:
         raise ValueError(f"need k >= 1 times and (k, 2) positions, got {t.shape}, {p.shape}")
     if np.any(np.diff(t) <= 0):
@@ -168,7 +170,7 @@ def _history(times: npt.ArrayLike, positions: npt.ArrayLike) -> tuple[FloatArray
 def _static(t: FloatArray, p: FloatArray, method: str) -> Prediction:
     p0 = p[-1].copy()
     return Prediction(
-        lambda tq: (np.tile(p0, (tq.size, 1)), np.zeros((tq.size, 2))),
+        lambda tq: (np.tile(p0, (tq.size, 1)), np.zeros((tq.size, p0.size))),
         -math.inf,
         math.inf,
         method,
@@ -253,7 +255,7 @@ def least_squares_prediction(
 
     def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
         s = (tq - centre) / scale
-        return P.polyval(s, coef).T, P.polyval(s, dcoef).T.reshape(tq.size, 2)
+        return P.polyval(s, coef).T, P.polyval(s, dcoef).T.reshape(tq.size, -1)
 
     return _guarded(evaluate, t, horizon, "least-squares", t.size)
 

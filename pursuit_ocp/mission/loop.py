@@ -63,7 +63,9 @@ from ..scenario.config import Scenario
 from .events import LogEntry, Note
 from .history import TARGET, MeasurementHistory
 from .plant import SimulatedUnicycle
+from .foresight import Foresight
 from .replan import Replanner
+from .guard import SafeCommands
 from .sensing import RegionFilter, describe_object
 from .robot import PIDTracker, Robot
 from .sources import MeasurementSource, RobotCamera
@@ -141,11 +143,17 @@ class _Mission:
         self.ctl = scenario.controller
         self.t_int = scenario.mission.t_int
         self.history = MeasurementHistory([o.name for o in scenario.obstacles])
+        self.foresight = Foresight(scenario, self.history)
         self.replanner = Replanner(scenario, planner, nodes, robot.max_speed)
         self.sensing = RegionFilter(
             scenario.controller.region_of_interest, scenario.controller.stale_after
         )
         self.log: list[LogEntry] = []
+        self.guard = (
+            SafeCommands(scenario, robot, self.foresight, self.sensing, self.history, self.note)
+            if self.ctl.safety_filter
+            else None
+        )
 
     def note(self, t: float, note: Note) -> None:
         self.log.append(LogEntry.stamp(t, note))
@@ -157,6 +165,7 @@ class _Mission:
         for note in notes:
             self.note(t, note)
         self.history.collect(taken)
+        self.foresight.update()
         limit, region = self.ctl.stale_after, self.ctl.region_of_interest is not None
         for key in self.history.keys():
             if not self.sensing.watched(key, self.history):
@@ -188,9 +197,10 @@ class _Mission:
         start = self.robot.pose()[:2]
         names = [o.name for o in self.sc.obstacles]
         active = self.sensing.in_plan(self.history, names, t)
-        target, obstacles = self.history.predictions(self.ctl.intent, only=active)
+        target, obstacles = self.foresight.predictions(only=active)
+        spreads = self.foresight.spreads(only=active)
         in_force = rp.reference
-        for note in rp.replan(t, start, target, obstacles, active=active):
+        for note in rp.replan(t, start, target, obstacles, active=active, spreads=spreads):
             self.note(t, note)
         reference = rp.reference  # never None after a replan
         if self.on_plan is not None and reference is not None and reference is not in_force:
@@ -237,7 +247,10 @@ class _Mission:
             assert rp.reference is not None  # the first replan (at next_replan = t) set it
             ref = rp.reference.sample(t)
             v_cmd, w_cmd = tracker(robot.pose(), ref, dt)
-            cmd = robot.command(min(v_cmd, rp.speed_cap), w_cmd)
+            wanted = robot.saturate(min(v_cmd, rp.speed_cap), w_cmd)
+            if self.guard is not None:
+                wanted = self.guard(t, wanted, dt)
+            cmd = robot.command(*wanted)
             commands.append((t, *cmd))
             robot.advance(min(dt, self.t_int - t))
             self.collect()

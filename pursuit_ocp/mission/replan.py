@@ -247,12 +247,14 @@ class Replanner:
         target: Prediction,
         obstacles: tuple,
         active: Optional[tuple[str, ...]] = None,
+        spreads: Optional[tuple] = None,
     ) -> list[Note]:
         """Replan at ``t`` s from ``start`` (m) against the predictions; adopt the plan or
         fall back, append the ``replans`` entry. Returns the log notes, in order.
 
         ``active`` names the obstacles the plan accounts for (``obstacles`` are theirs,
-        in scenario order); None: all of them."""
+        in scenario order); None: all of them. ``spreads``: their position uncertainty
+        (:class:`~pursuit_ocp.mission.uncertainty.Spread`, same order), if known."""
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario
@@ -263,7 +265,14 @@ class Replanner:
             )
         )
         data, notes = replan_problem(
-            scenario, t, start, target, obstacles, max_speed=self.max_speed, current=current
+            scenario,
+            t,
+            start,
+            target,
+            obstacles,
+            max_speed=self.max_speed,
+            current=current,
+            spreads=spreads,
         )
         entry = self._entry(t, data)
         attempts = self._attempts(data)

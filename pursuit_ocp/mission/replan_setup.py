@@ -14,7 +14,7 @@ Units: s, m, m/s.
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -23,6 +23,8 @@ from ..model.solution import Trajectory
 from ..scenario.config import Scenario
 from .events import Note
 from .intent import Prediction
+from .recovery import planning_margins, recovery_margins, safe_terminal
+from .uncertainty import Spread
 from .rules import LOOKAHEAD, Settings, adapt_settings, classify_encounter, scheduled_settings
 
 __all__ = ["replan_problem"]
@@ -37,6 +39,7 @@ def replan_problem(
     *,
     max_speed: float,
     current: Optional[Trajectory] = None,
+    spreads: Optional[Sequence[Spread]] = None,
 ) -> tuple[ProblemData, list[Note]]:
     """The problem of a replan at ``t`` from ``start`` to the predicted target at T_int.
 
@@ -54,8 +57,12 @@ def replan_problem(
     max_speed : float
         The robot's saturation speed, m/s.
     current : Trajectory, optional
-        The plan in force (the route the encounter rules judge); without one a
-        straight constant-speed route to the predicted target end is judged.
+        The plan in force (the route the encounter rules and the margins' inflation
+        judge); without one a straight constant-speed route to the predicted target
+        end is judged.
+    spreads : sequence of Spread, optional
+        The obstacles' position uncertainty (with ``controller.risk``, each margin
+        grows by its chance radius at the route's closest approach).
 
     Returns
     -------
@@ -72,9 +79,15 @@ def replan_problem(
         settings = _adapted(
             scenario, t, start, target, obstacles, settings, margins, max_speed, current, notes
         )
+    if ctl.recovery:
+        target = safe_terminal(scenario, target, obstacles, margins, notes)  # type: ignore[assignment]
+        route_t, route = _route(t, t_int, start, target, current)
+        inflated = planning_margins(scenario, route_t, route, obstacles, margins, spreads)
+        margins = recovery_margins(scenario, t, start, target, obstacles, margins, inflated, notes)
     end = np.asarray(target(np.array([t_int])))[0]
     v_max = _speed_limit(settings.v_max, start, end, t_int - t, max_speed, notes)
-    _repair_margins(scenario, t, start, end, obstacles, margins, notes)
+    if not ctl.recovery:
+        _repair_margins(scenario, t, start, end, obstacles, margins, notes)
     data = ProblemData(
         start=np.asarray(start, dtype=float),
         t0=float(t),
@@ -89,6 +102,18 @@ def replan_problem(
         names=tuple(o.name for o in scenario.obstacles),
     )
     return data, notes
+
+
+def _route(t, t_int, start, target, current) -> tuple[np.ndarray, np.ndarray]:
+    """Times (n,) and positions (n, 2) of the route judged: the plan in force, else a
+    straight constant-speed route to the predicted target end."""
+    tt = np.linspace(t, t_int, 41)
+    if current is not None and current.t[0] <= t + 1e-9 and current.t[-1] >= t_int - 1e-9:
+        s = current.sample(tt)
+        return tt, np.column_stack([s["x"], s["y"]])
+    end = np.asarray(target(np.array([t_int])))[0]
+    tau = (tt - t) / max(t_int - t, 1e-9)
+    return tt, start + np.outer(tau, end - start)
 
 
 def _adapted(

@@ -212,6 +212,35 @@ class ControllerConfig:
     region_of_interest : RegionOfInterest or None
         Where objects are measured (None: the whole workspace, the paper's default);
         see :mod:`pursuit_ocp.scenario.region`.
+
+    The closed-loop safety mechanisms (docs/closed-loop.md#safety), one switch each:
+
+    plausible_intent : bool
+        Past the intent horizon, predictions continue at a least-squares line's
+        velocity capped at the measured speeds (:func:`~pursuit_ocp.mission.uncertainty.plausible`).
+    risk : float or None
+        Margins are inflated by the radius holding each obstacle's predicted position
+        with probability ``1 - risk`` (None: no inflation).
+    uncertainty_horizon : float
+        The prediction uncertainty grows up to this look-ahead past the newest
+        sample, and stays constant beyond, s.
+    accel_floor : float
+        Least model-error acceleration of the uncertainty model, m/s^2.
+    speed_prior : float
+        Std of an object's velocity before its second measurement, m/s.
+    tracking_allowance : float
+        Added to the plans' margins (not the safety layer's): room for tracking error, m.
+    safety_filter : bool
+        The safety layer checks every tracked command against the latest predictions.
+    safety_lookahead : float
+        How far ahead the safety layer checks a command and its backup, s.
+    recovery : bool
+        A replan that starts inside a margin may not come closer (its margin starts at
+        the current clearance); a target end inside a margin moves the plan's end to
+        the nearest safe point. False: the old repair (margin shrunk to 90 %).
+    commitment : float
+        Hysteresis of the homotopy choice mid-mission: another passing side is taken
+        only if cheaper by this fraction (0: off).
     """
 
     mode: str = "open-loop"
@@ -227,6 +256,16 @@ class ControllerConfig:
     margin_inflation: float = 0.0
     stale_after: float = 1.2
     region_of_interest: Optional[RegionOfInterest] = None
+    plausible_intent: bool = True
+    risk: Optional[float] = 0.05
+    uncertainty_horizon: float = 1.6
+    accel_floor: float = 0.05
+    speed_prior: float = 0.25
+    tracking_allowance: float = 0.03
+    safety_filter: bool = True
+    safety_lookahead: float = 1.0
+    recovery: bool = True
+    commitment: float = 0.1
 
 
 @dataclass(frozen=True)

@@ -201,6 +201,18 @@ _SCHEDULE_ENTRY: dict[str, Key] = {
     "v_max": Key(POSITIVE),
     "w_b": Key(_weight_map),
 }
+#: ``controller.risk``: a probability strictly between 0 and 1, or null (no inflation).
+RISK = checker(
+    "a number strictly between 0 and 1, or null",
+    lambda v: v is None or (isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < 1),
+    lambda v: None if v is None else float(v),
+    schema={
+        "oneOf": [
+            {"type": "null"},
+            {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1},
+        ]
+    },
+)
 _CONTROLLER = {
     "mode": Key(Registered("controller.mode")),
     "replan_period": Key(POSITIVE),
@@ -215,6 +227,16 @@ _CONTROLLER = {
     "margin_inflation": Key(NONNEG),
     "stale_after": Key(POSITIVE),
     "region_of_interest": Key(REGION),
+    "plausible_intent": Key(BOOL),
+    "risk": Key(RISK),
+    "uncertainty_horizon": Key(POSITIVE),
+    "accel_floor": Key(NONNEG),
+    "speed_prior": Key(NONNEG),
+    "tracking_allowance": Key(NONNEG),
+    "safety_filter": Key(BOOL),
+    "safety_lookahead": Key(POSITIVE),
+    "recovery": Key(BOOL),
+    "commitment": Key(NONNEG),
 }
 _PID = {
     "kp_v": Key(NONNEG),

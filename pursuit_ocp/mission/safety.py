@@ -1,0 +1,197 @@
+"""The safety layer between replans: a sampled control-barrier filter with backup manoeuvres.
+
+At every control step :meth:`SafetyLayer.check` judges the tracked command
+``(v, omega)`` against the latest predictions of the obstacles and their
+uncertainty-inflated margins ``D_i(t)`` (:meth:`SafetyLayer.margins`). With
+``h(t) = min_i (|p(t) - p_obs,i(t)| - D_i(t))`` the clearance function (m), a
+command is *safe* when, held for :data:`COMMIT` s and followed by at least one
+backup manoeuvre (constant ``(v, omega)`` from :data:`BACKUP_SPEEDS` x
+:data:`BACKUP_TURNS`, including a stop), the unicycle's rollout keeps ``h >= 0``
+up to ``controller.safety_lookahead`` -- or, when the robot already is inside
+(``h(0) < 0``), keeps ``h >= h(0)``: it gets no deeper (recovery). This is the
+discrete-time, sampled form of a control-barrier-function filter whose safe
+set is "a backup exists" (the invariant set of the backups).
+
+A safe tracked command passes unchanged. Otherwise the layer takes the safe
+command nearest to it (scaled distance in ``v`` and ``omega``) from a grid of
+candidates; if none is safe, the one whose best backup keeps ``h`` highest (the
+least-bad escape, e.g. a stop when everything else closes in). Rollouts use the
+robot's limits (speed, turn rate, acceleration) with :data:`SUBSTEP` s Euler steps.
+
+Units: s, m, m/s, rad, rad/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..model.solution import FloatArray
+from .intent import Prediction
+from .uncertainty import Spread, chance_radius
+
+__all__ = ["SafetyLayer", "Verdict", "COMMIT", "SUBSTEP", "BACKUP_SPEEDS", "BACKUP_TURNS"]
+
+#: How long a checked command is assumed held before a backup takes over, s.
+COMMIT = 0.1
+#: Euler step of the rollouts, s.
+SUBSTEP = 0.05
+#: Backup speeds, as shares of the robot's saturation speed (0: stop).
+BACKUP_SPEEDS = (0.0, 0.5, 1.0)
+#: Backup turn rates, as shares of the robot's turn-rate limit.
+BACKUP_TURNS = (-1.0, -0.5, 0.0, 0.5, 1.0)
+#: Candidate commands of the search: speeds and turn rates, as shares of the limits.
+_CANDIDATE_SPEEDS = np.linspace(0.0, 1.0, 6)
+_CANDIDATE_TURNS = np.linspace(-1.0, 1.0, 9)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What the safety layer decided for one control step.
+
+    Attributes
+    ----------
+    command : tuple of float
+        ``(v, omega)`` to apply, m/s and rad/s.
+    intervened : bool
+        Whether it differs from the tracked command.
+    clearance : float
+        ``h(0)``, the robot's clearance to the nearest inflated margin now, m.
+    worst : float
+        The least ``h`` over the lookahead of the applied command and its best backup, m.
+    obstacle : str
+        The obstacle whose margin is nearest now ('' without obstacles).
+    """
+
+    command: tuple[float, float]
+    intervened: bool
+    clearance: float
+    worst: float
+    obstacle: str
+
+
+class SafetyLayer:
+    """The safety filter of one robot (see the module).
+
+    Parameters
+    ----------
+    max_speed, max_turn_rate, max_acceleration : float
+        The robot's limits, m/s, rad/s, m/s^2.
+    lookahead : float
+        How far ahead a command and its backup are checked, s.
+    risk : float or None
+        Margins are inflated by the ``1 - risk`` chance radius of each obstacle's
+        predicted position (None: not inflated).
+    """
+
+    def __init__(
+        self,
+        max_speed: float,
+        max_turn_rate: float,
+        max_acceleration: float,
+        lookahead: float,
+        risk: Optional[float],
+    ):
+        self.v_lim, self.w_lim, self.a_lim = max_speed, max_turn_rate, max_acceleration
+        self.risk = risk
+        steps = max(int(round(lookahead / SUBSTEP)), 1)
+        self.tau = SUBSTEP * np.arange(1, steps + 1)  # (J,)
+        bv, bw = np.meshgrid(BACKUP_SPEEDS, BACKUP_TURNS, indexing="ij")
+        self._backup = (bv.ravel() * max_speed, bw.ravel() * max_turn_rate)  # (B,)
+        cv, cw = np.meshgrid(_CANDIDATE_SPEEDS, _CANDIDATE_TURNS, indexing="ij")
+        self._candidates = np.column_stack([cv.ravel() * max_speed, cw.ravel() * max_turn_rate])
+
+    def margins(
+        self, t: FloatArray, nominal: Sequence[float], spreads: Sequence[Optional[Spread]]
+    ) -> FloatArray:
+        """``D_i(t)``: each obstacle's margin (m) plus its chance radius at times ``t`` (n,);
+        shape (m, n)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        rows = []
+        for d, s in zip(nominal, spreads):
+            grow = chance_radius(s(t), self.risk) if (s is not None and self.risk) else 0.0
+            rows.append(d + np.broadcast_to(grow, t.shape))
+        return np.array(rows).reshape(len(rows), t.size)
+
+    def check(
+        self,
+        t: float,
+        state: Sequence[float],
+        command: tuple[float, float],
+        obstacles: Sequence[Prediction],
+        margins: Sequence[float],
+        spreads: Sequence[Optional[Spread]],
+        names: Sequence[str] = (),
+    ) -> Verdict:
+        """The command to apply at ``t`` from ``state = (x, y, theta, v)`` (see the module).
+
+        Parameters
+        ----------
+        t : float
+            Mission time, s.
+        state : sequence of 4 floats
+            Pose estimate and current speed, m, rad, m/s.
+        command : (float, float)
+            The tracked command ``(v, omega)``.
+        obstacles : sequence of Prediction
+            The latest predictions of the obstacles the plan accounts for.
+        margins : sequence of float
+            Their margins, m (before the uncertainty inflation).
+        spreads : sequence of Spread or None
+            Their position uncertainty (None: exact).
+        names : sequence of str
+            Their names, for the verdict.
+
+        Returns
+        -------
+        Verdict
+        """
+        if not obstacles:
+            return Verdict(tuple(command), False, np.inf, np.inf, "")  # type: ignore[arg-type]
+        times = t + np.concatenate([[0.0], self.tau])
+        obs = np.stack([np.asarray(o(times)) for o in obstacles])  # (m, J+1, 2)
+        wall = self.margins(times, margins, spreads)  # (m, J+1)
+        gap0 = np.hypot(*(np.asarray(state[:2]) - obs[:, 0]).T) - wall[:, 0]
+        h0, nearest = float(np.min(gap0)), int(np.argmin(gap0))
+        floor = min(0.0, h0) - 1e-9
+        name = names[nearest] if nearest < len(names) else ""
+        worst = self._best_backup(state, np.array([command], dtype=float), obs[:, 1:], wall[:, 1:])
+        if worst[0] >= floor:
+            return Verdict(tuple(command), False, h0, float(worst[0]), name)  # type: ignore[arg-type]
+        scores = self._best_backup(state, self._candidates, obs[:, 1:], wall[:, 1:])
+        safe = scores >= floor
+        if np.any(safe):
+            dist = ((self._candidates[:, 0] - command[0]) / self.v_lim) ** 2 + (
+                (self._candidates[:, 1] - command[1]) / self.w_lim
+            ) ** 2
+            k = int(np.argmin(np.where(safe, dist, np.inf)))
+        else:
+            k = int(np.argmax(scores))
+        chosen = (float(self._candidates[k, 0]), float(self._candidates[k, 1]))
+        return Verdict(chosen, True, h0, float(scores[k]), name)
+
+    def _best_backup(
+        self, state: Sequence[float], commands: FloatArray, obs: FloatArray, wall: FloatArray
+    ) -> FloatArray:
+        """For each command (K, 2): the least ``h`` over the lookahead of its best backup."""
+        K, B = commands.shape[0], self._backup[0].size
+        held = (self.tau <= COMMIT + 1e-9)[None, None, :]  # the command, then a backup
+        v_cmd = np.where(held, commands[:, 0, None, None], self._backup[0][None, :, None])
+        w_cmd = np.where(held, commands[:, 1, None, None], self._backup[1][None, :, None])
+        x, y, th, v = (np.full((K, B), float(s)) for s in state)
+        xs = np.empty((K, B, self.tau.size))
+        ys = np.empty_like(xs)
+        dv = self.a_lim * SUBSTEP
+        for j in range(self.tau.size):  # Euler steps with the acceleration limit
+            v_new = v + np.clip(v_cmd[:, :, j] - v, -dv, dv)
+            th_mid = th + 0.5 * w_cmd[:, :, j] * SUBSTEP
+            x = x + 0.5 * (v + v_new) * SUBSTEP * np.cos(th_mid)
+            y = y + 0.5 * (v + v_new) * SUBSTEP * np.sin(th_mid)
+            th, v = th + w_cmd[:, :, j] * SUBSTEP, v_new
+            xs[:, :, j], ys[:, :, j] = x, y
+        dx = xs[None] - obs[:, None, None, :, 0]  # (m, K, B, J)
+        dy = ys[None] - obs[:, None, None, :, 1]
+        h = np.min(np.hypot(dx, dy) - wall[:, None, None, :], axis=(0, 3))  # (K, B)
+        return np.max(h, axis=1)

@@ -15,6 +15,7 @@ from scipy.linalg.lapack import dpbtrs
 
 from .active_set import STANDSTILL
 from .condensed import CondensedFunctions, shifted_cholesky
+from .node_margins import NodeMargins
 from .standstill import Grouping
 
 __all__ = [
@@ -44,6 +45,7 @@ def damped_newton(
     tolerance: float,
     max_iter: int,
     v_max: float,
+    margins: NodeMargins | None = None,
 ) -> tuple[np.ndarray, str, bool, int]:
     """Damped Newton from interior nodes ``P`` (2(N-1),) m; ``fns.par`` holds the instance.
 
@@ -51,7 +53,10 @@ def damped_newton(
     ``tolerance`` is as for :class:`~pursuit_ocp.solvers.newton.CondensedNewton`;
     ``v_max`` is the true speed limit (a continuation may raise the barrier's in
     ``fns.par``). A standstill coming (a segment slower than :data:`STANDSTILL` of
-    ``v_max`` taking damped steps three times running) ends it early.
+    ``v_max`` taking damped steps three times running) ends it early. ``margins``
+    (hard margins) keeps the node margin bounds as an active set
+    (:mod:`~pursuit_ocp.solvers.node_margins`): a step that would cross one stops on
+    it, and it holds until its multiplier turns negative at a minimum.
 
     Returns
     -------
@@ -67,19 +72,23 @@ def damped_newton(
         return x.copy(), not_started[0], not_started[1], 0
     shift, damped, pinned = 0.0, 0, 0
     start_room = out[1]
+    if margins is not None:
+        margins.prune(x, groups)
     for it in range(max_iter + 1):
         cost, grad = out[0], out[2 : 2 + n].copy()
         if not np.isfinite(out.sum()):  # a NaN or inf: e.g. a moving interval of length 0
             return x.copy(), "derivatives not finite", False, it
-        step = newton_step(fns, groups, grad, shift)
+        step = newton_step(fns, groups, grad, shift, margins)
         if step is None:
             return x.copy(), "Hessian not positive definite", False, it
         direction, decrement, grad, shift = step
         if (
             shift == 0.0
-            and 0.5 * decrement <= 1e-3 * tolerance * max(1.0, abs(cost))
+            and 0.5 * abs(decrement) <= 1e-3 * tolerance * max(1.0, abs(cost))
             and np.abs(grad).max() <= tolerance
         ):
+            if margins is not None and margins.release(tolerance):
+                continue  # a bound that would rather let go: the step without it
             return x.copy(), "converged", True, it
         if it == max_iter:
             break
@@ -91,6 +100,13 @@ def damped_newton(
         # Below J's rounding the cost cannot judge a step: Newton's model is exact there.
         negligible = 0.5 * decrement <= ROUNDING * max(1.0, abs(cost))
         if out[1] > 0 and (out[0] <= cost - ARMIJO * decrement or negligible):
+            damped = 0
+            continue
+        if (
+            margins is not None
+            and out[1] <= 0
+            and _onto_bound(fns, margins, keep, direction, cost, decrement)
+        ):
             damped = 0
             continue
         if slowest_speed(fns, keep, v_max) < STANDSTILL:
@@ -114,6 +130,35 @@ def damped_newton(
     return x.copy(), "max_iter", False, max_iter
 
 
+def _onto_bound(
+    fns: CondensedFunctions,
+    margins: NodeMargins,
+    keep: np.ndarray,
+    direction: np.ndarray,
+    cost: float,
+    decrement: float,
+) -> bool:
+    """The step cut where it first meets an inactive node bound, if it meets one and
+    the cut step is in the domain with sufficient decrease: then the bound joins the
+    active set, ``fns.x`` holds the point (``fns.out`` its derivatives) and True is
+    returned. Else ``fns.x`` is left at ``keep`` (the derivatives not re-evaluated)."""
+    alpha, met = margins.crossing(keep, direction)
+    if not met:
+        return False
+    if alpha > 0.0:
+        np.add(keep, alpha * direction, out=fns.x)
+        fns.eval_fgh()
+        value, room = fns.out[0], fns.out[1]
+        if not (room > 0 and value <= cost - ARMIJO * alpha * decrement):
+            fns.x[:] = keep
+            return False
+    else:
+        fns.x[:] = keep
+        fns.eval_fgh()
+    margins.add(met)
+    return True
+
+
 def _start_status(out: np.ndarray, groups: Grouping | None) -> tuple[str, bool] | None:
     """Status and convergence when Newton cannot or need not start from ``out``, else None.
 
@@ -130,13 +175,19 @@ def _start_status(out: np.ndarray, groups: Grouping | None) -> tuple[str, bool] 
 
 
 def newton_step(
-    fns: CondensedFunctions, groups: Grouping | None, grad: np.ndarray, shift: float
+    fns: CondensedFunctions,
+    groups: Grouping | None,
+    grad: np.ndarray,
+    shift: float,
+    margins: NodeMargins | None = None,
 ) -> tuple[np.ndarray, float, np.ndarray, float] | None:
     """The Newton direction at the point ``fns.out`` holds the derivatives of.
 
     The banded Hessian is put together from ``fns.out`` in ``fns.band``, reduced to the
     merged nodes' variables when intervals stand (``groups``), and factorised with
-    the Levenberg ``shift`` of the last step to start from.
+    the Levenberg ``shift`` of the last step to start from. With active node bounds
+    (``margins``) the step holds them (:meth:`~pursuit_ocp.solvers.node_margins.NodeMargins.step`)
+    and the gradient returned is the Lagrangian's.
 
     Returns
     -------
@@ -153,6 +204,12 @@ def newton_step(
     band = fns.band
     if groups is not None:  # standing intervals: the merged nodes' variables
         band, grad = groups.reduce_band(band), groups.reduce(grad)
+    if margins is not None and margins.active:
+        held = margins.step(band, grad, groups, fns.x, shift)
+        if held is None:
+            return None
+        direction, decrement, grad, shift = held
+        return (groups.expand(direction) if groups else direction), decrement, grad, shift
     factor, shift = shifted_cholesky(band, shift)
     if factor is None:
         return None

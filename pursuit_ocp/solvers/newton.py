@@ -52,6 +52,7 @@ from .base import RawSolution, reference_samples
 from .active_set import solve_with_active_set
 from .condensed import CondensedFunctions
 from .damped_newton import damped_newton
+from .node_margins import NodeMargins
 from .standstill import Grouping, headings, standing_multipliers
 from ..model.problem import ProblemData
 
@@ -119,6 +120,8 @@ class CondensedNewton:
         self._x, self._trial, self._par = fns.x, fns.trial, fns.par
         self._out, self._out_f, self._band = fns.out, fns.out_f, fns.band
         self._groups: Grouping | None = None
+        # The node margin bounds as an active set (hard margins only: else no bounds).
+        self._margins = NodeMargins(fns, m, N, eps) if hard_margins and m else None
         self._seconds_solving = 0.0
         self._jit_after_s = (
             JIT_AFTER * COMPILE_S_PER_INSTRUCTION * sum(f.n_instructions() for f in fns.functions)
@@ -255,6 +258,8 @@ class CondensedNewton:
             t_start = time.perf_counter()
             self._par[:] = self._fns.parameters(data, ref)
             self._v_true = data.v_max  # the continuation raises the barrier in _par
+            if self._margins is not None:
+                self._margins.reset()
             X, standing, status, converged, it = self._active_set(X0, data, ref)
             self._x[:] = X[:, 1:-1].ravel(order="F")
             if not converged:  # report cost and the rest at the returned point
@@ -322,4 +327,6 @@ class CondensedNewton:
         """
         tolerance = self.tolerance if tolerance is None else tolerance
         max_iter = self.max_iter if max_iter is None else max_iter
-        return damped_newton(self._fns, self._groups, P, tolerance, max_iter, self._v_true)
+        return damped_newton(
+            self._fns, self._groups, P, tolerance, max_iter, self._v_true, self._margins
+        )

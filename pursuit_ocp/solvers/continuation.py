@@ -98,6 +98,38 @@ def enter_domain(
     return _rounds(iterate, fns, path, P, margin_sq, v_cur, budget, floor)
 
 
+def _grown(
+    fns: CondensedFunctions,
+    path: "_Path",
+    Y: np.ndarray,
+    margin_sq: np.ndarray,
+    true_sq: np.ndarray,
+    v_cur: float,
+    floor: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The next round's margins (m,) m^2 and interior nodes (2(N-1),) from nodes Y.
+
+    The margins grow by :data:`MARGIN_GROWTH` of the room the midpoints leave (their
+    barriers push them out), and nodes inside a grown margin are pushed out onto it,
+    if that point is in the domain; else they grow by the room nodes and midpoints
+    leave (a node pressing its bound then holds its obstacle's margin)."""
+    grown = np.minimum(
+        true_sq,
+        margin_sq
+        + MARGIN_GROWTH * np.maximum(path.clearance(Y, nodes=False) - floor - margin_sq, 0.0),
+    )
+    Z = path.pushed(Y, grown + floor)
+    fns.par[fns.margin_slots] = np.sqrt(grown)
+    fns.par[fns.v_max_slot] = v_cur
+    fns.trial[:] = Z[:, 1:-1].ravel(order="F")
+    fns.eval_f()
+    if fns.out_f[1] > 0 and np.isfinite(fns.out_f[0]):
+        return fns.trial.copy(), grown
+    gap = path.clearance(Y) - floor - margin_sq
+    grown = np.minimum(true_sq, margin_sq + MARGIN_GROWTH * np.maximum(gap, 0.0))
+    return Y[:, 1:-1].ravel(order="F"), grown
+
+
 @dataclass(frozen=True)
 class _Path:
     """What the continuation measures on a path: speeds and clearances."""
@@ -117,12 +149,30 @@ class _Path:
         """All nodes (2, N+1) from the interior ones P (2(N-1),), m."""
         return np.column_stack([self.data.start, P.reshape(2, -1, order="F"), self.end])
 
-    def clearance(self, Y: np.ndarray) -> np.ndarray:
-        """(m,) squared distance to each obstacle over nodes 1..N and midpoints, m^2."""
+    def clearance(self, Y: np.ndarray, nodes: bool = True) -> np.ndarray:
+        """(m,) squared distance to each obstacle over the midpoints and (``nodes``)
+        nodes 1..N of Y (2, N+1), m^2."""
         N = Y.shape[1] - 1
         pts = np.empty((2, 2 * N + 1))
         pts[:, 0::2], pts[:, 1::2] = Y, 0.5 * (Y[:, :-1] + Y[:, 1:])
-        return np.min(np.sum((pts[None, :, 1:] - self.obstacles[:, :, 1:]) ** 2, axis=1), axis=1)
+        cols = slice(1, None) if nodes else slice(1, None, 2)
+        return np.min(
+            np.sum((pts[None, :, cols] - self.obstacles[:, :, cols]) ** 2, axis=1), axis=1
+        )
+
+    def pushed(self, Y: np.ndarray, radius_sq: np.ndarray) -> np.ndarray:
+        """Y (2, N+1) with every interior node inside an obstacle's ``radius_sq`` (m,)
+        m^2 moved radially out onto it (nodes have hard bounds, no barrier to push them)."""
+        Y = Y.copy()
+        obs = self.obstacles[:, :, 2:-1:2]  # (m, 2, N-1) at the interior nodes
+        for i in range(obs.shape[0]):
+            rel = Y[:, 1:-1] - obs[i]
+            dist = np.hypot(*rel)
+            inside = dist**2 < radius_sq[i]
+            if inside.any():
+                scale = np.sqrt(radius_sq[i]) / np.maximum(dist[inside], 1e-12)
+                Y[:, 1:-1][:, inside] = obs[i][:, inside] + rel[:, inside] * scale
+        return Y
 
 
 def _rounds(
@@ -151,8 +201,7 @@ def _rounds(
         if done or not converged or total >= budget:
             break
         Y = path.nodes(P)
-        gap = path.clearance(Y) - floor - margin_sq
-        margin_sq = np.minimum(true_sq, margin_sq + MARGIN_GROWTH * np.maximum(gap, 0.0))
+        P, margin_sq = _grown(fns, path, Y, margin_sq, true_sq, v_cur, floor)
         v_next = max(v_true, v_cur - MARGIN_GROWTH * (v_cur - path.fastest(Y) / SIGMA_MAX))
         if v_next > v_true and v_next > (1 - MIN_SPEED_DROP) * v_cur:
             status = "the barrier continuation stalls"  # the path will not slow down

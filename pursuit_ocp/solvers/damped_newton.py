@@ -82,6 +82,8 @@ def damped_newton(
         if step is None:
             return x.copy(), "Hessian not positive definite", False, it
         direction, decrement, grad, shift = step
+        if decrement <= 0 and margins is not None and margins.release(0.0):
+            continue  # not a descent direction: a bound that would rather let go
         if (
             shift == 0.0
             and 0.5 * abs(decrement) <= 1e-3 * tolerance * max(1.0, abs(cost))
@@ -101,6 +103,8 @@ def damped_newton(
         negligible = 0.5 * decrement <= ROUNDING * max(1.0, abs(cost))
         if out[1] > 0 and (out[0] <= cost - ARMIJO * decrement or negligible):
             damped = 0
+            if margins is not None:
+                margins.let_go(x)
             continue
         if (
             margins is not None
@@ -122,6 +126,8 @@ def damped_newton(
             return x.copy(), "line search failed", False, it
         x[:] = trial
         fns.eval_fgh()
+        if margins is not None:
+            margins.let_go(x)
         # Short steps that end next to a bound without a barrier (a node's margin):
         # the optimum has that bound active, which IPOPT handles.
         pinned = pinned + 1 if alpha < 1e-2 and room < PINNED * start_room else 0

@@ -30,7 +30,7 @@ of a plan away from its node bounds cost what they did.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg.lapack import dpbtrs
+from scipy.linalg.lapack import dpbtrf, dpbtrs
 
 from .condensed import CondensedFunctions, shifted_cholesky
 from .standstill import Grouping
@@ -39,6 +39,8 @@ __all__ = ["NodeMargins", "DELTA"]
 
 #: An active bound is held at c = DELTA, m^2 (strictly inside the domain).
 DELTA = 1e-10
+#: The normal penalties rho_j tried, in units of (4 mu_j + the Hessian's mean diagonal).
+RHO_LEVELS = (1.0, 1e2, 1e4)
 
 
 class NodeMargins:
@@ -146,21 +148,33 @@ class NodeMargins:
         if self.mu.size != n_a:
             self.mu = np.zeros(n_a)
         gap = np.array([c[i, k] - DELTA for i, k in self.active])
-        rhs = -grad.copy()
+        base = np.zeros(n_a)  # rho_j |a_j|^2
         for j, (i, k) in enumerate(self.active):
             a = 2.0 * rel[i, :, k]
             v = 2 * cols[j]
             A[v : v + 2, j] += a
-            # The Lagrangian's Hessian (-mu_j 2 I) plus rho_j a a^T along the normal;
-            # with A d = -gap held, rho_j a a^T d = -rho_j gap a moves to the right side.
-            rho = (max(4.0 * self.mu[j], 0.0) + scale) / max(float(a @ a), 1e-300)
-            band[0, v] += rho * a[0] * a[0] - 2.0 * self.mu[j]
-            band[0, v + 1] += rho * a[1] * a[1] - 2.0 * self.mu[j]
-            band[1, v] += rho * a[0] * a[1]
-            rhs[v : v + 2] -= rho * gap[j] * a
-        factor, shift = shifted_cholesky(band, shift)
-        if factor is None:
-            return None
+            base[j] = max(4.0 * self.mu[j], 0.0) + scale
+            # The Lagrangian's Hessian: J's minus mu_j times c_j's (2 I).
+            band[0, v : v + 2] -= 2.0 * self.mu[j]
+        # Plus rho_j a_j a_j^T along each normal (exact: A d = -gap is held, so
+        # rho_j a_j a_j^T d = -rho_j gap_j a_j moves to the right side), raised until
+        # the matrix is definite; a Levenberg shift only if that is not enough.
+        for level in RHO_LEVELS:
+            rho = level * base / np.maximum(np.sum(A * A, axis=0), 1e-300)
+            trial = band.copy()
+            for j, (i, k) in enumerate(self.active):
+                v, a = 2 * cols[j], A[2 * cols[j] : 2 * cols[j] + 2, j]
+                trial[0, v : v + 2] += rho[j] * a * a
+                trial[1, v] += rho[j] * a[0] * a[1]
+            factor, info = dpbtrf(trial, lower=1)
+            if info == 0:
+                shift = 0.0
+                break
+        else:
+            factor, shift = shifted_cholesky(trial, shift)
+            if factor is None:
+                return None
+        rhs = -grad - A @ (rho * gap)
         sol, _ = dpbtrs(factor, np.column_stack([rhs, A]), lower=1)
         u, W = sol[:, 0], sol[:, 1:]
         try:
@@ -201,6 +215,20 @@ class NodeMargins:
             if ik not in self.active:
                 self.active.append(ik)
                 self.mu = np.append(self.mu, 0.0)
+
+    def let_go(self, P: np.ndarray) -> None:
+        """Release the bounds a step carried off (c above DELTA by more than 1e-9 m^2)
+        whose multiplier is negative: the cost pulls those nodes away, and holding
+        them would pull them back."""
+        if not self.active:
+            return
+        c = self.values(P)
+        keep = [
+            j for j, (i, k) in enumerate(self.active) if self.mu[j] >= 0 or c[i, k] - DELTA <= 1e-9
+        ]
+        if len(keep) < len(self.active):
+            self.active = [self.active[j] for j in keep]
+            self.mu = self.mu[keep]
 
     def release(self, threshold: float) -> bool:
         """Release the bound with the most negative multiplier, if below ``-threshold``

@@ -85,6 +85,17 @@ class NodeMargins:
         d = par[self.fns.margin_slots]
         return rel, np.sum(rel * rel, axis=1) - (d * d)[:, None] - self.eps
 
+    def _at_active(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``p - o`` (n_a, 2) m and c (n_a,) m^2 of the active bounds at interior nodes P."""
+        i = np.fromiter((b[0] for b in self.active), dtype=int, count=len(self.active))
+        k = np.fromiter((b[1] for b in self.active), dtype=int, count=len(self.active))
+        par = self.fns.par
+        # ref[r, col] sits at par[ref.start + r + col * rows] (column-major).
+        col = self._ref.start + 2 + 2 * i + 2 * (k + 1) * (2 * (1 + self.m))
+        rel = np.column_stack([P[2 * k] - par[col], P[2 * k + 1] - par[col + 1]])
+        d = par[self.fns.margin_slots.start + i]
+        return rel, rel[:, 0] ** 2 + rel[:, 1] ** 2 - d * d - self.eps
+
     def values(self, P: np.ndarray) -> np.ndarray:
         """c (m, N-1) at interior nodes ``P`` (2(N-1),), m^2."""
         return self._geometry(P)[1]
@@ -100,12 +111,12 @@ class NodeMargins:
         intervals) or that are no longer near (c > 1e3 DELTA + |c| 1e-6: moved off)."""
         if not self.active:
             return
-        c = self.values(P)
+        c = self._at_active(P)[1]
         cols = self._columns(groups)
         keep = [
             j
-            for j, (i, k) in enumerate(self.active)
-            if cols[j] >= 0 and c[i, k] <= 1e-6 * (1.0 + self.eps) + DELTA
+            for j in range(len(self.active))
+            if cols[j] >= 0 and c[j] <= 1e-6 * (1.0 + self.eps) + DELTA
         ]
         self.active = [self.active[j] for j in keep]
         self.mu = self.mu[keep] if self.mu.size == len(cols) else np.zeros(len(keep))
@@ -140,29 +151,27 @@ class NodeMargins:
             gradient of the Lagrangian in place of the gradient; :attr:`mu` is updated.
             None when no shift makes the matrix definite.
         """
-        rel, c = self._geometry(P)
+        rel, c = self._at_active(P)
         cols = self._columns(groups)
         n_a, n = len(self.active), grad.size
         A = np.zeros((n, n_a))  # columns a_j (in the reduced variables)
         scale = max(float(np.abs(band[0]).mean()), 1e-12)
         if self.mu.size != n_a:
             self.mu = np.zeros(n_a)
-        gap = np.array([c[i, k] - DELTA for i, k in self.active])
-        base = np.zeros(n_a)  # rho_j |a_j|^2
-        for j, (i, k) in enumerate(self.active):
-            a = 2.0 * rel[i, :, k]
+        gap = c - DELTA
+        base = np.maximum(4.0 * self.mu, 0.0) + scale  # rho_j |a_j|^2
+        for j in range(n_a):
             v = 2 * cols[j]
-            A[v : v + 2, j] += a
-            base[j] = max(4.0 * self.mu[j], 0.0) + scale
+            A[v : v + 2, j] = 2.0 * rel[j]
             # The Lagrangian's Hessian: J's minus mu_j times c_j's (2 I).
             band[0, v : v + 2] -= 2.0 * self.mu[j]
         # Plus rho_j a_j a_j^T along each normal (exact: A d = -gap is held, so
         # rho_j a_j a_j^T d = -rho_j gap_j a_j moves to the right side), raised until
         # the matrix is definite; a Levenberg shift only if that is not enough.
         for level in RHO_LEVELS:
-            rho = level * base / np.maximum(np.sum(A * A, axis=0), 1e-300)
+            rho = level * base / np.maximum(4.0 * np.sum(rel * rel, axis=1), 1e-300)
             trial = band.copy()
-            for j, (i, k) in enumerate(self.active):
+            for j in range(n_a):
                 v, a = 2 * cols[j], A[2 * cols[j] : 2 * cols[j] + 2, j]
                 trial[0, v : v + 2] += rho[j] * a * a
                 trial[1, v] += rho[j] * a[0] * a[1]
@@ -177,10 +186,16 @@ class NodeMargins:
         rhs = -grad - A @ (rho * gap)
         sol, _ = dpbtrs(factor, np.column_stack([rhs, A]), lower=1)
         u, W = sol[:, 0], sol[:, 1:]
-        try:
-            mu = np.linalg.solve(A.T @ W, -gap - A.T @ u)
-        except np.linalg.LinAlgError:
-            return None
+        S, r = A.T @ W, -gap - A.T @ u
+        if n_a == 1:
+            if not S[0, 0] > 0:
+                return None
+            mu = r / S[0, 0]
+        else:
+            try:
+                mu = np.linalg.solve(S, r)
+            except np.linalg.LinAlgError:
+                return None
         self.mu = mu
         direction = u + W @ mu
         return direction, -float(grad @ direction), grad - A @ mu, shift
@@ -220,12 +235,10 @@ class NodeMargins:
         """Release the bounds a step carried off (c above DELTA by more than 1e-9 m^2)
         whose multiplier is negative: the cost pulls those nodes away, and holding
         them would pull them back."""
-        if not self.active:
+        if not self.active or self.mu.min() >= 0:
             return
-        c = self.values(P)
-        keep = [
-            j for j, (i, k) in enumerate(self.active) if self.mu[j] >= 0 or c[i, k] - DELTA <= 1e-9
-        ]
+        c = self._at_active(P)[1]
+        keep = [j for j in range(len(self.active)) if self.mu[j] >= 0 or c[j] - DELTA <= 1e-9]
         if len(keep) < len(self.active):
             self.active = [self.active[j] for j in keep]
             self.mu = self.mu[keep]

@@ -18,11 +18,20 @@ open-loop plan time (virtual machine) in N (25 ... 800) and in the
 number of obstacles m (1 ... 32, the extra ones far from the route), each
 row checked against IPOPT's plan of the same instance (same optimum to 1e-6).
 
+Then cold plans (``--cold``, virtual machine): every shipped open-loop
+scenario planned with the default back end and with ``solver.backend: ipopt``
+(summed times, their ratio, the slowest plan in units of rockit + fatrop's warm
+re-solve, same optimum to 1e-6), the first plans (t = 0 multi-start, build
+excluded) of ``--missions`` hard random missions and the shipped closed-loop
+scenarios, and the share of launched starts the Newton path solves itself
+(the rest fail over to IPOPT).
+
 Timings are medians over interleaved repetitions in one process; report
 ratios, since absolute times drift on a shared machine. rockit is a
 benchmark-only dependency: ``pip install rockit-meco==0.6.7``.
 
-Usage: python benchmarks/replan_speed.py [--reps 15] [--quick] [--json OUT]
+Usage: python benchmarks/replan_speed.py [--reps 15] [--quick] [--cold] [--missions 100]
+[--json OUT]
 """
 
 from __future__ import annotations
@@ -243,6 +252,66 @@ def scaling_in_m(data: ProblemData, counts=(1, 2, 4, 8, 16, 32), reps=3) -> dict
     return rows
 
 
+class _FirstPlan(BaseException):
+    """Raised by the recording planner to stop a mission at its first plan."""
+
+
+def first_plan_problem(scenario) -> ProblemData:
+    """The problem of a mission's first plan (t = 0), as the closed loop builds it."""
+    got: dict = {}
+
+    def planner(data, initial_guesses=None):
+        got["data"] = data
+        raise _FirstPlan  # not an Exception: the replanner does not catch it
+
+    with contextlib.suppress(_FirstPlan):
+        run_mission(scenario, planner=planner)
+    return got["data"]
+
+
+def timed_pair(data: ProblemData, kwargs: dict) -> dict:
+    """The default back end's and IPOPT's plan of ``data`` (built first), timed once each."""
+    plan_direct(data, **kwargs)
+    plan_direct(data, **{**kwargs, "backend": "ipopt"})
+    t = time.perf_counter()
+    fast = plan_direct(data, **kwargs)
+    t_fast = time.perf_counter() - t
+    t = time.perf_counter()
+    ref = plan_direct(data, **{**kwargs, "backend": "ipopt"})
+    t_ref = time.perf_counter() - t
+    starts = [s for s in fast.starts if s.solver == "newton" or s.failover]
+    return {
+        "ms": 1e3 * t_fast,
+        "ipopt_ms": 1e3 * t_ref,
+        "same_or_better": bool(
+            fast.success and ref.success and fast.cost <= ref.cost + 1e-6 * max(1.0, abs(ref.cost))
+        ),
+        "launched": len(starts),
+        "failovers": sum(bool(s.failover) for s in starts),
+    }
+
+
+def cold_plans(n_missions: int) -> dict:
+    """Cold multi-start plans: the shipped open-loop scenarios, and the first plans of
+    hard missions and the shipped closed-loop scenarios (see the module docstring)."""
+    from pursuit_ocp.planning.plan import solver_kwargs
+    from pursuit_ocp.testing import hard_mission
+
+    shipped, first = {}, {}
+    for path in sorted((ROOT / "scenarios").glob("*.yaml")):
+        sc = load_scenario(path)
+        kwargs = {**solver_kwargs(sc.solver), "backend": "auto"}
+        if sc.controller.mode == "open-loop":
+            shipped[path.stem] = timed_pair(problem_from_scenario(sc), kwargs)
+        else:
+            first[path.stem] = timed_pair(first_plan_problem(sc), kwargs)
+    for seed in range(n_missions):
+        sc = hard_mission(seed)
+        kwargs = {**solver_kwargs(sc.solver), "backend": "auto"}
+        first[f"hard{seed}"] = timed_pair(first_plan_problem(sc), kwargs)
+    return {"shipped": shipped, "first": first}
+
+
 def same_optimum(a, b, rtol=1e-6) -> bool:
     """Both plans succeeded with the same cost to ``rtol``."""
     return bool(a.success and b.success and abs(a.cost - b.cost) <= rtol * max(1.0, abs(b.cost)))
@@ -252,10 +321,34 @@ def slope(rows: dict, lo, hi) -> float:
     return math.log(rows[hi]["ms"] / rows[lo]["ms"]) / math.log(hi / lo)
 
 
+def print_cold(cold: dict, unit_ms: float) -> None:
+    """The cold-plan lines: sums and ratio, slowest in units, same optimum, Newton share."""
+    for name, rows in (
+        ("shipped open-loop plans", cold["shipped"]),
+        ("first plans", cold["first"]),
+    ):
+        ms = np.array([r["ms"] for r in rows.values()])
+        ref = np.array([r["ipopt_ms"] for r in rows.values()])
+        launched = sum(r["launched"] for r in rows.values())
+        failovers = sum(r["failovers"] for r in rows.values())
+        slowest = max(rows, key=lambda k: rows[k]["ms"])
+        print(
+            f"{name}: {len(rows)}; sum {ms.sum():.0f} ms vs IPOPT-only {ref.sum():.0f} ms "
+            f"(ratio {ref.sum() / ms.sum():.2f}); median {np.median(ms):.1f} ms; slowest "
+            f"{ms.max():.1f} ms ({slowest}) = {ms.max() / unit_ms:.1f} units "
+            f"(rockit+fatrop warm {unit_ms:.2f} ms); same optimum as IPOPT (or better): "
+            f"{sum(r['same_or_better'] for r in rows.values())} of {len(rows)}; Newton solves "
+            f"{launched - failovers} of {launched} launched starts "
+            f"({100 * (launched - failovers) / max(launched, 1):.1f} %)"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="skip the scaling studies")
+    ap.add_argument("--cold", action="store_true", help="measure the cold plans too")
+    ap.add_argument("--missions", type=int, default=100, help="hard missions for --cold")
     ap.add_argument("--json", help="write all figures here")
     args = ap.parse_args()
     data = problem_from_scenario(load_scenario(EX2A))
@@ -279,6 +372,10 @@ def main() -> None:
         for tag in ("", "_compiled"):
             ratio = res["rockit_fatrop_warm_ms"] / res[f"closed_loop{tag}_median_warm_replan_ms"]
             print(f"  ratio rockit+fatrop warm / our closed-loop warm replan{tag}: {ratio:.2f}")
+    if args.cold:
+        with functions(compiled=False):
+            res["cold"] = cold_plans(args.missions)
+        print_cold(res["cold"], res.get("rockit_fatrop_warm_ms", math.nan))
     if not args.quick:
         with functions(compiled=False):  # one-off plans: what a fresh machine does
             rows_n = scaling_in_n(data)

@@ -96,21 +96,8 @@ def damped_newton(
             break
         # The full step is evaluated with derivatives (it is nearly always
         # taken); shorter ones with the cost alone.
-        np.add(x, direction, out=trial)
-        x[:], keep = trial, x.copy()
-        fns.eval_fgh()
-        # Below J's rounding the cost cannot judge a step: Newton's model is exact there.
-        negligible = 0.5 * decrement <= ROUNDING * max(1.0, abs(cost))
-        if out[1] > 0 and (out[0] <= cost - ARMIJO * decrement or negligible):
-            damped = 0
-            if margins is not None:
-                margins.let_go(x)
-            continue
-        if (
-            margins is not None
-            and out[1] <= 0
-            and _onto_bound(fns, margins, keep, direction, cost, decrement)
-        ):
+        keep = x.copy()
+        if _full_step(fns, margins, keep, direction, cost, decrement):
             damped = 0
             continue
         if slowest_speed(fns, keep, v_max) < STANDSTILL:
@@ -134,6 +121,33 @@ def damped_newton(
         if pinned >= 3:
             return x.copy(), "a margin bound is active", False, it + 1
     return x.copy(), "max_iter", False, max_iter
+
+
+def _full_step(
+    fns: CondensedFunctions,
+    margins: NodeMargins | None,
+    keep: np.ndarray,
+    direction: np.ndarray,
+    cost: float,
+    decrement: float,
+) -> bool:
+    """Take the full step from ``keep`` if it is in the domain with sufficient decrease,
+    or the step cut onto the first node bound it meets (:func:`_onto_bound`); True if one
+    was taken (``fns.x`` and ``fns.out`` hold the new point). Else ``fns.x`` holds the
+    full step's point."""
+    np.add(keep, direction, out=fns.trial)
+    fns.x[:] = fns.trial
+    fns.eval_fgh()
+    out = fns.out
+    # Below J's rounding the cost cannot judge a step: Newton's model is exact there.
+    negligible = 0.5 * decrement <= ROUNDING * max(1.0, abs(cost))
+    if out[1] > 0 and (out[0] <= cost - ARMIJO * decrement or negligible):
+        if margins is not None:
+            margins.let_go(fns.x)
+        return True
+    if margins is not None and out[1] <= 0:
+        return _onto_bound(fns, margins, keep, direction, cost, decrement)
+    return False
 
 
 def _onto_bound(

@@ -35,10 +35,15 @@ The CasADi functions it evaluates are built by
 :class:`~pursuit_ocp.solvers.condensed.CondensedFunctions`; the iteration
 itself is :func:`~pursuit_ocp.solvers.damped_newton.damped_newton`.
 
+With hard margins the nodes' margins are bounds without a barrier; an optimum
+may press a node on one. They are a second active set
+(:mod:`pursuit_ocp.solvers.node_margins`: an exact cut where a step meets a
+bound, a range-space KKT step on the banded factor while bounds are active,
+release by multiplier sign).
+
 What it cannot do, it reports as non-convergence and the planner fails over
-to IPOPT: guesses it cannot enter (crawling just above a standstill), optima
-where a node presses its margin bound (the nodes' margins are bounds without a
-barrier), and searches that stall.
+to IPOPT: guesses it cannot enter (crawling just above a standstill), and
+searches that stall.
 """
 
 from __future__ import annotations

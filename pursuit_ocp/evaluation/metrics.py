@@ -96,6 +96,9 @@ class Metrics:
     t_start: float = 0.0
     t_end: float = 0.0
     shape_clearance: Mapping[str, float] = field(default_factory=dict, hash=False)
+    tracking_deviation_rms: Optional[float] = None
+    tracking_deviation_max: Optional[float] = None
+    turn_saturation_share: Optional[float] = None
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -127,7 +130,9 @@ class Metrics:
             Exactly the keys ``rmste, ce, pv, msm, margin_violations,
             final_miss, intercepted, t_intercept`` with plain Python
             floats, a dict, a list, a bool and a float or None; and
-            ``shape_clearance`` (a dict) when a shaped obstacle exists.
+            ``shape_clearance`` (a dict) when a shaped obstacle exists; closed loop,
+            ``tracking_deviation_rms``, ``tracking_deviation_max`` and
+            ``turn_saturation_share`` (floats, NaN when no plan was adopted).
         """
         out: dict[str, Any] = {
             "rmste": float(self.rmste),
@@ -141,6 +146,9 @@ class Metrics:
         }
         if self.shape_clearance:
             out["shape_clearance"] = {k: float(v) for k, v in self.shape_clearance.items()}
+        for key in ("tracking_deviation_rms", "tracking_deviation_max", "turn_saturation_share"):
+            if getattr(self, key) is not None:
+                out[key] = float(getattr(self, key))
         return out
 
 

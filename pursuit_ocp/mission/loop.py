@@ -49,13 +49,14 @@ check); this module is the loop (tracking, replan timing, interception, outcome)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Optional
 
 import numpy as np
 
 from ..evaluation.metrics import Metrics, compute_metrics
 from ..evaluation.results import outcome_of
+from ..evaluation.tracking import tracking_metrics
 from ..model.solution import FloatArray, PlanResult, Trajectory
 from ..planning.plan import Planner, default_planner
 from ..scenario import registry
@@ -144,6 +145,7 @@ class _Mission:
             scenario.controller.region_of_interest, scenario.controller.stale_after
         )
         self.log: list[str] = []
+        self.speed = 0.0  # the last applied speed command, m/s
 
     def note(self, t: float, text: str) -> None:
         self.log.append(f"t={t:7.3f} {text}")
@@ -181,12 +183,13 @@ class _Mission:
     def replan(self, t: float) -> None:
         """One replan from the pose estimate; ``on_plan`` once the state is complete."""
         rp = self.replanner
-        start = self.robot.pose()[:2]
+        start, heading = self.robot.pose()[:2], self.robot.pose()[2]
+        velocity = self.speed * np.array([math.cos(heading), math.sin(heading)])
         names = [o.name for o in self.sc.obstacles]
         active = self.sensing.in_plan(self.history, names, t)
         target, obstacles = self.history.predictions(self.ctl.intent, only=active)
         in_force = rp.reference
-        for text in rp.replan(t, start, target, obstacles, active=active):
+        for text in rp.replan(t, start, target, obstacles, active=active, velocity=velocity):
             self.note(t, text)
         reference = rp.reference  # never None after a replan
         if self.on_plan is not None and reference is not None and reference is not in_force:
@@ -235,6 +238,7 @@ class _Mission:
             v_cmd, w_cmd = tracker(robot.pose(), ref, dt)
             cmd = robot.command(min(v_cmd, rp.speed_cap), w_cmd)
             commands.append((t, *cmd))
+            self.speed = cmd[0]
             robot.advance(min(dt, self.t_int - t))
             self.collect()
             state = robot.true_state()
@@ -260,7 +264,10 @@ class _Mission:
         executed = Trajectory(
             t=samples[:, 0], x=samples[:, 1], y=samples[:, 2], v=samples[:, 4], theta=samples[:, 3]
         )
-        metrics = compute_metrics(executed, self.sc)
+        metrics = replace(
+            compute_metrics(executed, self.sc),
+            **tracking_metrics(executed, rp.plans, commands, self.robot.max_turn_rate),
+        )
         outcome = outcome_of(rp.first_success, metrics)
         self.note(
             executed.t[-1],

@@ -246,12 +246,14 @@ class Replanner:
         target: Prediction,
         obstacles: tuple,
         active: Optional[tuple[str, ...]] = None,
+        velocity: Optional[np.ndarray] = None,
     ) -> list[str]:
         """Replan at ``t`` s from ``start`` (m) against the predictions; adopt the plan or
         fall back, append the ``replans`` entry. Returns the log notes, in order.
 
         ``active`` names the obstacles the plan accounts for (``obstacles`` are theirs,
-        in scenario order); None: all of them."""
+        in scenario order); None: all of them. ``velocity`` (2,) m/s is the robot's
+        velocity vector now (:func:`replan_problem`)."""
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario
@@ -262,7 +264,14 @@ class Replanner:
             )
         )
         data, notes = replan_problem(
-            scenario, t, start, target, obstacles, max_speed=self.max_speed, current=current
+            scenario,
+            t,
+            start,
+            target,
+            obstacles,
+            max_speed=self.max_speed,
+            current=current,
+            velocity=velocity,
         )
         entry = self._entry(t, data)
         attempts = self._attempts(data)

@@ -18,7 +18,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..model.problem import ProblemData
+from ..model.problem import ProblemData, turn_limit_of
 from ..model.solution import Trajectory
 from ..scenario.config import Scenario
 from .intent import Prediction
@@ -36,6 +36,7 @@ def replan_problem(
     *,
     max_speed: float,
     current: Optional[Trajectory] = None,
+    velocity: Optional[np.ndarray] = None,
 ) -> tuple[ProblemData, list[str]]:
     """The problem of a replan at ``t`` from ``start`` to the predicted target at T_int.
 
@@ -55,6 +56,10 @@ def replan_problem(
     current : Trajectory, optional
         The plan in force (the route the encounter rules judge); without one a
         straight constant-speed route to the predicted target end is judged.
+    velocity : ndarray, shape (2,), optional
+        The robot's velocity vector now, m/s (the last commanded speed along the
+        estimated heading): the plan's first interval is limited against it when
+        ``solver.turn_rate`` is on (``auto`` is, in closed loop).
 
     Returns
     -------
@@ -86,6 +91,8 @@ def replan_problem(
         w_v=float(scenario.weights.w_v),
         v_max=float(v_max),
         names=tuple(o.name for o in scenario.obstacles),
+        turn=turn_limit_of(scenario, closed_loop=True),
+        start_velocity=None if velocity is None else np.asarray(velocity, dtype=float),
     )
     return data, notes
 

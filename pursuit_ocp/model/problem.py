@@ -22,13 +22,51 @@ import numpy.typing as npt
 from ..scenario.config import Scenario
 from .solution import FloatArray
 
-__all__ = ["PursuitProblem", "ProblemData", "problem_from_scenario"]
+__all__ = [
+    "PursuitProblem",
+    "ProblemData",
+    "TurnLimit",
+    "TURN_RELAXATION",
+    "problem_from_scenario",
+    "turn_limit_of",
+]
 
 #: A trajectory ``t (n,) -> positions (n, 2)``, m; e.g. ``MotionLaw.position``.
 TrajectoryFn = Callable[[FloatArray], FloatArray]
 
 #: A CasADi symbolic expression: all arguments of a call are SX, or all are MX.
 _Sym = TypeVar("_Sym", ca.SX, ca.MX)
+
+#: δ of the turn barrier: ``-log z`` above it, its quadratic C2 extension below
+#: (a relaxed log barrier), so the term is finite from any guess.
+TURN_RELAXATION = 0.01
+
+
+def _turn_functions() -> tuple[ca.Function, ca.Function]:
+    """``room(u_prev, u_next, lim) -> z`` and the relaxed barrier ``beta(z)``.
+
+    ``lim = (omega_max h, a_max h)`` (m/s per interval, times rad for the first). The
+    velocity change ``du = u_next - u_prev`` of two consecutive intervals must lie in
+    the ellipse with semi-axis ``a h`` along the mean velocity ``ub`` and
+    ``rho = sqrt((omega h)^2 |ub|^2 + (a h)^2)`` across it:
+    ``r = (|du|^2 + (omega / a)^2 (du . ub)^2) / rho^2 <= 1``, and ``z = 1 - r``.
+    Along the motion this is exactly ``|dv| <= a h`` (at any speed); across it, a
+    heading change ``|dtheta| <= omega h sqrt(1 + (a / (omega v))^2)``, i.e. the turn
+    rate limit once ``v >> a / omega``. Smooth everywhere (``rho >= a h > 0``),
+    standstill included, and ``r = 0`` on a straight line at constant speed.
+    """
+    u_prev, u_next, lim = ca.SX.sym("u_prev", 2), ca.SX.sym("u_next", 2), ca.SX.sym("lim", 2)
+    du, ub = u_next - u_prev, 0.5 * (u_next + u_prev)
+    turn, acc = lim[0], lim[1]
+    rho2 = turn * turn * ca.dot(ub, ub) + acc * acc
+    r = (ca.dot(du, du) + (turn / acc) ** 2 * ca.dot(du, ub) ** 2) / rho2
+    room = ca.Function(
+        "turn_room", [u_prev, u_next, lim], [1 - r], ["u_prev", "u_next", "lim"], ["z"]
+    )
+    z, dlt = ca.SX.sym("z"), TURN_RELAXATION
+    quad = 0.5 * ((z - 2 * dlt) / dlt) ** 2 - 0.5 - np.log(dlt)
+    beta = ca.if_else(z > dlt, -ca.log(ca.fmax(z, dlt)), quad)
+    return room, ca.Function("relaxed_log", [z], [beta], ["z"], ["beta"])
 
 
 class PursuitProblem:
@@ -58,6 +96,10 @@ class PursuitProblem:
     hamiltonian : casadi.Function
         ``(p, lam, u, p_tar, P_obs, d, w) -> H = L + lam . f`` (the minimum
         principle's convention; the paper's eq. (7) is ``-H``).
+    turn_room, relaxed_log : casadi.Function
+        The turn-rate and acceleration limit of consecutive intervals (see
+        :meth:`turn_cost`): ``(u_prev, u_next, (omega h, a h)) -> z`` (the limit is
+        ``z >= 0``) and the relaxed barrier ``z -> beta(z)`` (:data:`TURN_RELAXATION`).
     """
 
     def __init__(self, n_obstacles: int) -> None:
@@ -113,6 +155,33 @@ class PursuitProblem:
             ["p", "lam", "u", "p_tar", "P_obs", "d", "w"],
             ["H"],
         )
+        self.turn_room, self.relaxed_log = _turn_functions()
+
+    def turn_cost(self, V: _Sym, turn: _Sym, h: _Sym) -> _Sym:
+        """The turn term ``w h sum_k beta(z_k)``, symbolically (both transcriptions use it).
+
+        Parameters
+        ----------
+        V : casadi SX or MX, shape (2, N)
+            Velocity vectors of the intervals (constant on each), m/s.
+        turn : casadi SX or MX, shape (6,)
+            :meth:`ProblemData.turn_parameters`: ``(omega_max rad/s, a_max m/s^2,
+            w, first, u0 (2,) m/s)``; ``first`` is 1 when the robot's velocity ``u0``
+            at the start counts as the interval before the first, else 0.
+        h : casadi SX or MX
+            Interval length, s.
+
+        Returns
+        -------
+        Scalar, cost units. Zero on a straight path at constant speed (with ``first``,
+        one continuing ``u0``).
+        """
+        N = V.shape[1]
+        prev = ca.horzcat(turn[4:6], V[:, :-1])
+        lim = ca.repmat(ca.vertcat(turn[0] * h, turn[1] * h), 1, N)
+        beta = self.relaxed_log.map(N)(self.turn_room.map(N)(prev, V, lim))
+        counted = ca.horzcat(turn[3], ca.DM.ones(1, N - 1))
+        return turn[2] * h * ca.dot(counted, beta)
 
     def margins_along(self, P: _Sym, obstacle_rows: _Sym, d: _Sym) -> _Sym:
         """Margins ``g`` at a sequence of positions, symbolically (transcriptions use this).
@@ -132,6 +201,25 @@ class PursuitProblem:
         """
         n, m = P.shape[1], self.n_obstacles
         return self.margins.map(n)(P, ca.reshape(obstacle_rows, 2, m * n), ca.repmat(d, 1, n))
+
+
+@dataclass(frozen=True)
+class TurnLimit:
+    """The robot's limits the turn term of :meth:`PursuitProblem.turn_cost` keeps a plan in.
+
+    Attributes
+    ----------
+    rate : float
+        Turn-rate limit omega_max, rad/s (> 0).
+    acceleration : float
+        Acceleration limit a_max, m/s^2 (> 0).
+    weight : float
+        w of the barrier term (>= 0), cost units per s.
+    """
+
+    rate: float
+    acceleration: float
+    weight: float
 
 
 @dataclass(frozen=True)
@@ -156,6 +244,12 @@ class ProblemData:
         Tracking weight, velocity-barrier weight, velocity barrier (m/s).
     names : tuple of str
         Obstacle names, for messages.
+    turn : TurnLimit or None
+        The robot's turn-rate and acceleration limit as a cost term of the direct
+        method (``solver.turn_rate``); None: no such term (the paper's J).
+    start_velocity : ndarray, shape (2,), or None
+        The robot's velocity vector at ``t0``, m/s: with ``turn``, the first interval
+        is limited against it too; None: no first term.
     """
 
     start: FloatArray
@@ -169,6 +263,16 @@ class ProblemData:
     w_v: float
     v_max: float
     names: tuple[str, ...] = ()
+    turn: Optional[TurnLimit] = None
+    start_velocity: Optional[FloatArray] = None
+
+    def turn_parameters(self) -> FloatArray:
+        """The ``turn`` vector of :meth:`PursuitProblem.turn_cost`, shape (6,);
+        without :attr:`turn`, limits of 1 and weight 0 (the term vanishes)."""
+        t = self.turn if self.turn is not None else TurnLimit(1.0, 1.0, 0.0)
+        u0 = np.zeros(2) if self.start_velocity is None else np.asarray(self.start_velocity)
+        first = 0.0 if self.start_velocity is None else 1.0
+        return np.array([t.rate, t.acceleration, t.weight, first, u0[0], u0[1]], dtype=float)
 
     @property
     def n_obstacles(self) -> int:
@@ -225,4 +329,19 @@ def problem_from_scenario(
         w_v=float(scenario.weights.w_v),
         v_max=float(scenario.pursuer.v_max if v_max is None else v_max),
         names=tuple(o.name for o in obs),
+        turn=turn_limit_of(scenario, closed_loop=False),
     )
+
+
+def turn_limit_of(scenario: Scenario, *, closed_loop: bool) -> Optional[TurnLimit]:
+    """``solver.turn_rate`` resolved: None when off, else the limits the plans respect.
+
+    ``auto`` is on in closed loop only (the robot's ``max_turn_rate``), so open-loop
+    plans keep the paper's J; a number (rad/s) is on in both. The acceleration limit
+    is the robot's ``max_acceleration``, the weight ``solver.turn_weight``.
+    """
+    setting, robot = scenario.solver.turn_rate, scenario.robot
+    if setting == "off" or (setting == "auto" and not closed_loop):
+        return None
+    rate = robot.max_turn_rate if setting == "auto" else float(setting)
+    return TurnLimit(rate, float(robot.max_acceleration), float(scenario.solver.turn_weight))

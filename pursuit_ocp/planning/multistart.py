@@ -300,6 +300,7 @@ def _solve_all(
             tolerance=tolerance,
             solver=name,
             hard_margins=hard_margins,
+            turn=data.turn is not None,
         )
         build_time += built
         return tr
@@ -346,7 +347,9 @@ def _unstick(raw: RawSolution, data: ProblemData, **opts: Any) -> RawSolution:
         if moving.size:
             Theta[k] = np.arctan2(ahead[1, moving[0]], ahead[0, moving[0]])
         V[k] = 0.02 * data.v_max
-    tr, _ = get_transcription(data.n_obstacles, raw.V.size, solver="ipopt", **opts)
+    tr, _ = get_transcription(
+        data.n_obstacles, raw.V.size, solver="ipopt", turn=data.turn is not None, **opts
+    )
     again = tr.solve(data, X, V, Theta)
     better = again.success and again.cost < raw.cost - 1e-9 * max(1.0, abs(raw.cost))
     return again if better else raw

@@ -231,22 +231,34 @@ class Registered:
     ----------
     key_path : str
         One of :data:`.registry.REGISTERED_KEYS`.
+    number : Checker, optional
+        Also accept a number, checked by this (e.g. :data:`POSITIVE`).
     """
 
-    def __init__(self, key_path: str) -> None:
-        self.key_path = key_path
+    def __init__(self, key_path: str, number: Optional[Checker] = None) -> None:
+        self.key_path, self.number = key_path, number
 
     @property
     def expected(self) -> str:
-        """``"one of 'a', 'b'"`` over the names registered now."""
-        return "one of " + ", ".join(map(repr, registry.choices(self.key_path)))
+        """``"one of 'a', 'b'"`` over the names registered now (``"or ..."`` a number)."""
+        names = "one of " + ", ".join(map(repr, registry.choices(self.key_path)))
+        return names if self.number is None else f"{names}, or {self.number.expected}"
 
     def schema(self) -> Schema:
-        """A string enum of the names registered now."""
-        return {"type": "string", "enum": list(registry.choices(self.key_path))}
+        """A string enum of the names registered now (or the number's schema)."""
+        names = {"type": "string", "enum": list(registry.choices(self.key_path))}
+        return names if self.number is None else {"anyOf": [names, self.number.schema()]}
 
     def __call__(self, value: Any, path: str) -> Any:
-        return choice(*registry.choices(self.key_path))(value, path)
+        names = registry.choices(self.key_path)
+        if self.number is None:
+            return choice(*names)(value, path)
+        if isinstance(value, str):
+            return checker(self.expected, lambda v: v in names, options=names)(value, path)
+        try:
+            return self.number(value, path)
+        except Invalid:
+            raise Invalid(path, f"expected {self.expected}, got {show_value(value)}") from None
 
 
 def text(pattern: str, expected: str) -> Checker:

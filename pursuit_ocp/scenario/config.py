@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Union
 
 from .motion import MotionLaw
 from .region import RegionOfInterest
@@ -122,6 +122,13 @@ class SolverConfig:
         'hard': the margins are node bounds ``g >= eps`` as well as barriers;
         'barrier-only': the barriers alone (the paper's formulation, which can breach a
         margin when the barrier weight is low).
+    turn_rate : {'auto', 'off'} or float
+        The turn term of the direct method (a relaxed log barrier keeping consecutive
+        intervals within the robot's turn rate and ``robot.max_acceleration``):
+        'auto' is on in closed loop with ``robot.max_turn_rate`` and off open loop
+        (the paper's J); a number is the turn-rate limit, rad/s, on in both.
+    turn_weight : float
+        Weight of that term, cost units per s.
     """
 
     nodes: int = 50
@@ -131,6 +138,8 @@ class SolverConfig:
     tolerance: float = 1e-8
     backend: str = "auto"
     margin_constraints: str = "hard"
+    turn_rate: Union[str, float] = "auto"
+    turn_weight: float = 0.1
 
 
 @dataclass(frozen=True)

@@ -187,6 +187,8 @@ _SOLVER = {
     "tolerance": Key(POSITIVE),
     "backend": Key(Registered("solver.backend")),
     "margin_constraints": Key(Registered("solver.margin_constraints")),
+    "turn_rate": Key(Registered("solver.turn_rate", POSITIVE)),
+    "turn_weight": Key(NONNEG),
 }
 _INTENT = {
     "method": Key(Registered("controller.intent.method")),

@@ -1,6 +1,7 @@
 """The names a scenario may choose, each list kept where its choices are implemented.
 
-The loader validates ``solver.backend``, ``solver.method``, ``controller.mode``,
+The loader validates ``solver.backend``, ``solver.method``, ``solver.turn_rate``
+(its names; it also takes a number), ``controller.mode``,
 ``controller.intent.method`` and ``robot.kind`` against the lists registered
 here, and the JSON Schema (:mod:`pursuit_ocp.scenario.schema`) publishes them,
 but neither defines them: the layer that implements a choice registers its
@@ -21,6 +22,7 @@ REGISTERED_KEYS = (
     "solver.method",
     "solver.backend",
     "solver.margin_constraints",
+    "solver.turn_rate",
     "controller.mode",
     "controller.intent.method",
     "robot.kind",

@@ -20,6 +20,7 @@ __all__ = [
     "BACKENDS",
     "AUTO_BACKEND",
     "MARGIN_CONSTRAINTS",
+    "TURN_RATE",
 ]
 
 #: Every back end: the condensed Newton fast path and the NLP solvers.
@@ -35,6 +36,11 @@ registry.register("solver.backend", ("auto", *BACKENDS))
 #: or the barriers only (``barrier-only``, the paper's formulation).
 MARGIN_CONSTRAINTS = ("hard", "barrier-only")
 registry.register("solver.margin_constraints", MARGIN_CONSTRAINTS)
+#: ``solver.turn_rate``'s names (it also takes a number, rad/s): the turn term of
+#: :meth:`~pursuit_ocp.model.problem.PursuitProblem.turn_cost`, which every back end
+#: built with ``turn=True`` handles (:func:`~pursuit_ocp.model.problem.turn_limit_of`).
+TURN_RATE = ("auto", "off")
+registry.register("solver.turn_rate", TURN_RATE)
 
 
 @cached_build(maxsize=32)
@@ -45,6 +51,7 @@ def _build(
     tolerance: float,
     solver: str,
     hard_margins: bool,
+    turn: bool,
 ) -> DirectSolver:
     if solver == "newton":
         return CondensedNewton(
@@ -53,6 +60,7 @@ def _build(
             safety_epsilon=safety_epsilon,
             tolerance=tolerance,
             hard_margins=hard_margins,
+            turn=turn,
         )
     return DirectTranscription(
         n_obstacles,
@@ -61,6 +69,7 @@ def _build(
         tolerance=tolerance,
         solver=solver,
         hard_margins=hard_margins,
+        turn=turn,
     )
 
 
@@ -72,6 +81,7 @@ def get_transcription(
     tolerance: float = 1e-8,
     solver: str = "ipopt",
     hard_margins: bool = True,
+    turn: bool = False,
 ) -> tuple[DirectSolver, float]:
     """A built solver of the transcription, from the cache when one exists.
 
@@ -87,6 +97,8 @@ def get_transcription(
         (:class:`~pursuit_ocp.solvers.newton.CondensedNewton`, same ``solve``).
     hard_margins : bool, optional
         False for ``solver.margin_constraints: barrier-only``: no node margin bounds.
+    turn : bool, optional
+        With the turn term (``data.turn`` not None); its limits are parameters.
 
     Returns
     -------
@@ -101,6 +113,7 @@ def get_transcription(
         float(tolerance),
         solver,
         bool(hard_margins),
+        bool(turn),
     )
 
 

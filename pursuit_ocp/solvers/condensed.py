@@ -31,7 +31,7 @@ from . import jit
 from .base import SIGMA_MAX
 from ..model.problem import ProblemData, PursuitProblem
 
-__all__ = ["CondensedFunctions", "cache_key", "shifted_cholesky"]
+__all__ = ["CondensedFunctions", "band_width", "cache_key", "shifted_cholesky"]
 
 
 @dataclass(frozen=True)
@@ -50,9 +50,12 @@ class _Path:
     mid: ca.SX
     g_mid: ca.SX
     margins: Callable
+    turn: ca.SX | None
 
 
-def _path(m: int, N: int, margin_slots: slice, moving_slots: slice, n_par: int) -> _Path:
+def _path(
+    m: int, N: int, margin_slots: slice, moving_slots: slice, n_par: int, turn: slice | None
+) -> _Path:
     prob = PursuitProblem(m)
     n_ref = 2 * (1 + m) * (2 * N + 1)
     par = ca.SX.sym("par", n_par)
@@ -86,6 +89,7 @@ def _path(m: int, N: int, margin_slots: slice, moving_slots: slice, n_par: int) 
         mid=mid,
         g_mid=g_mid,
         margins=margins,
+        turn=None if turn is None else par[turn],
     )
 
 
@@ -106,6 +110,8 @@ def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict, hard_ma
             path.mid, controls, ref[0:2, 1::2], path.g_mid, ca.repmat(w, 1, N)
         )
     )
+    if path.turn is not None:  # couples three consecutive nodes: a band of half-width 5
+        cost += prob.turn_cost(path.step / path.h, path.turn, path.h)
     # The domain: positive iff every simple bound of the lifted NLP holds strictly.
     # Barrier-only (the paper's formulation): the nodes' margins are no bounds.
     room = ca.vertcat(
@@ -118,8 +124,8 @@ def _cost_functions(path: _Path, m: int, N: int, eps: float, opts: dict, hard_ma
     lower = ca.tril(hess)
     sp = lower.sparsity()
     rows, cols = np.array(sp.row()), np.array(sp.get_col())
-    if np.any(rows - cols > 3):
-        raise AssertionError("Hessian is not block tridiagonal")  # a modelling slip
+    if np.any(rows - cols > band_width(path.turn is not None)):
+        raise AssertionError("Hessian is wider than its band")  # a modelling slip
     n = 2 * (N - 1)
     # Flat indices into LAPACK's lower band storage ab[i - j, j] = H[i, j].
     band_index = (rows - cols) * n + cols
@@ -154,6 +160,11 @@ def _solution_function(path: _Path, m: int, N: int, opts: dict) -> ca.Function:
     dl_dv = ca.reshape(ca.gradient(integrand, ca.vec(speed_s)), 1, N)
     heading = path.step / ca.repmat(ca.fmax(speed * h, 1e-300), 2, 1)
     lam = ca.repmat(dl_dv, 2, 1) * heading + 0.5 * h * dl_dmid
+    if path.turn is not None:  # the turn term depends on the controls u_k = step_k / h
+        u = ca.SX.sym("u", 2, N)
+        turn = prob.turn_cost(u, path.turn, h)
+        dturn = ca.substitute(ca.reshape(ca.gradient(turn, ca.vec(u)), 2, N), u, path.step / h)
+        lam += dturn / h
     lam = ca.substitute(
         lam, ca.vertcat(ca.vec(mid_s), ca.vec(speed_s)), ca.vertcat(ca.vec(mid), ca.vec(speed))
     )
@@ -180,13 +191,17 @@ class CondensedFunctions:
     hard_margins : bool, optional
         False (``solver.margin_constraints: barrier-only``): the nodes' margins are no
         bounds of the domain; the midpoints' barriers stay.
+    turn : bool, optional
+        With the turn term (:meth:`~pursuit_ocp.model.problem.PursuitProblem.turn_cost`):
+        the Hessian is block pentadiagonal (half-width 5) instead of tridiagonal.
 
     Attributes
     ----------
-    par : ndarray, shape (8 + 2m + 2(1+m)(2N+1) + N,)
+    par : ndarray, shape (8 + 2m + 2(1+m)(2N+1) + N (+ 6),)
         The instance, one vector (:meth:`parameters`): p0 (2) m, p_N (2) m, h s,
         w (3+m: w_d, w_v, v_max m/s, w_b), d (m) m, the reference (column-major, m),
-        and which intervals move (1) or stand still (0, the active set).
+        which intervals move (1) or stand still (0, the active set), and with ``turn``
+        the turn parameters (:meth:`~pursuit_ocp.model.problem.ProblemData.turn_parameters`).
     x, trial : ndarray, shape (2(N-1),)
         Interior nodes (m, column-major) read by :meth:`eval_fgh` / :meth:`eval_solution`
         and by :meth:`eval_f`.
@@ -196,7 +211,7 @@ class CondensedFunctions:
         ``(J, domain)`` of :meth:`eval_f`.
     out_solution : ndarray, shape ((m + 4) N,)
         Lifted margins (m, N) m^2, multipliers (2, N) and dl/dmid (2, N), column-major.
-    band : ndarray, shape (4, 2(N-1))
+    band : ndarray, shape (4, 2(N-1)), or (6, 2(N-1)) with ``turn``
         Work array of LAPACK's lower band storage of the Hessian.
     band_index : ndarray of int
         Flat indices into ``band`` of the Hessian's nonzeros in ``out``.
@@ -213,7 +228,12 @@ class CondensedFunctions:
     """
 
     def __init__(
-        self, n_obstacles: int, nodes: int, safety_epsilon: float, hard_margins: bool = True
+        self,
+        n_obstacles: int,
+        nodes: int,
+        safety_epsilon: float,
+        hard_margins: bool = True,
+        turn: bool = False,
     ):
         m, N = n_obstacles, nodes
         n_ref = 2 * (1 + m) * (2 * N + 1)
@@ -221,7 +241,10 @@ class CondensedFunctions:
         self.v_max_slot = 7
         self.moving_slots = slice(8 + 2 * m + n_ref, 8 + 2 * m + n_ref + N)
         n_par = 8 + 2 * m + n_ref + N
-        path = _path(m, N, self.margin_slots, self.moving_slots, n_par)
+        self.turn = turn
+        turn_slots = slice(n_par, n_par + 6) if turn else None
+        n_par += 6 if turn else 0
+        path = _path(m, N, self.margin_slots, self.moving_slots, n_par, turn_slots)
         opts = {"cse": False}
         self._fgh, self._f, self.band_index = _cost_functions(
             path, m, N, safety_epsilon, opts, hard_margins
@@ -232,12 +255,12 @@ class CondensedFunctions:
         self.par = np.zeros(n_par)
         self.out = np.zeros(self._fgh.nnz_out(0))
         self.out_f = np.zeros(2)
-        self.band = np.zeros((4, n))
+        self.band = np.zeros((band_width(turn) + 1, n))
         self.out_solution = np.zeros((m + 4) * N)
         self.lock = threading.Lock()
         self._use(self.functions)
         self.compiled = False
-        self.key = cache_key(m, N, safety_epsilon, hard_margins)
+        self.key = cache_key(m, N, safety_epsilon, hard_margins, turn)
         ready = jit.load(self.functions, self.key)
         if ready:
             self._adopt(ready)
@@ -290,14 +313,26 @@ class CondensedFunctions:
                 data.margins,
                 ref.ravel(order="F"),
                 np.ones(N),
+                data.turn_parameters() if self.turn else [],
             ]
         )
 
 
+def band_width(turn: bool) -> int:
+    """The Hessian's lower band half-width: 3 (interval k couples nodes k and k+1, 2x2
+    blocks), 5 with the turn term (consecutive intervals couple three nodes)."""
+    return 5 if turn else 3
+
+
 def cache_key(
-    n_obstacles: int, nodes: int, safety_epsilon: float, hard_margins: bool = True
+    n_obstacles: int,
+    nodes: int,
+    safety_epsilon: float,
+    hard_margins: bool = True,
+    turn: bool = False,
 ) -> str:
-    """The name of the compiled functions of one (m, N, ε, margin mode) in the compiled cache
+    """The name of the compiled functions of one (m, N, ε, margin mode, turn term) in the
+    compiled cache
     (:mod:`pursuit_ocp.solvers.jit`): a digest of everything they depend on (this
     module, the model, the platform)."""
     digest = hashlib.sha256()
@@ -305,7 +340,8 @@ def cache_key(
     for path in (package / "model" / "problem.py", Path(__file__).resolve()):
         digest.update(path.read_bytes())
     key = (jit.platform_tag(), n_obstacles, nodes, float(safety_epsilon))
-    digest.update(repr(key if hard_margins else (*key, "barrier-only")).encode())
+    modes = (() if hard_margins else ("barrier-only",)) + (("turn",) if turn else ())
+    digest.update(repr((*key, *modes)).encode())
     return f"newton-m{n_obstacles}-N{nodes}-{digest.hexdigest()[:20]}"
 
 
@@ -326,8 +362,8 @@ def shifted_cholesky(band: np.ndarray, shift: float):
 
     Parameters
     ----------
-    band : ndarray, shape (4, n)
-        LAPACK's lower band storage of H; left unchanged.
+    band : ndarray, shape (b + 1, n)
+        LAPACK's lower band storage of H (half-width b); left unchanged.
     shift : float
         The Levenberg shift of the previous factorisation (0 if none).
 

@@ -13,7 +13,9 @@ simple bounds of the lifted formulation (``v <= SIGMA_MAX v_max``, see
 nodes) kept as the domain of the line search.
 
 Interval k's cost depends on ``p_k`` and ``p_k+1`` only, so the Hessian in
-``P`` is block tridiagonal (2x2 blocks): a symmetric band of half-width 3.
+``P`` is block tridiagonal (2x2 blocks): a symmetric band of half-width 3; the
+turn term (``solver.turn_rate``) couples consecutive intervals, three nodes, and
+makes it block pentadiagonal (half-width 5), still O(N).
 Each Newton step is one banded Cholesky factorisation, O(N) in time and
 memory; a failed factorisation (the margin barriers are concave along the
 obstacle) is repaired by a Levenberg shift, and the step is damped by an
@@ -90,6 +92,9 @@ class CondensedNewton:
         ``1e-3 * tolerance * max(1, |J|)``, with H positive definite unshifted.
     max_iter : int
         Iteration limit.
+    turn : bool, optional
+        With the turn term of :attr:`~pursuit_ocp.model.problem.ProblemData.turn`
+        (its limits are parameters; the Hessian is block pentadiagonal).
     """
 
     solver = "newton"
@@ -103,6 +108,7 @@ class CondensedNewton:
         tolerance: float = 1e-8,
         max_iter: int = 80,
         hard_margins: bool = True,
+        turn: bool = False,
     ):
         if nodes < 2:
             raise SolverError(f"nodes must be >= 2, got {nodes}")
@@ -112,8 +118,8 @@ class CondensedNewton:
         self.safety_epsilon = eps = safety_epsilon
         self.tolerance = tolerance
         self.max_iter = max_iter
-        self.hard_margins = hard_margins
-        fns = self._fns = CondensedFunctions(m, N, eps, hard_margins)
+        self.hard_margins, self.turn = hard_margins, turn
+        fns = self._fns = CondensedFunctions(m, N, eps, hard_margins, turn)
         self.n_constraints = 0
         # The buffers the functions work in, in place (see CondensedFunctions).
         self._x, self._trial, self._par = fns.x, fns.trial, fns.par

@@ -2,12 +2,13 @@
 
 The condensed problem's variables are the interior nodes ``p_1 .. p_N-1``
 (2 each), its Hessian a symmetric band of half-width 3 (2x2 blocks on and
-next to the diagonal), in LAPACK's lower band storage ``ab[i - j, j] = H[i, j]``.
+next to the diagonal; 5 with the turn term, blocks two nodes apart too), in LAPACK's
+lower band storage ``ab[i - j, j] = H[i, j]``.
 A *standing* interval k forces ``p_k+1 = p_k``: consecutive nodes joined by
 standing intervals move as one (a *group*), and nodes joined to an end point
 (``p_0`` or ``p_N``) do not move at all. :class:`Grouping` maps the problem to
 the groups' variables (one 2-vector per free group) and back; the reduced
-Hessian ``E^T H E`` is block tridiagonal again, so the same band solver applies.
+Hessian ``E^T H E`` has the same band again, so the same band solver applies.
 
 The rest changes the set: :func:`merged` makes intervals stand,
 :func:`releases` finds the standing ones that would rather move (the
@@ -42,7 +43,6 @@ class Grouping:
 
     def __init__(self, standing):
         standing = np.asarray(standing, dtype=bool)
-        N = standing.size
         # Node i (0..N) starts a new run unless interval i-1 stands.
         run = np.cumsum(np.concatenate([[True], ~standing]))  # run id of nodes 0..N
         run_of_interior = run[1:-1]
@@ -57,11 +57,6 @@ class Grouping:
         # Free nodes are consecutive within a group: the first of each, for reduceat.
         g = self.group[free]
         self._starts = np.flatnonzero(np.concatenate([[True], g[1:] != g[:-1]]))
-        # Pairs (a, a+1) of free nodes in the same group, and in consecutive groups.
-        a = np.arange(N - 2)
-        ga, gb = self.group[:-1], self.group[1:]
-        self._inner = a[(ga >= 0) & (ga == gb)]
-        self._across = a[(ga >= 0) & (gb == ga + 1)]
 
     def reduce(self, v: np.ndarray) -> np.ndarray:
         """``E^T v``: per-node 2-vectors (2(N-1),) summed per group, (2 n_groups,)."""
@@ -75,29 +70,42 @@ class Grouping:
         return out.ravel()
 
     def reduce_band(self, band: np.ndarray) -> np.ndarray:
-        """``E^T H E`` in lower band storage, shape (4, 2 n_groups)."""
-        n = band.shape[1] // 2
-        D = np.empty((n, 2, 2))  # node diagonal blocks
-        D[:, 0, 0], D[:, 1, 1] = band[0, 0::2], band[0, 1::2]
-        D[:, 1, 0] = D[:, 0, 1] = band[1, 0::2]
-        C = np.empty((n - 1, 2, 2))  # C[a] = H[node a+1, node a]
-        C[:, 0, 0], C[:, 0, 1] = band[2, 0:-2:2], band[1, 1:-2:2]
-        C[:, 1, 0], C[:, 1, 1] = band[3, 0:-2:2], band[2, 1:-2:2]
-        k = self.n_groups
-        Dg = np.zeros((k, 2, 2))
-        free = self._free_nodes
-        np.add.at(Dg, self.group[free], D[free])
-        inner = self._inner
-        np.add.at(Dg, self.group[inner], C[inner] + C[inner].transpose(0, 2, 1))
-        Cg = np.zeros((max(k - 1, 0), 2, 2))
-        across = self._across
-        Cg[self.group[across]] = C[across]
-        out = np.zeros((4, 2 * k))
-        out[0, 0::2], out[0, 1::2], out[1, 0::2] = Dg[:, 0, 0], Dg[:, 1, 1], Dg[:, 1, 0]
-        if k > 1:
-            out[2, 0:-2:2], out[1, 1:-2:2] = Cg[:, 0, 0], Cg[:, 0, 1]
-            out[3, 0:-2:2], out[2, 1:-2:2] = Cg[:, 1, 0], Cg[:, 1, 1]
+        """``E^T H E`` in lower band storage, the shape of ``band``'s rows: (4, 2 n_groups)
+        for a block tridiagonal H, (6, 2 n_groups) for a block pentadiagonal one (groups
+        are runs of consecutive nodes, so the reduced matrix keeps the band)."""
+        levels = band.shape[0] // 2  # block diagonals: 2 (tridiagonal) or 3
+        n, k = band.shape[1] // 2, self.n_groups
+        out = np.zeros((band.shape[0], 2 * k))
+        blocks = [np.zeros((k, 2, 2)) for _ in range(levels)]  # [q][g] = H[group g+q, g]
+        for j in range(levels):
+            B = _blocks(band, n, j)  # B[a] = H[node a+j, node a]
+            ga, gb = self.group[: n - j], self.group[j:]
+            both = (ga >= 0) & (gb >= 0)
+            same = both & (ga == gb)
+            if j == 0:
+                np.add.at(blocks[0], ga[same], B[same])
+            else:
+                np.add.at(blocks[0], ga[same], B[same] + B[same].transpose(0, 2, 1))
+                for q in range(1, j + 1):
+                    pair = both & (gb - ga == q)
+                    np.add.at(blocks[q], ga[pair], B[pair])
+        for q, Bq in enumerate(blocks):
+            for r, c in ((0, 0), (1, 0), (1, 1), (0, 1)):
+                if q == 0 and r < c:
+                    continue
+                out[2 * q + r - c, c : 2 * (k - q) : 2] = Bq[: k - q, r, c]
         return out
+
+
+def _blocks(band: np.ndarray, n: int, j: int) -> np.ndarray:
+    """The 2x2 blocks ``H[node a+j, node a]``, a = 0..n-1-j, of lower band storage."""
+    B = np.empty((n - j, 2, 2))
+    for r in range(2):
+        for c in range(2):
+            row = 2 * j + abs(r - c) if j == 0 else 2 * j + r - c
+            col = min(r, c) if j == 0 else c
+            B[:, r, c] = band[row, col : col + 2 * (n - j) : 2]
+    return B
 
 
 def runs(standing: np.ndarray) -> list[tuple[int, int]]:

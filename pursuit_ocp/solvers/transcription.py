@@ -142,10 +142,12 @@ def _solver_function(
     solver: str,
     tolerance: float,
     max_iter: int,
+    turn_par: ca.MX | None = None,
 ) -> ca.Function:
     """Attach the back end to ``opti`` and return the NLP as one function.
 
-    ``(p0, h, w, d, ref, z0, lam_g0) -> (z, f, lam_g)``; ``equality`` marks the
+    ``(p0, h, w, d, ref, z0, lam_g0) -> (z, f, lam_g)``, with the turn parameters
+    ``turn_par`` (6,) after ``ref`` when given; ``equality`` marks the
     equality rows (fatrop's structure detection needs them).
     """
     plugin, options, plugin_options = SOLVERS[solver](tolerance, max_iter)
@@ -156,9 +158,10 @@ def _solver_function(
         {"expand": True, "print_time": False, "error_on_fail": False, **options},
         plugin_options,
     )
+    turn = [] if turn_par is None else [turn_par]
     return opti.to_function(
         "pursuit_direct",
-        [nlp.p0, nlp.h, nlp.w, nlp.d, nlp.ref, nlp.z, opti.lam_g],
+        [nlp.p0, nlp.h, nlp.w, nlp.d, nlp.ref, *turn, nlp.z, opti.lam_g],
         [nlp.z, opti.f, opti.lam_g],
     )
 
@@ -184,6 +187,9 @@ class DirectTranscription:
         False (``solver.margin_constraints: barrier-only``, the paper's formulation):
         the nodes' margin constraints get no lower bound (the same rows, so the
         layout stays); the barriers on the midpoints' lifted margins stay.
+    turn : bool, optional
+        Add the turn term (:meth:`~pursuit_ocp.model.problem.PursuitProblem.turn_cost`
+        on the intervals' velocity vectors ``f(u_k)``), its limits a parameter.
 
     Raises
     ------
@@ -201,6 +207,7 @@ class DirectTranscription:
         max_iter: int = 500,
         solver: str = "ipopt",
         hard_margins: bool = True,
+        turn: bool = False,
     ):
         if nodes < 2:
             raise SolverError(f"nodes must be >= 2, got {nodes}")
@@ -211,7 +218,7 @@ class DirectTranscription:
         self.nodes = N = nodes
         self.safety_epsilon = eps = safety_epsilon
         self.solver = solver
-        self.hard_margins = hard_margins
+        self.hard_margins, self.turn = hard_margins, turn
         node_lb = eps if hard_margins else -np.inf
         self.problem = prob = PursuitProblem(m)
 
@@ -220,14 +227,17 @@ class DirectTranscription:
         X, U, S, h, w, ref = nlp.X, nlp.U, nlp.S, nlp.h, nlp.w, nlp.ref
         step = prob.dynamics.map(N)(X, U)
         mid = X + 0.5 * h * step
-        opti.minimize(
-            h
-            * ca.sum2(prob.stage_cost_lifted.map(N)(mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N)))
+        cost = h * ca.sum2(
+            prob.stage_cost_lifted.map(N)(mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N))
         )
+        turn_par = opti.parameter(6) if turn else None
+        if turn_par is not None:
+            cost += prob.turn_cost(step, turn_par, h)
+        opti.minimize(cost)
         g, lbg, ubg = _stacked(self._constraint_blocks(nlp, step, mid, node_lb))
         opti.subject_to(opti.bounded(lbg, g, ubg))
         self._gap_rows = _gap_rows(m, N)
-        self._fn = _solver_function(opti, nlp, lbg == ubg, solver, tolerance, max_iter)
+        self._fn = _solver_function(opti, nlp, lbg == ubg, solver, tolerance, max_iter, turn_par)
         self.n_constraints = g.shape[0]
         self.build_time_s = time.perf_counter() - t_build
 
@@ -369,6 +379,7 @@ class DirectTranscription:
                 data.weights,
                 data.margins,
                 ref,
+                *([data.turn_parameters()] if self.turn else []),
                 z0,
                 np.zeros(self.n_constraints) if lam_g is None else lam_g,
             )

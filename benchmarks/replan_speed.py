@@ -6,7 +6,8 @@ Measures, on the paper's Ex. 2a (N = 50, one obstacle):
   open-loop plan (the whole multi-start search, default back end), and the
   warm replan the closed loop does (start moved 1 cm, warm start from the
   previous plan) with each back end, plus the median ``replans[].solve_time_s``
-  and ``build_time_s`` of a real closed-loop mission (solver cache emptied first);
+  and ``build_time_s`` of a real closed-loop mission (solver cache emptied first), with
+  ``solver.turn_rate`` on (``auto``, the closed-loop default) and off;
 * rockit 0.6.7 (multiple shooting, RK4) with fatrop and with IPOPT: build and
   warm re-solve through ``ocp.to_function``;
 * scipy ``solve_bvp`` on the PMP system, seeded from the direct solution;
@@ -76,9 +77,10 @@ def functions(compiled: bool, nodes=(12, 50)):
     clear_transcriptions()
     try:
         if compiled:
-            for n in nodes:
-                if not CondensedNewton(1, n).compile(wait=True):
-                    raise SystemExit("no C compiler: cannot measure the compiled functions")
+            for n in nodes:  # with and without the turn term (closed loop: solver.turn_rate)
+                for turn in (False, True):
+                    if not CondensedNewton(1, n, turn=turn).compile(wait=True):
+                        raise SystemExit("no C compiler: cannot measure the compiled functions")
             clear_transcriptions()
         yield
     finally:
@@ -124,10 +126,11 @@ def ours(data: ProblemData, reps: int) -> dict:
     return out
 
 
-def closed_loop_replans(compiled: bool) -> dict:
+def closed_loop_replans(compiled: bool, turn_rate: str = "auto") -> dict:
     raw = yaml.safe_load(EX2A.read_text())
     raw["name"] = "ex2a-closed-loop-bench"
     raw["controller"] = {"mode": "shrinking"}
+    raw.setdefault("solver", {})["turn_rate"] = turn_rate
     with functions(compiled):  # the mission's first plan reports its real build time
         mission = run_mission(scenario_from_dict(raw))
     warm = [r["solve_time_s"] for r in mission.replans if not r.get("multistart")]
@@ -272,13 +275,16 @@ def main() -> None:
     res["solve_bvp_status"] = bvp.status
     for compiled, tag in ((False, ""), (True, "_compiled")):
         res.update({f"closed_loop{tag}_{k}": v for k, v in closed_loop_replans(compiled).items()})
+        off = closed_loop_replans(compiled, "off")  # without the turn term (solver.turn_rate)
+        res.update({f"closed_loop_turn_off{tag}_{k}": v for k, v in off.items()})
     print("Ex. 2a, N = 50, one obstacle (medians, ms)")
     for key, value in res.items():
         print(f"  {key:34s} {value:.3f}" if isinstance(value, float) else f"  {key:34s} {value}")
     if "rockit_fatrop_warm_ms" in res:
         for tag in ("", "_compiled"):
-            ratio = res["rockit_fatrop_warm_ms"] / res[f"closed_loop{tag}_median_warm_replan_ms"]
-            print(f"  ratio rockit+fatrop warm / our closed-loop warm replan{tag}: {ratio:.2f}")
+            for loop in ("closed_loop", "closed_loop_turn_off"):
+                ratio = res["rockit_fatrop_warm_ms"] / res[f"{loop}{tag}_median_warm_replan_ms"]
+                print(f"  ratio rockit+fatrop warm / our {loop} warm replan{tag}: {ratio:.2f}")
     if not args.quick:
         with functions(compiled=False):  # one-off plans: what a fresh machine does
             rows_n = scaling_in_n(data)

@@ -245,7 +245,7 @@ class CondensedFunctions:
         turn_slots = slice(n_par, n_par + 6) if turn else None
         n_par += 6 if turn else 0
         path = _path(m, N, self.margin_slots, self.moving_slots, n_par, turn_slots)
-        opts = {"cse": False}
+        opts = {"cse": turn}  # the turn term's Hessian has many common subexpressions
         self._fgh, self._f, self.band_index = _cost_functions(
             path, m, N, safety_epsilon, opts, hard_margins
         )

@@ -49,13 +49,14 @@ check); this module is the loop (tracking, replan timing, interception, outcome)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Optional
 
 import numpy as np
 
 from ..evaluation.metrics import Metrics, compute_metrics
 from ..evaluation.results import outcome_of
+from ..evaluation.tracking import tracking_metrics
 from ..model.solution import FloatArray, PlanResult, Trajectory
 from ..planning.plan import Planner, default_planner
 from ..scenario import registry
@@ -154,6 +155,7 @@ class _Mission:
             if self.ctl.safety_filter
             else None
         )
+        self.speed = 0.0  # the last applied speed command, m/s
 
     def note(self, t: float, note: Note) -> None:
         self.log.append(LogEntry.stamp(t, note))
@@ -194,13 +196,16 @@ class _Mission:
     def replan(self, t: float) -> None:
         """One replan from the pose estimate; ``on_plan`` once the state is complete."""
         rp = self.replanner
-        start = self.robot.pose()[:2]
+        start, heading = self.robot.pose()[:2], self.robot.pose()[2]
+        velocity = self.speed * np.array([math.cos(heading), math.sin(heading)])
         names = [o.name for o in self.sc.obstacles]
         active = self.sensing.in_plan(self.history, names, t)
         target, obstacles = self.foresight.predictions(only=active)
         spreads = self.foresight.spreads(only=active)
         in_force = rp.reference
-        for note in rp.replan(t, start, target, obstacles, active=active, spreads=spreads):
+        for note in rp.replan(
+            t, start, target, obstacles, active=active, spreads=spreads, velocity=velocity
+        ):
             self.note(t, note)
         reference = rp.reference  # never None after a replan
         if self.on_plan is not None and reference is not None and reference is not in_force:
@@ -252,6 +257,7 @@ class _Mission:
                 wanted = self.guard(t, wanted, dt)
             cmd = robot.command(*wanted)
             commands.append((t, *cmd))
+            self.speed = cmd[0]
             robot.advance(min(dt, self.t_int - t))
             self.collect()
             state = robot.true_state()
@@ -278,7 +284,10 @@ class _Mission:
         executed = Trajectory(
             t=samples[:, 0], x=samples[:, 1], y=samples[:, 2], v=samples[:, 4], theta=samples[:, 3]
         )
-        metrics = compute_metrics(executed, self.sc)
+        metrics = replace(
+            compute_metrics(executed, self.sc),
+            **tracking_metrics(executed, rp.plans, commands, self.robot.max_turn_rate),
+        )
         outcome = outcome_of(rp.first_success, metrics)
         fallbacks = sum(r["fallback"] for r in rp.replans)
         text = (

@@ -248,13 +248,15 @@ class Replanner:
         obstacles: tuple,
         active: Optional[tuple[str, ...]] = None,
         spreads: Optional[tuple] = None,
+        velocity: Optional[np.ndarray] = None,
     ) -> list[Note]:
         """Replan at ``t`` s from ``start`` (m) against the predictions; adopt the plan or
         fall back, append the ``replans`` entry. Returns the log notes, in order.
 
         ``active`` names the obstacles the plan accounts for (``obstacles`` are theirs,
         in scenario order); None: all of them. ``spreads``: their position uncertainty
-        (:class:`~pursuit_ocp.mission.uncertainty.Spread`, same order), if known."""
+        (:class:`~pursuit_ocp.mission.uncertainty.Spread`, same order), if known.
+        ``velocity`` (2,) m/s is the robot's velocity vector now (:func:`replan_problem`)."""
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario
@@ -273,6 +275,7 @@ class Replanner:
             max_speed=self.max_speed,
             current=current,
             spreads=spreads,
+            velocity=velocity,
         )
         entry = self._entry(t, data)
         attempts = self._attempts(data)

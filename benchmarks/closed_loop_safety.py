@@ -1,7 +1,7 @@
 """Closed-loop safety and replan times on hard missions (issues 13 and 14).
 
 Usage: ``PURSUIT_OCP_JIT=0 python benchmarks/closed_loop_safety.py --n 200 --seed0 0
-[--workers 2] [--quiet]``
+[--workers 2] [--quiet] [--off MECHANISM ...]``
 
 Flies ``--n`` missions of :func:`pursuit_ocp.testing.hard_mission`, seeds
 ``seed0 .. seed0 + n - 1``, closed loop (:func:`pursuit_ocp.run_mission`, the
@@ -20,11 +20,15 @@ Prints one line per mission, then:
   and %; the outcomes;
 * the pooled ``replans[].solve_time_s`` of every replan after t = 0 (p50, p99,
   max) and of the first plans (t = 0: median, max), ms.
+
+``--off`` switches safety mechanisms off for the ablation (see :data:`OFF`): each
+name sets one key of ``controller`` or ``solver`` to its "off" value.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
@@ -37,12 +41,31 @@ from pursuit_ocp.testing import hard_mission
 
 #: A margin counts as entered when the executed path comes deeper than this, m.
 TOLERANCE = 1e-3
+#: ``--off`` name -> (section, key, value that switches the mechanism off).
+OFF = {
+    "safety_filter": ("controller", "safety_filter", False),
+    "plausible_intent": ("controller", "plausible_intent", False),
+    "risk": ("controller", "risk", None),
+    "tracking_allowance": ("controller", "tracking_allowance", 0.0),
+    "recovery": ("controller", "recovery", False),
+    "turn_rate": ("solver", "turn_rate", "off"),
+}
 
 
-def fly(seed: int) -> dict[str, Any]:
-    """One hard mission closed loop: its outcome, margin depth, miss and solve times."""
+def switched_off(scenario, names):
+    """``scenario`` with the mechanisms ``names`` (keys of :data:`OFF`) switched off."""
+    for name in names:
+        section, key, value = OFF[name]
+        part = dataclasses.replace(getattr(scenario, section), **{key: value})
+        scenario = dataclasses.replace(scenario, **{section: part})
+    return scenario
+
+
+def fly(job: tuple[int, tuple[str, ...]]) -> dict[str, Any]:
+    """One hard mission closed loop (seed, mechanisms off): outcome, depth, miss, times."""
+    seed, off = job
     t0 = time.perf_counter()
-    scenario = hard_mission(seed)
+    scenario = switched_off(hard_mission(seed), off)
     mission = run_mission(scenario)
     m = mission.metrics
     depth = max(o.margin - m.msm[o.name] for o in scenario.obstacles)
@@ -100,12 +123,13 @@ def main() -> None:
     ap.add_argument("--seed0", type=int, default=0, help="first mission seed")
     ap.add_argument("--workers", type=int, default=2, help="processes")
     ap.add_argument("--quiet", action="store_true", help="no line per mission")
+    ap.add_argument("--off", nargs="*", default=[], choices=sorted(OFF), help="ablation")
     args = ap.parse_args()
     t_all = time.perf_counter()
     seeds = range(args.seed0, args.seed0 + args.n)
     rows = []
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        for r in pool.map(fly, seeds):
+        for r in pool.map(fly, [(seed, tuple(args.off)) for seed in seeds]):
             rows.append(r)
             if not args.quiet:
                 print(
@@ -118,7 +142,8 @@ def main() -> None:
     for line in summary(rows):
         print(line)
     print(
-        f"seeds {args.seed0}-{args.seed0 + args.n - 1}, {args.workers} workers, "
+        f"seeds {args.seed0}-{args.seed0 + args.n - 1}, off: {', '.join(args.off) or 'none'}, "
+        f"{args.workers} workers, "
         f"{time.perf_counter() - t_all:.0f} s"
     )
 

@@ -76,6 +76,8 @@ def test_compact_leaves_the_additions_out_and_nothing_else(closed_loop, tmp_path
     assert all(not added & set(r) for r in compact["replans"])
 
     def masked(value, key=None):  # timings vary between runs; every other value must not
+        if key == "log":  # its lines quote solve times
+            return None
         if isinstance(value, dict):
             return {k: masked(v, k) for k, v in value.items() if k not in added or key != "replan"}
         if isinstance(value, list):

@@ -247,9 +247,6 @@ class ControllerConfig:
         A replan that starts inside a margin may not come closer (its margin starts at
         the current clearance); a target end inside a margin moves the plan's end to
         the nearest safe point. False: the old repair (margin shrunk to 90 %).
-    commitment : float
-        Hysteresis of the homotopy choice mid-mission: another passing side is taken
-        only if cheaper by this fraction (0: off).
     """
 
     mode: str = "open-loop"
@@ -274,7 +271,6 @@ class ControllerConfig:
     safety_filter: bool = True
     safety_lookahead: float = 1.0
     recovery: bool = True
-    commitment: float = 0.1
 
 
 @dataclass(frozen=True)

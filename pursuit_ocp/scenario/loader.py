@@ -238,7 +238,6 @@ _CONTROLLER = {
     "safety_filter": Key(BOOL),
     "safety_lookahead": Key(POSITIVE),
     "recovery": Key(BOOL),
-    "commitment": Key(NONNEG),
 }
 _PID = {
     "kp_v": Key(NONNEG),

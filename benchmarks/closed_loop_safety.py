@@ -49,6 +49,8 @@ OFF = {
     "tracking_allowance": ("controller", "tracking_allowance", 0.0),
     "recovery": ("controller", "recovery", False),
     "turn_rate": ("solver", "turn_rate", "off"),
+    "terminal_replans": ("controller", "terminal_replans", False),
+    "intent_selection": ("controller", "intent_selection", False),
 }
 
 

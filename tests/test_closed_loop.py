@@ -400,10 +400,12 @@ def test_ex3c_intercepts_with_one_replan_per_update_period():
     expected = sc.mission.t_int / sc.controller.replan_period  # 24.2
     assert expected - 1 <= len(mission.replans) <= expected + 2
     assert not any(r["fallback"] for r in mission.replans)
-    by_t = {round(r["t"], 2): r for r in mission.replans}
-    assert by_t[2.4]["v_max"] == 1.0 and by_t[9.6]["v_max"] == 1.8
-    assert by_t[9.6]["w_b"] == {"static-then-arc": 2.0, "accelerating": 0.2}
-    assert by_t[6.4]["v_max"] == 0.5
+    def first_after(t):  # replans follow the frames: the first one at or after t applies it
+        return next(r for r in mission.replans if r["t"] >= t - 1e-9)
+
+    assert first_after(2.4)["v_max"] == 1.0 and first_after(9.6)["v_max"] == 1.8
+    assert first_after(9.6)["w_b"] == {"static-then-arc": 2.0, "accelerating": 0.2}
+    assert first_after(6.4)["v_max"] == 0.5
     assert_commands_sane(mission)
 
 

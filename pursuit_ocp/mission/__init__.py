@@ -6,11 +6,13 @@
 :mod:`.replan` (one replan and the replan policy), :mod:`.replan_setup` (the replan
 problem from history), :mod:`.sensing` (the region of interest), :mod:`.loop` (run_mission),
 :mod:`.sources` (the measurement-source interface the loop reads from), :mod:`.events`
-(the structured log).
+(the structured log), :mod:`.foresight` (every object's prediction and its
+uncertainty, the predictor chosen on the object's own innovations).
 """
 
 from .camera import SimulatedCamera
 from .events import LOG_KINDS, LogEntry, Note
+from .foresight import Foresight, candidates
 from .history import MeasurementHistory
 from .intent import PREDICTORS, Prediction, predict
 from .loop import MODES, MissionResult, run_mission
@@ -29,6 +31,8 @@ from .sources import MeasurementSource, RobotCamera
 from .rules import Encounter, Settings, adapt_settings, classify_encounter, scheduled_settings
 
 __all__ = [
+    "Foresight",
+    "candidates",
     "SimulatedCamera",
     "LOG_KINDS",
     "LogEntry",

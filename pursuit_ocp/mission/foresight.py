@@ -15,21 +15,38 @@ Units: s, m, m/s^2.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Optional, Sequence
 
 import numpy as np
 
-from ..scenario.config import Scenario
+from ..model.solution import FloatArray
+from ..scenario.config import ControllerConfig, IntentConfig, Scenario
 from .history import TARGET, MeasurementHistory
 from .intent import Prediction, predict
 from .uncertainty import Spread, innovation_excess, model_accel, plausible, spread
 
-__all__ = ["Foresight", "INNOVATIONS", "PAST_PREDICTIONS"]
+__all__ = ["Foresight", "candidates", "INNOVATIONS", "PAST_PREDICTIONS", "MIN_INNOVATIONS"]
 
 #: How many of an object's newest innovations its model-error acceleration is taken from.
 INNOVATIONS = 16
 #: How many earlier predictions of an object each new sample is compared with.
 PAST_PREDICTIONS = 4
+#: Innovations every predictor needs before :func:`candidates` are compared.
+MIN_INNOVATIONS = 4
+
+
+def candidates(ctl: ControllerConfig) -> tuple[IntentConfig, ...]:
+    """The predictors compared on each object's own history (``controller.intent_selection``):
+    the configured one first; then a least-squares line over its window (the
+    lowest-variance predictor: best when noise dominates) and a least-squares parabola
+    over twice the window (best for smooth manoeuvres seen through little noise)."""
+    intent = ctl.intent
+    if not ctl.intent_selection:
+        return (intent,)
+    line = replace(intent, method="least-squares", degree=1, window=max(intent.window, 2))
+    parabola = replace(intent, method="least-squares", degree=2, window=2 * max(intent.window, 3))
+    return (intent, line, parabola)
 
 
 class Foresight:
@@ -50,8 +67,10 @@ class Foresight:
         self._count: dict[tuple[str, str], int] = {}
         self._prediction: dict[tuple[str, str], Prediction] = {}
         self._spread: dict[tuple[str, str], Spread] = {}
-        self._innovations: dict[tuple[str, str], list[tuple[float, float]]] = {}
-        self._earlier: dict[tuple[str, str], list[tuple[Prediction, Spread]]] = {}
+        self._innovations: dict[tuple[str, str], list[list[tuple[float, float, float]]]] = {}
+        self._earlier: dict[tuple[str, str], list[list[tuple[Prediction, Spread]]]] = {}
+        self._choice: dict[tuple[str, str], IntentConfig] = {}
+        self._candidates = candidates(scenario.controller)
 
     def update(self) -> bool:
         """Remake what new samples changed; True if anything did."""
@@ -65,27 +84,50 @@ class Foresight:
         return changed
 
     def _refresh(self, key: tuple[str, str]) -> None:
-        ctl, intent = self.ctl, self.ctl.intent
         times, positions = self.history.series(*key)
-        earlier = self._earlier.setdefault(key, [])
-        found = self._innovations.setdefault(key, [])
-        for t, z in zip(times[self._count.get(key, 0) :], positions[self._count.get(key, 0) :]):
-            for before, old in earlier:  # each new sample against the earlier predictions
-                noise = float(np.interp(t, old.grid, old.noise))
-                error = z - np.asarray(before(np.array([t])))[0]
-                found.append((innovation_excess(error, noise, self.sigma_m), t - before.t_last))
-        del found[:-INNOVATIONS]
+        seen = self._count.get(key, 0)
+        options = self._candidates
+        earlier = self._earlier.setdefault(key, [[] for _ in options])
+        found = self._innovations.setdefault(key, [[] for _ in options])
+        for i in range(len(options)):  # each new sample against each option's predictions
+            for t, z in zip(times[seen:], positions[seen:]):
+                for before, old in earlier[i]:
+                    noise = float(np.interp(t, old.grid, old.noise))
+                    error = z - np.asarray(before(np.array([t])))[0]
+                    excess = innovation_excess(error, noise, self.sigma_m)
+                    found[i].append((excess, t - before.t_last, float(error @ error)))
+            del found[i][:-INNOVATIONS]
+        made = [
+            self._option(intent, times, positions, found[i]) for i, intent in enumerate(options)
+        ]
+        best = self._choose(found)
+        self._prediction[key], self._spread[key] = made[best]
+        self._choice[key] = options[best]
+        if len(times) >= 2:  # a velocity is known: its errors measure the model's
+            for i, (pred, sp) in enumerate(made):
+                earlier[i].append((pred, sp))
+                del earlier[i][:-PAST_PREDICTIONS]
+
+    def _option(
+        self,
+        intent: IntentConfig,
+        times: FloatArray,
+        positions: FloatArray,
+        found: list[tuple[float, float, float]],
+    ) -> tuple[Prediction, Spread]:
+        """One predictor's prediction of a history and its spread."""
+        ctl = self.ctl
         pred = predict(times, positions, intent)
         guard = (  # the degree is trusted one sample period ahead, then a line
             min(intent.horizon, ctl.sample_period)
-            if ctl.plausible_intent and intent.method != "kalman"
+            if ctl.plausible_intent and intent.method != "kalman" and intent.degree > 1
             else None
         )
         if guard is not None:
-            pred = plausible(pred, times, positions, guard)
-        accel = model_accel([e for e, _ in found], [tau for _, tau in found])
-        self._prediction[key] = pred
-        self._spread[key] = spread(
+            w = max(intent.window, 2)  # the line over the predictor's own window
+            pred = plausible(pred, times[-w:], positions[-w:], guard)
+        accel = model_accel([e for e, _, _ in found], [tau for _, tau, _ in found])
+        sp = spread(
             times,
             intent,
             sigma_m=self.sigma_m,
@@ -94,9 +136,18 @@ class Foresight:
             horizon=ctl.uncertainty_horizon,
             guard=guard,
         )
-        if pred.n_samples >= 2:  # a velocity is known: its errors measure the model's
-            earlier.append((pred, self._spread[key]))
-            del earlier[:-PAST_PREDICTIONS]
+        return pred, sp
+
+    def _choose(self, found: list[list[tuple[float, float, float]]]) -> int:
+        """The option whose recent innovations are smallest (mean squared error over the
+        same samples and look-aheads, so the comparison is fair); the configured one
+        until every option has :data:`MIN_INNOVATIONS`."""
+        counts = [len(f) for f in found]
+        if len(found) == 1 or min(counts) < MIN_INNOVATIONS:
+            return 0
+        n = min(counts)
+        scores = [float(np.mean([sq for _, _, sq in f[-n:]])) for f in found]
+        return int(np.argmin(scores))
 
     def predictions(
         self, only: Optional[Sequence[str]] = None

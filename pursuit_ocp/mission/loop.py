@@ -156,6 +156,7 @@ class _Mission:
             else None
         )
         self.speed = 0.0  # the last applied speed command, m/s
+        self._frames_planned = 0  # target frames the newest plan was made from
 
     def note(self, t: float, note: Note) -> None:
         self.log.append(LogEntry.stamp(t, note))
@@ -201,6 +202,7 @@ class _Mission:
         names = [o.name for o in self.sc.obstacles]
         active = self.sensing.in_plan(self.history, names, t)
         target, obstacles = self.foresight.predictions(only=active)
+        self._frames_planned = self.history.count(*TARGET)
         spreads = self.foresight.spreads(only=active)
         in_force = rp.reference
         for note in rp.replan(
@@ -223,7 +225,9 @@ class _Mission:
         if early:  # the first velocity estimate is available
             self.note(t, Note("early-replan", "second camera frame in: early replan"))
             self.replan(t)
-        elif t >= next_replan - _EPS:
+            if ctl.terminal_replans:  # the schedule follows the frames from here on
+                next_replan = t + ctl.replan_period
+        elif t >= next_replan - _EPS or self._terminal_frame(t, next_replan):
             if self.replanner.current is None or self.t_int - t >= ctl.min_horizon:
                 self.replan(t)
                 next_replan = t + ctl.replan_period
@@ -235,6 +239,17 @@ class _Mission:
                 self.note(t, Note("final", text))
                 next_replan = math.inf
         return next_replan
+
+    def _terminal_frame(self, t: float, next_replan: float) -> bool:
+        """A new target frame in the last stretch, where the schedule has no replan left
+        (the next one would fall within ``min_horizon`` of T_int): replan on it."""
+        ctl = self.ctl
+        return (
+            ctl.terminal_replans
+            and self.t_int - next_replan < ctl.min_horizon - _EPS
+            and self.t_int - t >= ctl.min_horizon
+            and self.history.count(*TARGET) > self._frames_planned
+        )
 
     def run(self) -> MissionResult:
         robot, sc, rp = self.robot, self.sc, self.replanner

@@ -157,7 +157,7 @@ def spread(
     unit[t.size - k :, :] = np.eye(k)
     weights = predict(t, unit, intent)
     if guard is not None:
-        weights = plausible(weights, t, unit, guard, capped=False)
+        weights = plausible(weights, t[-k:], unit[-k:], guard, capped=False)
     noise = sigma_m * np.sqrt(np.sum(weights(grid) ** 2, axis=1))
     return Spread(grid, np.hypot(noise, 0.5 * accel * tau**2), noise, float(accel))
 

@@ -247,6 +247,13 @@ class ControllerConfig:
         A replan that starts inside a margin may not come closer (its margin starts at
         the current clearance); a target end inside a margin moves the plan's end to
         the nearest safe point. False: the old repair (margin shrunk to 90 %).
+    terminal_replans : bool
+        Replan on every new target frame once the schedule has no replan left before
+        ``min_horizon``; the schedule restarts at the early replan (a frame delivery).
+    intent_selection : bool
+        Each object is predicted by whichever of the configured predictor, a
+        least-squares line and a least-squares parabola has erred least on its own
+        recent samples (:func:`~pursuit_ocp.mission.foresight.candidates`).
     """
 
     mode: str = "open-loop"
@@ -271,6 +278,8 @@ class ControllerConfig:
     safety_filter: bool = True
     safety_lookahead: float = 1.0
     recovery: bool = True
+    terminal_replans: bool = True
+    intent_selection: bool = True
 
 
 @dataclass(frozen=True)

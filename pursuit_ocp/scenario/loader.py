@@ -238,6 +238,8 @@ _CONTROLLER = {
     "safety_filter": Key(BOOL),
     "safety_lookahead": Key(POSITIVE),
     "recovery": Key(BOOL),
+    "terminal_replans": Key(BOOL),
+    "intent_selection": Key(BOOL),
 }
 _PID = {
     "kp_v": Key(NONNEG),

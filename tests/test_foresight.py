@@ -1,0 +1,107 @@
+"""The estimator: the predictor chosen on each object's own innovations, and frame-driven
+replans in the last stretch (controller.intent_selection, controller.terminal_replans)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pursuit_ocp import load_scenario, run_mission
+from pursuit_ocp.mission import Foresight, Measurement, MeasurementHistory, candidates
+from pursuit_ocp.testing import hard_mission
+
+PERIOD = 0.4
+
+
+def _watch(sc, law, n: int, noise: float, seed: int) -> Foresight:
+    """A Foresight that watched ``n`` frames, one by one, of one obstacle moving by
+    ``law(t) -> (2,)``, every PERIOD s with noise (a static target beside it)."""
+    rng = np.random.default_rng(seed)
+    history = MeasurementHistory(["o"])
+    foresight = Foresight(sc, history)
+    for k in range(n):
+        t = k * PERIOD
+        z = np.asarray(law(t), dtype=float) + rng.normal(0.0, noise, 2)
+        target = Measurement(t, "target", "", np.zeros(2))
+        history.collect([target, Measurement(t, "obstacle", "o", z)])
+        foresight.update()
+    return foresight
+
+
+def _scenario(noise: float, selection: bool):
+    sc = hard_mission(3)
+    sc = dataclasses.replace(sc, robot=dataclasses.replace(sc.robot, camera_std=noise))
+    ctl = dataclasses.replace(sc.controller, intent_selection=selection, sample_period=PERIOD)
+    return dataclasses.replace(sc, controller=ctl)
+
+
+def _error(law, noise: float, selection: bool, ahead: float, seeds=range(40)) -> float:
+    """RMS error (m) of the obstacle's prediction ``ahead`` s past its 12th frame."""
+    errors = []
+    for seed in seeds:
+        sc = _scenario(noise, selection)
+        _, (pred,) = _watch(sc, law, 12, noise, seed).predictions()
+        t = np.array([11 * PERIOD + ahead])
+        errors.append(np.linalg.norm(pred(t)[0] - law(t[0])))
+    return float(np.sqrt(np.mean(np.square(errors))))
+
+
+def test_candidates_are_the_configured_predictor_first():
+    sc = hard_mission(3)
+    options = candidates(sc.controller)
+    assert options[0] == sc.controller.intent
+    assert [(o.method, o.degree) for o in options[1:]] == [
+        ("least-squares", 1),
+        ("least-squares", 2),
+    ]
+    off = dataclasses.replace(sc.controller, intent_selection=False)
+    assert candidates(off) == (sc.controller.intent,)
+
+
+def test_noisy_straight_motion_is_predicted_better_with_selection():
+    """Through 5 cm of noise the paper's degree-2 polynomial amplifies noise; the line the
+    selection falls back to is the least-variance unbiased predictor of straight motion."""
+
+    def law(t):
+        return np.array([0.6 * t, -0.3 * t])
+
+    chosen, configured = _error(law, 0.05, True, 1.0), _error(law, 0.05, False, 1.0)
+    assert chosen < 0.7 * configured
+    # the line's own noise, ~ sigma sqrt(sum w^2) over 4 samples one second ahead, per axis
+    assert chosen < 0.05 * 3.0
+
+
+def test_exact_parabolic_motion_is_reproduced_with_selection():
+    """Without noise, uniformly accelerating motion is a parabola: the selection must pick a
+    degree-2 predictor, which reproduces it exactly within the guard (one sample period)."""
+
+    def law(t):
+        return np.array([0.2 * t + 0.05 * t**2, 1.0 - 0.1 * t**2])
+
+    assert _error(law, 1e-9, True, 0.3, seeds=range(3)) < 1e-6
+
+
+def _frame_deliveries(sc, t_end: float) -> np.ndarray:
+    k = np.arange(0, int(t_end / sc.controller.sample_period) + 2)
+    return k * sc.controller.sample_period + sc.robot.camera_latency
+
+
+@pytest.mark.parametrize("terminal", [True, False])
+def test_replans_follow_the_frames_and_the_last_one_uses_the_last_usable_frame(terminal):
+    sc = load_scenario("scenarios/ex3c-multiphase.yaml")
+    ctl = dataclasses.replace(sc.controller, terminal_replans=terminal)
+    sc = dataclasses.replace(sc, controller=ctl)
+    mission = run_mission(sc)
+    times = np.array([r["t"] for r in mission.replans])
+    t_int, floor = sc.mission.t_int, ctl.min_horizon
+    frames = _frame_deliveries(sc, t_int)
+    on_frame = np.min(np.abs(times[1:, None] - frames[None, :]), axis=1) < 1e-6
+    if terminal:
+        assert on_frame.all()  # every replan after t = 0 runs on a frame just delivered
+        usable = frames[t_int - frames >= floor - 1e-9]
+        assert times[-1] == pytest.approx(usable[-1])  # and the last on the last usable one
+    else:
+        gaps = np.diff(times[times > times[1] + 1e-9])
+        assert np.allclose(gaps, ctl.replan_period)

@@ -105,3 +105,22 @@ def test_replans_follow_the_frames_and_the_last_one_uses_the_last_usable_frame(t
     else:
         gaps = np.diff(times[times > times[1] + 1e-9])
         assert np.allclose(gaps, ctl.replan_period)
+
+
+def test_an_end_out_of_reach_is_pulled_onto_the_reachable_disk():
+    """The plan's end moves along the line to the predicted end, to the distance a straight
+    run at REACH_SHARE of the saturation speed covers by T_int; only the last END_BLEND s
+    of the prediction change; an end within reach is left alone."""
+    from pursuit_ocp.mission.recovery import END_BLEND, REACH_SHARE, reachable_terminal
+
+    def target(t):
+        t = np.atleast_1d(t)
+        return np.column_stack([4.0 + 0.0 * t, 3.0 + 0.0 * t])  # 5 m from the origin
+
+    notes: list = []
+    moved = reachable_terminal(1.0, 3.0, np.zeros(2), target, 1.5, notes)
+    reach = REACH_SHARE * 1.5 * 2.0
+    assert moved(np.array([3.0]))[0] == pytest.approx(np.array([4.0, 3.0]) * reach / 5.0)
+    assert moved(np.array([3.0 - END_BLEND - 0.1]))[0] == pytest.approx([4.0, 3.0])
+    assert [n.kind for n in notes] == ["adjust"]
+    assert reachable_terminal(0.0, 3.0, np.zeros(2), target, 2.0, notes) is target

@@ -14,6 +14,8 @@
   interception at T_int cannot be safe: the plan ends at the nearest safe point
   (the end pushed radially out of every such margin), blended in over the last
   :data:`END_BLEND` s of the target's prediction, and the outcome may be ``missed``.
+* :func:`reachable_terminal` -- likewise when the predicted end is out of reach: the
+  plan ends at the reachable point nearest it instead of the replan being skipped.
 
 Units: s, m.
 """
@@ -29,12 +31,23 @@ from ..scenario.config import Scenario
 from .events import Note
 from .uncertainty import Spread, chance_radius
 
-__all__ = ["planning_margins", "recovery_margins", "safe_terminal", "END_BLEND", "RECOVERY_SLACK"]
+__all__ = [
+    "planning_margins",
+    "recovery_margins",
+    "safe_terminal",
+    "reachable_terminal",
+    "END_BLEND",
+    "RECOVERY_SLACK",
+    "REACH_SHARE",
+]
 
 #: The moved end point is blended into the target's prediction over this last stretch, s.
 END_BLEND = 1.0
 #: A recovering replan's margin sits this far below the current clearance, m.
 RECOVERY_SLACK = 2e-3
+#: Share of the saturation speed a straight run to the plan's end may need (the rest is
+#: room for turning and the speed barrier); a farther end is pulled within it.
+REACH_SHARE = 0.85
 #: How far outside a margin the moved end point is put, m.
 _END_SPARE = 0.02
 
@@ -166,6 +179,45 @@ def safe_terminal(
         f"nearest safe point, {float(np.hypot(*shift)):.3f} m from it (no safe interception)"
     )
     notes.append(Note("adjust", text, {"names": list(dict.fromkeys(hit)), "end": moved.tolist()}))
+    return _moved_end(target, shift, t_int)
+
+
+def reachable_terminal(
+    t: float,
+    t_int: float,
+    start: FloatArray,
+    target: Callable[[FloatArray], FloatArray],
+    max_speed: float,
+    notes: list[Note],
+) -> Callable[[FloatArray], FloatArray]:
+    """The target prediction, its end pulled toward ``start`` onto the disk the robot can
+    reach at :data:`REACH_SHARE` of ``max_speed`` (m/s) by ``t_int`` (s) when it lies beyond;
+    unchanged otherwise.
+
+    A replan whose end cannot be reached has no solution: rather than keep an older
+    plan (which ends further off), the plan ends at the reachable point nearest the
+    predicted end, and later replans on newer data may find the target within reach.
+    """
+    end = np.asarray(target(np.array([t_int])))[0]
+    away = end - np.asarray(start, dtype=float)
+    dist, reach = float(np.hypot(*away)), REACH_SHARE * max_speed * max(t_int - t, 0.0)
+    if dist <= reach:
+        return target
+    moved = np.asarray(start, dtype=float) + away * (reach / dist)
+    text = (
+        f"the predicted target end is {dist:.3f} m away, beyond reach ({reach:.3f} m at "
+        f"{REACH_SHARE:g} x {max_speed:.3g} m/s): the plan ends at the reachable point nearest "
+        f"it, {dist - reach:.3f} m short"
+    )
+    notes.append(Note("adjust", text, {"end": moved.tolist(), "short": dist - reach}))
+    return _moved_end(target, moved - end, t_int)
+
+
+def _moved_end(
+    target: Callable[[FloatArray], FloatArray], shift: FloatArray, t_int: float
+) -> Callable[[FloatArray], FloatArray]:
+    """``target`` with its end moved by ``shift`` (m), blended in over the last
+    :data:`END_BLEND` s before ``t_int``."""
 
     def shifted(t: FloatArray) -> FloatArray:
         tq = np.asarray(t, dtype=float)

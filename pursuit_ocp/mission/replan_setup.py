@@ -23,7 +23,7 @@ from ..model.solution import Trajectory
 from ..scenario.config import Scenario
 from .events import Note
 from .intent import Prediction
-from .recovery import planning_margins, recovery_margins, safe_terminal
+from .recovery import planning_margins, reachable_terminal, recovery_margins, safe_terminal
 from .uncertainty import Spread
 from .rules import LOOKAHEAD, Settings, adapt_settings, classify_encounter, scheduled_settings
 
@@ -85,6 +85,7 @@ def replan_problem(
             scenario, t, start, target, obstacles, settings, margins, max_speed, current, notes
         )
     if ctl.recovery:
+        target = reachable_terminal(t, t_int, start, target, max_speed, notes)  # type: ignore[assignment]
         target = safe_terminal(scenario, target, obstacles, margins, notes)  # type: ignore[assignment]
         route_t, route = _route(t, t_int, start, target, current)
         inflated = planning_margins(scenario, route_t, route, obstacles, margins, spreads)

@@ -51,6 +51,7 @@ OFF = {
     "turn_rate": ("solver", "turn_rate", "off"),
     "terminal_replans": ("controller", "terminal_replans", False),
     "intent_selection": ("controller", "intent_selection", False),
+    "calibrate_spread": ("controller", "calibrate_spread", False),
 }
 
 

@@ -7,7 +7,8 @@ seed0 + n - 1``) the mission's own camera (:class:`pursuit_ocp.mission.Simulated
 its noise, period and latency) measures every obstacle, and the mission's estimator
 (:class:`pursuit_ocp.mission.foresight.Foresight`: the predictions and their
 :class:`~pursuit_ocp.mission.uncertainty.Spread`) runs on what has been delivered. At every
-replan time ``t = 0, T_u, 2 T_u, ...`` (``T_u = controller.replan_period``), each
+frame delivery at least ``T_u = controller.replan_period`` after the previous one judged
+(the loop's replan times; the estimator itself updates at every delivery), each
 obstacle's prediction is compared with its true position at the look-aheads
 ``t, t + step, ...`` up to ``controller.uncertainty_horizon`` past its newest sample (and
 T_int): a true position is *covered* when it lies within the chance radius
@@ -37,8 +38,16 @@ def mission_coverage(seed: int, step: float) -> list[tuple[str, float, bool, flo
     foresight = Foresight(sc, history)
     camera = SimulatedCamera.from_scenario(sc)
     rows = []
-    for t in np.arange(0.0, sc.mission.t_int - 1e-9, ctl.replan_period):
-        history.collect(camera.take(float(t)))
+    # the estimator runs at every frame delivery, as in the loop; judged at each delivery
+    # at least one replan period after the previous judgement (the loop's replan times)
+    judged = -np.inf
+    for t in np.arange(0.0, sc.mission.t_int - 1e-9, sc.robot.sim_step):
+        frames = camera.take(float(t))
+        history.collect(frames)
+        foresight.update()
+        if not frames or t < judged + ctl.replan_period - 1e-9:
+            continue
+        judged = t
         _, predictions = foresight.predictions()
         for o, pred, spread in zip(sc.obstacles, predictions, foresight.spreads()):
             end = min(sc.mission.t_int, pred.t_last + ctl.uncertainty_horizon)

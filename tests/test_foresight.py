@@ -124,3 +124,39 @@ def test_an_end_out_of_reach_is_pulled_onto_the_reachable_disk():
     assert moved(np.array([3.0 - END_BLEND - 0.1]))[0] == pytest.approx([4.0, 3.0])
     assert [n.kind for n in notes] == ["adjust"]
     assert reachable_terminal(0.0, 3.0, np.zeros(2), target, 2.0, notes) is target
+
+
+def _staircase(t: float) -> np.ndarray:
+    """0.8 m/s along x for 1.2 s, then along y for 1.2 s, and so on: every turn is a jump
+    in velocity that no polynomial predictor foresees."""
+    k = np.floor(t / 1.2)
+    r = t - 1.2 * k
+    x = np.ceil(k / 2) * 1.2 + (r if k % 2 == 0 else 0.0)
+    y = np.floor(k / 2) * 1.2 + (r if k % 2 == 1 else 0.0)
+    return 0.8 * np.array([x, y])
+
+
+@pytest.mark.parametrize("calibrate", [True, False])
+def test_calibrated_spread_covers_motion_the_predictors_cannot_foresee(calibrate):
+    """Ground truth: the share of true positions 0.2-1.6 s past the 16th frame inside the
+    chance radius. Calibrated on the object's own innovations (split-conformal) it is at
+    least the nominal 1 - risk, less 2 points; the model's own spread falls far short."""
+    from pursuit_ocp.mission.uncertainty import chance_radius
+
+    sc = _scenario(0.02, True)
+    sc = dataclasses.replace(
+        sc, controller=dataclasses.replace(sc.controller, calibrate_spread=calibrate)
+    )
+    covered = []
+    for seed in range(30):
+        foresight = _watch(sc, _staircase, 16, 0.02, seed)
+        _, (pred,) = foresight.predictions()
+        (spread,) = foresight.spreads()
+        tq = 15 * PERIOD + np.arange(0.2, 1.61, 0.2)
+        err = np.hypot(*(pred(tq) - np.array([_staircase(x) for x in tq])).T)
+        covered.extend(err <= chance_radius(spread(tq), sc.controller.risk))
+    share = float(np.mean(covered))
+    if calibrate:
+        assert share >= 1.0 - sc.controller.risk - 0.02
+    else:
+        assert share < 0.8

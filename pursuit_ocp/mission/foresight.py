@@ -15,6 +15,7 @@ Units: s, m, m/s^2.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Optional, Sequence
 
@@ -26,12 +27,21 @@ from .history import TARGET, MeasurementHistory
 from .intent import Prediction, predict
 from .uncertainty import Spread, innovation_excess, model_accel, plausible, spread
 
-__all__ = ["Foresight", "candidates", "INNOVATIONS", "PAST_PREDICTIONS", "MIN_INNOVATIONS"]
+__all__ = [
+    "Foresight",
+    "candidates",
+    "INNOVATIONS",
+    "PAST_PREDICTIONS",
+    "MIN_INNOVATIONS",
+    "CALIBRATION",
+]
 
 #: How many of an object's newest innovations its model-error acceleration is taken from.
 INNOVATIONS = 16
 #: How many earlier predictions of an object each new sample is compared with.
 PAST_PREDICTIONS = 4
+#: How many of an object's newest innovations calibrate its spread (``calibrate_spread``).
+CALIBRATION = 40
 #: Innovations every predictor needs before :func:`candidates` are compared.
 MIN_INNOVATIONS = 4
 
@@ -70,6 +80,7 @@ class Foresight:
         self._innovations: dict[tuple[str, str], list[list[tuple[float, float, float]]]] = {}
         self._earlier: dict[tuple[str, str], list[list[tuple[Prediction, Spread]]]] = {}
         self._choice: dict[tuple[str, str], IntentConfig] = {}
+        self._ratios: dict[tuple[str, str], list[list[float]]] = {}
         self._candidates = candidates(scenario.controller)
 
     def update(self) -> bool:
@@ -89,6 +100,7 @@ class Foresight:
         options = self._candidates
         earlier = self._earlier.setdefault(key, [[] for _ in options])
         found = self._innovations.setdefault(key, [[] for _ in options])
+        ratios = self._ratios.setdefault(key, [[] for _ in options])
         for i in range(len(options)):  # each new sample against each option's predictions
             for t, z in zip(times[seen:], positions[seen:]):
                 for before, old in earlier[i]:
@@ -96,12 +108,20 @@ class Foresight:
                     error = z - np.asarray(before(np.array([t])))[0]
                     excess = innovation_excess(error, noise, self.sigma_m)
                     found[i].append((excess, t - before.t_last, float(error @ error)))
+                    ratios[i].append(self._unexplained(error, old, t, t - before.t_last))
             del found[i][:-INNOVATIONS]
+            del ratios[i][:-CALIBRATION]
         made = [
             self._option(intent, times, positions, found[i]) for i, intent in enumerate(options)
         ]
         best = self._choose(found)
-        self._prediction[key], self._spread[key] = made[best]
+        pred, base = made[best]
+        drift = self._calibration(ratios[best])
+        self._prediction[key] = pred
+        if drift > 0.0:  # a velocity error the base model does not explain, grown linearly
+            tau = base.grid - base.grid[0]
+            base = replace(base, sigma=np.hypot(base.sigma, drift * tau))
+        self._spread[key] = base
         self._choice[key] = options[best]
         if len(times) >= 2:  # a velocity is known: its errors measure the model's
             for i, (pred, sp) in enumerate(made):
@@ -137,6 +157,29 @@ class Foresight:
             guard=guard,
         )
         return pred, sp
+
+    def _unexplained(self, error: FloatArray, old: Spread, t: float, tau: float) -> float:
+        """The velocity error (m/s, per axis) one innovation needs beyond ``old``'s spread
+        for its chance radius to hold it: ``sqrt(max(|e|^2 / c^2 - sigma^2, 0)) / tau``
+        with ``c`` the chance radius per sigma (0 without ``controller.risk``)."""
+        if self.ctl.risk is None or tau <= 0.0:
+            return 0.0
+        c2 = -2.0 * math.log(self.ctl.risk)
+        sigma = float(old(np.array([t]))[0])
+        return math.sqrt(max(float(error @ error) / c2 - sigma**2, 0.0)) / tau
+
+    def _calibration(self, needed: list[float]) -> float:
+        """The velocity-error std (m/s) to add, growing linearly with the look-ahead, so
+        that the chance radius holds the object's own recent innovations at the chance
+        level (split-conformal: the finite-sample ``(1 - risk)`` quantile of what each
+        innovation needed, :meth:`_unexplained`); 0 until 2 x :data:`MIN_INNOVATIONS`
+        are in, or with ``calibrate_spread`` off."""
+        risk = self.ctl.risk
+        if not self.ctl.calibrate_spread or risk is None or len(needed) < 2 * MIN_INNOVATIONS:
+            return 0.0
+        n = len(needed)
+        level = min(np.ceil((n + 1) * (1.0 - risk)) / n, 1.0)
+        return float(np.quantile(needed, level, method="higher"))
 
     def _choose(self, found: list[list[tuple[float, float, float]]]) -> int:
         """The option whose recent innovations are smallest (mean squared error over the

@@ -35,11 +35,14 @@ objects outside it are not measured (``roi-enter:`` / ``roi-exit:`` lines), and 
 obstacle is in the plan from its first measurement until it goes stale
 (:mod:`~pursuit_ocp.mission.sensing`).
 
-Problem repairs, logged when they happen: the barrier is capped at the
+Problem adjustments, logged when they happen: the barrier is capped at the
 robot's saturation speed and raised (up to it) when the predicted target end
-is out of reach; an obstacle margin that the start or the predicted target
-end already violates (prediction or odometry error) is shrunk to 90 % of
-that distance for this replan. Nothing here prints; the log is data.
+is far; margins are never shrunk to make a replan feasible (a start inside a
+margin is a recovery, a target end inside one or out of reach moves the plan's
+end: :mod:`~pursuit_ocp.mission.recovery`). Replans run on the camera frames:
+the schedule restarts at the early replan, and in the last stretch every new
+target frame is replanned on (``controller.terminal_replans``). Nothing here
+prints; the log is data.
 
 The pieces: :mod:`~pursuit_ocp.mission.history` (measurements and predictions),
 :mod:`~pursuit_ocp.mission.replan` (the problem, the replan policy, the acceptance

@@ -1,11 +1,12 @@
 """The problem of one replan, from the robot's position to the predicted target at T_int.
 
 * :func:`replan_problem` -- pure: the :class:`~pursuit_ocp.model.problem.ProblemData`
-  of a replan, with the silent problem repairs (the barrier capped at the
-  saturation speed and raised when the predicted target end is out of reach; a
-  margin the start or the predicted end already violates shrunk to 90 % of that
-  distance; with ``controller.adaptive_rules`` the encounter rules of
-  :mod:`~pursuit_ocp.mission.rules`) returned as log notes.
+  of a replan, with its adjustments (the barrier capped at the saturation speed
+  and raised when the predicted target end is far; with ``controller.recovery``
+  the margins and the end of :mod:`~pursuit_ocp.mission.recovery`; with
+  ``controller.adaptive_rules`` the encounter rules of
+  :mod:`~pursuit_ocp.mission.rules`) returned as log notes. No margin is ever
+  shrunk to make a replan feasible.
 
 :mod:`~pursuit_ocp.mission.replan` (the replan policy) re-exports it.
 
@@ -87,13 +88,14 @@ def replan_problem(
     if ctl.recovery:
         target = reachable_terminal(t, t_int, start, target, max_speed, notes)  # type: ignore[assignment]
         target = safe_terminal(scenario, target, obstacles, margins, notes)  # type: ignore[assignment]
-        route_t, route = _route(t, t_int, start, target, current)
-        inflated = planning_margins(scenario, route_t, route, obstacles, margins, spreads)
+    route_t, route = _route(t, t_int, start, target, current)
+    inflated = planning_margins(scenario, route_t, route, obstacles, margins, spreads)
+    if ctl.recovery:
         margins = recovery_margins(scenario, t, start, target, obstacles, margins, inflated, notes)
+    else:  # no recovery: the inflated margins as they are, even if the start violates one
+        margins = inflated
     end = np.asarray(target(np.array([t_int])))[0]
     v_max = _speed_limit(settings.v_max, start, end, t_int - t, max_speed, notes)
-    if not ctl.recovery:
-        _repair_margins(scenario, t, start, end, obstacles, margins, notes)
     data = ProblemData(
         start=np.asarray(start, dtype=float),
         t0=float(t),
@@ -167,22 +169,3 @@ def _speed_limit(v_max: float, start, end, horizon: float, max_speed: float, not
         )
         v_max = max(raised, v_max)
     return v_max
-
-
-def _repair_margins(scenario, t, start, end, obstacles, margins, notes) -> None:
-    """Shrink (in place) a margin the start or the predicted end already violates."""
-    t_int = scenario.mission.t_int
-    for i, obs in enumerate(obstacles):
-        name = scenario.obstacles[i].name
-        for when, p in ((t, start), (t_int, end)):
-            d = float(np.hypot(*(p - np.asarray(obs(np.array([when])))[0])))
-            if d <= margins[i] * 1.01:
-                what = "the start" if when == t else "the predicted target end"
-                notes.append(
-                    Note(
-                        "adjust",
-                        f"{what} is {d:.3f} m from predicted {name!r}: margin "
-                        f"{margins[i]:.3f} -> {0.9 * d:.3f} m for this replan",
-                    )
-                )
-                margins[i] = 0.9 * d

@@ -14,8 +14,12 @@ set is "a backup exists" (the invariant set of the backups).
 
 A safe tracked command passes unchanged. Otherwise the layer takes the safe
 command nearest to it (scaled distance in ``v`` and ``omega``) from a grid of
-candidates; if none is safe, the one whose best backup keeps ``h`` highest (the
-least-bad escape, e.g. a stop when everything else closes in). Rollouts use the
+candidates; if none is safe, the nearest that keeps the margins inflated by half the
+chance radius, then the nominal margins about the predicted positions (the chance
+constraint relaxed toward the best estimate, :data:`RELAXATION`: an escape from an
+inflated margin must not run into the obstacle itself); if none does, the
+one whose best backup keeps ``h`` to the nominal margins highest (the least-bad
+escape, e.g. a stop when everything else closes in). Rollouts use the
 robot's limits (speed, turn rate, acceleration) with :data:`SUBSTEP` s Euler steps.
 
 Units: s, m, m/s, rad, rad/s.
@@ -32,7 +36,15 @@ from ..model.solution import FloatArray
 from .intent import Prediction
 from .uncertainty import Spread, chance_radius
 
-__all__ = ["SafetyLayer", "Verdict", "COMMIT", "SUBSTEP", "BACKUP_SPEEDS", "BACKUP_TURNS"]
+__all__ = [
+    "SafetyLayer",
+    "Verdict",
+    "COMMIT",
+    "SUBSTEP",
+    "BACKUP_SPEEDS",
+    "BACKUP_TURNS",
+    "RELAXATION",
+]
 
 #: How long a checked command is assumed held before a backup takes over, s.
 COMMIT = 0.1
@@ -42,6 +54,8 @@ SUBSTEP = 0.05
 BACKUP_SPEEDS = (0.0, 0.5, 1.0)
 #: Backup turn rates, as shares of the robot's turn-rate limit.
 BACKUP_TURNS = (-1.0, -0.5, 0.0, 0.5, 1.0)
+#: Shares of the chance radius tried in turn when no candidate keeps the whole of it.
+RELAXATION = (1.0, 0.5, 0.0)
 #: Candidate commands of the search: speeds and turn rates, as shares of the limits.
 _CANDIDATE_SPEEDS = np.linspace(0.0, 1.0, 6)
 _CANDIDATE_TURNS = np.linspace(-1.0, 1.0, 9)
@@ -160,15 +174,23 @@ class SafetyLayer:
         worst = self._best_backup(state, np.array([command], dtype=float), obs[:, 1:], wall[:, 1:])
         if worst[0] >= floor:
             return Verdict(tuple(command), False, h0, float(worst[0]), name)  # type: ignore[arg-type]
-        scores = self._best_backup(state, self._candidates, obs[:, 1:], wall[:, 1:])
-        safe = scores >= floor
-        if np.any(safe):
-            dist = ((self._candidates[:, 0] - command[0]) / self.v_lim) ** 2 + (
-                (self._candidates[:, 1] - command[1]) / self.w_lim
-            ) ** 2
-            k = int(np.argmin(np.where(safe, dist, np.inf)))
+        dist = ((self._candidates[:, 0] - command[0]) / self.v_lim) ** 2 + (
+            (self._candidates[:, 1] - command[1]) / self.w_lim
+        ) ** 2
+        # the inflated margins first; if no candidate keeps them, less of the inflation, down
+        # to the nominal margins about the predicted positions (the best estimate)
+        nominal = np.asarray(margins, dtype=float)[:, None]
+        for share in RELAXATION:
+            walls = nominal + share * (wall - nominal)
+            gap = np.hypot(*(np.asarray(state[:2]) - obs[:, 0]).T) - walls[:, 0]
+            floor = min(0.0, float(np.min(gap))) - 1e-9
+            scores = self._best_backup(state, self._candidates, obs[:, 1:], walls[:, 1:])
+            safe = scores >= floor
+            if np.any(safe):
+                k = int(np.argmin(np.where(safe, dist, np.inf)))
+                break
         else:
-            k = int(np.argmax(scores))
+            k = int(np.argmax(scores))  # none keeps even the nominal margins: the least bad
         chosen = (float(self._candidates[k, 0]), float(self._candidates[k, 1]))
         return Verdict(chosen, True, h0, float(scores[k]), name)
 

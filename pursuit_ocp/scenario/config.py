@@ -246,7 +246,8 @@ class ControllerConfig:
     recovery : bool
         A replan that starts inside a margin may not come closer (its margin starts at
         the current clearance); a target end inside a margin moves the plan's end to
-        the nearest safe point. False: the old repair (margin shrunk to 90 %).
+        the nearest safe point, and so does one out of reach. False: the nominal
+        margins (a replan that starts inside one then fails: there is no repair).
     terminal_replans : bool
         Replan on every new target frame once the schedule has no replan left before
         ``min_horizon``; the schedule restarts at the early replan (a frame delivery).
@@ -254,6 +255,9 @@ class ControllerConfig:
         Each object is predicted by whichever of the configured predictor, a
         least-squares line and a least-squares parabola has erred least on its own
         recent samples (:func:`~pursuit_ocp.mission.foresight.candidates`).
+    calibrate_spread : bool
+        Each object's uncertainty is scaled up (never down) until its chance radius
+        holds its own recent innovations at the chance level (split-conformal).
     """
 
     mode: str = "open-loop"
@@ -273,13 +277,14 @@ class ControllerConfig:
     risk: Optional[float] = 0.05
     uncertainty_horizon: float = 1.6
     accel_floor: float = 0.05
-    speed_prior: float = 0.25
+    speed_prior: float = 0.5
     tracking_allowance: float = 0.03
     safety_filter: bool = True
     safety_lookahead: float = 1.0
     recovery: bool = True
     terminal_replans: bool = True
     intent_selection: bool = True
+    calibrate_spread: bool = True
 
 
 @dataclass(frozen=True)

@@ -240,6 +240,7 @@ _CONTROLLER = {
     "recovery": Key(BOOL),
     "terminal_replans": Key(BOOL),
     "intent_selection": Key(BOOL),
+    "calibrate_spread": Key(BOOL),
 }
 _PID = {
     "kp_v": Key(NONNEG),

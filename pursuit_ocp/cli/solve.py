@@ -18,8 +18,9 @@ from ..bridge.client import fly_mission, parse_robot_url
 from ..bridge.keys import load_key
 from ..camera.source import MarkerPosedRobot
 from ..errors import KeyFileError, LinkError, ScenarioError
-from ..evaluation.results import EXIT_CODES, write_result_json
+from ..evaluation.results import EXIT_CODES, replan_time_metrics, write_result_json
 from ..mission.plant import SimulatedUnicycle
+from ..planning.budget import clock_of
 from ..plotting import animate_mission, plot_mission, plot_plan
 from ..ros.names import parse_ros_robot
 from ..scenario.examples import example_names
@@ -157,9 +158,29 @@ def _mission_summary(scenario, mission, verbose: bool) -> str:
         + (f"; VIOLATED: {', '.join(m.margin_violations)}" if m.margin_violations else "")
     )
     lines += _extra_lines(scenario, m)
+    lines.append(_replan_time_line(scenario, rp))
     events = [str(e) for e in mission.log if verbose or e.kind not in ("replan", "rules")]
     lines += [f"  | {e}" for e in events]
     return "\n".join(lines)
+
+
+def _replan_time_line(scenario, replans) -> str:
+    """Replan times after the first plan (p50, p99, max; ms) against the budget."""
+    rt = replan_time_metrics(replans)
+    ctl = scenario.controller
+    budget = (
+        f"budget {ctl.replan_budget * 1e3:.3g} ms ({clock_of(scenario)} clock)"
+        if ctl.replan_budget is not None
+        else "no budget"
+    )
+    deadlines = sum(bool(r.get("deadline")) for r in replans)
+    if rt["replan_time_max"] is None:
+        return f"  replan time: no replan after the first plan; {budget}"
+    p50, p99, top = (1e3 * rt[f"replan_time_{k}"] for k in ("p50", "p99", "max"))
+    return (
+        f"  replan time p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {top:.1f} ms "
+        f"(after the first plan, build excluded); {budget}, {deadlines} over it"
+    )
 
 
 def _closed_loop(args, scenario) -> int:

@@ -31,6 +31,7 @@ __all__ = [
     "REPLAN_DETAIL_KEYS",
     "compact_replans",
     "finite_json",
+    "replan_time_metrics",
 ]
 
 CONTRACT_VERSION = 1
@@ -148,7 +149,38 @@ def result_to_dict(
     }
     if replans is not None:
         out["replans"] = compact_replans(replans) if compact else list(replans)
+        if out["metrics"] is not None:
+            out["metrics"].update(replan_time_metrics(replans))
     return out
+
+
+def replan_time_metrics(replans: Sequence[dict[str, Any]]) -> dict[str, Optional[float]]:
+    """The distribution of ``replans[].replan_time_s`` after the mission's first plan.
+
+    The first plan (made at the mission's start, before the robot moves, without the
+    replan budget) is left out. Over one mission's few replans p99 is close to the max;
+    it means something only pooled over missions (``benchmarks/replan_speed.py``).
+
+    Returns
+    -------
+    dict
+        ``replan_time_p50``, ``replan_time_p99``, ``replan_time_max`` (s; None when no
+        replan followed the first plan).
+    """
+    first = replans[0]["t"] if replans else 0.0
+    times = [
+        float(r["replan_time_s"])
+        for r in replans
+        if r["t"] > first + 1e-9 and r.get("replan_time_s") is not None
+    ]
+    if not times:
+        return {"replan_time_p50": None, "replan_time_p99": None, "replan_time_max": None}
+    p50, p99 = np.percentile(times, [50, 99])
+    return {
+        "replan_time_p50": float(p50),
+        "replan_time_p99": float(p99),
+        "replan_time_max": float(max(times)),
+    }
 
 
 def compact_replans(replans: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:

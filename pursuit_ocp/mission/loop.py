@@ -49,6 +49,7 @@ check); this module is the loop (tracking, replan timing, interception, outcome)
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
@@ -92,7 +93,10 @@ class MissionResult:
         their replan times).
     replans : tuple of dict
         One per replan: ``t, solve_time_s, status, iterations, fallback`` (the
-        contract) plus ``horizon_s, warm_start, multistart, cost, v_max, w_b,
+        contract) plus ``replan_time_s`` (the whole replan from the prediction to the
+        checks, s, build excluded), ``build_time_s``, ``deadline`` (it ran out of
+        ``controller.replan_budget``), ``work_units`` (spent on the budget; None
+        without one), ``horizon_s, warm_start, multistart, cost, v_max, w_b,
         margins, target_end, reason`` and the viewer's ``plan, adopted,
         rejected_plan, predicted``
         (:func:`~pursuit_ocp.mission.replan.replan_details`).
@@ -183,14 +187,16 @@ class _Mission:
                 )
 
     def replan(self, t: float) -> None:
-        """One replan from the pose estimate; ``on_plan`` once the state is complete."""
+        """One replan from the pose estimate; ``on_plan`` once the state is complete.
+        Its time (budget, ``replan_time_s``) counts from before the prediction."""
+        started = time.perf_counter()
         rp = self.replanner
         start = self.robot.pose()[:2]
         names = [o.name for o in self.sc.obstacles]
         active = self.sensing.in_plan(self.history, names, t)
         target, obstacles = self.history.predictions(self.ctl.intent, only=active)
         in_force = rp.reference
-        for note in rp.replan(t, start, target, obstacles, active=active):
+        for note in rp.replan(t, start, target, obstacles, active=active, started=started):
             self.note(t, note)
         reference = rp.reference  # never None after a replan
         if self.on_plan is not None and reference is not None and reference is not in_force:
@@ -254,6 +260,7 @@ class _Mission:
                     break
         if ended is None:
             self.note(robot.time, Note("end", "reached T_int"))
+        rp.call.close()
         return self.result(np.array(samples), np.array(estimated), np.array(commands))
 
     def result(

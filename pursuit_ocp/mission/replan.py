@@ -10,7 +10,9 @@
 * :class:`Replanner` -- the replan policy: warm start from the plan in force,
   then ``replan_max_starts`` homotopy guesses (the planner's full multi-start
   search for the first plan); no attempt when the predicted target end is out
-  of reach; a rejected replan keeps the previous plan (``fallback``). It keeps
+  of reach; a rejected replan keeps the previous plan (``fallback``), and so
+  does one over its deadline (``controller.replan_budget``, logged ``deadline``;
+  :mod:`~pursuit_ocp.mission.deadline`). It keeps
   the plan in force and one ``replans`` entry per replan, each with the viewer's
   :data:`DETAIL_KEYS` (the plan in force, whether it was adopted, a rejected
   plan, the predictions on the plan's grid; see :func:`replan_details`).
@@ -32,8 +34,10 @@ from ..evaluation.results import REPLAN_DETAIL_KEYS as DETAIL_KEYS, finite_json
 from ..model.problem import ProblemData
 from ..model.solution import PlanResult, SolverStats, Trajectory
 from ..planning.initial import Guess, guess_from_path, homotopy_guesses
+from ..planning.budget import Budget, clock_of
 from ..planning.plan import Planner
 from ..scenario.config import Scenario
+from .deadline import Late, PlannerCall, mark_deadline, replan_budget
 from .events import Note
 from .intent import Prediction
 from .replan_setup import replan_problem
@@ -207,8 +211,8 @@ class Replanner:
     ----------
     scenario : Scenario
     planner : Planner
-        ``planner(data, initial_guesses=None) -> PlanResult``; an exception it
-        raises counts as a rejected attempt.
+        ``planner(data, initial_guesses=None) -> PlanResult`` (given ``budget=`` too
+        when it takes one); an exception it raises counts as a rejected attempt.
     nodes : int
         N of every plan and warm start.
     max_speed : float
@@ -231,6 +235,7 @@ class Replanner:
 
     def __init__(self, scenario: Scenario, planner: Planner, nodes: int, max_speed: float):
         self.scenario, self.planner, self.nodes = scenario, planner, nodes
+        self.call = PlannerCall(planner, clock_of(scenario))
         self.max_speed = max_speed
         self.t_int = scenario.mission.t_int
         self.current: Optional[PlanResult] = None
@@ -247,12 +252,17 @@ class Replanner:
         target: Prediction,
         obstacles: tuple,
         active: Optional[tuple[str, ...]] = None,
+        started: Optional[float] = None,
     ) -> list[Note]:
         """Replan at ``t`` s from ``start`` (m) against the predictions; adopt the plan or
         fall back, append the ``replans`` entry. Returns the log notes, in order.
 
         ``active`` names the obstacles the plan accounts for (``obstacles`` are theirs,
-        in scenario order); None: all of them."""
+        in scenario order); None: all of them. ``started`` is ``time.perf_counter()``
+        when the replan began (before the prediction; default: now): the budget and
+        ``replan_time_s`` count from it."""
+        started = time.perf_counter() if started is None else started
+        budget = replan_budget(self.scenario, not self.replans, started)
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario
@@ -275,7 +285,7 @@ class Replanner:
                 reason=f"the predicted target end needs {need:.3g} m/s > v_max",
             )
             notes.append(Note("skipped", f"replan skipped: {entry['reason']}"))
-        adopted, rejected = self._solve(attempts, data, entry, notes)
+        adopted, rejected = self._solve(attempts, data, entry, notes, budget)
         if adopted is not None:
             self._adopt(t, adopted, data, entry, notes)
         elif self.current is None:
@@ -286,6 +296,9 @@ class Replanner:
             notes.append(Note("fallback", "keeping the previous plan (fallback)"))
         assert self.current is not None and self.current.trajectory is not None  # set above
         entry.update(replan_details(data, self.current.trajectory, adopted is not None, rejected))
+        entry["work_units"] = float(budget.units) if budget is not None else None
+        entry["work"] = dict(budget.counts) if budget is not None else None
+        entry["replan_time_s"] = time.perf_counter() - started - entry["build_time_s"]
         self.replans.append(entry)
         return notes
 
@@ -293,6 +306,9 @@ class Replanner:
         return {
             "t": float(t),
             "solve_time_s": 0.0,
+            "replan_time_s": 0.0,
+            "build_time_s": 0.0,
+            "deadline": False,
             "status": "",
             "iterations": 0,
             "fallback": True,
@@ -320,23 +336,42 @@ class Replanner:
             ]
         return [("multistart", lambda: None)]  # the planner's own (full) multi-start search
 
-    def _solve(self, attempts, data: ProblemData, entry: dict, notes: list):
+    def _solve(
+        self, attempts, data: ProblemData, entry: dict, notes: list, budget: Optional[Budget]
+    ):
         """The first attempt whose plan passes :func:`check_plan` (None if none does), and
-        the last rejected plan's trajectory (None if no attempt produced one)."""
+        the last rejected plan's trajectory (None if no attempt produced one). With a
+        ``budget``, no attempt starts once it is spent and a late plan is dropped."""
         rejected = None
         for kind, guesses in attempts:
+            if budget is not None and budget.expired():
+                mark_deadline(budget, f"no time left for the {kind} attempt", entry, notes)
+                break
             wall = time.perf_counter()
             try:
-                result = self.planner(data, initial_guesses=guesses())
+                result = self.call(data, guesses(), budget)
                 why = check_plan(result, data)
+            except Late as late:  # the wall clock ran out; the previous plan stays
+                entry["solve_time_s"] += time.perf_counter() - wall
+                entry.update(status="deadline", reason=f"{kind}: {late}")
+                mark_deadline(budget, str(late), entry, notes)
+                break
             except Exception as exc:  # a broken planner must not end the mission
                 result, why = None, f"planner raised {type(exc).__name__}: {exc}"
+            if result is not None:
+                entry["build_time_s"] += float(result.stats.build_time_s)
             entry["solve_time_s"] += (
                 result.stats.solve_time_s if result is not None else time.perf_counter() - wall
             )
             entry["iterations"] += int(result.stats.iterations) if result is not None else 0
             entry["status"] = result.status if result is not None else "exception"
             entry["warm_start" if kind == "warm" else "multistart"] = True
+            cut = getattr(result, "deadline", "")
+            if why is None and budget is not None and budget.expired() and not cut:
+                why = "the plan came after the deadline"
+                mark_deadline(budget, why, entry, notes)
+            elif cut:
+                mark_deadline(budget, cut, entry, notes, adopted=why is None)
             if why is None:
                 return result, None
             if result is not None and result.trajectory is not None:

@@ -17,6 +17,7 @@ from ..errors import SolverError
 from ..solvers.backends import AUTO_BACKEND, BACKENDS, get_transcription
 from ..solvers.base import DirectPlan, DirectSolver, RawSolution
 from ..solvers.newton import CondensedNewton
+from .budget import Budget
 from .initial import Guess, guess_from_path, homotopy_guesses
 from ..model.problem import ProblemData
 from ..model.solution import SolverStats, Trajectory
@@ -80,6 +81,7 @@ def plan_direct(
     backend: str = "auto",
     initial_guesses: tuple[Guess, ...] | None = None,
     hard_margins: bool = True,
+    budget: Budget | None = None,
 ) -> DirectPlan:
     """Plan by direct transcription, searching the homotopy classes.
 
@@ -104,6 +106,11 @@ def plan_direct(
     hard_margins : bool, optional
         False (``solver.margin_constraints: barrier-only``): every back end drops the
         node margin bounds and keeps the barriers.
+    budget : Budget, optional
+        A deadline (:mod:`pursuit_ocp.planning.budget`): the search is anytime; it
+        launches no start once the budget is spent, caps each solve by what remains
+        (Newton steps; IPOPT by an iteration callback) and returns the best plan so
+        far. ``deadline`` then says how far it got (also in ``message``).
 
     Returns
     -------
@@ -127,6 +134,7 @@ def plan_direct(
         safety_epsilon=safety_epsilon,
         tolerance=tolerance,
         hard_margins=hard_margins,
+        budget=budget,
     )
     guesses, raws, build_time, coarse_optima = _search(
         data, nodes, max_starts, initial_guesses, opts
@@ -148,9 +156,12 @@ def _direct_plan(
     best, optima, message, solve_time, iterations = _best_optimum(
         data, raws, nodes, coarse_optima, opts
     )
+    deadline = opts["budget"].stopped if opts["budget"] is not None else ""
+    if deadline:
+        message += f"; {deadline}"
     stats = SolverStats(
         name=best.solver if best else opts["primary"],
-        status=best.status if best else raws[0].status,
+        status=best.status if best else (raws[0].status if raws else "deadline"),
         iterations=iterations,
         solve_time_s=solve_time,
         build_time_s=build_time,
@@ -169,6 +180,7 @@ def _direct_plan(
         raw=best,
         labels=tuple(g.label for g in guesses),
         starts=tuple(raws),
+        deadline=deadline,
     )
 
 
@@ -199,6 +211,7 @@ def _best_optimum(
             safety_epsilon=opts["safety_epsilon"],
             tolerance=opts["tolerance"],
             hard_margins=opts["hard_margins"],
+            budget=opts["budget"],
         )
         if best is not optima[0]:
             raws.append(best)
@@ -281,12 +294,14 @@ def _solve_all(
     safety_epsilon: float,
     tolerance: float,
     hard_margins: bool = True,
+    budget: Budget | None = None,
 ) -> tuple[list[RawSolution], float]:
     """Solve every guess with ``primary``, failing over to IPOPT.
 
     Newton's method fails over start by start (the IPOPT solve then carries the
     time of both and Newton's status in ``failover``); an NLP back end fails
-    over when no start converged.
+    over when no start converged. With a ``budget``, no start (nor failover) is
+    launched once it is spent, and each solve is capped by what remains.
     """
     raws: list[RawSolution] = []
     build_time = 0.0
@@ -300,17 +315,36 @@ def _solve_all(
             tolerance=tolerance,
             solver=name,
             hard_margins=hard_margins,
+            interruptible=budget is not None and name == "ipopt",
         )
         build_time += built
+        if budget is not None:
+            budget.credit(built)  # building is outside every budget
         return tr
+
+    def nlp_solve(tr: DirectSolver, g: Guess, ref: np.ndarray) -> RawSolution:
+        if budget is None:
+            return tr.solve(data, g.X, g.V, g.Theta, reference=ref)
+        kwargs = {"stop": budget.ipopt_stop()} if tr.solver == "ipopt" else {}
+        raw = cast(Any, tr).solve(data, g.X, g.V, g.Theta, reference=ref, **kwargs)
+        budget.charge_solve(raw)
+        return raw
 
     if primary == "newton":
         newton = cast(CondensedNewton, solver("newton"))  # what 'newton' builds
         ref = newton.reference(data)
-        for g in guesses:
-            raw = newton.solve(data, g.X, reference=ref)
-            if not raw.success:
-                again = solver("ipopt").solve(data, g.X, g.V, g.Theta, reference=ref)
+        for i, g in enumerate(guesses):
+            cap = newton.max_iter if budget is None else budget.newton_cap(newton.max_iter)
+            if cap < 1:
+                _out_of_budget(budget, i, len(guesses))
+                break
+            raw = newton.solve(data, g.X, reference=ref, max_iter=cap)
+            if budget is not None:
+                budget.charge_solve(raw)
+                if not raw.success and raw.iterations >= cap < newton.max_iter:
+                    budget.stop(f"deadline: a Newton solve stopped after {cap} steps")
+            if not raw.success and not (budget is not None and budget.expired()):
+                again = nlp_solve(solver("ipopt"), g, ref)
                 raw = dataclasses.replace(
                     again,
                     solve_time_s=again.solve_time_s + raw.solve_time_s,
@@ -321,23 +355,40 @@ def _solve_all(
     for name in dict.fromkeys((primary, "ipopt")):
         tr = solver(name)
         ref = tr.reference(data)
-        raws += [tr.solve(data, g.X, g.V, g.Theta, reference=ref) for g in guesses]
-        if any(r.success for r in raws):
+        for i, g in enumerate(guesses):
+            if budget is not None and budget.expired():
+                _out_of_budget(budget, i, len(guesses))
+                break
+            raws.append(nlp_solve(tr, g, ref))
+        if any(r.success for r in raws) or (budget is not None and budget.expired()):
             break
     return raws, build_time
 
 
-def _unstick(raw: RawSolution, data: ProblemData, **opts: Any) -> RawSolution:
+def _out_of_budget(budget: Budget | None, launched: int, planned: int) -> None:
+    """Record that the budget stopped a batch of starts after ``launched`` of ``planned``."""
+    assert budget is not None  # only a budget stops a batch
+    budget.stop(
+        f"deadline: {launched} of {planned} starts launched before the budget "
+        f"({budget.describe()}) ran out"
+    )
+
+
+def _unstick(
+    raw: RawSolution, data: ProblemData, budget: Budget | None = None, **opts: Any
+) -> RawSolution:
     """Re-solve once when the plan stands still on some interval.
 
     With controls (v >= 0, theta) a standing interval facing the wrong way is
     a KKT point (its heading has no gradient at v = 0), so a solver can stop
     there although turning and moving on is cheaper. Point every standing
     interval along the path's next motion and solve again; keep the result
-    only if it is cheaper. Genuine waiting survives unchanged.
+    only if it is cheaper. Genuine waiting survives unchanged. Not with a spent ``budget``.
     """
     still = np.flatnonzero(raw.V < 1e-4 * data.v_max)
     if still.size == 0 or raw.solver == "newton":  # its standing intervals face ahead
+        return raw
+    if budget is not None and budget.expired():
         return raw
     X, Theta, V = raw.X, raw.Theta.copy(), raw.V.copy()
     for k in still:
@@ -346,8 +397,16 @@ def _unstick(raw: RawSolution, data: ProblemData, **opts: Any) -> RawSolution:
         if moving.size:
             Theta[k] = np.arctan2(ahead[1, moving[0]], ahead[0, moving[0]])
         V[k] = 0.02 * data.v_max
-    tr, _ = get_transcription(data.n_obstacles, raw.V.size, solver="ipopt", **opts)
-    again = tr.solve(data, X, V, Theta)
+    if budget is None:
+        tr, _ = get_transcription(data.n_obstacles, raw.V.size, solver="ipopt", **opts)
+        again = tr.solve(data, X, V, Theta)
+    else:
+        tr, built = get_transcription(
+            data.n_obstacles, raw.V.size, solver="ipopt", interruptible=True, **opts
+        )
+        budget.credit(built)
+        again = cast(Any, tr).solve(data, X, V, Theta, stop=budget.ipopt_stop())
+        budget.charge_solve(again)
     better = again.success and again.cost < raw.cost - 1e-9 * max(1.0, abs(raw.cost))
     return again if better else raw
 

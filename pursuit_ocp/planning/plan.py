@@ -19,12 +19,15 @@ from ..scenario.config import Scenario, SolverConfig
 from ..model.problem import ProblemData, problem_from_scenario
 from ..model.solution import PlanResult
 from ..solvers.bvp import solve_indirect
+from .budget import Budget, clock_of
 from .initial import Guess
 from .multistart import plan_direct
 
-__all__ = ["plan", "solver_kwargs", "default_planner", "Planner", "METHODS"]
+__all__ = ["plan", "solver_kwargs", "default_planner", "plan_budget", "Planner", "METHODS"]
 
-#: ``planner(data, initial_guesses=None) -> PlanResult``; None guesses = multi-start.
+#: ``planner(data, initial_guesses=None) -> PlanResult``; None guesses = multi-start. A
+#: planner may also take ``budget`` (a :class:`~pursuit_ocp.planning.budget.Budget` or
+#: None): the closed loop then passes each replan's deadline.
 Planner = Callable[..., PlanResult]
 
 #: ``solver.method``: direct NLP, indirect PMP BVP (seeded by a direct plan), or both
@@ -46,15 +49,31 @@ def solver_kwargs(cfg: SolverConfig) -> dict[str, Any]:
     }
 
 
+def plan_budget(scenario: Scenario, within: Optional[Budget] = None) -> Optional[Budget]:
+    """The budget of one plan: ``solver.max_time`` on the scenario's clock
+    (:func:`~pursuit_ocp.planning.budget.clock_of`), inside ``within`` if given; None when
+    neither bounds it."""
+    max_time = scenario.solver.max_time
+    if within is not None:
+        return within.capped(max_time)
+    return None if max_time is None else Budget(max_time, clock_of(scenario))
+
+
 def default_planner(scenario: Scenario, nodes: Optional[int] = None) -> Planner:
     """:func:`~pursuit_ocp.planning.multistart.plan_direct` with the scenario's solver settings
-    (``nodes`` overrides ``solver.nodes``)."""
+    (``nodes`` overrides ``solver.nodes``); each plan within ``solver.max_time`` and the
+    ``budget`` it is given (:func:`plan_budget`)."""
     kwargs = solver_kwargs(scenario.solver)
     if nodes is not None:
         kwargs["nodes"] = int(nodes)
 
-    def planner(data: ProblemData, initial_guesses: tuple[Guess, ...] | None = None) -> PlanResult:
-        return plan_direct(data, initial_guesses=initial_guesses, **kwargs)
+    def planner(
+        data: ProblemData,
+        initial_guesses: tuple[Guess, ...] | None = None,
+        budget: Optional[Budget] = None,
+    ) -> PlanResult:
+        budget = plan_budget(scenario, budget)
+        return plan_direct(data, initial_guesses=initial_guesses, budget=budget, **kwargs)
 
     return planner
 
@@ -89,7 +108,7 @@ def plan(scenario: Scenario, *, method: str | None = None, nodes: int | None = N
     kwargs = solver_kwargs(cfg)
     if nodes is not None:
         kwargs["nodes"] = nodes
-    direct = plan_direct(data, **kwargs)
+    direct = plan_direct(data, budget=plan_budget(scenario), **kwargs)
     if method == "indirect":
         return solve_indirect(data, seed=direct)
     return direct

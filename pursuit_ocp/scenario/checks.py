@@ -40,6 +40,7 @@ __all__ = [
     "text",
     "floats",
     "nonempty_list",
+    "nullable",
     "mapping",
     "known",
     "require",
@@ -279,6 +280,26 @@ def nonempty_list(items: str, item: Checker) -> Checker:
     return described(
         check.expected, lambda: {"type": "array", "minItems": 1, "items": item.schema()}
     )(check)
+
+
+def nullable(check: Checker, meaning: str) -> Checker:
+    """``check``, or null (YAML ``null``/``~``), which stands for ``meaning`` (returned as None)."""
+
+    @described(
+        f"{check.expected}, or null ({meaning})",
+        lambda: {"anyOf": [check.schema(), {"type": "null"}]},
+    )
+    def check_or_null(value: Any, path: str) -> Any:
+        if value is None:
+            return None
+        try:
+            return check(value, path)
+        except Invalid:
+            raise Invalid(
+                path, f"expected {check_or_null.expected}, got {show_value(value)}"
+            ) from None
+
+    return check_or_null
 
 
 def _degrees(expected: str, ok: Callable[[Any], Any], schema: Schema) -> Checker:

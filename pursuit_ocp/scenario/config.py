@@ -122,6 +122,10 @@ class SolverConfig:
         'hard': the margins are node bounds ``g >= eps`` as well as barriers;
         'barrier-only': the barriers alone (the paper's formulation, which can breach a
         margin when the barrier weight is low).
+    max_time : float or None
+        Budget of any single plan, s (None: unbounded, the default): the multi-start
+        search stops launching starts when it is spent and returns the best plan so far
+        (:mod:`pursuit_ocp.planning.budget`; measured on ``controller.budget_clock``).
     """
 
     nodes: int = 50
@@ -131,6 +135,7 @@ class SolverConfig:
     tolerance: float = 1e-8
     backend: str = "auto"
     margin_constraints: str = "hard"
+    max_time: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -212,6 +217,15 @@ class ControllerConfig:
     region_of_interest : RegionOfInterest or None
         Where objects are measured (None: the whole workspace, the paper's default);
         see :mod:`pursuit_ocp.scenario.region`.
+    replan_budget : float or None
+        Deadline of every replan after the first plan, s (prediction, problem, solves,
+        checks; build time excluded): a replan that cannot finish in time keeps the
+        previous plan and is logged ``deadline``. None: no deadline.
+    budget_clock : {'auto', 'work', 'wall'}
+        What ``replan_budget`` and ``solver.max_time`` are measured on: ``work``, the
+        deterministic work units of :mod:`pursuit_ocp.planning.budget` (simulated
+        missions stay reproducible); ``wall``, elapsed time; ``auto``: ``work`` for
+        ``robot.kind: unicycle`` (simulation), ``wall`` on a link (udp, ros).
     """
 
     mode: str = "open-loop"
@@ -227,6 +241,8 @@ class ControllerConfig:
     margin_inflation: float = 0.0
     stale_after: float = 1.2
     region_of_interest: Optional[RegionOfInterest] = None
+    replan_budget: Optional[float] = 0.010
+    budget_clock: str = "auto"
 
 
 @dataclass(frozen=True)

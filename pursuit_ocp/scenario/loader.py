@@ -42,6 +42,7 @@ from .checks import (
     is_list,
     join,
     mapping,
+    nullable,
     section,
     text,
 )
@@ -187,6 +188,7 @@ _SOLVER = {
     "tolerance": Key(POSITIVE),
     "backend": Key(Registered("solver.backend")),
     "margin_constraints": Key(Registered("solver.margin_constraints")),
+    "max_time": Key(nullable(POSITIVE, "unbounded")),
 }
 _INTENT = {
     "method": Key(Registered("controller.intent.method")),
@@ -215,6 +217,8 @@ _CONTROLLER = {
     "margin_inflation": Key(NONNEG),
     "stale_after": Key(POSITIVE),
     "region_of_interest": Key(REGION),
+    "replan_budget": Key(nullable(POSITIVE, "no deadline")),
+    "budget_clock": Key(Registered("controller.budget_clock")),
 }
 _PID = {
     "kp_v": Key(NONNEG),

@@ -1,9 +1,9 @@
 """The names a scenario may choose, each list kept where its choices are implemented.
 
 The loader validates ``solver.backend``, ``solver.method``, ``controller.mode``,
-``controller.intent.method`` and ``robot.kind`` against the lists registered
-here, and the JSON Schema (:mod:`pursuit_ocp.scenario.schema`) publishes them,
-but neither defines them: the layer that implements a choice registers its
+``controller.intent.method``, ``controller.budget_clock`` and ``robot.kind`` against the
+lists registered here, and the JSON Schema (:mod:`pursuit_ocp.scenario.schema`) publishes
+them, but neither defines them: the layer that implements a choice registers its
 names when it is imported (the back ends in :mod:`pursuit_ocp.solvers.backends`,
 the predictors in :mod:`pursuit_ocp.mission.intent`, ...). So the loader, at the
 bottom, never imports upward. Importing :mod:`pursuit_ocp` imports every layer,
@@ -23,6 +23,7 @@ REGISTERED_KEYS = (
     "solver.margin_constraints",
     "controller.mode",
     "controller.intent.method",
+    "controller.budget_clock",
     "robot.kind",
 )
 

@@ -45,6 +45,7 @@ def _build(
     tolerance: float,
     solver: str,
     hard_margins: bool,
+    interruptible: bool,
 ) -> DirectSolver:
     if solver == "newton":
         return CondensedNewton(
@@ -61,6 +62,7 @@ def _build(
         tolerance=tolerance,
         solver=solver,
         hard_margins=hard_margins,
+        interruptible=interruptible,
     )
 
 
@@ -72,6 +74,7 @@ def get_transcription(
     tolerance: float = 1e-8,
     solver: str = "ipopt",
     hard_margins: bool = True,
+    interruptible: bool = False,
 ) -> tuple[DirectSolver, float]:
     """A built solver of the transcription, from the cache when one exists.
 
@@ -87,6 +90,9 @@ def get_transcription(
         (:class:`~pursuit_ocp.solvers.newton.CondensedNewton`, same ``solve``).
     hard_margins : bool, optional
         False for ``solver.margin_constraints: barrier-only``: no node margin bounds.
+    interruptible : bool, optional
+        IPOPT with an iteration callback, whose ``solve`` takes a ``stop`` (a deadline;
+        a separate build from the plain one, which stays as it was). Ignored for 'newton'.
 
     Returns
     -------
@@ -101,6 +107,7 @@ def get_transcription(
         float(tolerance),
         solver,
         bool(hard_margins),
+        bool(interruptible) and solver != "newton",
     )
 
 

@@ -75,11 +75,15 @@ class DirectPlan(PlanResult):
         ``solver`` and ``failover``.
     labels : tuple of str
         The labels of the guesses solved last (:class:`~pursuit_ocp.planning.initial.Guess`).
+    deadline : str
+        '' unless a budget stopped the search (:mod:`pursuit_ocp.planning.budget`): then
+        how far it got (starts launched of those planned); the plan is the best so far.
     """
 
     raw: Optional[RawSolution]
     starts: tuple[RawSolution, ...]
     labels: tuple[str, ...]
+    deadline: str = ""
 
 
 class DirectSolver(Protocol):

@@ -222,6 +222,7 @@ class CondensedNewton:
         *,
         reference: np.ndarray | None = None,
         lam_g: np.ndarray | None = None,
+        max_iter: int | None = None,
     ) -> RawSolution:
         """Solve from the node positions of a guess.
 
@@ -236,6 +237,8 @@ class CondensedNewton:
             nor is ``lam_g`` (there are no constraint multipliers to warm).
         reference : ndarray, optional
             Precomputed :meth:`reference`.
+        max_iter : int, optional
+            This solve's limit on Newton steps (default: the solver's ``max_iter``).
 
         Returns
         -------
@@ -255,7 +258,7 @@ class CondensedNewton:
             t_start = time.perf_counter()
             self._par[:] = self._fns.parameters(data, ref)
             self._v_true = data.v_max  # the continuation raises the barrier in _par
-            X, standing, status, converged, it = self._active_set(X0, data, ref)
+            X, standing, status, converged, it = self._active_set(X0, data, ref, max_iter)
             self._x[:] = X[:, 1:-1].ravel(order="F")
             if not converged:  # report cost and the rest at the returned point
                 self._set_standing(standing)
@@ -293,7 +296,7 @@ class CondensedNewton:
         )
 
     def _active_set(
-        self, X0: np.ndarray, data: ProblemData, ref: np.ndarray
+        self, X0: np.ndarray, data: ProblemData, ref: np.ndarray, max_iter: int | None = None
     ) -> tuple[np.ndarray, np.ndarray, str, bool, int]:
         """:func:`~pursuit_ocp.solvers.active_set.solve_with_active_set` with this solver's
         iteration, buffers and limits, from the guess ``X0``."""
@@ -304,7 +307,7 @@ class CondensedNewton:
             X0,
             data,
             ref,
-            self.max_iter,
+            self.max_iter if max_iter is None else max_iter,
             self.safety_epsilon,
         )
 

@@ -135,6 +135,37 @@ def _gap_rows(m: int, N: int) -> np.ndarray:
     ).astype(int)
 
 
+class _StopCallback(ca.Callback):
+    """IPOPT's iteration callback: ``stop(k)`` (set per solve, ``k`` counting from 1)
+    True ends the solve (``User_Requested_Stop``); without ``stop`` it never does."""
+
+    def __init__(self, nx: int, ng: int, np_: int):
+        ca.Callback.__init__(self)
+        self._sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": np_, "f": 1}
+        self.stop: Callable[[int], bool] | None = None
+        self.calls = 0
+        self.construct("pursuit_stop", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self._sizes[ca.nlpsol_out(i)])
+
+    def eval(self, arg: Any) -> list[float]:
+        self.calls += 1
+        return [1.0 if self.stop is not None and self.stop(self.calls) else 0.0]
+
+
 def _solver_function(
     opti: ca.Opti,
     nlp: _NLPSymbols,
@@ -142,15 +173,19 @@ def _solver_function(
     solver: str,
     tolerance: float,
     max_iter: int,
+    callback: _StopCallback | None = None,
 ) -> ca.Function:
     """Attach the back end to ``opti`` and return the NLP as one function.
 
     ``(p0, h, w, d, ref, z0, lam_g0) -> (z, f, lam_g)``; ``equality`` marks the
-    equality rows (fatrop's structure detection needs them).
+    equality rows (fatrop's structure detection needs them); ``callback`` is
+    IPOPT's iteration callback, if any.
     """
     plugin, options, plugin_options = SOLVERS[solver](tolerance, max_iter)
     if plugin == "fatrop":
         options = {**options, "equality": equality.tolist()}
+    if callback is not None:
+        options = {**options, "iteration_callback": callback}
     opti.solver(
         plugin,
         {"expand": True, "print_time": False, "error_on_fail": False, **options},
@@ -184,11 +219,14 @@ class DirectTranscription:
         False (``solver.margin_constraints: barrier-only``, the paper's formulation):
         the nodes' margin constraints get no lower bound (the same rows, so the
         layout stays); the barriers on the midpoints' lifted margins stay.
+    interruptible : bool, optional
+        Build IPOPT with an iteration callback, so that :meth:`solve` can be given a
+        ``stop`` (a deadline; IPOPT only). Its cost is a Python call per iteration.
 
     Raises
     ------
     SolverError
-        For ``nodes`` < 2 or an unknown ``solver``.
+        For ``nodes`` < 2, an unknown ``solver``, or ``interruptible`` without IPOPT.
     """
 
     def __init__(
@@ -201,11 +239,14 @@ class DirectTranscription:
         max_iter: int = 500,
         solver: str = "ipopt",
         hard_margins: bool = True,
+        interruptible: bool = False,
     ):
         if nodes < 2:
             raise SolverError(f"nodes must be >= 2, got {nodes}")
         if solver not in SOLVERS:
             raise SolverError(f"solver must be one of {sorted(SOLVERS)}, got {solver!r}")
+        if interruptible and solver != "ipopt":
+            raise SolverError(f"only IPOPT can be interruptible, got {solver!r}")
         t_build = time.perf_counter()
         self.n_obstacles = m = n_obstacles
         self.nodes = N = nodes
@@ -227,7 +268,8 @@ class DirectTranscription:
         g, lbg, ubg = _stacked(self._constraint_blocks(nlp, step, mid, node_lb))
         opti.subject_to(opti.bounded(lbg, g, ubg))
         self._gap_rows = _gap_rows(m, N)
-        self._fn = _solver_function(opti, nlp, lbg == ubg, solver, tolerance, max_iter)
+        self._stop = _StopCallback(opti.nx, opti.ng, opti.np) if interruptible else None
+        self._fn = _solver_function(opti, nlp, lbg == ubg, solver, tolerance, max_iter, self._stop)
         self.n_constraints = g.shape[0]
         self.build_time_s = time.perf_counter() - t_build
 
@@ -337,6 +379,7 @@ class DirectTranscription:
         *,
         reference: np.ndarray | None = None,
         lam_g: np.ndarray | None = None,
+        stop: Callable[[int], bool] | None = None,
     ) -> RawSolution:
         """Solve from an initial guess.
 
@@ -354,6 +397,9 @@ class DirectTranscription:
         lam_g : ndarray, shape (n_constraints,), optional
             Constraint multipliers of a previous solution: a warm start (the
             lifted margins then start at their exact values).
+        stop : callable, optional
+            ``stop(k) -> bool``, asked after IPOPT's iteration k: True ends the solve
+            unconverged (status ``User_Requested_Stop``). Needs ``interruptible``.
         """
         m, N = self.n_obstacles, self.nodes
         if data.n_obstacles != m:
@@ -361,6 +407,10 @@ class DirectTranscription:
         ref = self.reference(data) if reference is None else reference
         h = (data.t_final - data.t0) / N
         z0, S0 = self._initial_point(data, X0, V0, Theta0, ref, warm=lam_g is not None)
+        if stop is not None and self._stop is None:
+            raise SolverError("stop needs a transcription built with interruptible=True")
+        if self._stop is not None:
+            self._stop.stop, self._stop.calls = stop, 0
         t = time.perf_counter()
         try:
             out = self._fn(

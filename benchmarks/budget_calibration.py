@@ -1,0 +1,100 @@
+"""Calibrate the work units of the replan budget (pursuit_ocp.planning.budget).
+
+Usage: ``PURSUIT_OCP_JIT=0 python benchmarks/budget_calibration.py [--n 40] [--workers 2]``
+
+Flies ``--n`` hard missions (:func:`pursuit_ocp.testing.hard_mission`, seeds 0..n-1)
+closed loop with a budget that never binds (``controller.replan_budget: 1e6`` on the
+work clock, so every solve is counted and IPOPT is the interruptible build the budget
+uses), and fits every replan after the first plan by non-negative least squares:
+
+    replan_time_s ~ u * newton_steps + a * ipopt_iterations + b * newton_solves
+                    + c * ipopt_solves + d * replans
+
+with ``d`` the median time of a replan outside its solver calls (prediction, problem,
+checks, the search's own work) and ``u, a, b, c`` fitted to the rest.
+
+It prints the fitted seconds, the constants of ``planning/budget.py`` they give
+(``UNIT_TIME_S = u``, ``IPOPT_ITERATION_UNITS = a / u``, ...), and how well the
+work units predict the measured time: the ratio measured / predicted (p10, p50,
+p90, max) over replans, and the same for the constants currently in the module.
+Run it with ``PURSUIT_OCP_JIT=0`` (the unit is a virtual-machine Newton step).
+"""
+
+from __future__ import annotations
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import numpy as np
+from scipy.optimize import nnls
+
+from pursuit_ocp import run_mission, scenario_from_dict
+from pursuit_ocp.planning import budget as bm
+from pursuit_ocp.testing import hard_mission_dict
+
+KEYS = ("newton_steps", "ipopt_iterations", "newton_solves", "ipopt_solves", "replans")
+
+
+def fly(seed: int) -> list[dict[str, Any]]:
+    """The replans after the first plan of one hard mission, with an unbinding budget."""
+    raw = hard_mission_dict(seed)
+    raw["controller"] = {**raw.get("controller", {}), "replan_budget": 1e6, "budget_clock": "work"}
+    mission = run_mission(scenario_from_dict(raw))
+    first = mission.replans[0]["t"]
+    return [
+        {"seed": seed, "time": r["replan_time_s"], "solve": r["solve_time_s"], **r["work"]}
+        for r in mission.replans
+        if r["t"] > first and r["work"] is not None
+    ]
+
+
+def module_units(row: dict[str, Any]) -> float:
+    """The work units the module's constants give a replan's counts."""
+    return (
+        row["newton_steps"]
+        + bm.IPOPT_ITERATION_UNITS * row["ipopt_iterations"]
+        + bm.NEWTON_SOLVE_UNITS * row["newton_solves"]
+        + bm.IPOPT_SOLVE_UNITS * row["ipopt_solves"]
+        + bm.REPLAN_UNITS * row["replans"]
+    )
+
+
+def quality(measured: np.ndarray, predicted: np.ndarray) -> str:
+    r = measured / np.maximum(predicted, 1e-12)
+    p10, p50, p90 = np.percentile(r, [10, 50, 90])
+    return f"measured/predicted p10 {p10:.2f}, p50 {p50:.2f}, p90 {p90:.2f}, max {r.max():.2f}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=40)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = [row for rows in pool.map(fly, range(args.n)) for row in rows]
+    A = np.array([[row[k] for k in KEYS] for row in rows], dtype=float)
+    y = np.array([row["time"] for row in rows])
+    # The replan's fixed cost is measured directly (time outside the solver calls), the
+    # solves' shares fitted to the rest.
+    overhead = float(np.median([row["time"] - row["solve"] for row in rows]))
+    coef, _ = nnls(A[:, :-1], y - overhead)
+    coef = np.append(coef, overhead)
+    u = coef[0]
+    print(f"{len(rows)} replans of {args.n} hard missions; seconds per count:")
+    for key, c in zip(KEYS, coef):
+        print(f"  {key:18s} {c * 1e6:9.2f} us")
+    print("constants (planning/budget.py):")
+    print(f"  UNIT_TIME_S = {u:.3g}")
+    for name, c in zip(
+        ("IPOPT_ITERATION_UNITS", "NEWTON_SOLVE_UNITS", "IPOPT_SOLVE_UNITS", "REPLAN_UNITS"),
+        coef[1:],
+    ):
+        print(f"  {name} = {c / u:.3g}")
+    print(f"  fit:    {quality(y, A @ coef)}")
+    current = np.array([module_units(row) for row in rows]) * bm.UNIT_TIME_S
+    print(f"  module: {quality(y, current)}")
+
+
+if __name__ == "__main__":
+    main()

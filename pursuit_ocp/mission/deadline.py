@@ -1,0 +1,129 @@
+"""The replan deadline (``controller.replan_budget``): each replan's budget and the planner
+call that keeps to it.
+
+* :func:`replan_budget` -- the :class:`~pursuit_ocp.planning.budget.Budget` of one
+  replan, or None: the first plan of a mission (made at the start, before the robot
+  moves) has no replan budget, only ``solver.max_time``; so has every replan without
+  ``replan_budget``.
+* :class:`PlannerCall` -- calls the planner with the budget when it takes one; on the
+  wall clock it also waits at most the budget (plus :data:`GRACE_S`) for the answer,
+  so a planner that ignores the budget cannot hold up the loop: its late plan is
+  dropped (:class:`Late`); while it still runs, a new replan first waits for it
+  (within its own budget) before its solve starts.
+
+On the ``work`` clock (simulation) nothing here reads a clock: the budget is spent in
+work units, and the same mission spends it the same way on every run. Units: s.
+"""
+
+from __future__ import annotations
+
+import inspect
+from concurrent.futures import Future, ThreadPoolExecutor
+from typing import Any, Optional
+
+from ..model.problem import ProblemData
+from ..model.solution import PlanResult
+from ..planning.budget import REPLAN_UNITS, Budget, clock_of
+from ..planning.plan import Planner
+from ..scenario.config import Scenario
+from .events import Note
+
+__all__ = ["replan_budget", "PlannerCall", "Late", "GRACE_S", "mark_deadline"]
+
+#: On the wall clock a replan waits at most its budget plus this for the planner, s.
+GRACE_S = 0.002
+
+
+class Late(Exception):
+    """The planner did not answer within the wall-clock budget (or was still busy)."""
+
+
+def replan_budget(scenario: Scenario, first: bool, started: float) -> Optional[Budget]:
+    """The budget of a replan that started at ``started`` (``time.perf_counter()``, before
+    the prediction); None for the mission's ``first`` plan or without ``replan_budget``.
+    On the work clock the replan's fixed cost (prediction, problem, checks) is charged."""
+    seconds = scenario.controller.replan_budget
+    if first or seconds is None:
+        return None
+    budget = Budget(seconds, clock_of(scenario), started=started)
+    budget.charge(REPLAN_UNITS, replans=1)
+    return budget
+
+
+def mark_deadline(
+    budget: Optional[Budget], why: str, entry: dict, notes: list, adopted: bool = False
+) -> None:
+    """Mark a ``replans`` entry as having run out of its budget (``deadline`` True) and
+    append the ``deadline`` note: ``why``, and whether the best plan so far was
+    ``adopted``. ``budget`` None: the plan's own ``solver.max_time`` ran out."""
+    then = "the best plan so far is adopted" if adopted else "no plan from this replan"
+    what = f"replan over its budget of {budget.describe()}" if budget else "plan over max_time"
+    data: dict[str, Any] = {"adopted": adopted}
+    if budget is not None:
+        data.update(budget_s=budget.seconds, clock=budget.clock, work_units=budget.units)
+    entry["deadline"] = True
+    notes.append(Note("deadline", f"{what}: {why}; {then}", data))
+
+
+class PlannerCall:
+    """The planner, called under a replan's budget.
+
+    Parameters
+    ----------
+    planner : Planner
+        Given ``budget=`` only if its signature has that parameter.
+    clock : {'work', 'wall'}
+        On ``wall``, budgeted calls run on one worker thread and are waited for at most
+        the remaining budget plus :data:`GRACE_S`.
+    """
+
+    def __init__(self, planner: Planner, clock: str):
+        self.planner, self.clock = planner, clock
+        try:
+            self.takes_budget = "budget" in inspect.signature(planner).parameters
+        except (TypeError, ValueError):  # no signature to inspect (a builtin)
+            self.takes_budget = False
+        self._worker: Optional[ThreadPoolExecutor] = None
+        self._running: Optional[Future] = None
+
+    def __call__(self, data: ProblemData, guesses: Any, budget: Optional[Budget]) -> PlanResult:
+        """``planner(data, initial_guesses=guesses[, budget=budget])``.
+
+        Raises
+        ------
+        Late
+            On the wall clock, when the answer did not come within the budget, or an
+            earlier late call still runs.
+        """
+        kwargs: dict[str, Any] = {"initial_guesses": guesses}
+        if self.takes_budget:
+            kwargs["budget"] = budget
+        if budget is None or self.clock != "wall":
+            return self.planner(data, **kwargs)
+        if self._running is not None and not self._running.done():
+            try:  # an earlier late call still runs: wait for it within this budget
+                self._wait(self._running, budget)
+            except Late:
+                raise Late("the planner is still busy with an earlier late replan") from None
+        if self._worker is None:
+            self._worker = ThreadPoolExecutor(1, thread_name_prefix="pursuit-replan")
+        self._running = self._worker.submit(self.planner, data, **kwargs)
+        return self._wait(self._running, budget)
+
+    @staticmethod
+    def _wait(future: Future, budget: Budget) -> Any:
+        """``future``'s result within what remains of ``budget`` (+ :data:`GRACE_S`)."""
+        while True:  # the deadline moves when build time is credited back
+            wait = budget.remaining_s() + GRACE_S
+            if wait <= 0:
+                raise Late(f"no answer within the budget (+ {GRACE_S * 1e3:g} ms)")
+            try:
+                return future.result(timeout=wait)
+            except TimeoutError:
+                continue
+
+    def close(self) -> None:
+        """Let the worker thread end (a late call still running finishes first)."""
+        if self._worker is not None:
+            self._worker.shutdown(wait=False)
+            self._worker = None

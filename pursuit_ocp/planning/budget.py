@@ -1,0 +1,201 @@
+"""The time budget of a plan or a replan: a deadline on the wall clock or in work units.
+
+A :class:`Budget` of ``seconds`` is spent either on the wall clock (``wall``:
+``time.perf_counter`` since it started, build time credited back) or in
+deterministic **work units** (``work``): every solve charges what it did, so the
+same mission spends the same budget on every run and the simulated missions stay
+reproducible. The currency is one Newton step of the fast path (N = 50, CasADi's
+virtual machine, ``PURSUIT_OCP_JIT=0``); an IPOPT iteration, the fixed cost of a
+solve and of a replan (prediction, problem, acceptance check) are charged as their
+measured multiples of it, and ``seconds`` maps to ``seconds / UNIT_TIME_S`` units.
+The constants were measured on the 2-core machine by ``benchmarks/budget_calibration.py``
+(a least-squares fit of measured replan times to the counted work; re-run it to
+re-measure). With compiled functions (``PURSUIT_OCP_JIT=1``) a Newton step is about
+10x faster, so a work budget then takes less wall time than its ``seconds``.
+
+The multi-start search (:func:`~pursuit_ocp.planning.multistart.plan_direct`) asks
+the budget before every start and caps each solve by what remains: Newton's
+method by its steps (:meth:`Budget.newton_cap`), IPOPT by an iteration callback
+(:meth:`Budget.ipopt_stop`, on the wall clock its ``max_wall_time``).
+
+``controller.budget_clock`` (:data:`CLOCK_CHOICES`) picks the clock:
+:func:`clock_of`. Units: s.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable, Optional
+
+from ..scenario import registry
+from ..scenario.config import Scenario
+from ..solvers.base import RawSolution
+
+__all__ = [
+    "Budget",
+    "CLOCKS",
+    "CLOCK_CHOICES",
+    "COUNTS",
+    "clock_of",
+    "UNIT_TIME_S",
+    "IPOPT_ITERATION_UNITS",
+    "NEWTON_SOLVE_UNITS",
+    "IPOPT_SOLVE_UNITS",
+    "REPLAN_UNITS",
+]
+
+#: What a budget counts (:attr:`Budget.counts`).
+COUNTS = ("replans", "newton_solves", "newton_steps", "ipopt_solves", "ipopt_iterations")
+#: The clocks a budget is measured on.
+CLOCKS = ("work", "wall")
+#: ``controller.budget_clock``: a clock, or ``auto`` (:func:`clock_of`).
+CLOCK_CHOICES = ("auto", *CLOCKS)
+registry.register("controller.budget_clock", CLOCK_CHOICES)
+
+#: Seconds per work unit: one Newton step at N = 50 (virtual machine) with its share of
+#: the solve, on the idle 2-core machine (Ex. 2a: 12 steps in 0.66 ms, 55 us a step;
+#: closed-loop warm replans 0.9 ms median, docs/speed.md). Under load it is several times
+#: more (budget_calibration.py fitted 650 us with two missions in parallel and other
+#: jobs running): the work clock does not follow the machine's load, the wall clock does.
+UNIT_TIME_S = 1.0e-4
+#: Work units of one IPOPT iteration (N = 50); the fitted ratio was 5.46.
+IPOPT_ITERATION_UNITS = 5.5
+#: Work units of a Newton solve's fixed cost (parameters, read-out); fitted 0.
+NEWTON_SOLVE_UNITS = 1.0
+#: Work units of an IPOPT solve's fixed cost; fitted 2.32.
+IPOPT_SOLVE_UNITS = 2.3
+#: Work units of a replan's fixed cost (prediction, problem, acceptance check, the
+#: search's own bookkeeping): the median time outside the solver calls, 8.8 units.
+REPLAN_UNITS = 9.0
+
+
+def clock_of(scenario: Scenario) -> str:
+    """The clock of a scenario's budgets: ``controller.budget_clock``, with ``auto`` as
+    ``work`` for the simulated robot (``robot.kind: unicycle``) and ``wall`` on a link."""
+    clock = scenario.controller.budget_clock
+    if clock != "auto":
+        return clock
+    return "work" if scenario.robot.kind == "unicycle" else "wall"
+
+
+class Budget:
+    """A deadline of ``seconds`` on ``clock``; optionally inside a ``parent`` budget.
+
+    Parameters
+    ----------
+    seconds : float
+        The budget, s (``math.inf``: only the parent's limit).
+    clock : {'work', 'wall'}
+    parent : Budget, optional
+        A budget this one is part of: its charges and credits are also the parent's,
+        and what remains is the lesser of the two.
+    started : float, optional
+        ``time.perf_counter()`` at which the wall clock started (default: now).
+
+    Attributes
+    ----------
+    units : float
+        Work units charged so far (counted on both clocks).
+    counts : dict
+        What was charged: ``replans, newton_solves, newton_steps, ipopt_solves,
+        ipopt_iterations`` (what ``benchmarks/budget_calibration.py`` fits times to).
+    stopped : str
+        Why the budget stopped work ('' while it has not).
+    """
+
+    def __init__(
+        self,
+        seconds: float,
+        clock: str = "work",
+        *,
+        parent: Optional["Budget"] = None,
+        started: Optional[float] = None,
+    ):
+        if clock not in CLOCKS:
+            raise ValueError(f"clock must be one of {CLOCKS}, got {clock!r}")
+        if not seconds > 0:
+            raise ValueError(f"seconds must be > 0, got {seconds!r}")
+        self.seconds, self.clock, self.parent = float(seconds), clock, parent
+        self.units = 0.0
+        self.counts = dict.fromkeys(COUNTS, 0)
+        self.stopped = ""
+        self._t0 = time.perf_counter() if started is None else float(started)
+        self._credit = 0.0
+
+    def capped(self, seconds: Optional[float]) -> "Budget":
+        """A budget of at most ``seconds`` inside this one (this one when None)."""
+        return self if seconds is None else Budget(seconds, self.clock, parent=self)
+
+    def spent_s(self) -> float:
+        """What this budget has spent, s (work units times :data:`UNIT_TIME_S` on ``work``)."""
+        if self.clock == "work":
+            return self.units * UNIT_TIME_S
+        return time.perf_counter() - self._t0 - self._credit
+
+    def remaining_s(self) -> float:
+        """What remains, s (negative when overspent)."""
+        left = self.seconds - self.spent_s()
+        return left if self.parent is None else min(left, self.parent.remaining_s())
+
+    def expired(self) -> bool:
+        """Whether nothing remains."""
+        return self.remaining_s() <= 0.0
+
+    def charge(self, units: float, **counts: int) -> None:
+        """Charge ``units`` of work (here and to the parent); ``counts`` add to
+        :attr:`counts` (keys of :data:`COUNTS`)."""
+        self.units += float(units)
+        for key, n in counts.items():
+            self.counts[key] += n
+        if self.parent is not None:
+            self.parent.charge(units, **counts)
+
+    def credit(self, seconds: float) -> None:
+        """Give back ``seconds`` of wall time that do not count (building a solver)."""
+        self._credit += float(seconds)
+        if self.parent is not None:
+            self.parent.credit(seconds)
+
+    def stop(self, why: str) -> None:
+        """Record that the budget stopped work, and why (here and in the parent)."""
+        self.stopped = self.stopped or why
+        if self.parent is not None:
+            self.parent.stop(why)
+
+    def charge_solve(self, raw: RawSolution) -> None:
+        """Charge one solve's work: its fixed cost plus its Newton steps, or its IPOPT
+        iterations times :data:`IPOPT_ITERATION_UNITS`."""
+        steps = max(int(raw.iterations), 0)
+        if raw.solver == "newton":
+            self.charge(NEWTON_SOLVE_UNITS + steps, newton_solves=1, newton_steps=steps)
+        else:
+            units = IPOPT_SOLVE_UNITS + IPOPT_ITERATION_UNITS * steps
+            self.charge(units, ipopt_solves=1, ipopt_iterations=steps)
+
+    def _units_left(self) -> float:
+        return self.remaining_s() / UNIT_TIME_S
+
+    def newton_cap(self, default: int) -> int:
+        """The most Newton steps the next solve may take (at most ``default``): what
+        remains after the solve's fixed cost; 0 when not even one step fits."""
+        left = self._units_left() - NEWTON_SOLVE_UNITS
+        return max(0, min(int(default), math.floor(left))) if math.isfinite(left) else default
+
+    def ipopt_stop(self) -> Callable[[int], bool]:
+        """``stop(k) -> bool`` for IPOPT's iteration callback (``k`` the iteration): True
+        once iteration ``k`` would exceed what remains (``work``), or the deadline has
+        passed (``wall``: IPOPT's ``max_wall_time`` from what remains)."""
+        left = self._units_left() - IPOPT_SOLVE_UNITS
+
+        def stop(k: int) -> bool:
+            late = self.expired() if self.clock == "wall" else k * IPOPT_ITERATION_UNITS > left
+            if late:
+                self.stop(f"deadline: an IPOPT solve stopped at iteration {k} by the budget")
+            return late
+
+        return stop
+
+    def describe(self) -> str:
+        """``'10 ms (work clock)'``."""
+        return f"{self.seconds * 1e3:.3g} ms ({self.clock} clock)"

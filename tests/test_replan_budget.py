@@ -1,0 +1,174 @@
+"""The replan deadline: controller.replan_budget, solver.max_time, the work and wall clocks.
+
+Each test checks what the budget promises against something it does not compute:
+the wall clock of the loop itself, a second identical run, the unbudgeted search,
+and the iteration limit the budget's own constants imply.
+"""
+
+import copy
+import math
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from pursuit_ocp import plan_direct, run_mission, scenario_from_dict
+from pursuit_ocp.app import ScenarioRun
+from pursuit_ocp.errors import ScenarioError
+from pursuit_ocp.mission.deadline import GRACE_S
+from pursuit_ocp.model.problem import problem_from_scenario
+from pursuit_ocp.planning import budget as bm
+from pursuit_ocp.planning.budget import Budget
+from pursuit_ocp.planning.plan import default_planner, plan
+from pursuit_ocp.scenario.schema import scenario_schema
+from pursuit_ocp.testing import hard_mission_dict
+
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+#: Above budget + GRACE_S a wall-clock replan may still take this long: the rest of the
+#: replan after the wait (the plan's details) and thread scheduling on a loaded 2-core box.
+SLACK_S = 0.03
+
+
+def ex3a(**controller):
+    raw = yaml.safe_load((SCENARIOS / "ex3a-closed-loop-12.yaml").read_text())
+    raw["controller"] = {**raw["controller"], **controller}
+    return scenario_from_dict(raw)
+
+
+def after_first(replans):
+    return [r for r in replans if r["t"] > replans[0]["t"]]
+
+
+def test_a_slow_planner_is_cut_off_at_the_wall_clock_deadline():
+    budget = 0.05
+    sc = ex3a(replan_budget=budget, budget_clock="wall")
+    inner = default_planner(sc)
+
+    def slow(data, initial_guesses=None, budget=None):
+        if 2.0 <= data.t0 < 3.0:  # a solver that takes 3 budgets: sleeps, then answers
+            time.sleep(3 * sc.controller.replan_budget)
+        return inner(data, initial_guesses=initial_guesses, budget=budget)
+
+    mission = run_mission(sc, planner=slow)
+    later = after_first(mission.replans)
+    assert later, "the mission replanned"
+    for r in later:
+        assert r["replan_time_s"] <= budget + GRACE_S + SLACK_S, r["t"]
+    slow_ones = [r for r in later if 2.0 <= r["t"] < 3.0]
+    assert slow_ones and all(r["deadline"] and r["fallback"] for r in slow_ones)
+    deadlines = [e for e in mission.log if e.kind == "deadline"]
+    assert {e.t for e in deadlines} >= {r["t"] for r in slow_ones}
+    # the fallback keeps the plan in force: the entry's plan is the one before it
+    for r in slow_ones:
+        before = [q for q in mission.replans if q["t"] < r["t"]][-1]
+        assert r["plan"] == before["plan"]
+    assert mission.log[-2].kind in ("intercepted", "end")  # the mission went on to the end
+    assert any(not r["fallback"] for r in later if r["t"] >= 3.0)  # and replanned again
+
+
+def scrubbed(value):
+    """A result JSON without what the wall clock decides (times, the texts quoting them)."""
+    if isinstance(value, dict):
+        drop = value.get("kind") == "replan"
+        return {
+            k: scrubbed(v)
+            for k, v in value.items()
+            if not (k.endswith("time_s") or k.startswith("replan_time") or (drop and k == "text"))
+        }
+    if isinstance(value, list):
+        return [scrubbed(v) for v in value]
+    return value
+
+
+def test_the_work_clock_makes_budgeted_missions_reproducible():
+    sc = ex3a()  # the defaults: 10 ms on the work clock (robot.kind unicycle)
+    assert sc.controller.replan_budget == 0.010 and bm.clock_of(sc) == "work"
+    runs = [ScenarioRun.from_mission(sc, run_mission(sc)).to_dict(compact=True) for _ in "ab"]
+    assert scrubbed(runs[0]) == scrubbed(runs[1])
+    later = after_first(runs[0]["replans"])
+    assert any(r["deadline"] for r in later), "the budget binds in this mission"
+    assert runs[0]["replans"][0]["work_units"] is None  # the first plan has no replan budget
+    for r in later:  # what each replan spent is what its counts cost
+        w = r["work"]
+        units = (
+            w["newton_steps"]
+            + bm.IPOPT_ITERATION_UNITS * w["ipopt_iterations"]
+            + bm.NEWTON_SOLVE_UNITS * w["newton_solves"]
+            + bm.IPOPT_SOLVE_UNITS * w["ipopt_solves"]
+            + bm.REPLAN_UNITS * w["replans"]
+        )
+        assert r["work_units"] == pytest.approx(units)
+    m = runs[0]["metrics"]
+    times = [r["replan_time_s"] for r in later]
+    assert m["replan_time_max"] == max(times)
+    assert m["replan_time_p50"] == pytest.approx(float(np.median(times)))
+
+
+def cluttered():
+    return problem_from_scenario(scenario_from_dict(hard_mission_dict(7)))
+
+
+def test_the_work_budget_stops_the_multistart_search_with_the_best_so_far():
+    data = cluttered()
+    full = plan_direct(data, nodes=50, initial_guesses=None)
+    from pursuit_ocp.planning.initial import homotopy_guesses
+
+    guesses = tuple(homotopy_guesses(data, 50, max_starts=8))
+    everything = plan_direct(data, nodes=50, initial_guesses=guesses)
+    one_start = everything.starts[0]
+    # a budget for about two starts of this search
+    units = 2.5 * (bm.NEWTON_SOLVE_UNITS + max(one_start.iterations, 1))
+    budget = Budget(units * bm.UNIT_TIME_S, "work")
+    cut = plan_direct(data, nodes=50, initial_guesses=guesses, budget=budget)
+    assert len(cut.starts) < len(everything.starts) == len(guesses)
+    assert cut.deadline.startswith("deadline:") and cut.deadline in cut.message
+    assert budget.expired() and budget.counts["newton_solves"] == len(cut.starts)
+    assert everything.deadline == "" and full.deadline == ""
+    if cut.success:  # the best so far can only be worse than the search's best
+        assert cut.cost >= everything.cost - 1e-9 * max(1.0, abs(everything.cost))
+
+
+def test_an_ipopt_solve_stops_at_the_iteration_the_work_budget_allows():
+    data = cluttered()
+    seconds = 40 * bm.UNIT_TIME_S
+    budget = Budget(seconds, "work")
+    res = plan_direct(data, nodes=50, backend="ipopt", max_starts=1, budget=budget)
+    allowed = (seconds / bm.UNIT_TIME_S - bm.IPOPT_SOLVE_UNITS) / bm.IPOPT_ITERATION_UNITS
+    first = res.starts[0]
+    assert first.status == "User_Requested_Stop" and not first.success
+    assert first.iterations <= math.floor(allowed) + 1
+    assert "IPOPT solve stopped" in res.deadline
+
+
+def test_max_time_bounds_an_open_loop_plan_and_defaults_to_none():
+    raw = yaml.safe_load((SCENARIOS / "ex2a-transverse.yaml").read_text())
+    sc = scenario_from_dict(raw)
+    assert sc.solver.max_time is None
+    assert plan(sc).deadline == ""  # the default search is untouched
+    bounded = copy.deepcopy(raw)
+    bounded["solver"] = {**bounded.get("solver", {}), "max_time": 1e-3}  # 10 work units
+    res = plan(scenario_from_dict(bounded))
+    assert res.deadline and len(res.starts) < len(plan(sc).starts)
+
+
+@pytest.mark.parametrize(
+    "section, key, value, expected",
+    [
+        ("controller", "replan_budget", -0.01, "a finite number > 0, or null (no deadline)"),
+        ("controller", "budget_clock", "cpu", "one of 'auto', 'work', 'wall'"),
+        ("solver", "max_time", 0, "a finite number > 0, or null (unbounded)"),
+    ],
+)
+def test_the_loader_checks_the_budget_keys(section, key, value, expected):
+    raw = yaml.safe_load((SCENARIOS / "ex3a-closed-loop-12.yaml").read_text())
+    raw.setdefault(section, {})[key] = value
+    with pytest.raises(ScenarioError, match=re.escape(f"{section}.{key}: expected {expected}")):
+        scenario_from_dict(raw)
+    raw[section][key] = None if key != "budget_clock" else "wall"
+    scenario_from_dict(raw)  # null (or a listed clock) is accepted
+    props = scenario_schema()["properties"][section]["properties"]
+    assert key in props and expected.split(",")[0] in props[key]["description"]

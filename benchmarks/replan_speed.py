@@ -18,11 +18,22 @@ open-loop plan time (virtual machine) in N (25 ... 800) and in the
 number of obstacles m (1 ... 32, the extra ones far from the route), each
 row checked against IPOPT's plan of the same instance (same optimum to 1e-6).
 
+Closed loop (``--missions``, default 100): every replan after t = 0 of the hard
+random missions (:func:`pursuit_ocp.testing.hard_mission`, seeds 0..n-1) and of the
+shipped closed-loop scenarios (``controller.mode: shrinking``, flown on the simulated
+robot), in a pool of ``--workers`` processes: pooled ``replans[].replan_time_s``
+p50/p99/max and the first plans' ``solve_time_s`` max, each also as a ratio to the
+unit (rockit + fatrop warm re-solve of Ex. 2a, measured in the same run), with the
+outcome counts and the replans over their deadline; ``--budget on|off|both`` flies
+them with the default ``controller.replan_budget`` and/or without one (null).
+
 Timings are medians over interleaved repetitions in one process; report
 ratios, since absolute times drift on a shared machine. rockit is a
-benchmark-only dependency: ``pip install rockit-meco==0.6.7``.
+benchmark-only dependency: ``pip install rockit-meco==0.6.7``. Run on
+``PURSUIT_OCP_JIT=0`` for the closed-loop figures.
 
-Usage: python benchmarks/replan_speed.py [--reps 15] [--quick] [--json OUT]
+Usage: python benchmarks/replan_speed.py [--reps 15] [--quick] [--closed-loop-only]
+[--missions 100] [--workers 2] [--budget both] [--json OUT]
 """
 
 from __future__ import annotations
@@ -35,6 +46,8 @@ import math
 import os
 import statistics
 import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +66,7 @@ from pursuit_ocp.solvers.backends import clear_transcriptions
 from pursuit_ocp.solvers.transcription import DirectTranscription
 from pursuit_ocp.solvers.bvp import solve_indirect
 from pursuit_ocp.solvers.newton import CondensedNewton
+from pursuit_ocp.testing import hard_mission_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 EX2A = ROOT / "scenarios" / "ex2a-transverse.yaml"
@@ -252,20 +266,102 @@ def slope(rows: dict, lo, hi) -> float:
     return math.log(rows[hi]["ms"] / rows[lo]["ms"]) / math.log(hi / lo)
 
 
+def shipped_closed_loop() -> list[dict]:
+    """The shipped closed-loop scenarios as plain data, flown on the simulated robot."""
+    out = []
+    for path in sorted((ROOT / "scenarios").glob("*.yaml")):
+        raw = yaml.safe_load(path.read_text())
+        if raw.get("controller", {}).get("mode") == "shrinking":
+            raw["robot"] = {**raw.get("robot", {}), "kind": "unicycle"}
+            out.append(raw)
+    return out
+
+
+def fly_pooled(job: tuple[dict, bool]) -> dict:
+    """One mission (plain scenario data; ``budget`` False: replan_budget null)."""
+    raw, budget = job
+    if not budget:
+        raw = {**raw, "controller": {**raw.get("controller", {}), "replan_budget": None}}
+    mission = run_mission(scenario_from_dict(raw))
+    first = mission.replans[0]["t"]
+    return {
+        "name": raw["name"],
+        "outcome": mission.outcome,
+        "first": [r["solve_time_s"] for r in mission.replans if r["t"] <= first],
+        "replans": [r["replan_time_s"] for r in mission.replans if r["t"] > first],
+        "deadlines": sum(bool(r["deadline"]) for r in mission.replans),
+    }
+
+
+def closed_loop_pool(missions: int, workers: int, budget: bool, unit_ms: float) -> dict:
+    """Pooled replan times and outcomes of the hard missions and shipped scenarios."""
+    jobs = [(hard_mission_dict(seed), budget) for seed in range(missions)]
+    jobs += [(raw, budget) for raw in shipped_closed_loop()]
+    with ProcessPoolExecutor(workers) as pool:
+        rows = list(pool.map(fly_pooled, jobs))
+    times = np.array([t for r in rows for t in r["replans"]]) * 1e3
+    first = np.array([t for r in rows for t in r["first"]]) * 1e3
+    p50, p99 = np.percentile(times, [50, 99])
+    out = {
+        "missions": len(rows),
+        "replans": int(times.size),
+        "replan_p50_ms": float(p50),
+        "replan_p99_ms": float(p99),
+        "replan_max_ms": float(times.max()),
+        "first_plan_max_ms": float(first.max()),
+        "deadlines": sum(r["deadlines"] for r in rows),
+        "outcomes": dict(Counter(r["outcome"] for r in rows)),
+        "per_mission": {r["name"]: r["outcome"] for r in rows},
+    }
+    if math.isfinite(unit_ms):
+        for key in ("replan_p50", "replan_p99", "replan_max", "first_plan_max"):
+            out[f"{key}_units"] = out[f"{key}_ms"] / unit_ms
+    return out
+
+
+def print_closed_loop(tag: str, row: dict, unit_ms: float) -> None:
+    unit = f"; unit (rockit + fatrop warm) {unit_ms:.3f} ms" if math.isfinite(unit_ms) else ""
+    print(f"closed loop, {tag}: {row['missions']} missions, {row['replans']} replans{unit}")
+    for key in ("replan_p50", "replan_p99", "replan_max", "first_plan_max"):
+        ratio = f" = {row[key + '_units']:.1f} units" if key + "_units" in row else ""
+        print(f"  {key:16s} {row[key + '_ms']:9.2f} ms{ratio}")
+    outcomes = ", ".join(
+        f"{k} {row['outcomes'].get(k, 0)}"
+        for k in ("ok", "margin_violated", "missed", "solver_failed")
+    )
+    print(f"  outcomes: {outcomes}; replans over the deadline: {row['deadlines']}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="skip the scaling studies")
+    ap.add_argument(
+        "--closed-loop-only", action="store_true", help="measure the unit and the closed loop only"
+    )
+    ap.add_argument("--missions", type=int, default=100, help="hard missions (0: none)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--budget", choices=("on", "off", "both"), default="both")
     ap.add_argument("--json", help="write all figures here")
     args = ap.parse_args()
     data = problem_from_scenario(load_scenario(EX2A))
-    res = ours(data, args.reps)
     first = plan_direct(data, nodes=50)
+    res = {} if args.closed_loop_only else ours(data, args.reps)
     try:
-        for solver in ("fatrop", "ipopt"):
+        for solver in ("fatrop",) if args.closed_loop_only else ("fatrop", "ipopt"):
             res.update(rockit_ex2a(data, first, solver, args.reps))
     except ImportError:
         print("rockit not installed (pip install rockit-meco==0.6.7): skipping it")
+    unit_ms = res.get("rockit_fatrop_warm_ms", math.nan)
+    for budget in {"on": (True,), "off": (False,), "both": (True, False)}[args.budget]:
+        tag = "with the default replan budget" if budget else "without a replan budget"
+        row = closed_loop_pool(args.missions, args.workers, budget, unit_ms)
+        print_closed_loop(tag, row, unit_ms)
+        res[f"closed_loop_pool_{'budget' if budget else 'no_budget'}"] = row
+    if args.closed_loop_only:
+        if args.json:
+            Path(args.json).write_text(json.dumps(res, indent=1, default=str))
+        return
     t = time.perf_counter()
     bvp = solve_indirect(data, seed=first)
     res["solve_bvp_seeded_ms"] = 1e3 * (time.perf_counter() - t)

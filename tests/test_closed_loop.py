@@ -399,7 +399,8 @@ def test_ex3c_intercepts_with_one_replan_per_update_period():
     assert mission.outcome == "ok" == independent_outcome(mission, sc)[0]
     expected = sc.mission.t_int / sc.controller.replan_period  # 24.2
     assert expected - 1 <= len(mission.replans) <= expected + 2
-    assert not any(r["fallback"] for r in mission.replans)
+    # every replan is adopted, unless it ran out of controller.replan_budget (10 ms)
+    assert all(r["deadline"] for r in mission.replans if r["fallback"])
     by_t = {round(r["t"], 2): r for r in mission.replans}
     assert by_t[2.4]["v_max"] == 1.0 and by_t[9.6]["v_max"] == 1.8
     assert by_t[9.6]["w_b"] == {"static-then-arc": 2.0, "accelerating": 0.2}

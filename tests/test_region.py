@@ -59,7 +59,11 @@ def test_an_obstacle_from_outside_the_range_is_ignored_until_seen_and_avoided_af
 
 def _untimed(value):
     if isinstance(value, dict):
-        return {k: _untimed(v) for k, v in value.items() if not k.endswith("_time_s")}
+        return {
+            k: _untimed(v)
+            for k, v in value.items()
+            if not (k.endswith("_time_s") or k.startswith("replan_time_"))
+        }
     if isinstance(value, list):
         return [_untimed(v) for v in value]
     if isinstance(value, str):

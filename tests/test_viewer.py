@@ -80,7 +80,10 @@ def test_compact_leaves_the_additions_out_and_nothing_else(closed_loop, tmp_path
             return {k: masked(v, k) for k, v in value.items() if k not in added or key != "replan"}
         if isinstance(value, list):
             return [masked(v, "replan" if key == "replans" else key) for v in value]
-        return None if key in ("solve_time_s", "build_time_s", "log") else value
+        timed = ("solve_time_s", "build_time_s", "replan_time_s", "log")
+        if isinstance(value, str):  # the log's lines quote solve times
+            return re.sub(r"\d+ ms", "<ms>", value)
+        return None if key in timed or str(key).startswith("replan_time_") else value
 
     assert masked(compact) == masked(result)
 

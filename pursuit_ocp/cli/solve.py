@@ -176,7 +176,7 @@ def _replan_time_line(scenario, replans) -> str:
     deadlines = sum(bool(r.get("deadline")) for r in replans)
     if rt["replan_time_max"] is None:
         return f"  replan time: no replan after the first plan; {budget}"
-    p50, p99, top = (1e3 * rt[f"replan_time_{k}"] for k in ("p50", "p99", "max"))
+    p50, p99, top = (1e3 * float(rt[f"replan_time_{k}"] or 0.0) for k in ("p50", "p99", "max"))
     return (
         f"  replan time p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {top:.1f} ms "
         f"(after the first plan, build excluded); {budget}, {deadlines} over it"

@@ -378,6 +378,8 @@ class Replanner:
                 rejected = result.trajectory
             entry["reason"] = f"{kind}: {why}"
             notes.append(Note("rejected", f"replan ({kind}) rejected: {why}"))
+            if cut:  # the budget stopped this attempt: none is left for another
+                break
         return None, rejected
 
     def _adopt(

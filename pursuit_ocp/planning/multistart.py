@@ -326,7 +326,7 @@ def _solve_all(
         if budget is None:
             return tr.solve(data, g.X, g.V, g.Theta, reference=ref)
         kwargs = {"stop": budget.ipopt_stop()} if tr.solver == "ipopt" else {}
-        raw = cast(Any, tr).solve(data, g.X, g.V, g.Theta, reference=ref, **kwargs)
+        raw: RawSolution = cast(Any, tr).solve(data, g.X, g.V, g.Theta, reference=ref, **kwargs)
         budget.charge_solve(raw)
         return raw
 

@@ -6,7 +6,8 @@ Measures, on the paper's Ex. 2a (N = 50, one obstacle):
   open-loop plan (the whole multi-start search, default back end), and the
   warm replan the closed loop does (start moved 1 cm, warm start from the
   previous plan) with each back end, plus the median ``replans[].solve_time_s``
-  and ``build_time_s`` of a real closed-loop mission (solver cache emptied first);
+  and ``build_time_s`` of a real closed-loop mission (solver cache emptied first), with
+  ``solver.turn_rate`` on (``auto``, the closed-loop default) and off;
 * rockit 0.6.7 (multiple shooting, RK4) with fatrop and with IPOPT: build and
   warm re-solve through ``ocp.to_function``;
 * scipy ``solve_bvp`` on the PMP system, seeded from the direct solution;
@@ -18,21 +19,30 @@ open-loop plan time (virtual machine) in N (25 ... 800) and in the
 number of obstacles m (1 ... 32, the extra ones far from the route), each
 row checked against IPOPT's plan of the same instance (same optimum to 1e-6).
 
-Closed loop (``--missions``, default 100): every replan after t = 0 of the hard
-random missions (:func:`pursuit_ocp.testing.hard_mission`, seeds 0..n-1) and of the
-shipped closed-loop scenarios (``controller.mode: shrinking``, flown on the simulated
-robot), in a pool of ``--workers`` processes: pooled ``replans[].replan_time_s``
-p50/p99/max and the first plans' ``solve_time_s`` max, each also as a ratio to the
-unit (rockit + fatrop warm re-solve of Ex. 2a, measured in the same run), with the
-outcome counts and the replans over their deadline; ``--budget on|off|both`` flies
-them with the default ``controller.replan_budget`` and/or without one (null).
+Then cold plans (``--cold``, virtual machine): every shipped open-loop
+scenario planned with the default back end and with ``solver.backend: ipopt``
+(summed times, their ratio, the slowest plan in units of rockit + fatrop's warm
+re-solve, same optimum to 1e-6), the first plans (t = 0 multi-start, build
+excluded) of the ``--missions`` hard random missions and the shipped closed-loop
+scenarios, and the share of launched starts the Newton path solves itself
+(the rest fail over to IPOPT).
+
+Closed loop (``--missions``, default 100, the same hard missions as ``--cold``): every
+replan after t = 0 of the hard random missions (:func:`pursuit_ocp.testing.hard_mission`,
+seeds 0..n-1) and of the shipped closed-loop scenarios (``controller.mode: shrinking``,
+flown on the simulated robot), in a pool of ``--workers`` processes: pooled
+``replans[].replan_time_s`` p50/p99/max and the first plans' ``solve_time_s`` max, each
+also as a ratio to the unit (rockit + fatrop warm re-solve of Ex. 2a, measured in the
+same run), with the outcome counts and the replans over their deadline;
+``--budget on|off|both`` flies them with the default ``controller.replan_budget`` and/or
+without one (null).
 
 Timings are medians over interleaved repetitions in one process; report
 ratios, since absolute times drift on a shared machine. rockit is a
 benchmark-only dependency: ``pip install rockit-meco==0.6.7``. Run on
 ``PURSUIT_OCP_JIT=0`` for the closed-loop figures.
 
-Usage: python benchmarks/replan_speed.py [--reps 15] [--quick] [--closed-loop-only]
+Usage: python benchmarks/replan_speed.py [--reps 15] [--quick] [--cold] [--closed-loop-only]
 [--missions 100] [--workers 2] [--budget both] [--json OUT]
 """
 
@@ -90,9 +100,10 @@ def functions(compiled: bool, nodes=(12, 50)):
     clear_transcriptions()
     try:
         if compiled:
-            for n in nodes:
-                if not CondensedNewton(1, n).compile(wait=True):
-                    raise SystemExit("no C compiler: cannot measure the compiled functions")
+            for n in nodes:  # with and without the turn term (closed loop: solver.turn_rate)
+                for turn in (False, True):
+                    if not CondensedNewton(1, n, turn=turn).compile(wait=True):
+                        raise SystemExit("no C compiler: cannot measure the compiled functions")
             clear_transcriptions()
         yield
     finally:
@@ -138,10 +149,11 @@ def ours(data: ProblemData, reps: int) -> dict:
     return out
 
 
-def closed_loop_replans(compiled: bool) -> dict:
+def closed_loop_replans(compiled: bool, turn_rate: str = "auto") -> dict:
     raw = yaml.safe_load(EX2A.read_text())
     raw["name"] = "ex2a-closed-loop-bench"
     raw["controller"] = {"mode": "shrinking"}
+    raw.setdefault("solver", {})["turn_rate"] = turn_rate
     with functions(compiled):  # the mission's first plan reports its real build time
         mission = run_mission(scenario_from_dict(raw))
     warm = [r["solve_time_s"] for r in mission.replans if not r.get("multistart")]
@@ -257,6 +269,66 @@ def scaling_in_m(data: ProblemData, counts=(1, 2, 4, 8, 16, 32), reps=3) -> dict
     return rows
 
 
+class _FirstPlan(BaseException):
+    """Raised by the recording planner to stop a mission at its first plan."""
+
+
+def first_plan_problem(scenario) -> ProblemData:
+    """The problem of a mission's first plan (t = 0), as the closed loop builds it."""
+    got: dict = {}
+
+    def planner(data, initial_guesses=None):
+        got["data"] = data
+        raise _FirstPlan  # not an Exception: the replanner does not catch it
+
+    with contextlib.suppress(_FirstPlan):
+        run_mission(scenario, planner=planner)
+    return got["data"]
+
+
+def timed_pair(data: ProblemData, kwargs: dict) -> dict:
+    """The default back end's and IPOPT's plan of ``data`` (built first), timed once each."""
+    plan_direct(data, **kwargs)
+    plan_direct(data, **{**kwargs, "backend": "ipopt"})
+    t = time.perf_counter()
+    fast = plan_direct(data, **kwargs)
+    t_fast = time.perf_counter() - t
+    t = time.perf_counter()
+    ref = plan_direct(data, **{**kwargs, "backend": "ipopt"})
+    t_ref = time.perf_counter() - t
+    starts = [s for s in fast.starts if s.solver == "newton" or s.failover]
+    return {
+        "ms": 1e3 * t_fast,
+        "ipopt_ms": 1e3 * t_ref,
+        "same_or_better": bool(
+            fast.success and ref.success and fast.cost <= ref.cost + 1e-6 * max(1.0, abs(ref.cost))
+        ),
+        "launched": len(starts),
+        "failovers": sum(bool(s.failover) for s in starts),
+    }
+
+
+def cold_plans(n_missions: int) -> dict:
+    """Cold multi-start plans: the shipped open-loop scenarios, and the first plans of
+    hard missions and the shipped closed-loop scenarios (see the module docstring)."""
+    from pursuit_ocp.planning.plan import solver_kwargs
+    from pursuit_ocp.testing import hard_mission
+
+    shipped, first = {}, {}
+    for path in sorted((ROOT / "scenarios").glob("*.yaml")):
+        sc = load_scenario(path)
+        kwargs = {**solver_kwargs(sc.solver), "backend": "auto"}
+        if sc.controller.mode == "open-loop":
+            shipped[path.stem] = timed_pair(problem_from_scenario(sc), kwargs)
+        else:
+            first[path.stem] = timed_pair(first_plan_problem(sc), kwargs)
+    for seed in range(n_missions):
+        sc = hard_mission(seed)
+        kwargs = {**solver_kwargs(sc.solver), "backend": "auto"}
+        first[f"hard{seed}"] = timed_pair(first_plan_problem(sc), kwargs)
+    return {"shipped": shipped, "first": first}
+
+
 def same_optimum(a, b, rtol=1e-6) -> bool:
     """Both plans succeeded with the same cost to ``rtol``."""
     return bool(a.success and b.success and abs(a.cost - b.cost) <= rtol * max(1.0, abs(b.cost)))
@@ -332,14 +404,39 @@ def print_closed_loop(tag: str, row: dict, unit_ms: float) -> None:
     print(f"  outcomes: {outcomes}; replans over the deadline: {row['deadlines']}")
 
 
+def print_cold(cold: dict, unit_ms: float) -> None:
+    """The cold-plan lines: sums and ratio, slowest in units, same optimum, Newton share."""
+    for name, rows in (
+        ("shipped open-loop plans", cold["shipped"]),
+        ("first plans", cold["first"]),
+    ):
+        ms = np.array([r["ms"] for r in rows.values()])
+        ref = np.array([r["ipopt_ms"] for r in rows.values()])
+        launched = sum(r["launched"] for r in rows.values())
+        failovers = sum(r["failovers"] for r in rows.values())
+        slowest = max(rows, key=lambda k: rows[k]["ms"])
+        print(
+            f"{name}: {len(rows)}; sum {ms.sum():.0f} ms vs IPOPT-only {ref.sum():.0f} ms "
+            f"(ratio {ref.sum() / ms.sum():.2f}); median {np.median(ms):.1f} ms; slowest "
+            f"{ms.max():.1f} ms ({slowest}) = {ms.max() / unit_ms:.1f} units "
+            f"(rockit+fatrop warm {unit_ms:.2f} ms); same optimum as IPOPT (or better): "
+            f"{sum(r['same_or_better'] for r in rows.values())} of {len(rows)}; Newton solves "
+            f"{launched - failovers} of {launched} launched starts "
+            f"({100 * (launched - failovers) / max(launched, 1):.1f} %)"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="skip the scaling studies")
+    ap.add_argument("--cold", action="store_true", help="measure the cold plans too")
     ap.add_argument(
         "--closed-loop-only", action="store_true", help="measure the unit and the closed loop only"
     )
-    ap.add_argument("--missions", type=int, default=100, help="hard missions (0: none)")
+    ap.add_argument(
+        "--missions", type=int, default=100, help="hard missions (closed loop, --cold; 0: none)"
+    )
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--budget", choices=("on", "off", "both"), default="both")
     ap.add_argument("--json", help="write all figures here")
@@ -368,13 +465,20 @@ def main() -> None:
     res["solve_bvp_status"] = bvp.status
     for compiled, tag in ((False, ""), (True, "_compiled")):
         res.update({f"closed_loop{tag}_{k}": v for k, v in closed_loop_replans(compiled).items()})
+        off = closed_loop_replans(compiled, "off")  # without the turn term (solver.turn_rate)
+        res.update({f"closed_loop_turn_off{tag}_{k}": v for k, v in off.items()})
     print("Ex. 2a, N = 50, one obstacle (medians, ms)")
     for key, value in res.items():
         print(f"  {key:34s} {value:.3f}" if isinstance(value, float) else f"  {key:34s} {value}")
     if "rockit_fatrop_warm_ms" in res:
         for tag in ("", "_compiled"):
-            ratio = res["rockit_fatrop_warm_ms"] / res[f"closed_loop{tag}_median_warm_replan_ms"]
-            print(f"  ratio rockit+fatrop warm / our closed-loop warm replan{tag}: {ratio:.2f}")
+            for loop in ("closed_loop", "closed_loop_turn_off"):
+                ratio = res["rockit_fatrop_warm_ms"] / res[f"{loop}{tag}_median_warm_replan_ms"]
+                print(f"  ratio rockit+fatrop warm / our {loop} warm replan{tag}: {ratio:.2f}")
+    if args.cold:
+        with functions(compiled=False):
+            res["cold"] = cold_plans(args.missions)
+        print_cold(res["cold"], res.get("rockit_fatrop_warm_ms", math.nan))
     if not args.quick:
         with functions(compiled=False):  # one-off plans: what a fresh machine does
             rows_n = scaling_in_n(data)

@@ -50,13 +50,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Optional
 
 import numpy as np
 
 from ..evaluation.metrics import Metrics, compute_metrics
 from ..evaluation.results import outcome_of
+from ..evaluation.tracking import tracking_metrics
 from ..model.solution import FloatArray, PlanResult, Trajectory
 from ..planning.plan import Planner, default_planner
 from ..scenario import registry
@@ -64,7 +65,9 @@ from ..scenario.config import Scenario
 from .events import LogEntry, Note
 from .history import TARGET, MeasurementHistory
 from .plant import SimulatedUnicycle
+from .foresight import Foresight
 from .replan import Replanner
+from .guard import SafeCommands
 from .sensing import RegionFilter, describe_object
 from .robot import PIDTracker, Robot
 from .sources import MeasurementSource, RobotCamera
@@ -145,11 +148,18 @@ class _Mission:
         self.ctl = scenario.controller
         self.t_int = scenario.mission.t_int
         self.history = MeasurementHistory([o.name for o in scenario.obstacles])
+        self.foresight = Foresight(scenario, self.history)
         self.replanner = Replanner(scenario, planner, nodes, robot.max_speed)
         self.sensing = RegionFilter(
             scenario.controller.region_of_interest, scenario.controller.stale_after
         )
         self.log: list[LogEntry] = []
+        self.guard = (
+            SafeCommands(scenario, robot, self.foresight, self.sensing, self.history, self.note)
+            if self.ctl.safety_filter
+            else None
+        )
+        self.speed = 0.0  # the last applied speed command, m/s
 
     def note(self, t: float, note: Note) -> None:
         self.log.append(LogEntry.stamp(t, note))
@@ -161,6 +171,7 @@ class _Mission:
         for note in notes:
             self.note(t, note)
         self.history.collect(taken)
+        self.foresight.update()
         limit, region = self.ctl.stale_after, self.ctl.region_of_interest is not None
         for key in self.history.keys():
             if not self.sensing.watched(key, self.history):
@@ -191,12 +202,23 @@ class _Mission:
         Its time (budget, ``replan_time_s``) counts from before the prediction."""
         started = time.perf_counter()
         rp = self.replanner
-        start = self.robot.pose()[:2]
+        start, heading = self.robot.pose()[:2], self.robot.pose()[2]
+        velocity = self.speed * np.array([math.cos(heading), math.sin(heading)])
         names = [o.name for o in self.sc.obstacles]
         active = self.sensing.in_plan(self.history, names, t)
-        target, obstacles = self.history.predictions(self.ctl.intent, only=active)
+        target, obstacles = self.foresight.predictions(only=active)
+        spreads = self.foresight.spreads(only=active)
         in_force = rp.reference
-        for note in rp.replan(t, start, target, obstacles, active=active, started=started):
+        for note in rp.replan(
+            t,
+            start,
+            target,
+            obstacles,
+            active=active,
+            spreads=spreads,
+            velocity=velocity,
+            started=started,
+        ):
             self.note(t, note)
         reference = rp.reference  # never None after a replan
         if self.on_plan is not None and reference is not None and reference is not in_force:
@@ -243,8 +265,12 @@ class _Mission:
             assert rp.reference is not None  # the first replan (at next_replan = t) set it
             ref = rp.reference.sample(t)
             v_cmd, w_cmd = tracker(robot.pose(), ref, dt)
-            cmd = robot.command(min(v_cmd, rp.speed_cap), w_cmd)
+            wanted = robot.saturate(min(v_cmd, rp.speed_cap), w_cmd)
+            if self.guard is not None:
+                wanted = self.guard(t, wanted, dt)
+            cmd = robot.command(*wanted)
             commands.append((t, *cmd))
+            self.speed = cmd[0]
             robot.advance(min(dt, self.t_int - t))
             self.collect()
             state = robot.true_state()
@@ -272,7 +298,10 @@ class _Mission:
         executed = Trajectory(
             t=samples[:, 0], x=samples[:, 1], y=samples[:, 2], v=samples[:, 4], theta=samples[:, 3]
         )
-        metrics = compute_metrics(executed, self.sc)
+        metrics = replace(
+            compute_metrics(executed, self.sc),
+            **tracking_metrics(executed, rp.plans, commands, self.robot.max_turn_rate),
+        )
         outcome = outcome_of(rp.first_success, metrics)
         fallbacks = sum(r["fallback"] for r in rp.replans)
         text = (

@@ -252,15 +252,19 @@ class Replanner:
         target: Prediction,
         obstacles: tuple,
         active: Optional[tuple[str, ...]] = None,
+        spreads: Optional[tuple] = None,
+        velocity: Optional[np.ndarray] = None,
         started: Optional[float] = None,
     ) -> list[Note]:
         """Replan at ``t`` s from ``start`` (m) against the predictions; adopt the plan or
         fall back, append the ``replans`` entry. Returns the log notes, in order.
 
         ``active`` names the obstacles the plan accounts for (``obstacles`` are theirs,
-        in scenario order); None: all of them. ``started`` is ``time.perf_counter()``
-        when the replan began (before the prediction; default: now): the budget and
-        ``replan_time_s`` count from it."""
+        in scenario order); None: all of them. ``spreads``: their position uncertainty
+        (:class:`~pursuit_ocp.mission.uncertainty.Spread`, same order), if known.
+        ``velocity`` (2,) m/s is the robot's velocity vector now (:func:`replan_problem`).
+        ``started`` is ``time.perf_counter()`` when the replan began (before the
+        prediction; default: now): the budget and ``replan_time_s`` count from it."""
         started = time.perf_counter() if started is None else started
         budget = replan_budget(self.scenario, not self.replans, started)
         current = self.current.trajectory if self.current is not None else None
@@ -273,7 +277,15 @@ class Replanner:
             )
         )
         data, notes = replan_problem(
-            scenario, t, start, target, obstacles, max_speed=self.max_speed, current=current
+            scenario,
+            t,
+            start,
+            target,
+            obstacles,
+            max_speed=self.max_speed,
+            current=current,
+            spreads=spreads,
+            velocity=velocity,
         )
         entry = self._entry(t, data)
         attempts = self._attempts(data)

@@ -316,6 +316,7 @@ def _solve_all(
             solver=name,
             hard_margins=hard_margins,
             interruptible=budget is not None and name == "ipopt",
+            turn=data.turn is not None,
         )
         build_time += built
         if budget is not None:
@@ -397,12 +398,13 @@ def _unstick(
         if moving.size:
             Theta[k] = np.arctan2(ahead[1, moving[0]], ahead[0, moving[0]])
         V[k] = 0.02 * data.v_max
+    turn = data.turn is not None
     if budget is None:
-        tr, _ = get_transcription(data.n_obstacles, raw.V.size, solver="ipopt", **opts)
+        tr, _ = get_transcription(data.n_obstacles, raw.V.size, solver="ipopt", turn=turn, **opts)
         again = tr.solve(data, X, V, Theta)
     else:
         tr, built = get_transcription(
-            data.n_obstacles, raw.V.size, solver="ipopt", interruptible=True, **opts
+            data.n_obstacles, raw.V.size, solver="ipopt", interruptible=True, turn=turn, **opts
         )
         budget.credit(built)
         again = cast(Any, tr).solve(data, X, V, Theta, stop=budget.ipopt_stop())

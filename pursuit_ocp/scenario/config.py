@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Union
 
 from .motion import MotionLaw
 from .region import RegionOfInterest
@@ -126,6 +126,13 @@ class SolverConfig:
         Budget of any single plan, s (None: unbounded, the default): the multi-start
         search stops launching starts when it is spent and returns the best plan so far
         (:mod:`pursuit_ocp.planning.budget`; measured on ``controller.budget_clock``).
+    turn_rate : {'auto', 'off'} or float
+        The turn term of the direct method (a relaxed log barrier keeping consecutive
+        intervals within the robot's turn rate and ``robot.max_acceleration``):
+        'auto' is on in closed loop with ``robot.max_turn_rate`` and off open loop
+        (the paper's J); a number is the turn-rate limit, rad/s, on in both.
+    turn_weight : float
+        Weight of that term, cost units per s.
     """
 
     nodes: int = 50
@@ -136,6 +143,8 @@ class SolverConfig:
     backend: str = "auto"
     margin_constraints: str = "hard"
     max_time: Optional[float] = None
+    turn_rate: Union[str, float] = "auto"
+    turn_weight: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -226,6 +235,32 @@ class ControllerConfig:
         deterministic work units of :mod:`pursuit_ocp.planning.budget` (simulated
         missions stay reproducible); ``wall``, elapsed time; ``auto``: ``work`` for
         ``robot.kind: unicycle`` (simulation), ``wall`` on a link (udp, ros).
+
+    The closed-loop safety mechanisms (docs/closed-loop.md#safety), one switch each:
+
+    plausible_intent : bool
+        Past the intent horizon, predictions continue at a least-squares line's
+        velocity capped at the measured speeds (:func:`~pursuit_ocp.mission.uncertainty.plausible`).
+    risk : float or None
+        Margins are inflated by the radius holding each obstacle's predicted position
+        with probability ``1 - risk`` (None: no inflation).
+    uncertainty_horizon : float
+        The prediction uncertainty grows up to this look-ahead past the newest
+        sample, and stays constant beyond, s.
+    accel_floor : float
+        Least model-error acceleration of the uncertainty model, m/s^2.
+    speed_prior : float
+        Std of an object's velocity before its second measurement, m/s.
+    tracking_allowance : float
+        Added to the plans' margins (not the safety layer's): room for tracking error, m.
+    safety_filter : bool
+        The safety layer checks every tracked command against the latest predictions.
+    safety_lookahead : float
+        How far ahead the safety layer checks a command and its backup, s.
+    recovery : bool
+        A replan that starts inside a margin may not come closer (its margin starts at
+        the current clearance); a target end inside a margin moves the plan's end to
+        the nearest safe point. False: the old repair (margin shrunk to 90 %).
     """
 
     mode: str = "open-loop"
@@ -243,6 +278,15 @@ class ControllerConfig:
     region_of_interest: Optional[RegionOfInterest] = None
     replan_budget: Optional[float] = 0.010
     budget_clock: str = "auto"
+    plausible_intent: bool = True
+    risk: Optional[float] = 0.05
+    uncertainty_horizon: float = 1.6
+    accel_floor: float = 0.05
+    speed_prior: float = 0.25
+    tracking_allowance: float = 0.03
+    safety_filter: bool = True
+    safety_lookahead: float = 1.0
+    recovery: bool = True
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ __all__ = [
     "BACKENDS",
     "AUTO_BACKEND",
     "MARGIN_CONSTRAINTS",
+    "TURN_RATE",
 ]
 
 #: Every back end: the condensed Newton fast path and the NLP solvers.
@@ -35,6 +36,11 @@ registry.register("solver.backend", ("auto", *BACKENDS))
 #: or the barriers only (``barrier-only``, the paper's formulation).
 MARGIN_CONSTRAINTS = ("hard", "barrier-only")
 registry.register("solver.margin_constraints", MARGIN_CONSTRAINTS)
+#: ``solver.turn_rate``'s names (it also takes a number, rad/s): the turn term of
+#: :meth:`~pursuit_ocp.model.problem.PursuitProblem.turn_cost`, which every back end
+#: built with ``turn=True`` handles (:func:`~pursuit_ocp.model.problem.turn_limit_of`).
+TURN_RATE = ("auto", "off")
+registry.register("solver.turn_rate", TURN_RATE)
 
 
 @cached_build(maxsize=32)
@@ -46,6 +52,7 @@ def _build(
     solver: str,
     hard_margins: bool,
     interruptible: bool,
+    turn: bool,
 ) -> DirectSolver:
     if solver == "newton":
         return CondensedNewton(
@@ -54,6 +61,7 @@ def _build(
             safety_epsilon=safety_epsilon,
             tolerance=tolerance,
             hard_margins=hard_margins,
+            turn=turn,
         )
     return DirectTranscription(
         n_obstacles,
@@ -63,6 +71,7 @@ def _build(
         solver=solver,
         hard_margins=hard_margins,
         interruptible=interruptible,
+        turn=turn,
     )
 
 
@@ -75,6 +84,7 @@ def get_transcription(
     solver: str = "ipopt",
     hard_margins: bool = True,
     interruptible: bool = False,
+    turn: bool = False,
 ) -> tuple[DirectSolver, float]:
     """A built solver of the transcription, from the cache when one exists.
 
@@ -93,6 +103,8 @@ def get_transcription(
     interruptible : bool, optional
         IPOPT with an iteration callback, whose ``solve`` takes a ``stop`` (a deadline;
         a separate build from the plain one, which stays as it was). Ignored for 'newton'.
+    turn : bool, optional
+        With the turn term (``data.turn`` not None); its limits are parameters.
 
     Returns
     -------
@@ -108,6 +120,7 @@ def get_transcription(
         solver,
         bool(hard_margins),
         bool(interruptible) and solver != "newton",
+        bool(turn),
     )
 
 

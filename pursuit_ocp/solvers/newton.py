@@ -13,7 +13,9 @@ simple bounds of the lifted formulation (``v <= SIGMA_MAX v_max``, see
 nodes) kept as the domain of the line search.
 
 Interval k's cost depends on ``p_k`` and ``p_k+1`` only, so the Hessian in
-``P`` is block tridiagonal (2x2 blocks): a symmetric band of half-width 3.
+``P`` is block tridiagonal (2x2 blocks): a symmetric band of half-width 3; the
+turn term (``solver.turn_rate``) couples consecutive intervals, three nodes, and
+makes it block pentadiagonal (half-width 5), still O(N).
 Each Newton step is one banded Cholesky factorisation, O(N) in time and
 memory; a failed factorisation (the margin barriers are concave along the
 obstacle) is repaired by a Levenberg shift, and the step is damped by an
@@ -35,10 +37,15 @@ The CasADi functions it evaluates are built by
 :class:`~pursuit_ocp.solvers.condensed.CondensedFunctions`; the iteration
 itself is :func:`~pursuit_ocp.solvers.damped_newton.damped_newton`.
 
+With hard margins the nodes' margins are bounds without a barrier; an optimum
+may press a node on one. They are a second active set
+(:mod:`pursuit_ocp.solvers.node_margins`: an exact cut where a step meets a
+bound, a range-space KKT step on the banded factor while bounds are active,
+release by multiplier sign).
+
 What it cannot do, it reports as non-convergence and the planner fails over
-to IPOPT: guesses it cannot enter (crawling just above a standstill), optima
-where a node presses its margin bound (the nodes' margins are bounds without a
-barrier), and searches that stall.
+to IPOPT: guesses it cannot enter (crawling just above a standstill), and
+searches that stall.
 """
 
 from __future__ import annotations
@@ -52,6 +59,7 @@ from .base import RawSolution, reference_samples
 from .active_set import solve_with_active_set
 from .condensed import CondensedFunctions
 from .damped_newton import damped_newton
+from .node_margins import NodeMargins
 from .standstill import Grouping, headings, standing_multipliers
 from ..model.problem import ProblemData
 
@@ -90,6 +98,9 @@ class CondensedNewton:
         ``1e-3 * tolerance * max(1, |J|)``, with H positive definite unshifted.
     max_iter : int
         Iteration limit.
+    turn : bool, optional
+        With the turn term of :attr:`~pursuit_ocp.model.problem.ProblemData.turn`
+        (its limits are parameters; the Hessian is block pentadiagonal).
     """
 
     solver = "newton"
@@ -103,6 +114,7 @@ class CondensedNewton:
         tolerance: float = 1e-8,
         max_iter: int = 80,
         hard_margins: bool = True,
+        turn: bool = False,
     ):
         if nodes < 2:
             raise SolverError(f"nodes must be >= 2, got {nodes}")
@@ -112,13 +124,15 @@ class CondensedNewton:
         self.safety_epsilon = eps = safety_epsilon
         self.tolerance = tolerance
         self.max_iter = max_iter
-        self.hard_margins = hard_margins
-        fns = self._fns = CondensedFunctions(m, N, eps, hard_margins)
+        self.hard_margins, self.turn = hard_margins, turn
+        fns = self._fns = CondensedFunctions(m, N, eps, hard_margins, turn)
         self.n_constraints = 0
         # The buffers the functions work in, in place (see CondensedFunctions).
         self._x, self._trial, self._par = fns.x, fns.trial, fns.par
         self._out, self._out_f, self._band = fns.out, fns.out_f, fns.band
         self._groups: Grouping | None = None
+        # The node margin bounds as an active set (hard margins only: else no bounds).
+        self._margins = NodeMargins(fns, m, N, eps) if hard_margins and m else None
         self._seconds_solving = 0.0
         self._jit_after_s = (
             JIT_AFTER * COMPILE_S_PER_INSTRUCTION * sum(f.n_instructions() for f in fns.functions)
@@ -258,6 +272,8 @@ class CondensedNewton:
             t_start = time.perf_counter()
             self._par[:] = self._fns.parameters(data, ref)
             self._v_true = data.v_max  # the continuation raises the barrier in _par
+            if self._margins is not None:
+                self._margins.reset()
             X, standing, status, converged, it = self._active_set(X0, data, ref, max_iter)
             self._x[:] = X[:, 1:-1].ravel(order="F")
             if not converged:  # report cost and the rest at the returned point
@@ -325,4 +341,6 @@ class CondensedNewton:
         """
         tolerance = self.tolerance if tolerance is None else tolerance
         max_iter = self.max_iter if max_iter is None else max_iter
-        return damped_newton(self._fns, self._groups, P, tolerance, max_iter, self._v_true)
+        return damped_newton(
+            self._fns, self._groups, P, tolerance, max_iter, self._v_true, self._margins
+        )

@@ -37,6 +37,7 @@ import numpy.typing as npt
 from ..errors import SolverError
 from ..model.problem import ProblemData, PursuitProblem
 from .base import SIGMA_MAX, RawSolution, reference_samples
+from .ipopt_stop import StopCallback
 
 __all__ = ["DirectTranscription", "SOLVERS"]
 
@@ -135,37 +136,6 @@ def _gap_rows(m: int, N: int) -> np.ndarray:
     ).astype(int)
 
 
-class _StopCallback(ca.Callback):
-    """IPOPT's iteration callback: ``stop(k)`` (set per solve, ``k`` counting from 1)
-    True ends the solve (``User_Requested_Stop``); without ``stop`` it never does."""
-
-    def __init__(self, nx: int, ng: int, np_: int):
-        ca.Callback.__init__(self)
-        self._sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": np_, "f": 1}
-        self.stop: Callable[[int], bool] | None = None
-        self.calls = 0
-        self.construct("pursuit_stop", {})
-
-    def get_n_in(self) -> int:
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i: int) -> str:
-        return "ret"
-
-    def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        return ca.Sparsity.dense(self._sizes[ca.nlpsol_out(i)])
-
-    def eval(self, arg: Any) -> list[float]:
-        self.calls += 1
-        return [1.0 if self.stop is not None and self.stop(self.calls) else 0.0]
-
-
 def _solver_function(
     opti: ca.Opti,
     nlp: _NLPSymbols,
@@ -173,11 +143,13 @@ def _solver_function(
     solver: str,
     tolerance: float,
     max_iter: int,
-    callback: _StopCallback | None = None,
+    turn_par: ca.MX | None = None,
+    callback: StopCallback | None = None,
 ) -> ca.Function:
     """Attach the back end to ``opti`` and return the NLP as one function.
 
-    ``(p0, h, w, d, ref, z0, lam_g0) -> (z, f, lam_g)``; ``equality`` marks the
+    ``(p0, h, w, d, ref, z0, lam_g0) -> (z, f, lam_g)``, with the turn parameters
+    ``turn_par`` (6,) after ``ref`` when given; ``equality`` marks the
     equality rows (fatrop's structure detection needs them); ``callback`` is
     IPOPT's iteration callback, if any.
     """
@@ -191,9 +163,10 @@ def _solver_function(
         {"expand": True, "print_time": False, "error_on_fail": False, **options},
         plugin_options,
     )
+    turn = [] if turn_par is None else [turn_par]
     return opti.to_function(
         "pursuit_direct",
-        [nlp.p0, nlp.h, nlp.w, nlp.d, nlp.ref, nlp.z, opti.lam_g],
+        [nlp.p0, nlp.h, nlp.w, nlp.d, nlp.ref, *turn, nlp.z, opti.lam_g],
         [nlp.z, opti.f, opti.lam_g],
     )
 
@@ -222,6 +195,9 @@ class DirectTranscription:
     interruptible : bool, optional
         Build IPOPT with an iteration callback, so that :meth:`solve` can be given a
         ``stop`` (a deadline; IPOPT only). Its cost is a Python call per iteration.
+    turn : bool, optional
+        Add the turn term (:meth:`~pursuit_ocp.model.problem.PursuitProblem.turn_cost`
+        on the intervals' velocity vectors ``f(u_k)``), its limits a parameter.
 
     Raises
     ------
@@ -240,6 +216,7 @@ class DirectTranscription:
         solver: str = "ipopt",
         hard_margins: bool = True,
         interruptible: bool = False,
+        turn: bool = False,
     ):
         if nodes < 2:
             raise SolverError(f"nodes must be >= 2, got {nodes}")
@@ -252,7 +229,7 @@ class DirectTranscription:
         self.nodes = N = nodes
         self.safety_epsilon = eps = safety_epsilon
         self.solver = solver
-        self.hard_margins = hard_margins
+        self.hard_margins, self.turn = hard_margins, turn
         node_lb = eps if hard_margins else -np.inf
         self.problem = prob = PursuitProblem(m)
 
@@ -261,15 +238,20 @@ class DirectTranscription:
         X, U, S, h, w, ref = nlp.X, nlp.U, nlp.S, nlp.h, nlp.w, nlp.ref
         step = prob.dynamics.map(N)(X, U)
         mid = X + 0.5 * h * step
-        opti.minimize(
-            h
-            * ca.sum2(prob.stage_cost_lifted.map(N)(mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N)))
+        cost = h * ca.sum2(
+            prob.stage_cost_lifted.map(N)(mid, U, ref[0:2, 1::2], S, ca.repmat(w, 1, N))
         )
+        turn_par = opti.parameter(6) if turn else None
+        if turn_par is not None:
+            cost += prob.turn_cost(step, turn_par, h)
+        opti.minimize(cost)
         g, lbg, ubg = _stacked(self._constraint_blocks(nlp, step, mid, node_lb))
         opti.subject_to(opti.bounded(lbg, g, ubg))
         self._gap_rows = _gap_rows(m, N)
-        self._stop = _StopCallback(opti.nx, opti.ng, opti.np) if interruptible else None
-        self._fn = _solver_function(opti, nlp, lbg == ubg, solver, tolerance, max_iter, self._stop)
+        self._stop = StopCallback(opti.nx, opti.ng, opti.np) if interruptible else None
+        self._fn = _solver_function(
+            opti, nlp, lbg == ubg, solver, tolerance, max_iter, turn_par, self._stop
+        )
         self.n_constraints = g.shape[0]
         self.build_time_s = time.perf_counter() - t_build
 
@@ -419,6 +401,7 @@ class DirectTranscription:
                 data.weights,
                 data.margins,
                 ref,
+                *([data.turn_parameters()] if self.turn else []),
                 z0,
                 np.zeros(self.n_constraints) if lam_g is None else lam_g,
             )

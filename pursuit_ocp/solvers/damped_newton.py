@@ -70,7 +70,7 @@ def damped_newton(
     not_started = _start_status(out, groups)
     if not_started is not None:
         return x.copy(), not_started[0], not_started[1], 0
-    shift, damped, pinned = 0.0, 0, 0
+    shift, damped, pinned, rounded = 0.0, 0, 0, 0
     start_room = out[1]
     if margins is not None:
         margins.prune(x, groups)
@@ -84,9 +84,12 @@ def damped_newton(
         direction, decrement, grad, shift = step
         if decrement <= 0 and margins is not None and margins.release(0.0):
             continue  # not a descent direction: a bound that would rather let go
-        if (
-            shift == 0.0
-            and 0.5 * abs(decrement) <= 1e-3 * tolerance * max(1.0, abs(cost))
+        # Two decrements running below J's rounding: what gradient is left is the
+        # rounding of stiff terms (a turn barrier near its limit), no step can reduce it.
+        rounded = rounded + 1 if 0.5 * abs(decrement) <= ROUNDING * max(1.0, abs(cost)) else 0
+        if shift == 0.0 and (
+            rounded >= 2
+            or 0.5 * abs(decrement) <= 1e-3 * tolerance * max(1.0, abs(cost))
             and np.abs(grad).max() <= tolerance
         ):
             if margins is not None and margins.release(tolerance):

@@ -95,7 +95,10 @@ class CondensedNewton:
         Convergence tolerance: stop when the gradient's largest entry is
         below it (as IPOPT's dual infeasibility) and the Newton decrement
         ``g^T H^-1 g / 2`` (the predicted cost reduction) below
-        ``1e-3 * tolerance * max(1, |J|)``, with H positive definite unshifted.
+        ``1e-3 * tolerance * max(1, |J|)``, with H positive definite unshifted;
+        or when two decrements running are below J's rounding
+        (:data:`~pursuit_ocp.solvers.damped_newton.ROUNDING`): the gradient left is
+        rounding that no step reduces (stiff terms such as a turn barrier near its limit).
     max_iter : int
         Iteration limit.
     turn : bool, optional

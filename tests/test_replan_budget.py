@@ -85,7 +85,8 @@ def scrubbed(value):
 
 
 def test_the_work_clock_makes_budgeted_missions_reproducible():
-    sc = ex3a()  # the defaults: 10 ms on the work clock (robot.kind unicycle)
+    # A hard mission whose replans the default budget cuts (6 of its 12 when written).
+    sc = scenario_from_dict(hard_mission_dict(7))  # defaults: 10 ms, work clock (unicycle)
     assert sc.controller.replan_budget == 0.010 and bm.clock_of(sc) == "work"
     runs = [ScenarioRun.from_mission(sc, run_mission(sc)).to_dict(compact=True) for _ in "ab"]
     assert scrubbed(runs[0]) == scrubbed(runs[1])

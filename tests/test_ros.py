@@ -188,8 +188,11 @@ def test_the_two_nodes_fly_ex2a_closed_loop(tmp_path, monkeypatch):
         kill(planner, sim)
         if viewer is not None:
             viewer.close()
-    got = viewer.got
-    assert len(got["plan"]) >= 5 and len(got["plan"][-1].poses) >= 2  # one per replan
+    got, result = viewer.got, json.loads(out.read_text())
+    # One plan per adopted replan: on the wall clock a replan over its deadline
+    # (controller.replan_budget, 10 ms; a loaded machine) keeps the plan in force unsent.
+    adopted = sum(not r["fallback"] for r in result["replans"])
+    assert adopted >= 3 and len(got["plan"]) == adopted and len(got["plan"][-1].poses) >= 2
     assert {m.ns for m in got["markers"][-1].markers} == {"margins", "predicted", "target_end"}
     final = json.loads(got["status"][-1].data)
     assert final["outcome"] == "ok" and final["replans"] >= 5 and final["dropped"]["odom"] == 0
@@ -201,7 +204,7 @@ def test_the_two_nodes_fly_ex2a_closed_loop(tmp_path, monkeypatch):
     rate, gap = cmd_timing(robot, scenario.mission.t_int)
     print(f"cmd_vel {rate:.1f} Hz, longest gap {gap * 1e3:.0f} ms; RMSTE {metrics.rmste:.3f} m")
     assert rate >= 20.0 and gap <= 0.15
-    assert json.loads(out.read_text())["outcome"] == "ok"
+    assert result["outcome"] == "ok"
 
 
 def mission_time(progress_line: str) -> float:

@@ -19,10 +19,14 @@ Prints one line per mission, then:
 * safe interceptions: intercepted with no margin entered (1 mm tolerance), count
   and %; the outcomes;
 * the pooled ``replans[].solve_time_s`` of every replan after t = 0 (p50, p99,
-  max) and of the first plans (t = 0: median, max), ms.
+  max) and of the first plans (t = 0: median, max), ms;
+* the pooled ``replans[].replan_time_s`` after t = 0 (the whole replan, build
+  excluded: what ``controller.replan_budget`` bounds; p50, p99, max, ms) and the
+  count of replans over their deadline.
 
 ``--off`` switches safety mechanisms off for the ablation (see :data:`OFF`): each
-name sets one key of ``controller`` or ``solver`` to its "off" value.
+name sets one key of ``controller`` or ``solver`` to its "off" value
+(``--off replan_budget``: no replan deadline).
 """
 
 from __future__ import annotations
@@ -49,6 +53,7 @@ OFF = {
     "tracking_allowance": ("controller", "tracking_allowance", 0.0),
     "recovery": ("controller", "recovery", False),
     "turn_rate": ("solver", "turn_rate", "off"),
+    "replan_budget": ("controller", "replan_budget", None),
 }
 
 
@@ -77,6 +82,8 @@ def fly(job: tuple[int, tuple[str, ...]]) -> dict[str, Any]:
         "intercepted": bool(m.final_miss <= scenario.mission.intercept_radius),
         "first": [r["solve_time_s"] for r in mission.replans if r["t"] <= 0.0],
         "replans": [r["solve_time_s"] for r in mission.replans if r["t"] > 0.0],
+        "replan_times": [r["replan_time_s"] for r in mission.replans if r["t"] > 0.0],
+        "deadlines": sum(bool(r["deadline"]) for r in mission.replans),
         "obstacles": len(scenario.obstacles),
         "wall": time.perf_counter() - t0,
     }
@@ -95,6 +102,7 @@ def summary(rows: list[dict[str, Any]]) -> list[str]:
     outcomes = Counter(r["outcome"] for r in rows)
     replans = np.array([t for r in rows for t in r["replans"]]) * 1e3
     first = np.array([t for r in rows for t in r["first"]]) * 1e3
+    whole = np.array([t for r in rows for t in r["replan_times"]]) * 1e3
     lines = [
         f"missions: {n}",
         f"margins entered (> 1 mm): {len(entered)}; worst depth {max(worst, 0.0):.3f} m "
@@ -108,6 +116,12 @@ def summary(rows: list[dict[str, Any]]) -> list[str]:
             f"replans after t = 0: {replans.size}; solve time p50 {np.percentile(replans, 50):.2f}"
             f" ms, p99 {np.percentile(replans, 99):.1f} ms, max {replans.max():.1f} ms"
             f" (seed {slowest['seed']})"
+        )
+    if whole.size:
+        lines.append(
+            f"replan time after t = 0 (whole replan, build excluded): p50 "
+            f"{np.percentile(whole, 50):.2f} ms, p99 {np.percentile(whole, 99):.1f} ms, max "
+            f"{whole.max():.1f} ms; over the deadline: {sum(r['deadlines'] for r in rows)}"
         )
     if first.size:
         lines.append(

@@ -54,6 +54,8 @@ OFF = {
     "recovery": ("controller", "recovery", False),
     "turn_rate": ("solver", "turn_rate", "off"),
     "replan_budget": ("controller", "replan_budget", None),
+    "terminal_replans": ("controller", "terminal_replans", False),
+    "intent_selection": ("controller", "intent_selection", False),
 }
 
 

@@ -15,9 +15,9 @@ from pursuit_ocp.model.problem import TurnLimit, turn_limit_of
 from pursuit_ocp.model.solution import PlanResult, SolverStats, Trajectory
 from pursuit_ocp.planning.initial import homotopy_guesses
 from pursuit_ocp.planning.multistart import plan_direct
-from pursuit_ocp.planning.plan import default_planner
 from pursuit_ocp.scenario.schema import scenario_schema
 from pursuit_ocp.solvers.backends import get_transcription
+from pursuit_ocp.solvers.newton import CondensedNewton
 from pursuit_ocp.solvers.standstill import Grouping
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -212,35 +212,23 @@ def test_closed_loop_follows_its_plans_better_with_the_turn_term():
     assert on["turn_saturation_share"] <= plain["turn_saturation_share"]
 
 
-def recorded_replan(path: Path, t: float):
-    """The problem and guesses of the replan at ``t`` s of a closed-loop mission."""
-    scenario = load_scenario(path)
-    inner, got = default_planner(scenario), {}
-
-    def planner(data, initial_guesses=None, budget=None):
-        got[round(data.t0, 3)] = (data, initial_guesses)
-        return inner(data, initial_guesses=initial_guesses, budget=budget)
-
-    run_mission(scenario, planner=planner)
-    return got[t]
-
-
-def test_a_warm_replan_whose_gradient_rounds_above_the_tolerance_converges():
-    """ex3a-closed-loop-12's warm replan at t = 7.2 s: with the turn term the gradient
-    at the optimum cannot fall below 1e-8 (it rounds at ~8e-8), and Newton used to take
-    its 80 steps there and fail over. It stops when two Newton decrements running are
-    below J's rounding: IPOPT's optimum, in fewer steps than the limit."""
-    data, (guess,) = recorded_replan(SCENARIOS / "ex3a-closed-loop-12.yaml", 7.2)
-    nodes = guess.X.shape[1] - 1
-    newton, _ = get_transcription(data.n_obstacles, nodes, solver="newton", turn=True)
-    ipopt, _ = get_transcription(data.n_obstacles, nodes, solver="ipopt", turn=True)
-    fast = newton.solve(data, guess.X)
+def test_a_gradient_that_rounds_above_the_tolerance_still_converges():
+    """With the turn term the gradient at the optimum rounds at ~1e-11 here (in a warm
+    replan of Ex. 3a closed loop it rounded at ~8e-8, above the default 1e-8): asked for
+    less, Newton used to take its 80 steps at the optimum and report max_iter (then fail
+    over). Two Newton decrements running below J's rounding now end it: the optimum of
+    the default tolerance and IPOPT's, in the same number of steps."""
+    data = ex2a_turning()
+    newton, ipopt = solvers(turn=True)
+    guess = homotopy_guesses(data, N)[0]
+    tight = CondensedNewton(1, N, tolerance=1e-12, turn=True)
+    fast, usual = tight.solve(data, guess.X), newton.solve(data, guess.X)
     ref = ipopt.solve(data, guess.X, guess.V, guess.Theta)
-    assert ref.success and fast.success, fast.status
-    assert fast.iterations < newton.max_iter
-    assert newton.tolerance < np.abs(newton.gradient(data, fast.X)).max() < 1e-6
+    assert ref.success and usual.success and fast.success, fast.status
+    assert np.abs(tight.gradient(data, fast.X)).max() > tight.tolerance  # unreachable
+    assert fast.iterations == usual.iterations < tight.max_iter
+    np.testing.assert_allclose(fast.X, usual.X, atol=1e-12)
     assert fast.cost == pytest.approx(ref.cost, rel=1e-9)
-    np.testing.assert_allclose(fast.X, ref.X, atol=1e-5)
 
 
 BASE = {

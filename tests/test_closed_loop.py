@@ -399,7 +399,9 @@ def test_ex3c_intercepts_with_one_replan_per_update_period():
     assert mission.outcome == "ok" == independent_outcome(mission, sc)[0]
     expected = sc.mission.t_int / sc.controller.replan_period  # 24.2
     assert expected - 1 <= len(mission.replans) <= expected + 2
-    assert not any(r["fallback"] for r in mission.replans)
+    # every replan is adopted, unless it ran out of controller.replan_budget (10 ms)
+    assert all(r["deadline"] for r in mission.replans if r["fallback"])
+
     def first_after(t):  # replans follow the frames: the first one at or after t applies it
         return next(r for r in mission.replans if r["t"] >= t - 1e-9)
 

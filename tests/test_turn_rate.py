@@ -17,6 +17,7 @@ from pursuit_ocp.planning.initial import homotopy_guesses
 from pursuit_ocp.planning.multistart import plan_direct
 from pursuit_ocp.scenario.schema import scenario_schema
 from pursuit_ocp.solvers.backends import get_transcription
+from pursuit_ocp.solvers.newton import CondensedNewton
 from pursuit_ocp.solvers.standstill import Grouping
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -209,6 +210,25 @@ def test_closed_loop_follows_its_plans_better_with_the_turn_term():
     assert on["tracking_deviation_rms"] < 0.5 * plain["tracking_deviation_rms"]
     assert on["tracking_deviation_max"] < plain["tracking_deviation_max"]
     assert on["turn_saturation_share"] <= plain["turn_saturation_share"]
+
+
+def test_a_gradient_that_rounds_above_the_tolerance_still_converges():
+    """With the turn term the gradient at the optimum rounds at ~1e-11 here (in a warm
+    replan of Ex. 3a closed loop it rounded at ~8e-8, above the default 1e-8): asked for
+    less, Newton used to take its 80 steps at the optimum and report max_iter (then fail
+    over). Two Newton decrements running below J's rounding now end it: the optimum of
+    the default tolerance and IPOPT's, in the same number of steps."""
+    data = ex2a_turning()
+    newton, ipopt = solvers(turn=True)
+    guess = homotopy_guesses(data, N)[0]
+    tight = CondensedNewton(1, N, tolerance=1e-12, turn=True)
+    fast, usual = tight.solve(data, guess.X), newton.solve(data, guess.X)
+    ref = ipopt.solve(data, guess.X, guess.V, guess.Theta)
+    assert ref.success and usual.success and fast.success, fast.status
+    assert np.abs(tight.gradient(data, fast.X)).max() > tight.tolerance  # unreachable
+    assert fast.iterations == usual.iterations < tight.max_iter
+    np.testing.assert_allclose(fast.X, usual.X, atol=1e-12)
+    assert fast.cost == pytest.approx(ref.cost, rel=1e-9)
 
 
 BASE = {

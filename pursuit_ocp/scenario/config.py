@@ -122,6 +122,10 @@ class SolverConfig:
         'hard': the margins are node bounds ``g >= eps`` as well as barriers;
         'barrier-only': the barriers alone (the paper's formulation, which can breach a
         margin when the barrier weight is low).
+    max_time : float or None
+        Budget of any single plan, s (None: unbounded, the default): the multi-start
+        search stops launching starts when it is spent and returns the best plan so far
+        (:mod:`pursuit_ocp.planning.budget`; measured on ``controller.budget_clock``).
     turn_rate : {'auto', 'off'} or float
         The turn term of the direct method (a relaxed log barrier keeping consecutive
         intervals within the robot's turn rate and ``robot.max_acceleration``):
@@ -138,6 +142,7 @@ class SolverConfig:
     tolerance: float = 1e-8
     backend: str = "auto"
     margin_constraints: str = "hard"
+    max_time: Optional[float] = None
     turn_rate: Union[str, float] = "auto"
     turn_weight: float = 0.1
 
@@ -221,6 +226,14 @@ class ControllerConfig:
     region_of_interest : RegionOfInterest or None
         Where objects are measured (None: the whole workspace, the paper's default);
         see :mod:`pursuit_ocp.scenario.region`.
+    replan_budget : float or None
+        Deadline of every replan after the first plan, s (prediction, problem, solves,
+        checks; build time excluded): a replan that cannot finish in time keeps the
+        previous plan and is logged ``deadline``. None: no deadline.
+    budget_clock : {'auto', 'work', 'wall'}
+        What ``replan_budget`` and ``solver.max_time`` are measured on: ``work`` units
+        (:mod:`pursuit_ocp.planning.budget`, deterministic), ``wall`` time; ``auto``:
+        ``work`` for ``robot.kind: unicycle`` (simulation), ``wall`` on a link (udp, ros).
 
     The closed-loop safety mechanisms (docs/closed-loop.md#safety), one switch each:
 
@@ -273,6 +286,8 @@ class ControllerConfig:
     margin_inflation: float = 0.0
     stale_after: float = 1.2
     region_of_interest: Optional[RegionOfInterest] = None
+    replan_budget: Optional[float] = 0.010
+    budget_clock: str = "auto"
     plausible_intent: bool = True
     risk: Optional[float] = 0.05
     uncertainty_horizon: float = 1.6

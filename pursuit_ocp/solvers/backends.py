@@ -51,6 +51,7 @@ def _build(
     tolerance: float,
     solver: str,
     hard_margins: bool,
+    interruptible: bool,
     turn: bool,
 ) -> DirectSolver:
     if solver == "newton":
@@ -69,6 +70,7 @@ def _build(
         tolerance=tolerance,
         solver=solver,
         hard_margins=hard_margins,
+        interruptible=interruptible,
         turn=turn,
     )
 
@@ -81,6 +83,7 @@ def get_transcription(
     tolerance: float = 1e-8,
     solver: str = "ipopt",
     hard_margins: bool = True,
+    interruptible: bool = False,
     turn: bool = False,
 ) -> tuple[DirectSolver, float]:
     """A built solver of the transcription, from the cache when one exists.
@@ -97,6 +100,9 @@ def get_transcription(
         (:class:`~pursuit_ocp.solvers.newton.CondensedNewton`, same ``solve``).
     hard_margins : bool, optional
         False for ``solver.margin_constraints: barrier-only``: no node margin bounds.
+    interruptible : bool, optional
+        IPOPT with an iteration callback, whose ``solve`` takes a ``stop`` (a deadline;
+        a separate build from the plain one, which stays as it was). Ignored for 'newton'.
     turn : bool, optional
         With the turn term (``data.turn`` not None); its limits are parameters.
 
@@ -113,6 +119,7 @@ def get_transcription(
         float(tolerance),
         solver,
         bool(hard_margins),
+        bool(interruptible) and solver != "newton",
         bool(turn),
     )
 

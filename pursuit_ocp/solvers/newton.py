@@ -95,7 +95,10 @@ class CondensedNewton:
         Convergence tolerance: stop when the gradient's largest entry is
         below it (as IPOPT's dual infeasibility) and the Newton decrement
         ``g^T H^-1 g / 2`` (the predicted cost reduction) below
-        ``1e-3 * tolerance * max(1, |J|)``, with H positive definite unshifted.
+        ``1e-3 * tolerance * max(1, |J|)``, with H positive definite unshifted;
+        or when two decrements running are below J's rounding
+        (:data:`~pursuit_ocp.solvers.damped_newton.ROUNDING`): the gradient left is
+        rounding that no step reduces (stiff terms such as a turn barrier near its limit).
     max_iter : int
         Iteration limit.
     turn : bool, optional
@@ -236,6 +239,7 @@ class CondensedNewton:
         *,
         reference: np.ndarray | None = None,
         lam_g: np.ndarray | None = None,
+        max_iter: int | None = None,
     ) -> RawSolution:
         """Solve from the node positions of a guess.
 
@@ -250,6 +254,8 @@ class CondensedNewton:
             nor is ``lam_g`` (there are no constraint multipliers to warm).
         reference : ndarray, optional
             Precomputed :meth:`reference`.
+        max_iter : int, optional
+            This solve's limit on Newton steps (default: the solver's ``max_iter``).
 
         Returns
         -------
@@ -271,7 +277,7 @@ class CondensedNewton:
             self._v_true = data.v_max  # the continuation raises the barrier in _par
             if self._margins is not None:
                 self._margins.reset()
-            X, standing, status, converged, it = self._active_set(X0, data, ref)
+            X, standing, status, converged, it = self._active_set(X0, data, ref, max_iter)
             self._x[:] = X[:, 1:-1].ravel(order="F")
             if not converged:  # report cost and the rest at the returned point
                 self._set_standing(standing)
@@ -309,7 +315,7 @@ class CondensedNewton:
         )
 
     def _active_set(
-        self, X0: np.ndarray, data: ProblemData, ref: np.ndarray
+        self, X0: np.ndarray, data: ProblemData, ref: np.ndarray, max_iter: int | None = None
     ) -> tuple[np.ndarray, np.ndarray, str, bool, int]:
         """:func:`~pursuit_ocp.solvers.active_set.solve_with_active_set` with this solver's
         iteration, buffers and limits, from the guess ``X0``."""
@@ -320,7 +326,7 @@ class CondensedNewton:
             X0,
             data,
             ref,
-            self.max_iter,
+            self.max_iter if max_iter is None else max_iter,
             self.safety_epsilon,
         )
 

@@ -262,3 +262,37 @@ def test_outage_stops_the_robot_and_the_mission_carries_on():
     after = log.t_wall >= end + 0.5
     assert np.max(log.v[after]) > 0.5  # moving again
     assert flight.mission.executed.t[-1] >= 4.0  # flown to the end
+
+
+def test_the_safety_layer_reaches_a_robot_over_the_link_as_an_escape_plan():
+    """Hard mission 20 starts with an obstacle closing on the robot: the plan sets off toward
+    on it, and the safety layer takes over at once. Over the link the robot tracks plans, not
+    commands, so the intervention must reach it as a plan: ground truth is the robot's own
+    log, whose speed keeps to the escape's (its command, then its backup) where the first
+    plan would have it run on."""
+    from pursuit_ocp.testing import hard_mission
+
+    scenario = hard_mission(20)
+    server = RobotServer(
+        KEY, config=scenario.robot, start=scenario.pursuer.start, heading=scenario.pursuer.heading
+    )
+    done = threading.Event()
+    address = server.bind("127.0.0.1", 0)
+    robot = threading.Thread(target=server.serve, args=(done.is_set,), daemon=True)
+    robot.start()
+    try:
+        flight = fly_mission(scenario, address, KEY)
+    finally:
+        done.set()
+        robot.join(2)
+        server.close()
+    log = server.log()
+    sent = [e for e in flight.mission.log if e.kind == "intervention" and e.data.get("sent_plan")]
+    assert sent and sent[0].t < 0.5, flight.mission.log
+    t0 = sent[0].t
+    escape_speed = max(sent[0].data["applied"][0], sent[0].data["backup"][0])
+    window = np.array([t0 + 0.2, t0 + 0.4])
+    planned = flight.mission.plans[0].trajectory.sample(window)["v"]
+    flown = log.v[(log.t_mission > window[0]) & (log.t_mission < window[1])]
+    assert np.min(planned) > escape_speed + 0.3  # the plan would have the robot run on
+    assert flown.size and np.max(flown) <= escape_speed + 0.05  # it kept to the escape

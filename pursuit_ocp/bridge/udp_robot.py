@@ -115,6 +115,8 @@ class UdpRobot(Robot):
         Monotonic and Unix clocks, s.
     """
 
+    tracks_plans = True  # commands are recorded only: corrections go as plans
+
     def __init__(
         self,
         scenario: Scenario,

@@ -235,6 +235,7 @@ class MarkerPosedRobot(Robot):
     def __init__(self, robot: Robot, source: MarkerReader):
         self.robot, self.source = robot, source
         self.max_speed, self.max_turn_rate = robot.max_speed, robot.max_turn_rate
+        self.tracks_plans = robot.tracks_plans
 
     @property
     def time(self) -> float:

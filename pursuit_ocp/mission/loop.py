@@ -158,12 +158,27 @@ class _Mission:
         )
         self.log: list[LogEntry] = []
         self.guard = (
-            SafeCommands(scenario, robot, self.foresight, self.sensing, self.history, self.note)
+            SafeCommands(
+                scenario,
+                robot,
+                self.foresight,
+                self.sensing,
+                self.history,
+                self.note,
+                on_escape=self._escape,
+            )
             if self.ctl.safety_filter
             else None
         )
         self.speed = 0.0  # the last applied speed command, m/s
         self._frames_planned = 0  # target frames the newest plan was made from
+
+    def _escape(self, plan: Trajectory, speed_cap: float) -> None:
+        """The safety layer's escape becomes the plan in force until the next replan (a robot
+        that tracks plans itself gets it through ``on_plan``)."""
+        self.replanner.reference = plan
+        if self.on_plan is not None:
+            self.on_plan(plan, speed_cap)
 
     def note(self, t: float, note: Note) -> None:
         self.log.append(LogEntry.stamp(t, note))

@@ -62,10 +62,15 @@ class Robot(ABC):
         Saturation speed, m/s; commands are clipped into ``[0, max_speed]``.
     max_turn_rate : float
         Saturation turn rate, rad/s; commands are clipped into ``[-max, max]``.
+    tracks_plans : bool
+        The robot tracks the plan in force itself (a link: UDP, ROS 2), so
+        :meth:`command` is only recorded: a correction must reach it as a plan
+        (the loop's ``on_plan``). False: :meth:`command` drives it (simulation).
     """
 
     max_speed: float
     max_turn_rate: float
+    tracks_plans: bool = False
 
     @property
     @abstractmethod

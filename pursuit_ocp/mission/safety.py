@@ -27,12 +27,13 @@ Units: s, m, m/s, rad, rad/s.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Optional, Sequence
 
 import numpy as np
 
-from ..model.solution import FloatArray
+from ..model.solution import FloatArray, Trajectory
 from .intent import Prediction
 from .uncertainty import Spread, chance_radius
 
@@ -77,6 +78,8 @@ class Verdict:
         The least ``h`` over the lookahead of the applied command and its best backup, m.
     obstacle : str
         The obstacle whose margin is nearest now ('' without obstacles).
+    backup : int
+        Index of the best backup manoeuvre after the applied command (:meth:`SafetyLayer.escape`).
     """
 
     command: tuple[float, float]
@@ -84,6 +87,7 @@ class Verdict:
     clearance: float
     worst: float
     obstacle: str
+    backup: int = 0
 
 
 class SafetyLayer:
@@ -171,9 +175,11 @@ class SafetyLayer:
         h0, nearest = float(np.min(gap0)), int(np.argmin(gap0))
         floor = min(0.0, h0) - 1e-9
         name = names[nearest] if nearest < len(names) else ""
-        worst = self._best_backup(state, np.array([command], dtype=float), obs[:, 1:], wall[:, 1:])
+        worst, which = self._best_backup(
+            state, np.array([command], dtype=float), obs[:, 1:], wall[:, 1:]
+        )
         if worst[0] >= floor:
-            return Verdict(tuple(command), False, h0, float(worst[0]), name)  # type: ignore[arg-type]
+            return Verdict(tuple(command), False, h0, float(worst[0]), name, int(which[0]))  # type: ignore[arg-type]
         dist = ((self._candidates[:, 0] - command[0]) / self.v_lim) ** 2 + (
             (self._candidates[:, 1] - command[1]) / self.w_lim
         ) ** 2
@@ -184,7 +190,7 @@ class SafetyLayer:
             walls = nominal + share * (wall - nominal)
             gap = np.hypot(*(np.asarray(state[:2]) - obs[:, 0]).T) - walls[:, 0]
             floor = min(0.0, float(np.min(gap))) - 1e-9
-            scores = self._best_backup(state, self._candidates, obs[:, 1:], walls[:, 1:])
+            scores, which = self._best_backup(state, self._candidates, obs[:, 1:], walls[:, 1:])
             safe = scores >= floor
             if np.any(safe):
                 k = int(np.argmin(np.where(safe, dist, np.inf)))
@@ -192,12 +198,62 @@ class SafetyLayer:
         else:
             k = int(np.argmax(scores))  # none keeps even the nominal margins: the least bad
         chosen = (float(self._candidates[k, 0]), float(self._candidates[k, 1]))
-        return Verdict(chosen, True, h0, float(scores[k]), name)
+        return Verdict(chosen, True, h0, float(scores[k]), name, int(which[k]))
+
+    def backup_command(self, index: int) -> list[float]:
+        """``[v, omega]`` of backup manoeuvre ``index`` (:attr:`Verdict.backup`), m/s, rad/s."""
+        return [float(self._backup[0][index]), float(self._backup[1][index])]
+
+    def escape(
+        self, t: float, state: Sequence[float], verdict: Verdict, t_end: float
+    ) -> Trajectory:
+        """The manoeuvre a verdict vouches for, as a plan a robot that tracks plans itself can
+        follow: the applied command for :data:`COMMIT` s, its best backup to the look-ahead,
+        then braking to a stop (at the acceleration limit) and standing until ``t_end`` (s).
+
+        Parameters
+        ----------
+        t : float
+            Now, s.
+        state : sequence of 4 floats
+            ``(x, y, theta, v)``, m, rad, m/s.
+        verdict : Verdict
+            From :meth:`check` at ``t`` and ``state``.
+        t_end : float
+            The plan's end (T_int), s.
+
+        Returns
+        -------
+        Trajectory
+            Samples every :data:`SUBSTEP` s from ``t``.
+        """
+        v_b, w_b = self._backup[0][verdict.backup], self._backup[1][verdict.backup]
+        x, y, th, v = (float(s) for s in state)
+        dv = self.a_lim * SUBSTEP
+        rows = [(t, x, y, v, th)]
+        tau = 0.0
+        while t + tau < t_end - 1e-9 and (tau < self.tau[-1] or v > 1e-9):
+            held = tau < COMMIT - 1e-9
+            looking = tau < self.tau[-1]
+            v_cmd = verdict.command[0] if held else (v_b if looking else 0.0)
+            w_cmd = verdict.command[1] if held else (w_b if looking else 0.0)
+            step = min(SUBSTEP, t_end - t - tau)
+            v_new = v + float(np.clip(v_cmd - v, -dv, dv))
+            th_mid = th + 0.5 * w_cmd * step
+            x += 0.5 * (v + v_new) * step * math.cos(th_mid)
+            y += 0.5 * (v + v_new) * step * math.sin(th_mid)
+            th, v, tau = th + w_cmd * step, v_new, tau + step
+            rows.append((t + tau, x, y, v, th))
+        if rows[-1][0] < t_end - 1e-9:
+            rows.append((t_end, x, y, 0.0, th))
+        a = np.array(rows)
+        return Trajectory(t=a[:, 0], x=a[:, 1], y=a[:, 2], v=a[:, 3], theta=a[:, 4])
 
     def _best_backup(
         self, state: Sequence[float], commands: FloatArray, obs: FloatArray, wall: FloatArray
-    ) -> FloatArray:
-        """For each command (K, 2): the least ``h`` over the lookahead of its best backup."""
+    ) -> tuple[FloatArray, FloatArray]:
+        """For each command (K, 2): the least ``h`` over the lookahead of its best backup,
+        and that backup's index."""
         K, B = commands.shape[0], self._backup[0].size
         held = (self.tau <= COMMIT + 1e-9)[None, None, :]  # the command, then a backup
         v_cmd = np.where(held, commands[:, 0, None, None], self._backup[0][None, :, None])
@@ -216,4 +272,4 @@ class SafetyLayer:
         dx = xs[None] - obs[:, None, None, :, 0]  # (m, K, B, J)
         dy = ys[None] - obs[:, None, None, :, 1]
         h = np.min(np.hypot(dx, dy) - wall[:, None, None, :], axis=(0, 3))  # (K, B)
-        return np.max(h, axis=1)
+        return np.max(h, axis=1), np.argmax(h, axis=1)

@@ -78,6 +78,8 @@ class RosRobot(Robot):
         Two obstacle names map to one topic token.
     """
 
+    tracks_plans = True  # commands are recorded only: corrections go as plans
+
     def __init__(
         self,
         scenario: Scenario,

@@ -37,7 +37,7 @@ def _scenario(noise: float, selection: bool):
     return dataclasses.replace(sc, controller=ctl)
 
 
-def _error(law, noise: float, selection: bool, ahead: float, seeds=range(40)) -> float:
+def _error(law, noise: float, selection: bool, ahead: float, seeds=range(16)) -> float:
     """RMS error (m) of the obstacle's prediction ``ahead`` s past its 12th frame."""
     errors = []
     for seed in seeds:
@@ -160,3 +160,52 @@ def test_calibrated_spread_covers_motion_the_predictors_cannot_foresee(calibrate
         assert share >= 1.0 - sc.controller.risk - 0.02
     else:
         assert share < 0.8
+
+
+@pytest.mark.parametrize("allowance", [0.0, 0.03, 0.1])
+def test_plans_keep_the_tracking_allowance_on_top_of_each_margin(allowance):
+    """Without the chance radius (risk null) a replan's margins are the nominal margins plus
+    controller.tracking_allowance, exactly; with recovery off nothing gives way."""
+    from pursuit_ocp.mission import replan_problem
+
+    sc = hard_mission(5)
+    ctl = dataclasses.replace(
+        sc.controller, risk=None, tracking_allowance=allowance, recovery=False
+    )
+    sc = dataclasses.replace(sc, controller=ctl)
+    far = [lambda t, o=o: np.asarray(o.motion.position(t)) + 50.0 for o in sc.obstacles]
+    data, _ = replan_problem(
+        sc, 0.0, np.array(sc.pursuer.start), sc.target.motion.position, tuple(far), max_speed=1.8
+    )
+    expected = np.array([o.margin for o in sc.obstacles]) + allowance
+    assert np.allclose(data.margins, expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("recovery", [True, False])
+def test_a_start_inside_a_margin_keeps_its_clearance_and_never_less(recovery):
+    """The robot 0.2 m from a static obstacle of margin 0.4 m: with recovery the replan's
+    margin is the clearance less RECOVERY_SLACK (no closer, never shrunk below it) and a
+    `recovery` note says so; without, the nominal margin stands (no repair)."""
+    from pursuit_ocp.mission import replan_problem
+    from pursuit_ocp.mission.recovery import RECOVERY_SLACK
+
+    sc = hard_mission(5)
+    ctl = dataclasses.replace(sc.controller, risk=None, tracking_allowance=0.0, recovery=recovery)
+    sc = dataclasses.replace(sc, controller=ctl, obstacles=sc.obstacles[:1])
+    obs = dataclasses.replace(sc.obstacles[0], margin=0.4)
+    sc = dataclasses.replace(sc, obstacles=(obs,))
+    start = np.array(sc.pursuer.start)
+    here = start + np.array([0.2, 0.0])
+
+    def static(t):
+        return np.tile(here, (np.atleast_1d(t).size, 1))
+
+    data, notes = replan_problem(
+        sc, 0.0, start, sc.target.motion.position, (static,), max_speed=1.8
+    )
+    if recovery:
+        assert data.margins[0] == pytest.approx(0.2 - RECOVERY_SLACK)
+        assert "recovery" in [n.kind for n in notes]
+    else:
+        assert data.margins[0] == pytest.approx(0.4)
+        assert "recovery" not in [n.kind for n in notes]

@@ -82,8 +82,12 @@ def planning_margins(
         return out
     for i, (obs, spread) in enumerate(zip(obstacles, spreads)):
         gap = np.hypot(*(route - np.asarray(obs(route_t))).T)
-        # a plan is flown for one replan period: later stretches are replanned on newer data
-        when = min(route_t[int(np.argmin(gap))], route_t[0] + ctl.replan_period)
+        # a plan is flown for one replan period: later stretches are replanned on newer data;
+        # an obstacle seen once brings the early replan with its second frame
+        flown = ctl.replan_period
+        if ctl.early_replan and not np.isfinite(spread.accel):
+            flown = min(flown, ctl.sample_period + scenario.robot.camera_latency)
+        when = min(route_t[int(np.argmin(gap))], route_t[0] + flown)
         out[i] += float(chance_radius(spread(np.array([when])), ctl.risk)[0])
     return out
 

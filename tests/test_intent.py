@@ -114,3 +114,19 @@ def test_scalar_time_and_validation():
         neville_prediction([0.0, 0.0], [[0, 0], [1, 1]])
     with pytest.raises(ValueError):
         kalman_prediction([], np.zeros((0, 2)))
+
+
+def test_a_remembered_answer_is_the_fresh_one_and_callers_cannot_change_it():
+    t = 0.1 * np.arange(6)
+    p = np.column_stack([np.sin(t), t**2])
+    tq = np.linspace(0.0, 3.0, 41)
+    pred = least_squares_prediction(t, p, degree=2, window=6)
+    first = pred(tq)
+    first[:] = np.nan  # a caller scribbling on its answer
+    again = pred(tq)  # from the memo
+    fresh = least_squares_prediction(t, p, degree=2, window=6)(tq)  # its own, empty memo
+    assert np.array_equal(again, fresh)  # bit for bit
+    assert np.array_equal(pred(tq[8]), fresh[8])  # a scalar query: one row
+    for k in range(12):  # more queries than the memo holds: answers stay right
+        s = tq + 0.01 * k
+        assert np.array_equal(pred(s), least_squares_prediction(t, p, degree=2, window=6)(s))

@@ -208,6 +208,8 @@ def finite_json(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [finite_json(v) for v in value]
     if isinstance(value, np.ndarray):
+        if value.dtype.kind in "biuf" and bool(np.isfinite(value).all()):
+            return value.tolist()  # what the element-wise walk gives, at numpy speed
         return finite_json(value.tolist())
     if isinstance(value, np.generic):
         value = value.item()

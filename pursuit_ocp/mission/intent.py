@@ -33,7 +33,7 @@ from two points, reproduces straight constant-velocity motion exactly.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Literal, Union, overload
 
 import numpy as np
@@ -113,6 +113,10 @@ def neville(
     return (P[0], D[0]) if derivative else P[0]
 
 
+#: How many answers a :class:`Prediction` remembers.
+MEMO_SIZE = 8
+
+
 @dataclass(frozen=True)
 class Prediction:
     """A predicted trajectory ``t (n,) -> (n, 2)`` (s -> m).
@@ -132,6 +136,12 @@ class Prediction:
         Capture time of the newest sample used, s.
     n_samples : int
         How many samples it was made from.
+
+    Notes
+    -----
+    A prediction is immutable, and a replan asks it for the same times several times
+    (the target end above all): the last :data:`MEMO_SIZE` answers are remembered, by
+    the exact bytes of the query, and returned as copies (the same values, bit for bit).
     """
 
     evaluate: _Evaluate
@@ -140,15 +150,25 @@ class Prediction:
     method: str
     t_last: float
     n_samples: int
+    _memo: dict[tuple[tuple[int, ...], bytes], FloatArray] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     def __call__(self, t: npt.ArrayLike) -> FloatArray:
         """Predicted positions at times ``t`` (n,), shape (n, 2) ((2,) for a scalar), m."""
         t = np.asarray(t, dtype=float)
-        tq = np.atleast_1d(t)
-        inside = np.clip(tq, self.t_lo, self.t_hi)
-        p, v = self.evaluate(inside)
-        out = p + v * (tq - inside)[:, None]
-        return np.asarray(out[0]) if t.ndim == 0 else out  # (a row: asarray is a no-op)
+        key = (t.shape, t.tobytes())
+        out = self._memo.get(key)
+        if out is None:
+            tq = np.atleast_1d(t)
+            inside = np.clip(tq, self.t_lo, self.t_hi)
+            p, v = self.evaluate(inside)
+            out = np.asarray(p + v * (tq - inside)[:, None], dtype=float)
+            if len(self._memo) >= MEMO_SIZE:
+                self._memo.clear()  # (one call: safe while a planner thread reads too)
+            self._memo[key] = out
+        answer: FloatArray = out[0].copy() if t.ndim == 0 else out.copy()
+        return answer
 
     def velocity(self, t: npt.ArrayLike) -> FloatArray:
         """Predicted velocities at ``t`` (n,), shape (n, 2), m/s."""

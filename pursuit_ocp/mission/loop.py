@@ -234,7 +234,7 @@ class _Mission:
         ctl = self.ctl
         early = (
             ctl.early_replan
-            and len(self.replanner.replans) == 1
+            and self.replanner.count == 1
             and t < next_replan - _EPS
             and self.history.count(*TARGET) >= 2
         )

@@ -15,7 +15,8 @@
   :mod:`~pursuit_ocp.mission.deadline`). It keeps
   the plan in force and one ``replans`` entry per replan, each with the viewer's
   :data:`DETAIL_KEYS` (the plan in force, whether it was adopted, a rejected
-  plan, the predictions on the plan's grid; see :func:`replan_details`).
+  plan, the predictions on the plan's grid; see :func:`replan_details`), filled in
+  when the entries are read rather than inside the replan's time.
 
 Units: s, m, m/s.
 """
@@ -56,6 +57,8 @@ __all__ = [
 
 #: A replan may dip below a (predicted) margin between nodes by at most this, m.
 MARGIN_TOLERANCE = 2e-3
+#: The arrays of a trajectory a ``replans`` entry records (:func:`_track`).
+TRACK_KEYS = ("t", "x", "y", "v", "theta")
 
 
 # -- plans ------------------------------------------------------------------------------
@@ -85,10 +88,12 @@ def check_plan(result: PlanResult, data: ProblemData) -> Optional[str]:
     if data.n_obstacles:
         grid = dense_time_grid(traj.t, samples_per_interval=8)
         p = np.column_stack([np.interp(grid, traj.t, traj.x), np.interp(grid, traj.t, traj.y)])
-        for i, pos in enumerate(data.obstacle_positions(grid)):
-            gap = np.min(np.hypot(*(p - pos).T)) - data.margins[i]
-            if gap < -MARGIN_TOLERANCE:
-                return f"plan enters the predicted margin of {data.names[i]!r} by {-gap:.3f} m"
+        d = p - data.obstacle_positions(grid)  # (m, n, 2)
+        gaps = np.min(np.hypot(d[..., 0], d[..., 1]), axis=1) - data.margins
+        inside = np.flatnonzero(gaps < -MARGIN_TOLERANCE)
+        if inside.size:
+            i = int(inside[0])
+            return f"plan enters the predicted margin of {data.names[i]!r} by {-gaps[i]:.3f} m"
     return None
 
 
@@ -148,10 +153,7 @@ def hold_plan(p: np.ndarray, t0: float, t1: float) -> PlanResult:
 def _track(traj: Trajectory) -> dict:
     """``{'t', 'x', 'y', 'v', 'theta'}`` of a trajectory as lists of floats (s, m, m/s, rad),
     a non-finite value as None."""
-    return {
-        k: finite_json(np.asarray(getattr(traj, k), dtype=float).tolist())
-        for k in ("t", "x", "y", "v", "theta")
-    }
+    return {k: finite_json(np.asarray(getattr(traj, k), dtype=float)) for k in TRACK_KEYS}
 
 
 def replan_details(
@@ -230,7 +232,11 @@ class Replanner:
         Every adopted plan, in order.
     first_success : PlanResult or None
     replans : list of dict
-        One entry per replan (see :class:`~pursuit_ocp.mission.loop.MissionResult`).
+        One entry per replan (see :class:`~pursuit_ocp.mission.loop.MissionResult`). The
+        viewer's :data:`DETAIL_KEYS` are not part of the replan (nothing decides on them):
+        they are computed when this is read, so they do not count in ``replan_time_s``.
+    count : int
+        How many replans were made (without filling in the details).
     """
 
     def __init__(self, scenario: Scenario, planner: Planner, nodes: int, max_speed: float):
@@ -243,7 +249,21 @@ class Replanner:
         self.speed_cap = math.inf
         self.plans: list[PlanResult] = []
         self.first_success: Optional[PlanResult] = None
-        self.replans: list[dict[str, Any]] = []
+        self._replans: list[dict[str, Any]] = []
+        self._details: list[tuple[dict, ProblemData, Trajectory, bool, Optional[Trajectory]]] = []
+
+    @property
+    def replans(self) -> list[dict[str, Any]]:
+        """The ``replans`` entries, their details filled in (see the class)."""
+        for entry, data, in_force, adopted, rejected in self._details:
+            entry.update(replan_details(data, in_force, adopted, rejected))
+        self._details.clear()
+        return self._replans
+
+    @property
+    def count(self) -> int:
+        """How many replans were made."""
+        return len(self._replans)
 
     def replan(
         self,
@@ -266,7 +286,7 @@ class Replanner:
         ``started`` is ``time.perf_counter()`` when the replan began (before the
         prediction; default: now): the budget and ``replan_time_s`` count from it."""
         started = time.perf_counter() if started is None else started
-        budget = replan_budget(self.scenario, not self.replans, started)
+        budget = replan_budget(self.scenario, not self._replans, started)
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario
@@ -307,11 +327,12 @@ class Replanner:
         else:
             notes.append(Note("fallback", "keeping the previous plan (fallback)"))
         assert self.current is not None and self.current.trajectory is not None  # set above
-        entry.update(replan_details(data, self.current.trajectory, adopted is not None, rejected))
+        entry.update(dict.fromkeys(DETAIL_KEYS))  # in their place; filled in when read
+        self._details.append((entry, data, self.current.trajectory, adopted is not None, rejected))
         entry["work_units"] = float(budget.units) if budget is not None else None
         entry["work"] = dict(budget.counts) if budget is not None else None
         entry["replan_time_s"] = time.perf_counter() - started - entry["build_time_s"]
-        self.replans.append(entry)
+        self._replans.append(entry)
         return notes
 
     def _entry(self, t: float, data: ProblemData) -> dict:

@@ -3,8 +3,9 @@
 :mod:`.intent` (predictions from measurements), :mod:`.rules` (encounter rules),
 :mod:`.robot` (the Robot interface, PIDTracker), :mod:`.camera` (SimulatedCamera),
 :mod:`.plant` (SimulatedUnicycle, BrakingUnicycle), :mod:`.history` (measurement history),
-:mod:`.replan` (one replan and the replan policy), :mod:`.replan_setup` (the replan
-problem from history), :mod:`.sensing` (the region of interest), :mod:`.loop` (run_mission),
+:mod:`.replan` (one replan and the replan policy), :mod:`.details` (its viewer details),
+:mod:`.replan_setup` (the replan problem from history), :mod:`.sensing` (the region
+of interest), :mod:`.loop` (run_mission),
 :mod:`.sources` (the measurement-source interface the loop reads from), :mod:`.events`
 (the structured log), :mod:`.foresight` (every object's prediction and its
 uncertainty, the predictor chosen on the object's own innovations).

@@ -15,8 +15,9 @@
   :mod:`~pursuit_ocp.mission.deadline`). It keeps
   the plan in force and one ``replans`` entry per replan, each with the viewer's
   :data:`DETAIL_KEYS` (the plan in force, whether it was adopted, a rejected
-  plan, the predictions on the plan's grid; see :func:`replan_details`), filled in
-  when the entries are read rather than inside the replan's time.
+  plan, the predictions on the plan's grid; :func:`replan_details`, defined in
+  :mod:`~pursuit_ocp.mission.details`), filled in when the entries are read rather
+  than inside the replan's time.
 
 Units: s, m, m/s.
 """
@@ -31,7 +32,6 @@ from typing import Any, Optional
 import numpy as np
 
 from ..evaluation.metrics import dense_time_grid
-from ..evaluation.results import REPLAN_DETAIL_KEYS as DETAIL_KEYS, finite_json
 from ..model.problem import ProblemData
 from ..model.solution import PlanResult, SolverStats, Trajectory
 from ..planning.initial import Guess, guess_from_path, homotopy_guesses
@@ -39,6 +39,7 @@ from ..planning.budget import Budget, clock_of
 from ..planning.plan import Planner
 from ..scenario.config import Scenario
 from .deadline import Late, PlannerCall, mark_deadline, replan_budget
+from .details import DETAIL_KEYS, replan_details
 from .events import Note
 from .intent import Prediction
 from .replan_setup import replan_problem
@@ -57,8 +58,6 @@ __all__ = [
 
 #: A replan may dip below a (predicted) margin between nodes by at most this, m.
 MARGIN_TOLERANCE = 2e-3
-#: The arrays of a trajectory a ``replans`` entry records (:func:`_track`).
-TRACK_KEYS = ("t", "x", "y", "v", "theta")
 
 
 # -- plans ------------------------------------------------------------------------------
@@ -150,61 +149,6 @@ def hold_plan(p: np.ndarray, t0: float, t1: float) -> PlanResult:
     )
 
 
-def _track(traj: Trajectory) -> dict:
-    """``{'t', 'x', 'y', 'v', 'theta'}`` of a trajectory as lists of floats (s, m, m/s, rad),
-    a non-finite value as None."""
-    return {k: finite_json(np.asarray(getattr(traj, k), dtype=float)) for k in TRACK_KEYS}
-
-
-def replan_details(
-    data: ProblemData, in_force: Trajectory, adopted: bool, rejected: Optional[Trajectory]
-) -> dict:
-    """The viewer's additions to one ``replans`` entry (:data:`DETAIL_KEYS`).
-
-    Parameters
-    ----------
-    data : ProblemData
-        The replan's problem (its predictions and margins).
-    in_force : Trajectory
-        The plan in force after the replan (adopted, kept, or the hold stand-in).
-    adopted : bool
-        Whether this replan's plan was adopted.
-    rejected : Trajectory or None
-        The last plan computed and rejected, if one was (not when adopted).
-
-    Returns
-    -------
-    dict
-        ``plan`` {t, x, y, v, theta} (lists, s, m, m/s, rad); ``adopted``;
-        ``rejected_plan`` (the same shape, or None); ``predicted``:
-        ``{'target': {t, x, y}, 'obstacles': {name: {t, x, y, margin}}}`` sampled on
-        the grid of the plan made at this replan (the adopted or rejected one;
-        without either, or with a non-finite grid, the plan in force from the replan
-        time on, the replan time first), ``margin`` in m.
-    """
-    made = in_force if adopted else rejected
-    if made is not None and np.all(np.isfinite(made.t)):
-        grid = np.asarray(made.t, dtype=float)
-    else:
-        later = np.asarray(in_force.t, dtype=float)
-        grid = np.concatenate([[data.t0], later[later > data.t0]])
-
-    def sampled(positions) -> dict:
-        pos = np.asarray(positions, dtype=float).reshape(-1, 2)
-        return finite_json({"t": grid, "x": pos[:, 0], "y": pos[:, 1]})
-
-    obstacles = {
-        name: {**sampled(pos), "margin": finite_json(float(data.margins[i]))}
-        for i, (name, pos) in enumerate(zip(data.names, data.obstacle_positions(grid)))
-    }
-    return {
-        "plan": _track(in_force),
-        "adopted": bool(adopted),
-        "rejected_plan": _track(rejected) if rejected is not None else None,
-        "predicted": {"target": sampled(data.target(grid)), "obstacles": obstacles},
-    }
-
-
 # -- the policy -------------------------------------------------------------------------
 class Replanner:
     """The replan policy of one mission and the plan in force.
@@ -237,6 +181,8 @@ class Replanner:
         they are computed when this is read, so they do not count in ``replan_time_s``.
     count : int
         How many replans were made (without filling in the details).
+    last : dict or None
+        The newest entry (the same, without filling in the details).
     """
 
     def __init__(self, scenario: Scenario, planner: Planner, nodes: int, max_speed: float):
@@ -264,6 +210,11 @@ class Replanner:
     def count(self) -> int:
         """How many replans were made."""
         return len(self._replans)
+
+    @property
+    def last(self) -> Optional[dict[str, Any]]:
+        """The newest ``replans`` entry (its details perhaps not filled in yet), or None."""
+        return self._replans[-1] if self._replans else None
 
     def replan(
         self,

@@ -127,7 +127,8 @@ def test_the_work_budget_stops_the_multistart_search_with_the_best_so_far():
     cut = plan_direct(data, nodes=50, initial_guesses=guesses, budget=budget)
     assert len(cut.starts) < len(everything.starts) == len(guesses)
     assert cut.deadline.startswith("deadline:") and cut.deadline in cut.message
-    assert budget.expired() and budget.counts["newton_solves"] == len(cut.starts)
+    assert budget.newton_cap(80) == 0  # not one more step fits (nor the failover)
+    assert budget.counts["newton_solves"] == len(cut.starts)
     assert everything.deadline == "" and full.deadline == ""
     if cut.success:  # the best so far can only be worse than the search's best
         assert cut.cost >= everything.cost - 1e-9 * max(1.0, abs(everything.cost))
@@ -173,3 +174,39 @@ def test_the_loader_checks_the_budget_keys(section, key, value, expected):
     scenario_from_dict(raw)  # null (or a listed clock) is accepted
     props = scenario_schema()["properties"][section]["properties"]
     assert key in props and expected.split(",")[0] in props[key]["description"]
+
+
+def test_a_failing_newton_start_leaves_the_rest_to_the_next_start():
+    # Hard mission 3's first problem: from 'hurryR' Newton's method fails (16 steps,
+    # the guess is outside the domain) and IPOPT converges; from 'steadyR' Newton
+    # converges in 6 steps. A failover is launched only if what remains pays for
+    # FAILOVER_ITERATIONS IPOPT iterations; else the rest goes to the next start.
+    data = problem_from_scenario(scenario_from_dict(hard_mission_dict(3)))
+    from pursuit_ocp.planning.initial import homotopy_guesses
+
+    guesses = {g.label: g for g in homotopy_guesses(data, 50, max_starts=8)}
+    pair = (guesses["hurryR"], guesses["steadyR"])
+    free = plan_direct(data, nodes=50, initial_guesses=pair)
+    first, second = free.starts
+    assert first.failover.startswith("newton:") and first.solver == "ipopt"
+    assert second.solver == "newton" and second.success
+    need = bm.IPOPT_SOLVE_UNITS + bm.IPOPT_ITERATION_UNITS * bm.FAILOVER_ITERATIONS
+    units = 40.0  # after the failed Newton solve far less than a failover needs
+    budget = Budget(units * bm.UNIT_TIME_S, "work")
+    cut = plan_direct(data, nodes=50, initial_guesses=pair, budget=budget)
+    failed, solved = cut.starts
+    assert not failed.success and failed.solver == "newton" and failed.failover == ""
+    assert units - (bm.NEWTON_SOLVE_UNITS + failed.iterations) < need
+    assert budget.counts["failovers_skipped"] == 1 and budget.counts["ipopt_solves"] == 0
+    assert budget.counts["newton_solves"] == 2 and cut.deadline == ""
+    # the next start got its solve: the same optimum as without a budget
+    assert cut.success and cut.cost == second.cost == free.cost
+    assert budget.units == pytest.approx(2 * bm.NEWTON_SOLVE_UNITS + failed.iterations + 6)
+    # with room for a failover it is made, as without a budget
+    ample = Budget((need + 40) * bm.UNIT_TIME_S, "work")
+    full = plan_direct(data, nodes=50, initial_guesses=pair, budget=ample)
+    assert [(s.solver, s.iterations) for s in full.starts] == [
+        (s.solver, s.iterations) for s in free.starts
+    ]
+    assert ample.counts["failovers_skipped"] == 0 and ample.counts["ipopt_solves"] == 1
+

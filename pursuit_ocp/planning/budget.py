@@ -16,7 +16,10 @@ re-measure). With compiled functions (``PURSUIT_OCP_JIT=1``) a Newton step is ab
 The multi-start search (:func:`~pursuit_ocp.planning.multistart.plan_direct`) asks
 the budget before every start and caps each solve by what remains: Newton's
 method by its steps (:meth:`Budget.newton_cap`), IPOPT by an iteration callback
-(:meth:`Budget.ipopt_stop`, on the wall clock its ``max_wall_time``).
+(:meth:`Budget.ipopt_stop`, on the wall clock its ``max_wall_time``). A Newton start
+that fails is handed to IPOPT only when what remains pays for a typical failover
+(:meth:`Budget.affords_failover`, :data:`FAILOVER_ITERATIONS`): one stopped sooner
+almost never converges, so the rest goes to the next start instead.
 
 ``controller.budget_clock`` (:data:`CLOCK_CHOICES`) picks the clock:
 :func:`clock_of`. Units: s.
@@ -43,10 +46,19 @@ __all__ = [
     "NEWTON_SOLVE_UNITS",
     "IPOPT_SOLVE_UNITS",
     "REPLAN_UNITS",
+    "FAILOVER_ITERATIONS",
 ]
 
-#: What a budget counts (:attr:`Budget.counts`).
-COUNTS = ("replans", "newton_solves", "newton_steps", "ipopt_solves", "ipopt_iterations")
+#: What a budget counts (:attr:`Budget.counts`): what was charged, and the IPOPT
+#: failovers it could not afford (``failovers_skipped``, charged nothing).
+COUNTS = (
+    "replans",
+    "newton_solves",
+    "newton_steps",
+    "ipopt_solves",
+    "ipopt_iterations",
+    "failovers_skipped",
+)
 #: The clocks a budget is measured on.
 CLOCKS = ("work", "wall")
 #: ``controller.budget_clock``: a clock, or ``auto`` (:func:`clock_of`).
@@ -68,6 +80,11 @@ IPOPT_SOLVE_UNITS = 2.3
 #: Work units of a replan's fixed cost (prediction, problem, acceptance check, the
 #: search's own bookkeeping): the median time outside the solver calls, 8.8 units.
 REPLAN_UNITS = 9.0
+#: IPOPT iterations a failover of a failed Newton start is given room for: the median of
+#: the failovers that converged in the replans after t = 0 of hard missions 0-99 without a
+#: budget (179 of 244; p90 60). Of 122 failovers that a 10 ms budget stopped sooner
+#: (after 1-16 iterations), 2 converged.
+FAILOVER_ITERATIONS = 18
 
 
 def clock_of(scenario: Scenario) -> str:
@@ -181,6 +198,13 @@ class Budget:
         remains after the solve's fixed cost; 0 when not even one step fits."""
         left = self._units_left() - NEWTON_SOLVE_UNITS
         return max(0, min(int(default), math.floor(left))) if math.isfinite(left) else default
+
+    def affords_failover(self) -> bool:
+        """Whether what remains pays for an IPOPT failover of :data:`FAILOVER_ITERATIONS`
+        iterations and its fixed cost (always, without a limit)."""
+        need = IPOPT_SOLVE_UNITS + IPOPT_ITERATION_UNITS * FAILOVER_ITERATIONS
+        left = self._units_left()
+        return not math.isfinite(left) or left >= need
 
     def ipopt_stop(self) -> Callable[[int], bool]:
         """``stop(k) -> bool`` for IPOPT's iteration callback (``k`` the iteration): True

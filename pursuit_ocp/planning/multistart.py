@@ -300,8 +300,10 @@ def _solve_all(
 
     Newton's method fails over start by start (the IPOPT solve then carries the
     time of both and Newton's status in ``failover``); an NLP back end fails
-    over when no start converged. With a ``budget``, no start (nor failover) is
-    launched once it is spent, and each solve is capped by what remains.
+    over when no start converged. With a ``budget``, no start is launched once it
+    is spent, each solve is capped by what remains, and a failover only when what
+    remains pays for a typical one (:meth:`~pursuit_ocp.planning.budget.Budget.affords_failover`;
+    else the next start has the rest).
     """
     raws: list[RawSolution] = []
     build_time = 0.0
@@ -344,7 +346,9 @@ def _solve_all(
                 budget.charge_solve(raw)
                 if not raw.success and raw.iterations >= cap < newton.max_iter:
                     budget.stop(f"deadline: a Newton solve stopped after {cap} steps")
-            if not raw.success and not (budget is not None and budget.expired()):
+            if not raw.success and budget is not None and not budget.affords_failover():
+                budget.charge(0.0, failovers_skipped=1)  # the rest is the next start's
+            elif not raw.success:
                 again = nlp_solve(solver("ipopt"), g, ref)
                 raw = dataclasses.replace(
                     again,

@@ -102,9 +102,14 @@ def test_replans_follow_the_frames_and_the_last_one_uses_the_last_usable_frame(t
         assert on_frame.all()  # every replan after t = 0 runs on a frame just delivered
         usable = frames[t_int - frames >= floor - 1e-9]
         assert times[-1] == pytest.approx(usable[-1])  # and the last on the last usable one
-    else:
-        gaps = np.diff(times[times > times[1] + 1e-9])
-        assert np.allclose(gaps, ctl.replan_period)
+    else:  # the period, except after a replan that missed its deadline: a retry on a frame
+        later = [r for r in mission.replans if r["t"] > times[1] + 1e-9]
+        for before, after in zip(later, later[1:]):
+            gap = after["t"] - before["t"]
+            if before["deadline"] and before["fallback"]:
+                assert gap < ctl.replan_period and np.min(np.abs(after["t"] - frames)) < 1e-6
+            else:
+                assert gap == pytest.approx(ctl.replan_period)
 
 
 def test_an_end_out_of_reach_is_pulled_onto_the_reachable_disk():

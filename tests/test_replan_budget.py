@@ -210,3 +210,23 @@ def test_a_failing_newton_start_leaves_the_rest_to_the_next_start():
     ]
     assert ample.counts["failovers_skipped"] == 0 and ample.counts["ipopt_solves"] == 1
 
+
+def test_a_replan_that_missed_its_deadline_is_retried_at_the_next_frame():
+    sc = scenario_from_dict(hard_mission_dict(7))  # the default budget cuts several replans
+    mission = run_mission(sc)
+    captures = mission.measurements[("target", "")][0]
+    latency, step = sc.robot.camera_latency, sc.robot.sim_step
+    missed = [
+        (r, nxt)
+        for r, nxt in zip(mission.replans, mission.replans[1:])
+        if r["deadline"] and r["fallback"]
+    ]
+    assert missed, "the budget binds in this mission"
+    retries = {e.t for e in mission.log if e.kind == "retry"}
+    for r, nxt in missed:
+        # the first target frame delivered after the missed replan (capture + latency)
+        delivered = min(c + latency for c in captures if c + latency > r["t"] + 1e-9)
+        assert delivered - r["t"] < sc.controller.replan_period - 1e-9
+        assert abs(nxt["t"] - delivered) <= step + 1e-9, (r["t"], nxt["t"])
+        assert nxt["t"] in retries
+    assert len(retries) == len(missed)

@@ -32,6 +32,7 @@ LOG_KINDS: dict[str, str] = {
     "recovery": "the robot is inside a predicted margin: plans may not bring it closer",
     "intervention": "the safety layer replaced the tracked command (start and end of each)",
     "deadline": "a replan ran out of its time budget",
+    "retry": "a replan that ran out of its budget without a plan is retried at the next frame",
     "intercepted": "the pursuer reached the true target's interception ball",
     "end": "the mission reached T_int",
     "outcome": "the mission's outcome, final miss and fallback count",

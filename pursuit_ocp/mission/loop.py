@@ -41,8 +41,9 @@ is far; margins are never shrunk to make a replan feasible (a start inside a
 margin is a recovery, a target end inside one or out of reach moves the plan's
 end: :mod:`~pursuit_ocp.mission.recovery`). Replans run on the camera frames:
 the schedule restarts at the early replan, and in the last stretch every new
-target frame is replanned on (``controller.terminal_replans``). Nothing here
-prints; the log is data.
+target frame is replanned on (``controller.terminal_replans``); a replan that ran
+out of its deadline without a plan is retried at the next target frame (logged
+``retry``), not a whole ``replan_period`` later. Nothing here prints; the log is data.
 
 The pieces: :mod:`~pursuit_ocp.mission.history` (measurements and predictions),
 :mod:`~pursuit_ocp.mission.replan` (the problem, the replan policy, the acceptance
@@ -254,7 +255,23 @@ class _Mission:
                 )
                 self.note(t, Note("final", text))
                 next_replan = math.inf
+        elif self._retry_frame(t):
+            self.note(t, Note("retry", "new target frame after a missed deadline: replan again"))
+            self.replan(t)
+            next_replan = t + ctl.replan_period  # the schedule follows the retry
         return next_replan
+
+    def _retry_frame(self, t: float) -> bool:
+        """The last replan ran out of its deadline and adopted nothing, and a new target
+        frame has come since (with at least ``min_horizon`` left): replan on it."""
+        last = self.replanner.last
+        return (
+            last is not None
+            and last["deadline"]
+            and last["fallback"]
+            and self.t_int - t >= self.ctl.min_horizon
+            and self.history.count(*TARGET) > self._frames_planned
+        )
 
     def _terminal_frame(self, t: float, next_replan: float) -> bool:
         """A new target frame in the last stretch, where the schedule has no replan left

@@ -17,7 +17,14 @@ It prints the fitted seconds, the constants of ``planning/budget.py`` they give
 (``UNIT_TIME_S = u``, ``IPOPT_ITERATION_UNITS = a / u``, ...), and how well the
 work units predict the measured time: the ratio measured / predicted (p10, p50,
 p90, max) over replans, and the same for the constants currently in the module.
-Run it with ``PURSUIT_OCP_JIT=0`` (the unit is a virtual-machine Newton step).
+
+On a loaded machine the joint fit drifts (the fixed costs trade off against ``u``, even
+to ``u = 0``), so it also measures both sides of ``REPLAN_UNITS`` on the same replans,
+those that made exactly one Newton solve and nothing else (most: a warm start that
+converged): the median time outside the solve, over the median time of a unit in the
+solve (``solve_time_s / (newton_steps + NEWTON_SOLVE_UNITS)``). The load cancels in the
+ratio (the line to quote). Run it with ``PURSUIT_OCP_JIT=0`` (the unit is a
+virtual-machine Newton step), preferably with ``--workers 1`` on a shared machine.
 """
 
 from __future__ import annotations
@@ -90,10 +97,27 @@ def main() -> None:
         ("IPOPT_ITERATION_UNITS", "NEWTON_SOLVE_UNITS", "IPOPT_SOLVE_UNITS", "REPLAN_UNITS"),
         coef[1:],
     ):
-        print(f"  {name} = {c / u:.3g}")
+        print(f"  {name} = {c / u:.3g}" if u > 0 else f"  {name}: n/a (u fitted 0)")
     print(f"  fit:    {quality(y, A @ coef)}")
     current = np.array([module_units(row) for row in rows]) * bm.UNIT_TIME_S
     print(f"  module: {quality(y, current)}")
+    print(single_solve_line(rows))
+
+
+def single_solve_line(rows: list[dict[str, Any]]) -> str:
+    """``REPLAN_UNITS`` measured on the replans with exactly one Newton solve (see the
+    module)."""
+    one = [r for r in rows if r["newton_solves"] == 1 and r["ipopt_solves"] == 0]
+    if not one:
+        return "single-solve replans: none"
+    outside = float(np.median([r["time"] - r["solve"] for r in one]))
+    unit = float(np.median([r["solve"] / (r["newton_steps"] + bm.NEWTON_SOLVE_UNITS) for r in one]))
+    steps = np.median([r["newton_steps"] for r in one])
+    return (
+        f"single-solve replans: {len(one)} (steps p50 {steps:.0f}); outside the solve p50 "
+        f"{outside * 1e3:.3f} ms, a unit in the solve p50 {unit * 1e6:.1f} us: "
+        f"REPLAN_UNITS = {outside / unit:.1f}"
+    )
 
 
 if __name__ == "__main__":

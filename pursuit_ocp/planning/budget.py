@@ -78,7 +78,9 @@ NEWTON_SOLVE_UNITS = 1.0
 #: Work units of an IPOPT solve's fixed cost; fitted 2.32.
 IPOPT_SOLVE_UNITS = 2.3
 #: Work units of a replan's fixed cost (prediction, problem, acceptance check, the
-#: search's own bookkeeping): the median time outside the solver calls, 8.8 units.
+#: search's own bookkeeping): the median time outside the solver calls, 9.3-9.5 units
+#: in two runs of ``budget_calibration.py --n 30 --workers 1`` (its single-solve line;
+#: 14.0-14.1 before the viewer's details left the replan and predictions were memoised).
 REPLAN_UNITS = 9.0
 #: IPOPT iterations a failover of a failed Newton start is given room for: the median of
 #: the failovers that converged in the replans after t = 0 of hard missions 0-99 without a

@@ -15,7 +15,9 @@
   :mod:`~pursuit_ocp.mission.deadline`). It keeps
   the plan in force and one ``replans`` entry per replan, each with the viewer's
   :data:`DETAIL_KEYS` (the plan in force, whether it was adopted, a rejected
-  plan, the predictions on the plan's grid; see :func:`replan_details`).
+  plan, the predictions on the plan's grid; :func:`replan_details`, defined in
+  :mod:`~pursuit_ocp.mission.details`), filled in when the entries are read rather
+  than inside the replan's time.
 
 Units: s, m, m/s.
 """
@@ -30,7 +32,6 @@ from typing import Any, Optional
 import numpy as np
 
 from ..evaluation.metrics import dense_time_grid
-from ..evaluation.results import REPLAN_DETAIL_KEYS as DETAIL_KEYS, finite_json
 from ..model.problem import ProblemData
 from ..model.solution import PlanResult, SolverStats, Trajectory
 from ..planning.initial import Guess, guess_from_path, homotopy_guesses
@@ -38,6 +39,7 @@ from ..planning.budget import Budget, clock_of
 from ..planning.plan import Planner
 from ..scenario.config import Scenario
 from .deadline import Late, PlannerCall, mark_deadline, replan_budget
+from .details import DETAIL_KEYS, replan_details
 from .events import Note
 from .intent import Prediction
 from .replan_setup import replan_problem
@@ -85,10 +87,12 @@ def check_plan(result: PlanResult, data: ProblemData) -> Optional[str]:
     if data.n_obstacles:
         grid = dense_time_grid(traj.t, samples_per_interval=8)
         p = np.column_stack([np.interp(grid, traj.t, traj.x), np.interp(grid, traj.t, traj.y)])
-        for i, pos in enumerate(data.obstacle_positions(grid)):
-            gap = np.min(np.hypot(*(p - pos).T)) - data.margins[i]
-            if gap < -MARGIN_TOLERANCE:
-                return f"plan enters the predicted margin of {data.names[i]!r} by {-gap:.3f} m"
+        d = p - data.obstacle_positions(grid)  # (m, n, 2)
+        gaps = np.min(np.hypot(d[..., 0], d[..., 1]), axis=1) - data.margins
+        inside = np.flatnonzero(gaps < -MARGIN_TOLERANCE)
+        if inside.size:
+            i = int(inside[0])
+            return f"plan enters the predicted margin of {data.names[i]!r} by {-gaps[i]:.3f} m"
     return None
 
 
@@ -145,64 +149,6 @@ def hold_plan(p: np.ndarray, t0: float, t1: float) -> PlanResult:
     )
 
 
-def _track(traj: Trajectory) -> dict:
-    """``{'t', 'x', 'y', 'v', 'theta'}`` of a trajectory as lists of floats (s, m, m/s, rad),
-    a non-finite value as None."""
-    return {
-        k: finite_json(np.asarray(getattr(traj, k), dtype=float).tolist())
-        for k in ("t", "x", "y", "v", "theta")
-    }
-
-
-def replan_details(
-    data: ProblemData, in_force: Trajectory, adopted: bool, rejected: Optional[Trajectory]
-) -> dict:
-    """The viewer's additions to one ``replans`` entry (:data:`DETAIL_KEYS`).
-
-    Parameters
-    ----------
-    data : ProblemData
-        The replan's problem (its predictions and margins).
-    in_force : Trajectory
-        The plan in force after the replan (adopted, kept, or the hold stand-in).
-    adopted : bool
-        Whether this replan's plan was adopted.
-    rejected : Trajectory or None
-        The last plan computed and rejected, if one was (not when adopted).
-
-    Returns
-    -------
-    dict
-        ``plan`` {t, x, y, v, theta} (lists, s, m, m/s, rad); ``adopted``;
-        ``rejected_plan`` (the same shape, or None); ``predicted``:
-        ``{'target': {t, x, y}, 'obstacles': {name: {t, x, y, margin}}}`` sampled on
-        the grid of the plan made at this replan (the adopted or rejected one;
-        without either, or with a non-finite grid, the plan in force from the replan
-        time on, the replan time first), ``margin`` in m.
-    """
-    made = in_force if adopted else rejected
-    if made is not None and np.all(np.isfinite(made.t)):
-        grid = np.asarray(made.t, dtype=float)
-    else:
-        later = np.asarray(in_force.t, dtype=float)
-        grid = np.concatenate([[data.t0], later[later > data.t0]])
-
-    def sampled(positions) -> dict:
-        pos = np.asarray(positions, dtype=float).reshape(-1, 2)
-        return finite_json({"t": grid, "x": pos[:, 0], "y": pos[:, 1]})
-
-    obstacles = {
-        name: {**sampled(pos), "margin": finite_json(float(data.margins[i]))}
-        for i, (name, pos) in enumerate(zip(data.names, data.obstacle_positions(grid)))
-    }
-    return {
-        "plan": _track(in_force),
-        "adopted": bool(adopted),
-        "rejected_plan": _track(rejected) if rejected is not None else None,
-        "predicted": {"target": sampled(data.target(grid)), "obstacles": obstacles},
-    }
-
-
 # -- the policy -------------------------------------------------------------------------
 class Replanner:
     """The replan policy of one mission and the plan in force.
@@ -230,7 +176,13 @@ class Replanner:
         Every adopted plan, in order.
     first_success : PlanResult or None
     replans : list of dict
-        One entry per replan (see :class:`~pursuit_ocp.mission.loop.MissionResult`).
+        One entry per replan (see :class:`~pursuit_ocp.mission.loop.MissionResult`). The
+        viewer's :data:`DETAIL_KEYS` are not part of the replan (nothing decides on them):
+        they are computed when this is read, so they do not count in ``replan_time_s``.
+    count : int
+        How many replans were made (without filling in the details).
+    last : dict or None
+        The newest entry (the same, without filling in the details).
     """
 
     def __init__(self, scenario: Scenario, planner: Planner, nodes: int, max_speed: float):
@@ -243,7 +195,26 @@ class Replanner:
         self.speed_cap = math.inf
         self.plans: list[PlanResult] = []
         self.first_success: Optional[PlanResult] = None
-        self.replans: list[dict[str, Any]] = []
+        self._replans: list[dict[str, Any]] = []
+        self._details: list[tuple[dict, ProblemData, Trajectory, bool, Optional[Trajectory]]] = []
+
+    @property
+    def replans(self) -> list[dict[str, Any]]:
+        """The ``replans`` entries, their details filled in (see the class)."""
+        for entry, data, in_force, adopted, rejected in self._details:
+            entry.update(replan_details(data, in_force, adopted, rejected))
+        self._details.clear()
+        return self._replans
+
+    @property
+    def count(self) -> int:
+        """How many replans were made."""
+        return len(self._replans)
+
+    @property
+    def last(self) -> Optional[dict[str, Any]]:
+        """The newest ``replans`` entry (its details perhaps not filled in yet), or None."""
+        return self._replans[-1] if self._replans else None
 
     def replan(
         self,
@@ -266,7 +237,7 @@ class Replanner:
         ``started`` is ``time.perf_counter()`` when the replan began (before the
         prediction; default: now): the budget and ``replan_time_s`` count from it."""
         started = time.perf_counter() if started is None else started
-        budget = replan_budget(self.scenario, not self.replans, started)
+        budget = replan_budget(self.scenario, not self._replans, started)
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario
@@ -307,11 +278,12 @@ class Replanner:
         else:
             notes.append(Note("fallback", "keeping the previous plan (fallback)"))
         assert self.current is not None and self.current.trajectory is not None  # set above
-        entry.update(replan_details(data, self.current.trajectory, adopted is not None, rejected))
+        entry.update(dict.fromkeys(DETAIL_KEYS))  # in their place; filled in when read
+        self._details.append((entry, data, self.current.trajectory, adopted is not None, rejected))
         entry["work_units"] = float(budget.units) if budget is not None else None
         entry["work"] = dict(budget.counts) if budget is not None else None
         entry["replan_time_s"] = time.perf_counter() - started - entry["build_time_s"]
-        self.replans.append(entry)
+        self._replans.append(entry)
         return notes
 
     def _entry(self, t: float, data: ProblemData) -> dict:

@@ -214,9 +214,12 @@ class _Impairment(threading.Thread):
         self.back.close()
 
 
-def _fly(loss, outage=None):
-    scenario = load_scenario(EX2A)
-    scenario = replace(scenario, controller=replace(scenario.controller, mode="shrinking"))
+def _fly(loss, outage=None, scenario=None):
+    """Fly ``scenario`` (default: Ex. 2a closed loop) over the real UDP bridge, through an
+    impaired relay when ``loss`` or ``outage`` is given: (flight, robot log, outage window)."""
+    if scenario is None:
+        scenario = load_scenario(EX2A)
+        scenario = replace(scenario, controller=replace(scenario.controller, mode="shrinking"))
     server = RobotServer(
         KEY, config=scenario.robot, start=scenario.pursuer.start, heading=scenario.pursuer.heading
     )
@@ -224,16 +227,18 @@ def _fly(loss, outage=None):
     address = server.bind("127.0.0.1", 0)
     robot = threading.Thread(target=server.serve, args=(done.is_set,), daemon=True)
     robot.start()
-    relay = _Impairment(address, loss, outage=outage)
-    relay.start()
+    relay = _Impairment(address, loss, outage=outage) if loss or outage else None
+    if relay is not None:
+        relay.start()
     try:
-        flight = fly_mission(scenario, relay.address, KEY)
+        flight = fly_mission(scenario, address if relay is None else relay.address, KEY)
     finally:
         done.set()
         robot.join(2)
-        relay.close()
+        if relay is not None:
+            relay.close()
         server.close()
-    return flight, server.log(), relay.window
+    return flight, server.log(), None if relay is None else relay.window
 
 
 def test_mission_completes_through_20_percent_loss_each_way():
@@ -265,28 +270,14 @@ def test_outage_stops_the_robot_and_the_mission_carries_on():
 
 
 def test_the_safety_layer_reaches_a_robot_over_the_link_as_an_escape_plan():
-    """Hard mission 20 starts with an obstacle closing on the robot: the plan sets off toward
-    on it, and the safety layer takes over at once. Over the link the robot tracks plans, not
+    """Hard mission 20 starts with an obstacle closing on the robot: the plan sets off, and the
+    safety layer takes over at once. Over the link the robot tracks plans, not
     commands, so the intervention must reach it as a plan: ground truth is the robot's own
     log, whose speed keeps to the escape's (its command, then its backup) where the first
     plan would have it run on."""
     from pursuit_ocp.testing import hard_mission
 
-    scenario = hard_mission(20)
-    server = RobotServer(
-        KEY, config=scenario.robot, start=scenario.pursuer.start, heading=scenario.pursuer.heading
-    )
-    done = threading.Event()
-    address = server.bind("127.0.0.1", 0)
-    robot = threading.Thread(target=server.serve, args=(done.is_set,), daemon=True)
-    robot.start()
-    try:
-        flight = fly_mission(scenario, address, KEY)
-    finally:
-        done.set()
-        robot.join(2)
-        server.close()
-    log = server.log()
+    flight, log, _ = _fly(0.0, scenario=hard_mission(20))
     sent = [e for e in flight.mission.log if e.kind == "intervention" and e.data.get("sent_plan")]
     assert sent and sent[0].t < 0.5, flight.mission.log
     t0 = sent[0].t

@@ -79,7 +79,6 @@ class Foresight:
         self._spread: dict[tuple[str, str], Spread] = {}
         self._innovations: dict[tuple[str, str], list[list[tuple[float, float, float]]]] = {}
         self._earlier: dict[tuple[str, str], list[list[tuple[Prediction, Spread]]]] = {}
-        self._choice: dict[tuple[str, str], IntentConfig] = {}
         self._ratios: dict[tuple[str, str], list[list[float]]] = {}
         self._candidates = candidates(scenario.controller)
 
@@ -122,7 +121,6 @@ class Foresight:
             tau = base.grid - base.grid[0]
             base = replace(base, sigma=np.hypot(base.sigma, drift * tau))
         self._spread[key] = base
-        self._choice[key] = options[best]
         if len(times) >= 2:  # a velocity is known: its errors measure the model's
             for i, (pred, sp) in enumerate(made):
                 earlier[i].append((pred, sp))

@@ -109,6 +109,22 @@ def test_the_work_clock_makes_budgeted_missions_reproducible():
     assert m["replan_time_p50"] == pytest.approx(float(np.median(times)))
 
 
+def test_a_mission_simulated_in_process_keeps_the_work_clock_whatever_robot_kind_names():
+    # robot.kind names the link pursuit-solve flies over; run_mission without a robot
+    # simulates it in-process, so the budget stays on the work clock: the same mission as
+    # the unicycle's, decision for decision, whatever the machine's load
+    data = hard_mission_dict(7)
+    sims = [
+        scenario_from_dict({**data, "robot": {**data["robot"], "kind": k}})
+        for k in ("unicycle", "ros")
+    ]
+    assert [bm.clock_of(s) for s in sims] == ["work", "wall"]  # judged from the kind alone
+    runs = [ScenarioRun.from_mission(s, run_mission(s)).to_dict(compact=True) for s in sims]
+    for key in ("replans", "log", "executed", "outcome"):
+        assert scrubbed(runs[0][key]) == scrubbed(runs[1][key]), key
+    assert any(r["deadline"] for r in after_first(runs[1]["replans"])), "the budget binds"
+
+
 def cluttered():
     return problem_from_scenario(scenario_from_dict(hard_mission_dict(7)))
 

@@ -23,7 +23,7 @@ from typing import Any, Optional
 
 from ..model.problem import ProblemData
 from ..model.solution import PlanResult
-from ..planning.budget import REPLAN_UNITS, Budget, clock_of
+from ..planning.budget import REPLAN_UNITS, Budget
 from ..planning.plan import Planner
 from ..scenario.config import Scenario
 from .events import Note
@@ -38,14 +38,15 @@ class Late(Exception):
     """The planner did not answer within the wall-clock budget (or was still busy)."""
 
 
-def replan_budget(scenario: Scenario, first: bool, started: float) -> Optional[Budget]:
-    """The budget of a replan that started at ``started`` (``time.perf_counter()``, before
-    the prediction); None for the mission's ``first`` plan or without ``replan_budget``.
-    On the work clock the replan's fixed cost (prediction, problem, checks) is charged."""
+def replan_budget(scenario: Scenario, first: bool, started: float, clock: str) -> Optional[Budget]:
+    """The budget on ``clock`` (``work`` or ``wall``) of a replan that started at ``started``
+    (``time.perf_counter()``, before the prediction); None for the mission's ``first`` plan
+    or without ``replan_budget``. On the work clock the replan's fixed cost (prediction,
+    problem, checks) is charged."""
     seconds = scenario.controller.replan_budget
     if first or seconds is None:
         return None
-    budget = Budget(seconds, clock_of(scenario), started=started)
+    budget = Budget(seconds, clock, started=started)
     budget.charge(REPLAN_UNITS, replans=1)
     return budget
 

@@ -153,7 +153,7 @@ class _Mission:
         self.t_int = scenario.mission.t_int
         self.history = MeasurementHistory([o.name for o in scenario.obstacles])
         self.foresight = Foresight(scenario, self.history)
-        self.replanner = Replanner(scenario, planner, nodes, robot.max_speed)
+        self.replanner = Replanner(scenario, planner, nodes, robot.max_speed, robot.tracks_plans)
         self.sensing = RegionFilter(
             scenario.controller.region_of_interest, scenario.controller.stale_after
         )

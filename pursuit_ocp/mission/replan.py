@@ -163,6 +163,9 @@ class Replanner:
         N of every plan and warm start.
     max_speed : float
         The robot's saturation speed, m/s.
+    link : bool
+        The robot is flown over a link (UDP, ROS 2): ``budget_clock: auto`` is then the
+        wall clock, else the work clock (:func:`~pursuit_ocp.planning.budget.clock_of`).
 
     Attributes
     ----------
@@ -185,9 +188,12 @@ class Replanner:
         The newest entry (the same, without filling in the details).
     """
 
-    def __init__(self, scenario: Scenario, planner: Planner, nodes: int, max_speed: float):
+    def __init__(
+        self, scenario: Scenario, planner: Planner, nodes: int, max_speed: float, link: bool
+    ):
         self.scenario, self.planner, self.nodes = scenario, planner, nodes
-        self.call = PlannerCall(planner, clock_of(scenario))
+        self.clock = clock_of(scenario, link)
+        self.call = PlannerCall(planner, self.clock)
         self.max_speed = max_speed
         self.t_int = scenario.mission.t_int
         self.current: Optional[PlanResult] = None
@@ -237,7 +243,7 @@ class Replanner:
         ``started`` is ``time.perf_counter()`` when the replan began (before the
         prediction; default: now): the budget and ``replan_time_s`` count from it."""
         started = time.perf_counter() if started is None else started
-        budget = replan_budget(self.scenario, not self._replans, started)
+        budget = replan_budget(self.scenario, not self._replans, started, self.clock)
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario

@@ -89,13 +89,25 @@ REPLAN_UNITS = 9.0
 FAILOVER_ITERATIONS = 18
 
 
-def clock_of(scenario: Scenario) -> str:
+def clock_of(scenario: Scenario, link: Optional[bool] = None) -> str:
     """The clock of a scenario's budgets: ``controller.budget_clock``, with ``auto`` as
-    ``work`` for the simulated robot (``robot.kind: unicycle``) and ``wall`` on a link."""
+    ``work`` for a robot simulated in-process and ``wall`` for one flown over a link.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    link : bool, optional
+        Whether the robot flown is across a link (UDP, ROS 2). None: judged from
+        ``robot.kind`` (``unicycle`` is simulated). A mission simulated in-process
+        keeps the work clock whatever ``robot.kind`` names, so its JSON is
+        deterministic and it does not depend on the machine's load.
+    """
     clock = scenario.controller.budget_clock
     if clock != "auto":
         return clock
-    return "work" if scenario.robot.kind == "unicycle" else "wall"
+    if link is None:
+        link = scenario.robot.kind != "unicycle"
+    return "wall" if link else "work"
 
 
 class Budget:

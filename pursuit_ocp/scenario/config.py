@@ -234,7 +234,8 @@ class ControllerConfig:
     budget_clock : {'auto', 'work', 'wall'}
         What ``replan_budget`` and ``solver.max_time`` are measured on: ``work`` units
         (:mod:`pursuit_ocp.planning.budget`, deterministic), ``wall`` time; ``auto``:
-        ``work`` for ``robot.kind: unicycle`` (simulation), ``wall`` on a link (udp, ros).
+        ``work`` for a robot simulated in-process (whatever ``robot.kind`` names), ``wall``
+        for one flown over a link (udp, ros).
 
     The closed-loop safety mechanisms (docs/closed-loop.md#safety), one switch each:
 

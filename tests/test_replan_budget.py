@@ -246,3 +246,46 @@ def test_a_replan_that_missed_its_deadline_is_retried_at_the_next_frame():
         assert abs(nxt["t"] - delivered) <= step + 1e-9, (r["t"], nxt["t"])
         assert nxt["t"] in retries
     assert len(retries) == len(missed)
+
+
+def starving(sc, need_budgets, start=2.0, stop=5.0):
+    """The default planner behind a solver that, between ``start`` and ``stop`` s, spends
+    ``need_budgets`` x ``replan_budget`` of work before it begins (on the work clock)."""
+    inner = default_planner(sc)
+    units = need_budgets * sc.controller.replan_budget / bm.UNIT_TIME_S
+
+    def slow(data, initial_guesses=None, budget=None):
+        if budget is not None and start <= data.t0 < stop:
+            budget.charge(units)
+        return inner(data, initial_guesses=initial_guesses, budget=budget)
+
+    return slow
+
+
+@pytest.mark.parametrize("grown", [0.08, 0.02, None])
+def test_a_replan_starved_of_its_deadline_gets_twice_the_budget_until_it_adopts(grown):
+    # a solver that needs 2.5 budgets before it starts: 1x and 2x are too little, 4x leaves
+    # 1.5 budgets (150 work units) for the warm solve; with the growth capped at 2x, or off,
+    # nothing is adopted while the solver is slow
+    sc = ex3a(replan_budget_max=grown)
+    assert bm.clock_of(sc) == "work"
+    mission = run_mission(sc, planner=starving(sc, 2.5))
+    slow = [r for r in mission.replans if 2.0 <= r["t"] < 5.0]
+    budgets = [r["budget_s"] for r in slow]
+    if grown == 0.08:
+        first = next(i for i, r in enumerate(slow) if not r["fallback"])
+        assert budgets[: first + 1] == pytest.approx([0.01, 0.02, 0.04])
+        assert all(r["deadline"] and r["fallback"] for r in slow[:first])
+        assert not slow[first]["deadline"]
+        assert slow[first + 1]["budget_s"] == pytest.approx(0.01)  # reset by the adoption
+    else:
+        cap = grown or 0.01
+        assert all(r["fallback"] and r["deadline"] for r in slow)
+        assert budgets == pytest.approx([min(0.01 * 2**k, cap) for k in range(len(slow))])
+    after = [r for r in mission.replans if r["t"] >= 5.0]
+    assert any(not r["fallback"] for r in after) and after[0]["budget_s"] <= 0.08
+
+
+def test_replan_budget_max_below_the_budget_is_a_one_line_error():
+    with pytest.raises(ScenarioError, match=r"controller\.replan_budget_max: expected null"):
+        ex3a(replan_budget=0.02, replan_budget_max=0.01)

@@ -38,14 +38,24 @@ class Late(Exception):
     """The planner did not answer within the wall-clock budget (or was still busy)."""
 
 
-def replan_budget(scenario: Scenario, first: bool, started: float, clock: str) -> Optional[Budget]:
+def replan_budget(
+    scenario: Scenario, first: bool, started: float, clock: str, starved: int = 0
+) -> Optional[Budget]:
     """The budget on ``clock`` (``work`` or ``wall``) of a replan that started at ``started``
     (``time.perf_counter()``, before the prediction); None for the mission's ``first`` plan
     or without ``replan_budget``. On the work clock the replan's fixed cost (prediction,
-    problem, checks) is charged."""
-    seconds = scenario.controller.replan_budget
+    problem, checks) is charged.
+
+    ``starved`` replans in a row before this one ran out of their deadline and adopted
+    nothing: each doubles the budget, up to ``controller.replan_budget_max``. A robot that
+    keeps flying a plan made seconds ago on old predictions is worse off than one whose
+    replan takes a few budgets, once: the deadline gives way, boundedly."""
+    ctl = scenario.controller
+    seconds = ctl.replan_budget
     if first or seconds is None:
         return None
+    if ctl.replan_budget_max is not None and starved > 0:
+        seconds = min(seconds * 2.0**starved, ctl.replan_budget_max)
     budget = Budget(seconds, clock, started=started)
     budget.charge(REPLAN_UNITS, replans=1)
     return budget

@@ -102,8 +102,9 @@ class MissionResult:
         One per replan: ``t, solve_time_s, status, iterations, fallback`` (the
         contract) plus ``replan_time_s`` (the whole replan from the prediction to the
         checks, s, build excluded), ``build_time_s``, ``deadline`` (it ran out of
-        ``controller.replan_budget``), ``work_units`` (spent on the budget; None
-        without one), ``horizon_s, warm_start, multistart, cost, v_max, w_b,
+        ``controller.replan_budget``), ``budget_s`` (its budget, s; grown after replans
+        that adopted nothing), ``work_units`` (spent on the budget; None without one),
+        ``horizon_s, warm_start, multistart, cost, v_max, w_b,
         margins, target_end, reason`` and the viewer's ``plan, adopted,
         rejected_plan, predicted``
         (:func:`~pursuit_ocp.mission.replan.replan_details`).

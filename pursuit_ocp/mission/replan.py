@@ -202,6 +202,7 @@ class Replanner:
         self.plans: list[PlanResult] = []
         self.first_success: Optional[PlanResult] = None
         self._replans: list[dict[str, Any]] = []
+        self._starved = 0  # replans in a row that missed their deadline and adopted nothing
         self._details: list[tuple[dict, ProblemData, Trajectory, bool, Optional[Trajectory]]] = []
 
     @property
@@ -243,7 +244,7 @@ class Replanner:
         ``started`` is ``time.perf_counter()`` when the replan began (before the
         prediction; default: now): the budget and ``replan_time_s`` count from it."""
         started = time.perf_counter() if started is None else started
-        budget = replan_budget(self.scenario, not self._replans, started, self.clock)
+        budget = replan_budget(self.scenario, not self._replans, started, self.clock, self._starved)
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario
@@ -275,6 +276,8 @@ class Replanner:
             )
             notes.append(Note("skipped", f"replan skipped: {entry['reason']}"))
         adopted, rejected = self._solve(attempts, data, entry, notes, budget)
+        starved = adopted is None and bool(entry["deadline"])
+        self._starved = self._starved + 1 if starved else 0
         if adopted is not None:
             self._adopt(t, adopted, data, entry, notes)
         elif self.current is None:
@@ -286,6 +289,7 @@ class Replanner:
         assert self.current is not None and self.current.trajectory is not None  # set above
         entry.update(dict.fromkeys(DETAIL_KEYS))  # in their place; filled in when read
         self._details.append((entry, data, self.current.trajectory, adopted is not None, rejected))
+        entry["budget_s"] = budget.seconds if budget is not None else None
         entry["work_units"] = float(budget.units) if budget is not None else None
         entry["work"] = dict(budget.counts) if budget is not None else None
         entry["replan_time_s"] = time.perf_counter() - started - entry["build_time_s"]

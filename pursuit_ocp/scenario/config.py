@@ -231,6 +231,10 @@ class ControllerConfig:
         Deadline of every replan after the first plan, s (prediction, problem, solves,
         checks; build time excluded): a replan that cannot finish in time keeps the
         previous plan and is logged ``deadline``. None: no deadline.
+    replan_budget_max : float or None
+        The most a retry's budget grows to, s (>= ``replan_budget``): each replan in a
+        row that ran out of its deadline and adopted nothing doubles the next one's
+        budget, up to this; an adopted plan resets it. None: never grows.
     budget_clock : {'auto', 'work', 'wall'}
         What ``replan_budget`` and ``solver.max_time`` are measured on: ``work`` units
         (:mod:`pursuit_ocp.planning.budget`, deterministic), ``wall`` time; ``auto``:
@@ -289,6 +293,7 @@ class ControllerConfig:
     stale_after: float = 1.2
     region_of_interest: Optional[RegionOfInterest] = None
     replan_budget: Optional[float] = 0.010
+    replan_budget_max: Optional[float] = 0.08
     budget_clock: str = "auto"
     plausible_intent: bool = True
     risk: Optional[float] = 0.05

@@ -110,6 +110,15 @@ def _check_intent(intent: IntentConfig, path: str) -> None:
         )
 
 
+def _check_controller(ctl: ControllerConfig, path: str) -> None:
+    grown, budget = ctl.replan_budget_max, ctl.replan_budget
+    if grown is not None and budget is not None and grown < budget:
+        raise Invalid(
+            join(path, "replan_budget_max"),
+            f"expected null or a number >= replan_budget ({budget:g}), got {grown:g}",
+        )
+
+
 @described(
     "a mapping {obstacle name: steering weight >= 0}",
     lambda: {"type": "object", "additionalProperties": NONNEG.schema()},
@@ -232,6 +241,7 @@ _CONTROLLER = {
     "stale_after": Key(POSITIVE),
     "region_of_interest": Key(REGION),
     "replan_budget": Key(nullable(POSITIVE, "no deadline")),
+    "replan_budget_max": Key(nullable(POSITIVE, "the budget never grows")),
     "budget_clock": Key(Registered("controller.budget_clock")),
     "plausible_intent": Key(BOOL),
     "risk": Key(RISK),
@@ -283,7 +293,7 @@ SCENARIO_KEYS = {
     "target": Key(section(Target, _TARGET), True),
     "obstacles": Key(_obstacle_list),
     "solver": Key(section(SolverConfig, _SOLVER)),
-    "controller": Key(section(ControllerConfig, _CONTROLLER)),
+    "controller": Key(section(ControllerConfig, _CONTROLLER, _check_controller)),
     "robot": Key(section(RobotConfig, _ROBOT)),
     "camera": Key(CAMERA),
 }

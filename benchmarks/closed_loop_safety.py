@@ -26,7 +26,8 @@ Prints one line per mission, then:
 
 ``--off`` switches safety mechanisms off for the ablation (see :data:`OFF`): each
 name sets one key of ``controller`` or ``solver`` to its "off" value
-(``--off replan_budget``: no replan deadline).
+(``--off replan_budget``: no replan deadline; ``--off replan_budget_max``: a deadline
+that never grows).
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ OFF = {
     "recovery": ("controller", "recovery", False),
     "turn_rate": ("solver", "turn_rate", "off"),
     "replan_budget": ("controller", "replan_budget", None),
+    "replan_budget_max": ("controller", "replan_budget_max", None),
     "terminal_replans": ("controller", "terminal_replans", False),
     "intent_selection": ("controller", "intent_selection", False),
     "calibrate_spread": ("controller", "calibrate_spread", False),

@@ -270,20 +270,41 @@ def test_outage_stops_the_robot_and_the_mission_carries_on():
 
 
 def test_the_safety_layer_reaches_a_robot_over_the_link_as_an_escape_plan():
-    """Hard mission 20 starts with an obstacle closing on the robot: the plan sets off, and the
-    safety layer takes over at once. Over the link the robot tracks plans, not
-    commands, so the intervention must reach it as a plan: ground truth is the robot's own
-    log, whose speed keeps to the escape's (its command, then its backup) where the first
-    plan would have it run on."""
+    """Hard mission 20 starts with an obstacle, seen once, closing on the robot: the safety
+    layer takes over at once. Over the link the robot tracks plans, not commands, so the
+    intervention must reach it as a plan: ground truth is the robot's own log, whose path
+    keeps to the escape the layer vouched for (its command, then its backup: rebuilt here
+    from the robot's logged state) and not to the first plan."""
+    from pursuit_ocp.mission.safety import SafetyLayer, Verdict
     from pursuit_ocp.testing import hard_mission
 
-    flight, log, _ = _fly(0.0, scenario=hard_mission(20))
+    sc = hard_mission(20)
+    flight, log, _ = _fly(0.0, scenario=sc)
     sent = [e for e in flight.mission.log if e.kind == "intervention" and e.data.get("sent_plan")]
     assert sent and sent[0].t < 0.5, flight.mission.log
-    t0 = sent[0].t
-    escape_speed = max(sent[0].data["applied"][0], sent[0].data["backup"][0])
-    window = np.array([t0 + 0.2, t0 + 0.4])
-    planned = flight.mission.plans[0].trajectory.sample(window)["v"]
-    flown = log.v[(log.t_mission > window[0]) & (log.t_mission < window[1])]
-    assert np.min(planned) > escape_speed + 0.3  # the plan would have the robot run on
-    assert flown.size and np.max(flown) <= escape_speed + 0.05  # it kept to the escape
+    first, t0 = sent[0].data, sent[0].t
+    layer = SafetyLayer(
+        sc.robot.max_speed,
+        sc.robot.max_turn_rate,
+        sc.robot.max_acceleration,
+        sc.controller.safety_lookahead,
+        sc.controller.risk,
+    )
+    backup = next(i for i in range(15) if np.allclose(layer.backup_command(i), first["backup"]))
+    planned = np.flatnonzero(np.isfinite(log.t_mission))
+    k = planned[np.argmin(abs(log.t_mission[planned] - t0))]
+    state = (log.x[k], log.y[k], log.theta[k], log.v[k])
+    verdict = Verdict(tuple(first["applied"]), True, 0.0, 0.0, "", backup)
+    escape = layer.escape(t0, state, verdict, sc.mission.t_int)
+    window = (log.t_mission > t0 + 0.05) & (log.t_mission < t0 + 0.3)
+    tt = log.t_mission[window]
+    flown = np.column_stack([log.x[window], log.y[window]])
+    escaping = np.column_stack(
+        [np.interp(tt, escape.t, escape.x), np.interp(tt, escape.t, escape.y)]
+    )
+    plan = flight.mission.plans[0].trajectory.sample(tt)
+    running_on = np.column_stack([plan["x"], plan["y"]])
+    apart = np.max(np.hypot(*(escaping - running_on).T))
+    assert apart > 0.1  # the escape and the plan part ways
+    assert np.max(np.hypot(*(flown - escaping).T)) < 0.5 * apart  # the robot took the escape
+    assert np.max(np.hypot(*(flown - running_on).T)) > 0.5 * apart

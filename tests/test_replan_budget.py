@@ -56,8 +56,9 @@ def test_a_slow_planner_is_cut_off_at_the_wall_clock_deadline():
     mission = run_mission(sc, planner=slow)
     later = after_first(mission.replans)
     assert later, "the mission replanned"
-    for r in later:
-        assert r["replan_time_s"] <= budget + GRACE_S + SLACK_S, r["t"]
+    for r in later:  # each replan within its own budget (grown after one that adopted nothing)
+        assert budget <= r["budget_s"] <= sc.controller.replan_budget_max
+        assert r["replan_time_s"] <= r["budget_s"] + GRACE_S + SLACK_S, r["t"]
     slow_ones = [r for r in later if 2.0 <= r["t"] < 3.0]
     assert slow_ones and all(r["deadline"] and r["fallback"] for r in slow_ones)
     deadlines = [e for e in mission.log if e.kind == "deadline"]

@@ -7,24 +7,31 @@ closed loop with a budget that never binds (``controller.replan_budget: 1e6`` on
 work clock, so every solve is counted and IPOPT is the interruptible build the budget
 uses), and fits every replan after the first plan by non-negative least squares:
 
-    replan_time_s ~ u * newton_steps + a * ipopt_iterations + b * newton_solves
+    replan_time_s ~ u * newton_fgh + f * newton_f + k * newton_factorizations
+                    + h * newton_held + a * ipopt_iterations + b * newton_solves
                     + c * ipopt_solves + d * replans
 
-with ``d`` the median time of a replan outside its solver calls (prediction, problem,
-checks, the search's own work) and ``u, a, b, c`` fitted to the rest.
+(what Newton's method evaluated, :class:`pursuit_ocp.solvers.work.Evaluations`), with ``d`` the
+median time of a replan outside its solver calls (prediction, problem, checks, the
+search's own work) and the rest fitted.
 
-It prints the fitted seconds, the constants of ``planning/budget.py`` they give
-(``UNIT_TIME_S = u``, ``IPOPT_ITERATION_UNITS = a / u``, ...), and how well the
-work units predict the measured time: the ratio measured / predicted (p10, p50,
-p90, max) over replans, and the same for the constants currently in the module.
+It prints the fitted seconds, the constants of ``planning/budget.py`` and
+``solvers/work.py`` they give (``UNIT_TIME_S = u``, ``F_UNITS = f / u``,
+``IPOPT_ITERATION_UNITS = a / u``, ...), and how well the work units predict the
+measured time: the ratio measured / predicted (p10, p50, p90, max) over replans, for
+the fit and for the constants now in the modules, and the modules' ratio separately
+over the short replans and the long ones (the tenth with the most work units: failing
+Newton solves, long line searches, failovers). On an honest work clock the two agree:
+a budget a long replan spends then takes the time it says.
 
 On a loaded machine the joint fit drifts (the fixed costs trade off against ``u``, even
 to ``u = 0``), so it also measures both sides of ``REPLAN_UNITS`` on the same replans,
 those that made exactly one Newton solve and nothing else (most: a warm start that
 converged): the median time outside the solve, over the median time of a unit in the
-solve (``solve_time_s / (newton_steps + NEWTON_SOLVE_UNITS)``). The load cancels in the
+solve (``solve_time_s`` over the solve's work units). The load cancels in the
 ratio (the line to quote). Run it with ``PURSUIT_OCP_JIT=0`` (the unit is a
-virtual-machine Newton step), preferably with ``--workers 1`` on a shared machine.
+virtual-machine evaluation of a Newton step's derivatives), preferably with
+``--workers 1`` on a shared machine.
 """
 
 from __future__ import annotations
@@ -38,9 +45,29 @@ from scipy.optimize import nnls
 
 from pursuit_ocp import run_mission, scenario_from_dict
 from pursuit_ocp.planning import budget as bm
+from pursuit_ocp.solvers import work as wm
 from pursuit_ocp.testing import hard_mission_dict
 
-KEYS = ("newton_steps", "ipopt_iterations", "newton_solves", "ipopt_solves", "replans")
+KEYS = (
+    "newton_fgh",
+    "newton_f",
+    "newton_factorizations",
+    "newton_held",
+    "ipopt_iterations",
+    "newton_solves",
+    "ipopt_solves",
+    "replans",
+)
+NAMES = (
+    "UNIT_TIME_S",
+    "F_UNITS",
+    "FACTOR_UNITS",
+    "HELD_UNITS",
+    "IPOPT_ITERATION_UNITS",
+    "NEWTON_SOLVE_UNITS",
+    "IPOPT_SOLVE_UNITS",
+    "REPLAN_UNITS",
+)
 
 
 def fly(seed: int) -> list[dict[str, Any]]:
@@ -49,17 +76,22 @@ def fly(seed: int) -> list[dict[str, Any]]:
     raw["controller"] = {**raw.get("controller", {}), "replan_budget": 1e6, "budget_clock": "work"}
     mission = run_mission(scenario_from_dict(raw))
     first = mission.replans[0]["t"]
-    return [
-        {"seed": seed, "time": r["replan_time_s"], "solve": r["solve_time_s"], **r["work"]}
-        for r in mission.replans
-        if r["t"] > first and r["work"] is not None
-    ]
+    rows = []
+    for r in mission.replans:
+        if r["t"] > first and r["work"] is not None:
+            rows.append(
+                {"seed": seed, "time": r["replan_time_s"], "solve": r["solve_time_s"], **r["work"]}
+            )
+    return rows
 
 
 def module_units(row: dict[str, Any]) -> float:
-    """The work units the module's constants give a replan's counts."""
+    """The work units the modules' constants give a replan's counts."""
     return (
-        row["newton_steps"]
+        wm.FGH_UNITS * row["newton_fgh"]
+        + wm.F_UNITS * row["newton_f"]
+        + wm.FACTOR_UNITS * row["newton_factorizations"]
+        + wm.HELD_UNITS * row["newton_held"]
         + bm.IPOPT_ITERATION_UNITS * row["ipopt_iterations"]
         + bm.NEWTON_SOLVE_UNITS * row["newton_solves"]
         + bm.IPOPT_SOLVE_UNITS * row["ipopt_solves"]
@@ -91,16 +123,20 @@ def main() -> None:
     print(f"{len(rows)} replans of {args.n} hard missions; seconds per count:")
     for key, c in zip(KEYS, coef):
         print(f"  {key:18s} {c * 1e6:9.2f} us")
-    print("constants (planning/budget.py):")
+    print("constants (planning/budget.py, solvers/work.py):")
     print(f"  UNIT_TIME_S = {u:.3g}")
-    for name, c in zip(
-        ("IPOPT_ITERATION_UNITS", "NEWTON_SOLVE_UNITS", "IPOPT_SOLVE_UNITS", "REPLAN_UNITS"),
-        coef[1:],
-    ):
+    for name, c in zip(NAMES[1:], coef[1:]):
         print(f"  {name} = {c / u:.3g}" if u > 0 else f"  {name}: n/a (u fitted 0)")
     print(f"  fit:    {quality(y, A @ coef)}")
-    current = np.array([module_units(row) for row in rows]) * bm.UNIT_TIME_S
+    units = np.array([module_units(row) for row in rows])
+    current = units * bm.UNIT_TIME_S
     print(f"  module: {quality(y, current)}")
+    long = units >= np.percentile(units, 90)
+    print(f"  module, short replans ({(~long).sum()}): {quality(y[~long], current[~long])}")
+    print(
+        f"  module, long replans ({long.sum()}, >= {units[long].min():.0f} units): "
+        f"{quality(y[long], current[long])}"
+    )
     print(single_solve_line(rows))
 
 
@@ -111,7 +147,7 @@ def single_solve_line(rows: list[dict[str, Any]]) -> str:
     if not one:
         return "single-solve replans: none"
     outside = float(np.median([r["time"] - r["solve"] for r in one]))
-    unit = float(np.median([r["solve"] / (r["newton_steps"] + bm.NEWTON_SOLVE_UNITS) for r in one]))
+    unit = float(np.median([r["solve"] / (module_units(r) - bm.REPLAN_UNITS) for r in one]))
     steps = np.median([r["newton_steps"] for r in one])
     return (
         f"single-solve replans: {len(one)} (steps p50 {steps:.0f}); outside the solve p50 "

@@ -22,6 +22,7 @@ from pursuit_ocp.mission.deadline import GRACE_S
 from pursuit_ocp.model.problem import problem_from_scenario
 from pursuit_ocp.planning import budget as bm
 from pursuit_ocp.planning.budget import Budget
+from pursuit_ocp.solvers import work as wm
 from pursuit_ocp.planning.plan import default_planner, plan
 from pursuit_ocp.scenario.schema import scenario_schema
 from pursuit_ocp.testing import hard_mission_dict
@@ -96,13 +97,18 @@ def test_the_work_clock_makes_budgeted_missions_reproducible():
     for r in later:  # what each replan spent is what its counts cost
         w = r["work"]
         units = (
-            w["newton_steps"]
+            wm.FGH_UNITS * w["newton_fgh"]
+            + wm.F_UNITS * w["newton_f"]
+            + wm.FACTOR_UNITS * w["newton_factorizations"]
+            + wm.HELD_UNITS * w["newton_held"]
             + bm.IPOPT_ITERATION_UNITS * w["ipopt_iterations"]
             + bm.NEWTON_SOLVE_UNITS * w["newton_solves"]
             + bm.IPOPT_SOLVE_UNITS * w["ipopt_solves"]
             + bm.REPLAN_UNITS * w["replans"]
         )
         assert r["work_units"] == pytest.approx(units)
+        # every step evaluates the derivatives at least once
+        assert w["newton_fgh"] >= w["newton_steps"]
     m = runs[0]["metrics"]
     times = [r["replan_time_s"] for r in later]
     assert m["replan_time_max"] == max(times)
@@ -122,12 +128,13 @@ def test_the_work_budget_stops_the_multistart_search_with_the_best_so_far():
     everything = plan_direct(data, nodes=50, initial_guesses=guesses)
     one_start = everything.starts[0]
     # a budget for about two starts of this search
-    units = 2.5 * (bm.NEWTON_SOLVE_UNITS + max(one_start.iterations, 1))
+    spent = (one_start.evaluations or {}).get("units", one_start.iterations)  # a failover: none
+    units = 2.5 * (bm.NEWTON_SOLVE_UNITS + max(spent, 1))
     budget = Budget(units * bm.UNIT_TIME_S, "work")
     cut = plan_direct(data, nodes=50, initial_guesses=guesses, budget=budget)
     assert len(cut.starts) < len(everything.starts) == len(guesses)
     assert cut.deadline.startswith("deadline:") and cut.deadline in cut.message
-    assert budget.newton_cap(80) == 0  # not one more step fits (nor the failover)
+    assert budget.newton_units() < 1  # not one more step fits (nor the failover)
     assert budget.counts["newton_solves"] == len(cut.starts)
     assert everything.deadline == "" and full.deadline == ""
     if cut.success:  # the best so far can only be worse than the search's best
@@ -191,19 +198,23 @@ def test_a_failing_newton_start_leaves_the_rest_to_the_next_start():
     assert first.failover.startswith("newton:") and first.solver == "ipopt"
     assert second.solver == "newton" and second.success
     need = bm.IPOPT_SOLVE_UNITS + bm.IPOPT_ITERATION_UNITS * bm.FAILOVER_ITERATIONS
-    units = 40.0  # after the failed Newton solve far less than a failover needs
+    units = 90.0  # after the failed Newton solve less than a failover needs
     budget = Budget(units * bm.UNIT_TIME_S, "work")
     cut = plan_direct(data, nodes=50, initial_guesses=pair, budget=budget)
     failed, solved = cut.starts
     assert not failed.success and failed.solver == "newton" and failed.failover == ""
-    assert units - (bm.NEWTON_SOLVE_UNITS + failed.iterations) < need
+    assert units - (bm.NEWTON_SOLVE_UNITS + failed.evaluations["units"]) < need
     assert budget.counts["failovers_skipped"] == 1 and budget.counts["ipopt_solves"] == 0
     assert budget.counts["newton_solves"] == 2 and cut.deadline == ""
     # the next start got its solve: the same optimum as without a budget
     assert cut.success and cut.cost == second.cost == free.cost
-    assert budget.units == pytest.approx(2 * bm.NEWTON_SOLVE_UNITS + failed.iterations + 6)
+    assert solved.iterations == second.iterations
+    spent = failed.evaluations["units"] + solved.evaluations["units"]
+    assert budget.units == pytest.approx(2 * bm.NEWTON_SOLVE_UNITS + spent)
     # with room for a failover it is made, as without a budget
-    ample = Budget((need + 40) * bm.UNIT_TIME_S, "work")
+    ample = Budget(
+        (need + bm.NEWTON_SOLVE_UNITS + failed.evaluations["units"] + 20) * bm.UNIT_TIME_S, "work"
+    )
     full = plan_direct(data, nodes=50, initial_guesses=pair, budget=ample)
     assert [(s.solver, s.iterations) for s in full.starts] == [
         (s.solver, s.iterations) for s in free.starts
@@ -230,3 +241,37 @@ def test_a_replan_that_missed_its_deadline_is_retried_at_the_next_frame():
         assert abs(nxt["t"] - delivered) <= step + 1e-9, (r["t"], nxt["t"])
         assert nxt["t"] in retries
     assert len(retries) == len(missed)
+
+
+def test_a_newton_solve_reports_its_evaluations_and_stops_at_its_work_limit():
+    # Hard mission 3's first problem from 'hurryR': Newton's method fails after 16 steps,
+    # with line searches (trial points of the cost alone) on the way.
+    data = problem_from_scenario(scenario_from_dict(hard_mission_dict(3)))
+    from pursuit_ocp.planning.initial import homotopy_guesses
+    from pursuit_ocp.solvers.newton import CondensedNewton
+
+    guess = {g.label: g for g in homotopy_guesses(data, 50, max_starts=8)}["hurryR"]
+    newton = CondensedNewton(data.n_obstacles, 50)
+    free = newton.solve(data, guess.X)
+    ev = free.evaluations
+    assert not free.success and ev["fgh"] > free.iterations and ev["f"] > 0
+    priced = (
+        wm.FGH_UNITS * ev["fgh"]
+        + wm.F_UNITS * ev["f"]
+        + wm.FACTOR_UNITS * ev["factorizations"]
+        + wm.HELD_UNITS * ev["held"]
+    )
+    assert ev["units"] == pytest.approx(priced) and ev["units"] > free.iterations + 1
+    # the budget charges the evaluations, not the steps
+    budget = Budget(1.0, "work")
+    budget.charge_solve(free)
+    assert budget.units == pytest.approx(bm.NEWTON_SOLVE_UNITS + ev["units"])
+    # a limit stops the iteration within one step's work of it (an evaluation with
+    # derivatives at the full step, one at the accepted point, a held step, factorisations)
+    limit = 0.5 * ev["units"]
+    cut = newton.solve(data, guess.X, max_units=limit)
+    assert cut.status == "work limit" and not cut.success
+    assert limit <= cut.evaluations["units"] <= limit + 2 * wm.FGH_UNITS + wm.HELD_UNITS + 1.0
+    assert cut.iterations < free.iterations
+    # without a limit the counts are the same on every run (the work clock's determinism)
+    assert newton.solve(data, guess.X).evaluations == ev

@@ -4,19 +4,24 @@ A :class:`Budget` of ``seconds`` is spent either on the wall clock (``wall``:
 ``time.perf_counter`` since it started, build time credited back) or in
 deterministic **work units** (``work``): every solve charges what it did, so the
 same mission spends the same budget on every run and the simulated missions stay
-reproducible. The currency is one Newton step of the fast path (N = 50, CasADi's
-virtual machine, ``PURSUIT_OCP_JIT=0``); an IPOPT iteration, the fixed cost of a
-solve and of a replan (prediction, problem, acceptance check) are charged as their
-measured multiples of it, and ``seconds`` maps to ``seconds / UNIT_TIME_S`` units.
+reproducible. The currency is one evaluation of the fast path's cost with its
+derivatives and its step (N = 50, CasADi's virtual machine, ``PURSUIT_OCP_JIT=0``);
+what else a Newton solve evaluates (line-search trial points, extra factorisations,
+steps with node margin bounds held) is priced in it by
+:mod:`pursuit_ocp.solvers.work`, and each solve reports it, so a failing solve is
+charged what it cost, not its steps. An IPOPT iteration, the fixed cost of a solve and
+of a replan (prediction, problem, acceptance check) are charged as their measured
+multiples of the unit, and ``seconds`` maps to ``seconds / UNIT_TIME_S`` units.
 The constants were measured on the 2-core machine by ``benchmarks/budget_calibration.py``
 (a least-squares fit of measured replan times to the counted work; re-run it to
-re-measure). With compiled functions (``PURSUIT_OCP_JIT=1``) a Newton step is about
+re-measure). With compiled functions (``PURSUIT_OCP_JIT=1``) an evaluation is about
 10x faster, so a work budget then takes less wall time than its ``seconds``.
 
 The multi-start search (:func:`~pursuit_ocp.planning.multistart.plan_direct`) asks
 the budget before every start and caps each solve by what remains: Newton's
-method by its steps (:meth:`Budget.newton_cap`), IPOPT by an iteration callback
-(:meth:`Budget.ipopt_stop`, on the wall clock its ``max_wall_time``). A Newton start
+method by its work units (:meth:`Budget.newton_units`, the solve's ``max_units``),
+IPOPT by an iteration callback (:meth:`Budget.ipopt_stop`, on the wall clock its
+``max_wall_time``). A Newton start
 that fails is handed to IPOPT only when what remains pays for a typical failover
 (:meth:`Budget.affords_failover`, :data:`FAILOVER_ITERATIONS`): one stopped sooner
 almost never converges, so the rest goes to the next start instead.
@@ -34,6 +39,7 @@ from typing import Callable, Optional
 from ..scenario import registry
 from ..scenario.config import Scenario
 from ..solvers.base import RawSolution
+from ..solvers.work import KINDS
 
 __all__ = [
     "Budget",
@@ -55,6 +61,10 @@ COUNTS = (
     "replans",
     "newton_solves",
     "newton_steps",
+    "newton_fgh",
+    "newton_f",
+    "newton_factorizations",
+    "newton_held",
     "ipopt_solves",
     "ipopt_iterations",
     "failovers_skipped",
@@ -183,11 +193,19 @@ class Budget:
             self.parent.stop(why)
 
     def charge_solve(self, raw: RawSolution) -> None:
-        """Charge one solve's work: its fixed cost plus its Newton steps, or its IPOPT
+        """Charge one solve's work: its fixed cost plus, for Newton's method, what it
+        evaluated (:class:`~pursuit_ocp.solvers.work.Evaluations`: line-search trial points
+        and extra factorisations included; its steps if it did not say), or its IPOPT
         iterations times :data:`IPOPT_ITERATION_UNITS`."""
         steps = max(int(raw.iterations), 0)
         if raw.solver == "newton":
-            self.charge(NEWTON_SOLVE_UNITS + steps, newton_solves=1, newton_steps=steps)
+            ev = raw.evaluations or {}
+            self.charge(
+                NEWTON_SOLVE_UNITS + float(ev.get("units", steps)),
+                newton_solves=1,
+                newton_steps=steps,
+                **{f"newton_{k}": int(ev.get(k, 0)) for k in KINDS},
+            )
         else:
             units = IPOPT_SOLVE_UNITS + IPOPT_ITERATION_UNITS * steps
             self.charge(units, ipopt_solves=1, ipopt_iterations=steps)
@@ -195,11 +213,11 @@ class Budget:
     def _units_left(self) -> float:
         return self.remaining_s() / UNIT_TIME_S
 
-    def newton_cap(self, default: int) -> int:
-        """The most Newton steps the next solve may take (at most ``default``): what
-        remains after the solve's fixed cost; 0 when not even one step fits."""
-        left = self._units_left() - NEWTON_SOLVE_UNITS
-        return max(0, min(int(default), math.floor(left))) if math.isfinite(left) else default
+    def newton_units(self) -> float:
+        """The work units the next Newton solve may spend (its ``max_units``): what
+        remains after the solve's fixed cost (``inf`` without a limit; below 1 not even
+        one step fits)."""
+        return self._units_left() - NEWTON_SOLVE_UNITS
 
     def affords_failover(self) -> bool:
         """Whether what remains pays for an IPOPT failover of :data:`FAILOVER_ITERATIONS`

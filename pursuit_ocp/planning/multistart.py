@@ -9,6 +9,7 @@ returns the cheapest as a :class:`~pursuit_ocp.solvers.base.DirectPlan`.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, Sequence, cast
 
 import numpy as np
@@ -337,15 +338,19 @@ def _solve_all(
         newton = cast(CondensedNewton, solver("newton"))  # what 'newton' builds
         ref = newton.reference(data)
         for i, g in enumerate(guesses):
-            cap = newton.max_iter if budget is None else budget.newton_cap(newton.max_iter)
-            if cap < 1:
+            units = math.inf if budget is None else budget.newton_units()
+            if units < 1:
                 _out_of_budget(budget, i, len(guesses))
                 break
-            raw = newton.solve(data, g.X, reference=ref, max_iter=cap)
+            limit = units if math.isfinite(units) else None
+            raw = newton.solve(data, g.X, reference=ref, max_units=limit)
             if budget is not None:
                 budget.charge_solve(raw)
-                if not raw.success and raw.iterations >= cap < newton.max_iter:
-                    budget.stop(f"deadline: a Newton solve stopped after {cap} steps")
+                if raw.status == "work limit":
+                    budget.stop(
+                        f"deadline: a Newton solve stopped after {raw.iterations} steps "
+                        f"({units:.0f} work units)"
+                    )
             if not raw.success and budget is not None and not budget.affords_failover():
                 budget.charge(0.0, failovers_skipped=1)  # the rest is the next start's
             elif not raw.success:

@@ -43,7 +43,9 @@ class RawSolution:
     ``S`` (m, N) m^2; ``lam_dyn`` (2, N), multipliers of the dynamics
     constraints ``p_{k+1} - p_k - h f_k = 0``; ``lam_g``, all constraint
     multipliers (for warm starts); ``failover``, when not empty, why the
-    fast path handed this start to this solver."""
+    fast path handed this start to this solver; ``evaluations``, for the Newton
+    back end, what it evaluated (:class:`~pursuit_ocp.solvers.work.Evaluations`:
+    ``fgh, f, factorizations, held`` counts and ``units``, its work units), else None."""
 
     X: np.ndarray
     V: np.ndarray
@@ -58,6 +60,7 @@ class RawSolution:
     solve_time_s: float
     solver: str = "ipopt"
     failover: str = ""
+    evaluations: Optional[dict] = None
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -29,6 +29,7 @@ from scipy.linalg.lapack import dpbtrf
 
 from . import jit
 from .base import SIGMA_MAX
+from .work import Evaluations, counted
 from ..model.problem import ProblemData, PursuitProblem
 
 __all__ = ["CondensedFunctions", "band_width", "cache_key", "shifted_cholesky"]
@@ -225,6 +226,8 @@ class CondensedFunctions:
         Whether compiled functions are in use.
     lock : threading.Lock
         Held while the buffers are in use and while compiled functions are adopted.
+    evaluations : Evaluations
+        What the evaluators and factorisations did since the last reset (a solve's work).
     """
 
     def __init__(
@@ -258,6 +261,7 @@ class CondensedFunctions:
         self.band = np.zeros((band_width(turn) + 1, n))
         self.out_solution = np.zeros((m + 4) * N)
         self.lock = threading.Lock()
+        self.evaluations = Evaluations()
         self._use(self.functions)
         self.compiled = False
         self.key = cache_key(m, N, safety_epsilon, hard_margins, turn)
@@ -273,8 +277,8 @@ class CondensedFunctions:
     def _use(self, functions) -> None:
         """Bind the evaluators to ``(fgh, f, solution)`` (virtual machine or compiled)."""
         fgh, f, solution = functions
-        self.eval_fgh = _bind(fgh, (self.x, self.par), self.out)
-        self.eval_f = _bind(f, (self.trial, self.par), self.out_f)
+        self.eval_fgh = counted(_bind(fgh, (self.x, self.par), self.out), self.evaluations, "fgh")
+        self.eval_f = counted(_bind(f, (self.trial, self.par), self.out_f), self.evaluations, "f")
         self.eval_solution = _bind(solution, (self.x, self.par), self.out_solution)
 
     def _adopt(self, compiled: dict) -> None:
@@ -357,7 +361,7 @@ def _bind(fn: ca.Function, args: tuple, result: np.ndarray):
     return evaluate
 
 
-def shifted_cholesky(band: np.ndarray, shift: float):
+def shifted_cholesky(band: np.ndarray, shift: float, counts: Evaluations | None = None):
     """Cholesky factor of a symmetric band matrix, shifted until it is positive definite.
 
     Parameters
@@ -366,6 +370,8 @@ def shifted_cholesky(band: np.ndarray, shift: float):
         LAPACK's lower band storage of H (half-width b); left unchanged.
     shift : float
         The Levenberg shift of the previous factorisation (0 if none).
+    counts : Evaluations, optional
+        Counts each factorisation tried.
 
     Returns
     -------
@@ -377,6 +383,8 @@ def shifted_cholesky(band: np.ndarray, shift: float):
         the last one (at least 1e-6 of the mean diagonal), growing tenfold.
     """
     factor, info = dpbtrf(band, lower=1)
+    if counts is not None:
+        counts.factorizations += 1
     if info == 0:
         return factor, 0.0
     # Indefinite: a Levenberg shift, from a tenth of the last one.
@@ -387,6 +395,8 @@ def shifted_cholesky(band: np.ndarray, shift: float):
             return None, shift
         band[0] += shift
         factor, info = dpbtrf(band, lower=1)
+        if counts is not None:
+            counts.factorizations += 1
         band[0] -= shift
         if info != 0:
             shift *= 10.0

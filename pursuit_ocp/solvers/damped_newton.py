@@ -74,8 +74,11 @@ def damped_newton(
     start_room = out[1]
     if margins is not None:
         margins.prune(x, groups)
+    work = fns.evaluations
     for it in range(max_iter + 1):
         cost, grad = out[0], out[2 : 2 + n].copy()
+        if work.exhausted():  # the budget's limit (Evaluations.limit) is spent
+            return x.copy(), "work limit", False, it
         if not np.isfinite(out.sum()):  # a NaN or inf: e.g. a moving interval of length 0
             return x.copy(), "derivatives not finite", False, it
         step = newton_step(fns, groups, grad, shift, margins)
@@ -113,7 +116,7 @@ def damped_newton(
         if alpha is None:
             x[:] = keep
             fns.eval_fgh()
-            return x.copy(), "line search failed", False, it
+            return x.copy(), "work limit" if work.exhausted() else "line search failed", False, it
         x[:] = trial
         fns.eval_fgh()
         if margins is not None:
@@ -233,7 +236,7 @@ def newton_step(
             return None
         direction, decrement, grad, shift = held
         return (groups.expand(direction) if groups else direction), decrement, grad, shift
-    factor, shift = shifted_cholesky(band, shift)
+    factor, shift = shifted_cholesky(band, shift, fns.evaluations)
     if factor is None:
         return None
     direction, _ = dpbtrs(factor, grad, lower=1)
@@ -250,7 +253,8 @@ def backtrack(
     """Armijo backtracking from ``keep`` along ``direction``, halving from 1/2.
 
     Leaves the accepted point in ``fns.trial`` and returns its step length and
-    domain room; the step is None when it fell below :data:`MIN_STEP`.
+    domain room; the step is None when it fell below :data:`MIN_STEP` or the solve's
+    work limit (``fns.evaluations``) is spent.
     """
     alpha = 0.5
     while True:
@@ -260,7 +264,7 @@ def backtrack(
         if room > 0 and value <= cost - ARMIJO * alpha * decrement:
             return alpha, room
         alpha *= 0.5
-        if alpha < MIN_STEP:
+        if alpha < MIN_STEP or fns.evaluations.exhausted():
             return None, room
 
 

@@ -240,6 +240,7 @@ class CondensedNewton:
         reference: np.ndarray | None = None,
         lam_g: np.ndarray | None = None,
         max_iter: int | None = None,
+        max_units: float | None = None,
     ) -> RawSolution:
         """Solve from the node positions of a guess.
 
@@ -256,13 +257,18 @@ class CondensedNewton:
             Precomputed :meth:`reference`.
         max_iter : int, optional
             This solve's limit on Newton steps (default: the solver's ``max_iter``).
+        max_units : float, optional
+            This solve's limit on work units (:class:`~pursuit_ocp.solvers.work.Evaluations`:
+            every evaluation, line-search trial point and factorisation counted; default
+            none): the iteration stops, status ``'work limit'``, once it is spent.
 
         Returns
         -------
         RawSolution
             ``success`` False, with the reason in ``status``, when the guess
             is outside the domain, a segment comes to a standstill, the line
-            search stalls or ``max_iter`` is reached.
+            search stalls, ``max_iter`` is reached or ``max_units`` is spent;
+            ``evaluations`` says what it evaluated.
         """
         m, N = self.n_obstacles, self.nodes
         if data.n_obstacles != m:
@@ -273,6 +279,8 @@ class CondensedNewton:
         ref = self.reference(data) if reference is None else reference
         with self._fns.lock:
             t_start = time.perf_counter()
+            work = self._fns.evaluations
+            work.reset(np.inf if max_units is None else max_units)
             self._par[:] = self._fns.parameters(data, ref)
             self._v_true = data.v_max  # the continuation raises the barrier in _par
             if self._margins is not None:
@@ -282,6 +290,8 @@ class CondensedNewton:
             if not converged:  # report cost and the rest at the returned point
                 self._set_standing(standing)
                 self._fns.eval_fgh()
+                if work.exhausted():
+                    status = "work limit"  # whatever gave up last, the limit ended it
             cost = self._out[0]
             self._fns.eval_solution()
             # Copies: the buffers are overwritten by the next solve.
@@ -290,6 +300,7 @@ class CondensedNewton:
             dl_dmid = self._fns.out_solution[(m + 2) * N :].reshape(2, N, order="F")
             if standing.any():
                 lam = standing_multipliers(lam, dl_dmid, standing, self._par[4])
+            evaluations = {**work.counts(), "units": work.units()}
             elapsed = time.perf_counter() - t_start
         self._seconds_solving += elapsed
         if not self.compiled and self._seconds_solving >= self._jit_after_s:
@@ -312,6 +323,7 @@ class CondensedNewton:
             iterations=it,
             solve_time_s=elapsed,
             solver=self.solver,
+            evaluations=evaluations,
         )
 
     def _active_set(

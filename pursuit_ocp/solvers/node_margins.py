@@ -151,6 +151,7 @@ class NodeMargins:
             gradient of the Lagrangian in place of the gradient; :attr:`mu` is updated.
             None when no shift makes the matrix definite.
         """
+        self.fns.evaluations.held += 1
         rel, c = self._at_active(P)
         cols = self._columns(groups)
         n_a, n = len(self.active), grad.size
@@ -176,11 +177,12 @@ class NodeMargins:
                 trial[0, v : v + 2] += rho[j] * a * a
                 trial[1, v] += rho[j] * a[0] * a[1]
             factor, info = dpbtrf(trial, lower=1)
+            self.fns.evaluations.factorizations += 1
             if info == 0:
                 shift = 0.0
                 break
         else:
-            factor, shift = shifted_cholesky(trial, shift)
+            factor, shift = shifted_cholesky(trial, shift, self.fns.evaluations)
             if factor is None:
                 return None
         rhs = -grad - A @ (rho * gap)

@@ -22,7 +22,11 @@ Prints one line per mission, then:
   max) and of the first plans (t = 0: median, max), ms;
 * the pooled ``replans[].replan_time_s`` after t = 0 (the whole replan, build
   excluded: what ``controller.replan_budget`` bounds; p50, p99, max, ms) and the
-  count of replans over their deadline.
+  count of replans over their deadline;
+* with a budget, the pooled ``replans[].work_units`` after t = 0 (p50, p99, max: the
+  deterministic part) and the wall time per work unit (median; of the replans over
+  their deadline and of the rest: an honest work clock has the two alike, whatever
+  the machine's load).
 
 ``--off`` switches safety mechanisms off for the ablation (see :data:`OFF`): each
 name sets one key of ``controller`` or ``solver`` to its "off" value
@@ -86,6 +90,11 @@ def fly(job: tuple[int, tuple[str, ...]]) -> dict[str, Any]:
         "first": [r["solve_time_s"] for r in mission.replans if r["t"] <= 0.0],
         "replans": [r["solve_time_s"] for r in mission.replans if r["t"] > 0.0],
         "replan_times": [r["replan_time_s"] for r in mission.replans if r["t"] > 0.0],
+        "units": [
+            (r["work_units"], r["replan_time_s"], bool(r["deadline"]))
+            for r in mission.replans
+            if r["t"] > 0.0 and r["work_units"] is not None
+        ],
         "deadlines": sum(bool(r["deadline"]) for r in mission.replans),
         "obstacles": len(scenario.obstacles),
         "wall": time.perf_counter() - t0,
@@ -125,6 +134,17 @@ def summary(rows: list[dict[str, Any]]) -> list[str]:
             f"replan time after t = 0 (whole replan, build excluded): p50 "
             f"{np.percentile(whole, 50):.2f} ms, p99 {np.percentile(whole, 99):.1f} ms, max "
             f"{whole.max():.1f} ms; over the deadline: {sum(r['deadlines'] for r in rows)}"
+        )
+    units = np.array([u for r in rows for u in r["units"]], dtype=float).reshape(-1, 3)
+    if units.size:
+        per = units[:, 1] / np.maximum(units[:, 0], 1e-9) * 1e6
+        cut = units[:, 2] > 0
+        over, rest = (float(np.median(per[c])) if c.any() else 0.0 for c in (cut, ~cut))
+        lines.append(
+            f"work units per replan after t = 0: p50 {np.percentile(units[:, 0], 50):.1f}, p99 "
+            f"{np.percentile(units[:, 0], 99):.1f}, max {units[:, 0].max():.1f}; wall time per "
+            f"unit p50 {np.median(per):.0f} us, over the deadline {over:.0f} us, the rest "
+            f"{rest:.0f} us"
         )
     if first.size:
         lines.append(

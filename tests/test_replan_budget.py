@@ -227,10 +227,11 @@ def test_a_replan_that_missed_its_deadline_is_retried_at_the_next_frame():
     mission = run_mission(sc)
     captures = mission.measurements[("target", "")][0]
     latency, step = sc.robot.camera_latency, sc.robot.sim_step
-    missed = [
+    unconverged = {e.t for e in mission.log if e.kind == "unconverged"}
+    missed = [  # nothing adopted, or a plan not yet converged
         (r, nxt)
         for r, nxt in zip(mission.replans, mission.replans[1:])
-        if r["deadline"] and r["fallback"]
+        if r["deadline"] and (r["fallback"] or r["t"] in unconverged)
     ]
     assert missed, "the budget binds in this mission"
     retries = {e.t for e in mission.log if e.kind == "retry"}
@@ -275,3 +276,29 @@ def test_a_newton_solve_reports_its_evaluations_and_stops_at_its_work_limit():
     assert cut.iterations < free.iterations
     # without a limit the counts are the same on every run (the work clock's determinism)
     assert newton.solve(data, guess.X).evaluations == ev
+
+
+def test_a_replan_out_of_budget_adopts_a_feasible_iterate_and_is_retried():
+    # Hard mission 7: the default budget stops several warm Newton solves before they
+    # converge; their iterates are inside the domain, so they are adopted and retried.
+    mission = run_mission(scenario_from_dict(hard_mission_dict(7)))
+    unconverged = {e.t for e in mission.log if e.kind == "unconverged"}
+    retries = {e.t for e in mission.log if e.kind == "retry"}
+    assert unconverged, "the budget stops a solve with a feasible iterate in this mission"
+    entries = {r["t"]: r for r in mission.replans}
+    for t in unconverged:
+        r = entries[t]
+        assert r["deadline"] and r["adopted"] and not r["fallback"]
+        plan, obstacles = r["plan"], r["predicted"]["obstacles"]
+        xy = np.array([plan["x"], plan["y"]])
+        # its nodes keep every predicted margin (strictly: the domain's bounds) ...
+        for o in obstacles.values():
+            assert np.allclose(o["t"], plan["t"])
+            gap = np.hypot(xy[0] - o["x"], xy[1] - o["y"]) - o["margin"]
+            assert gap.min() > 0.0, (t, gap.min())
+        # ... it is slower than v_max and reaches the predicted target end
+        assert max(plan["v"]) < r["v_max"]
+        assert np.hypot(*(xy[:, -1] - r["target_end"])) < 1e-3
+        # and the next target frame replans again
+        later = [q["t"] for q in mission.replans if q["t"] > t]
+        assert later and later[0] in retries

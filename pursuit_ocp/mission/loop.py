@@ -277,13 +277,15 @@ class _Mission:
         return next_replan
 
     def _retry_frame(self, t: float) -> bool:
-        """The last replan ran out of its deadline and adopted nothing, and a new target
-        frame has come since (with at least ``min_horizon`` left): replan on it."""
-        last = self.replanner.last
+        """The last replan ran out of its deadline and adopted nothing, or a plan not yet
+        converged (``DirectPlan.interior``), and a new target frame has come since (with at
+        least ``min_horizon`` left): replan on it."""
+        last, current = self.replanner.last, self.replanner.current
+        unconverged = current is not None and not current.success
         return (
             last is not None
             and last["deadline"]
-            and last["fallback"]
+            and (last["fallback"] or unconverged)
             and self.t_int - t >= self.ctl.min_horizon
             and self.history.count(*TARGET) > self._frames_planned
         )

@@ -149,6 +149,36 @@ def hold_plan(p: np.ndarray, t0: float, t1: float) -> PlanResult:
     )
 
 
+def _interior(result: PlanResult) -> bool:
+    """Whether ``result`` is a feasible unconverged plan (``DirectPlan.interior``)."""
+    return bool(getattr(result, "interior", False))
+
+
+def _feasible_at_deadline(
+    result: Optional[PlanResult], data: ProblemData, why: Optional[str], notes: list
+) -> Optional[str]:
+    """Why a plan cut short by its budget must not be adopted (None if it may).
+
+    A search the deadline stopped before any start converged may still return a Newton
+    iterate strictly inside the problem's domain (``DirectPlan.interior``): it joins the
+    pose to the predicted target end and keeps every predicted margin, only it is not yet
+    optimal. It is adopted if it passes every other check of :func:`check_plan` (margins
+    included, between nodes too); the plan in force, made for an older prediction, would
+    not reach the new target end. A note ``unconverged`` says so."""
+    if why is None or result is None or not _interior(result):
+        return why
+    again = check_plan(replace(result, success=True), data)
+    if again is None:
+        notes.append(
+            Note(
+                "unconverged",
+                f"deadline: adopting the solver's feasible iterate ({result.status}, "
+                f"J {result.cost:.4g}), not yet converged",
+            )
+        )
+    return again
+
+
 # -- the policy -------------------------------------------------------------------------
 class Replanner:
     """The replan policy of one mission and the plan in force.
@@ -310,7 +340,7 @@ class Replanner:
     def _attempts(self, data: ProblemData) -> list:
         """``(kind, () -> initial guesses)``, built lazily; None guesses = multi-start."""
         nodes = self.nodes
-        if self.current is not None and self.current.success:
+        if self.current is not None and (self.current.success or _interior(self.current)):
             prev = self.current.trajectory
             assert prev is not None  # an adopted plan passed check_plan
             max_starts = self.scenario.controller.replan_max_starts
@@ -355,6 +385,7 @@ class Replanner:
                 why = "the plan came after the deadline"
                 mark_deadline(budget, why, entry, notes)
             elif cut:
+                why = _feasible_at_deadline(result, data, why, notes)
                 mark_deadline(budget, cut, entry, notes, adopted=why is None)
             if why is None:
                 return result, None

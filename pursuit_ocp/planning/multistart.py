@@ -182,6 +182,7 @@ def _direct_plan(
         labels=tuple(g.label for g in guesses),
         starts=tuple(raws),
         deadline=deadline,
+        interior=bool(deadline and not optima and best is not None and best.interior),
     )
 
 
@@ -226,6 +227,9 @@ def _best_optimum(
             )
     else:
         finite = [r for r in fine if np.all(np.isfinite(r.X)) and np.isfinite(r.cost)]
+        if opts["budget"] is not None and opts["budget"].stopped:
+            # at a deadline, a feasible iterate (DirectPlan.interior) before any other
+            finite = [r for r in finite if r.interior] or finite
         best = min(finite, key=lambda r: r.cost) if finite else None
         message = (
             f"no start converged ({len(raws)} tried; statuses: "

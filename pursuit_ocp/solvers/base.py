@@ -45,7 +45,10 @@ class RawSolution:
     multipliers (for warm starts); ``failover``, when not empty, why the
     fast path handed this start to this solver; ``evaluations``, for the Newton
     back end, what it evaluated (:class:`~pursuit_ocp.solvers.work.Evaluations`:
-    ``fgh, f, factorizations, held`` counts and ``units``, its work units), else None."""
+    ``fgh, f, factorizations, held`` counts and ``units``, its work units), else None;
+    ``interior``, for the Newton back end, whether ``X`` is strictly inside the true
+    domain (every margin and speed bound of the problem holds, converged or not: its
+    iterates never leave it once entered)."""
 
     X: np.ndarray
     V: np.ndarray
@@ -61,6 +64,7 @@ class RawSolution:
     solver: str = "ipopt"
     failover: str = ""
     evaluations: Optional[dict] = None
+    interior: bool = False
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -81,12 +85,17 @@ class DirectPlan(PlanResult):
     deadline : str
         '' unless a budget stopped the search (:mod:`pursuit_ocp.planning.budget`): then
         how far it got (starts launched of those planned); the plan is the best so far.
+    interior : bool
+        With ``success`` False and a ``deadline``: the trajectory is the cheapest Newton
+        iterate strictly inside the true domain (``raw.interior``): unconverged, but it
+        keeps every margin and speed bound of the problem at its nodes and midpoints.
     """
 
     raw: Optional[RawSolution]
     starts: tuple[RawSolution, ...]
     labels: tuple[str, ...]
     deadline: str = ""
+    interior: bool = False
 
 
 class DirectSolver(Protocol):

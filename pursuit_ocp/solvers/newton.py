@@ -292,7 +292,7 @@ class CondensedNewton:
                 self._fns.eval_fgh()
                 if work.exhausted():
                     status = "work limit"  # whatever gave up last, the limit ended it
-            cost = self._out[0]
+            cost, interior = self._out[0], bool(self._out[1] > 0 and np.isfinite(self._out[0]))
             self._fns.eval_solution()
             # Copies: the buffers are overwritten by the next solve.
             S = self._fns.out_solution[: m * N].reshape(m, N, order="F").copy()
@@ -324,6 +324,7 @@ class CondensedNewton:
             solve_time_s=elapsed,
             solver=self.solver,
             evaluations=evaluations,
+            interior=interior,
         )
 
     def _active_set(

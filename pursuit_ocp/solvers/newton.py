@@ -293,19 +293,10 @@ class CondensedNewton:
                 if work.exhausted():
                     status = "work limit"  # whatever gave up last, the limit ended it
             cost, interior = self._out[0], bool(self._out[1] > 0 and np.isfinite(self._out[0]))
-            self._fns.eval_solution()
-            # Copies: the buffers are overwritten by the next solve.
-            S = self._fns.out_solution[: m * N].reshape(m, N, order="F").copy()
-            lam = self._fns.out_solution[m * N : (m + 2) * N].reshape(2, N, order="F").copy()
-            dl_dmid = self._fns.out_solution[(m + 2) * N :].reshape(2, N, order="F")
-            if standing.any():
-                lam = standing_multipliers(lam, dl_dmid, standing, self._par[4])
+            S, lam = self._read_solution(standing)
             evaluations = {**work.counts(), "units": work.units()}
             elapsed = time.perf_counter() - t_start
-        self._seconds_solving += elapsed
-        if not self.compiled and self._seconds_solving >= self._jit_after_s:
-            self._seconds_solving = -np.inf  # ask once
-            self.compile(wait=False)
+        self._count_solving(elapsed)
         dX = X[:, 1:] - X[:, :-1]
         V = np.hypot(dX[0], dX[1]) / ((data.t_final - data.t0) / N)
         if standing.any():
@@ -326,6 +317,25 @@ class CondensedNewton:
             evaluations=evaluations,
             interior=interior,
         )
+
+    def _read_solution(self, standing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The lifted margins S (m, N) m^2 and the dynamics' multipliers (2, N) at ``_x``
+        (copies: the buffers are overwritten by the next solve)."""
+        m, N = self.n_obstacles, self.nodes
+        self._fns.eval_solution()
+        S = self._fns.out_solution[: m * N].reshape(m, N, order="F").copy()
+        lam = self._fns.out_solution[m * N : (m + 2) * N].reshape(2, N, order="F").copy()
+        dl_dmid = self._fns.out_solution[(m + 2) * N :].reshape(2, N, order="F")
+        if standing.any():
+            lam = standing_multipliers(lam, dl_dmid, standing, self._par[4])
+        return S, lam
+
+    def _count_solving(self, elapsed: float) -> None:
+        """Add a solve's ``elapsed`` s; ask for compiled functions once enough was spent."""
+        self._seconds_solving += elapsed
+        if not self.compiled and self._seconds_solving >= self._jit_after_s:
+            self._seconds_solving = -np.inf  # ask once
+            self.compile(wait=False)
 
     def _active_set(
         self, X0: np.ndarray, data: ProblemData, ref: np.ndarray, max_iter: int | None = None

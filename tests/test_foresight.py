@@ -102,11 +102,13 @@ def test_replans_follow_the_frames_and_the_last_one_uses_the_last_usable_frame(t
         assert on_frame.all()  # every replan after t = 0 runs on a frame just delivered
         usable = frames[t_int - frames >= floor - 1e-9]
         assert times[-1] == pytest.approx(usable[-1])  # and the last on the last usable one
-    else:  # the period, except after a replan that missed its deadline: a retry on a frame
+    else:  # the period, except after a replan that missed its deadline without a converged
+        # plan (nothing adopted, or a feasible iterate: log kind unconverged): a retry on a frame
+        unconverged = {e.t for e in mission.log if e.kind == "unconverged"}
         later = [r for r in mission.replans if r["t"] > times[1] + 1e-9]
         for before, after in zip(later, later[1:]):
             gap = after["t"] - before["t"]
-            if before["deadline"] and before["fallback"]:
+            if before["deadline"] and (before["fallback"] or before["t"] in unconverged):
                 assert gap < ctl.replan_period and np.min(np.abs(after["t"] - frames)) < 1e-6
             else:
                 assert gap == pytest.approx(ctl.replan_period)

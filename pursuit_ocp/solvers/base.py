@@ -43,7 +43,12 @@ class RawSolution:
     ``S`` (m, N) m^2; ``lam_dyn`` (2, N), multipliers of the dynamics
     constraints ``p_{k+1} - p_k - h f_k = 0``; ``lam_g``, all constraint
     multipliers (for warm starts); ``failover``, when not empty, why the
-    fast path handed this start to this solver."""
+    fast path handed this start to this solver; ``evaluations``, for the Newton
+    back end, what it evaluated (:class:`~pursuit_ocp.solvers.work.Evaluations`:
+    ``fgh, f, factorizations, held`` counts and ``units``, its work units), else None;
+    ``interior``, for the Newton back end, whether ``X`` is strictly inside the true
+    domain (every margin and speed bound of the problem holds, converged or not: its
+    iterates never leave it once entered)."""
 
     X: np.ndarray
     V: np.ndarray
@@ -58,6 +63,8 @@ class RawSolution:
     solve_time_s: float
     solver: str = "ipopt"
     failover: str = ""
+    evaluations: Optional[dict] = None
+    interior: bool = False
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -78,12 +85,17 @@ class DirectPlan(PlanResult):
     deadline : str
         '' unless a budget stopped the search (:mod:`pursuit_ocp.planning.budget`): then
         how far it got (starts launched of those planned); the plan is the best so far.
+    interior : bool
+        With ``success`` False and a ``deadline``: the trajectory is the cheapest Newton
+        iterate strictly inside the true domain (``raw.interior``): unconverged, but it
+        keeps every margin and speed bound of the problem at its nodes and midpoints.
     """
 
     raw: Optional[RawSolution]
     starts: tuple[RawSolution, ...]
     labels: tuple[str, ...]
     deadline: str = ""
+    interior: bool = False
 
 
 class DirectSolver(Protocol):

@@ -15,6 +15,9 @@ Prints one line per mission, then:
   than 1 mm, judged against ground truth (``metrics.msm`` of the executed path
   against the true obstacle laws, minus the margin), their count and the worst
   depth (m); and the count deeper than 1 cm;
+* class switches: adopted plans that pass an obstacle the plan before came near on
+  the other side (log kind ``class-switch``; ``controller.commitment``), in how many
+  missions, the most in one, and how many were forced (no plan of the class in force);
 * intercepted: final miss <= ``mission.intercept_radius``;
 * safe interceptions: intercepted with no margin entered (1 mm tolerance), count
   and %; the outcomes;
@@ -57,6 +60,7 @@ OFF = {
     "terminal_replans": ("controller", "terminal_replans", False),
     "intent_selection": ("controller", "intent_selection", False),
     "calibrate_spread": ("controller", "calibrate_spread", False),
+    "commitment": ("controller", "commitment", None),
 }
 
 
@@ -77,6 +81,7 @@ def fly(job: tuple[int, tuple[str, ...]]) -> dict[str, Any]:
     mission = run_mission(scenario)
     m = mission.metrics
     depth = max(o.margin - m.msm[o.name] for o in scenario.obstacles)
+    log = [e.to_dict() for e in mission.log]
     return {
         "seed": seed,
         "outcome": mission.outcome,
@@ -87,6 +92,8 @@ def fly(job: tuple[int, tuple[str, ...]]) -> dict[str, Any]:
         "replans": [r["solve_time_s"] for r in mission.replans if r["t"] > 0.0],
         "replan_times": [r["replan_time_s"] for r in mission.replans if r["t"] > 0.0],
         "deadlines": sum(bool(r["deadline"]) for r in mission.replans),
+        "switches": sum(e["kind"] == "class-switch" for e in log),
+        "forced": sum(e["kind"] == "class-switch" and e["forced"] for e in log),
         "obstacles": len(scenario.obstacles),
         "wall": time.perf_counter() - t0,
     }
@@ -114,6 +121,13 @@ def summary(rows: list[dict[str, Any]]) -> list[str]:
         f"safe interceptions: {safe}/{n} = {100 * safe / n:.1f} %",
         "outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(outcomes.items())),
     ]
+    switches = [r["switches"] for r in rows]
+    lines.append(
+        f"class switches (log kind class-switch): {sum(switches)} in {sum(map(bool, switches))}"
+        f" missions (max {max(switches, default=0)} in one, seed "
+        f"{max(rows, key=lambda r: r['switches'])['seed']}); forced (no plan of the class in "
+        f"force): {sum(r['forced'] for r in rows)}"
+    )
     if replans.size:
         lines.append(
             f"replans after t = 0: {replans.size}; solve time p50 {np.percentile(replans, 50):.2f}"
@@ -153,6 +167,7 @@ def main() -> None:
                     f"{r['seed']:4d} {r['outcome']:<16} obstacles {r['obstacles']} "
                     f"replans {len(r['replans']) + len(r['first']):3d} "
                     f"miss {r['final_miss']:.3f} m depth {r['depth']:+.3f} m "
+                    f"switches {r['switches']} "
                     f"({r['wall']:.1f} s)",
                     flush=True,
                 )

@@ -33,6 +33,7 @@ LOG_KINDS: dict[str, str] = {
     "intervention": "the safety layer replaced the tracked command (start and end of each)",
     "deadline": "a replan ran out of its time budget",
     "retry": "a replan that ran out of its budget without a plan is retried at the next frame",
+    "class-switch": "an adopted plan passes an obstacle on the other side from the plan before",
     "intercepted": "the pursuer reached the true target's interception ball",
     "end": "the mission reached T_int",
     "outcome": "the mission's outcome, final miss and fallback count",

@@ -12,7 +12,9 @@
   search for the first plan); no attempt when the predicted target end is out
   of reach; a rejected replan keeps the previous plan (``fallback``), and so
   does one over its deadline (``controller.replan_budget``, logged ``deadline``;
-  :mod:`~pursuit_ocp.mission.deadline`). It keeps
+  :mod:`~pursuit_ocp.mission.deadline`); between plans of different homotopy classes
+  it keeps the class in force unless the other is clearly cheaper
+  (``controller.commitment``, :mod:`~pursuit_ocp.mission.commitment`). It keeps
   the plan in force and one ``replans`` entry per replan, each with the viewer's
   :data:`DETAIL_KEYS` (the plan in force, whether it was adopted, a rejected
   plan, the predictions on the plan's grid; :func:`replan_details`, defined in
@@ -38,6 +40,7 @@ from ..planning.initial import Guess, guess_from_path, homotopy_guesses
 from ..planning.budget import Budget, clock_of
 from ..planning.plan import Planner
 from ..scenario.config import Scenario
+from .commitment import Commitment
 from .deadline import Late, PlannerCall, mark_deadline, replan_budget
 from .details import DETAIL_KEYS, replan_details
 from .events import Note
@@ -197,6 +200,7 @@ class Replanner:
         self.first_success: Optional[PlanResult] = None
         self._replans: list[dict[str, Any]] = []
         self._details: list[tuple[dict, ProblemData, Trajectory, bool, Optional[Trajectory]]] = []
+        self.commitment = Commitment(scenario.controller.commitment)
 
     @property
     def replans(self) -> list[dict[str, Any]]:
@@ -259,6 +263,7 @@ class Replanner:
             velocity=velocity,
         )
         entry = self._entry(t, data)
+        self.commitment.start(data)
         attempts = self._attempts(data)
         need = float(np.hypot(*(data.target_end() - data.start))) / (data.t_final - data.t0)
         if need >= data.v_max:  # no solve can succeed: do not spend the time
@@ -284,6 +289,8 @@ class Replanner:
         entry["work"] = dict(budget.counts) if budget is not None else None
         entry["replan_time_s"] = time.perf_counter() - started - entry["build_time_s"]
         self._replans.append(entry)
+        if adopted is not None:  # after the clock: off, judging the class decides nothing
+            notes.extend(self.commitment.adopted(adopted, data))
         return notes
 
     def _entry(self, t: float, data: ProblemData) -> dict:
@@ -325,11 +332,15 @@ class Replanner:
     ):
         """The first attempt whose plan passes :func:`check_plan` (None if none does), and
         the last rejected plan's trajectory (None if no attempt produced one). With a
-        ``budget``, no attempt starts once it is spent and a late plan is dropped."""
-        rejected = None
-        for kind, guesses in attempts:
+        ``budget``, no attempt starts once it is spent and a late plan is dropped. With
+        ``controller.commitment`` the plan is the committed choice
+        (:meth:`~pursuit_ocp.mission.commitment.Commitment.accept`): a plan that changed
+        class is held while the next attempt runs, and adopted if nothing better comes."""
+        rejected, held = None, self.commitment
+        for i, (kind, guesses) in enumerate(attempts):
             if budget is not None and budget.expired():
-                mark_deadline(budget, f"no time left for the {kind} attempt", entry, notes)
+                why = f"no time left for the {kind} attempt"
+                mark_deadline(budget, why, entry, notes, adopted=held.holding)
                 break
             wall = time.perf_counter()
             try:
@@ -338,7 +349,7 @@ class Replanner:
             except Late as late:  # the wall clock ran out; the previous plan stays
                 entry["solve_time_s"] += time.perf_counter() - wall
                 entry.update(status="deadline", reason=f"{kind}: {late}")
-                mark_deadline(budget, str(late), entry, notes)
+                mark_deadline(budget, str(late), entry, notes, adopted=held.holding)
                 break
             except Exception as exc:  # a broken planner must not end the mission
                 result, why = None, f"planner raised {type(exc).__name__}: {exc}"
@@ -353,18 +364,24 @@ class Replanner:
             cut = getattr(result, "deadline", "")
             if why is None and budget is not None and budget.expired() and not cut:
                 why = "the plan came after the deadline"
-                mark_deadline(budget, why, entry, notes)
+                mark_deadline(budget, why, entry, notes, adopted=held.holding)
             elif cut:
-                mark_deadline(budget, cut, entry, notes, adopted=why is None)
+                mark_deadline(budget, cut, entry, notes, adopted=why is None or held.holding)
             if why is None:
-                return result, None
+                assert result is not None  # it passed check_plan
+                chosen = held.accept(
+                    result, i + 1 < len(attempts), lambda p: check_plan(p, data) is None
+                )
+                if chosen is not None:
+                    return chosen, None
+                continue  # it changed class: the next attempt looks in the class in force
             if result is not None and result.trajectory is not None:
                 rejected = result.trajectory
             entry["reason"] = f"{kind}: {why}"
             notes.append(Note("rejected", f"replan ({kind}) rejected: {why}"))
             if cut:  # the budget stopped this attempt: none is left for another
                 break
-        return None, rejected
+        return held.fallback(), rejected
 
     def _adopt(
         self, t: float, adopted: PlanResult, data: ProblemData, entry: dict, notes: list

@@ -272,6 +272,13 @@ class ControllerConfig:
     calibrate_spread : bool
         Each object's uncertainty is scaled up (never down) until its chance radius
         holds its own recent innovations at the chance level (split-conformal).
+    commitment : float or None
+        Hysteresis between homotopy classes (:mod:`~pursuit_ocp.mission.commitment`): a
+        replan's plan that passes an obstacle the plan in force came near on the other
+        side is adopted only when it is cheaper than the best plan of the class in force
+        by more than this fraction of that plan's cost (floored at 1); a warm start that
+        changed class makes the replan run its multi-start search too. None or 0: no
+        commitment (the cheapest plan, as before).
     """
 
     mode: str = "open-loop"
@@ -301,6 +308,7 @@ class ControllerConfig:
     terminal_replans: bool = True
     intent_selection: bool = True
     calibrate_spread: bool = True
+    commitment: Optional[float] = 0.1
 
 
 @dataclass(frozen=True)

@@ -217,6 +217,13 @@ RISK = checker(
         ]
     },
 )
+#: ``controller.commitment``: a fraction in [0, 1), or null (no commitment, as 0).
+COMMITMENT = checker(
+    "a number in [0, 1), or null",
+    lambda v: v is None or (isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v < 1),
+    lambda v: None if v is None else float(v),
+    schema={"oneOf": [{"type": "null"}, {"type": "number", "minimum": 0, "exclusiveMaximum": 1}]},
+)
 _CONTROLLER = {
     "mode": Key(Registered("controller.mode")),
     "replan_period": Key(POSITIVE),
@@ -245,6 +252,7 @@ _CONTROLLER = {
     "terminal_replans": Key(BOOL),
     "intent_selection": Key(BOOL),
     "calibrate_spread": Key(BOOL),
+    "commitment": Key(COMMITMENT),
 }
 _PID = {
     "kp_v": Key(NONNEG),

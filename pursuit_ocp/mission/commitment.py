@@ -37,6 +37,7 @@ from ..model.problem import ProblemData
 from ..model.solution import PlanResult
 from ..planning.homotopy import Passing, class_changes, passing
 from ..planning.multistart import distinct_optima, trajectory_from_raw
+from ..solvers.base import DirectPlan
 from .events import Note
 
 __all__ = ["Choice", "Commitment", "alternatives", "classify", "choose", "switch_note"]
@@ -83,12 +84,11 @@ def alternatives(result: PlanResult, data: ProblemData) -> list[PlanResult]:
     chosen one are returned, cheapest first, each as a copy of ``result`` with its
     trajectory, cost and solve. Other results have none ([]).
     """
-    raw = getattr(result, "raw", None)
-    starts = getattr(result, "starts", ())
-    if raw is None or not starts:
+    if not isinstance(result, DirectPlan) or result.raw is None:
         return []
+    raw, starts = result.raw, result.starts
     fine = [r for r in starts if r.X.shape == raw.X.shape and r is not raw]
-    out = []
+    out: list[PlanResult] = []
     for r in distinct_optima([raw] + fine):
         same = abs(r.cost - raw.cost) <= 1e-4 * max(1.0, abs(raw.cost)) and bool(
             np.max(np.abs(r.X - raw.X)) <= 5e-2

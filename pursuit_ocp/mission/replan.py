@@ -339,8 +339,8 @@ class Replanner:
         rejected, held = None, self.commitment
         for i, (kind, guesses) in enumerate(attempts):
             if budget is not None and budget.expired():
-                why = f"no time left for the {kind} attempt"
-                mark_deadline(budget, why, entry, notes, adopted=held.holding)
+                spent = f"no time left for the {kind} attempt"
+                mark_deadline(budget, spent, entry, notes, adopted=held.holding)
                 break
             wall = time.perf_counter()
             try:

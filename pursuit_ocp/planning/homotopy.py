@@ -101,7 +101,8 @@ def passing(
     """
     t = np.asarray(t, dtype=float)
     grid = dense_time_grid(t, samples_per_interval=samples_per_interval)
-    p = np.column_stack([np.interp(grid, t, np.asarray(x, float)), np.interp(grid, t, y)])
+    xs, ys = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    p = np.column_stack([np.interp(grid, t, xs), np.interp(grid, t, ys)])
     m = data.n_obstacles
     sides, clearance, when = np.zeros(m, dtype=int), np.full(m, np.inf), np.full(m, np.nan)
     if m == 0 or grid.size < 2:

@@ -17,7 +17,8 @@ Prints one line per mission, then:
   depth (m); and the count deeper than 1 cm;
 * class switches: adopted plans that pass an obstacle the plan before came near on
   the other side (log kind ``class-switch``; ``controller.commitment``), in how many
-  missions, the most in one, and how many were forced (no plan of the class in force);
+  missions, the most in one, how many were forced (no plan of the class in force), and
+  the flip-flops among them (an obstacle's second and later switches in one mission);
 * intercepted: final miss <= ``mission.intercept_radius``;
 * safe interceptions: intercepted with no margin entered (1 mm tolerance), count
   and %; the outcomes;
@@ -73,6 +74,13 @@ def switched_off(scenario, names):
     return scenario
 
 
+def flip_flops(log: list[dict[str, Any]]) -> int:
+    """Class switches on an obstacle that had switched before in the mission (back, or
+    back and forth): each obstacle's ``class-switch`` entries beyond its first."""
+    per = Counter(name for e in log if e["kind"] == "class-switch" for name in e["obstacles"])
+    return sum(n - 1 for n in per.values())
+
+
 def fly(job: tuple[int, tuple[str, ...]]) -> dict[str, Any]:
     """One hard mission closed loop (seed, mechanisms off): outcome, depth, miss, times."""
     seed, off = job
@@ -94,6 +102,7 @@ def fly(job: tuple[int, tuple[str, ...]]) -> dict[str, Any]:
         "deadlines": sum(bool(r["deadline"]) for r in mission.replans),
         "switches": sum(e["kind"] == "class-switch" for e in log),
         "forced": sum(e["kind"] == "class-switch" and e["forced"] for e in log),
+        "flips": flip_flops(log),
         "obstacles": len(scenario.obstacles),
         "wall": time.perf_counter() - t0,
     }
@@ -126,7 +135,8 @@ def summary(rows: list[dict[str, Any]]) -> list[str]:
         f"class switches (log kind class-switch): {sum(switches)} in {sum(map(bool, switches))}"
         f" missions (max {max(switches, default=0)} in one, seed "
         f"{max(rows, key=lambda r: r['switches'])['seed']}); forced (no plan of the class in "
-        f"force): {sum(r['forced'] for r in rows)}"
+        f"force): {sum(r['forced'] for r in rows)}; flip-flops (a second switch on the same "
+        f"obstacle): {sum(r['flips'] for r in rows)}"
     )
     if replans.size:
         lines.append(

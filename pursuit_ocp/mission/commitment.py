@@ -9,7 +9,8 @@ the plan in force unless a plan of another class is clearly cheaper:
 
     J_other < J_same - c * max(|J_same|, 1)
 
-where ``J_same`` is the cheapest acceptable plan of this replan in the class in
+where ``J_same`` is the cheapest acceptable plan of this replan's attempt (a warm
+start's one plan, a multi-start search's distinct optima) in the class in
 force (floored at 1 as :func:`~pursuit_ocp.planning.multistart.distinct_optima`
 floors its cost tolerance: costs can be near 0 or negative). Without an
 acceptable plan in that class the cheapest plan of another class is taken (a
@@ -171,63 +172,44 @@ class Commitment:
     Parameters
     ----------
     fraction : float or None
-        ``controller.commitment`` (None or 0: off -- the first acceptable plan of a
-        replan is adopted, as without this class; switches are still logged).
+        ``controller.commitment`` (None or 0: off -- an attempt's plan is adopted as it
+        is, as without this class; switches are still logged).
 
     Attributes
     ----------
     passing : Passing or None
         The class of the plan in force, judged against the problem it was made for
         (None before the first plan).
-    holding : bool
-        This replan holds an acceptable plan that changed class, while its next
-        attempt looks for one in the class in force.
+
+    Notes
+    -----
+    The choice is among the optima one attempt found: a warm start gives one plan
+    (adopted whatever its class), a multi-start search all its distinct optima. An
+    earlier version also ran the multi-start search when a warm start had slid into
+    another class; on the hard missions it never found a plan of the class in force
+    (26 switches, all forced) and only spent the budget, so it was dropped.
     """
 
     def __init__(self, fraction: Optional[float]):
         self.fraction = float(fraction or 0.0)
         self.passing: Optional[Passing] = None
-        self._held: list[PlanResult] = []
         self._choice: Optional[Choice] = None
         self._data: Optional[ProblemData] = None
 
-    @property
-    def holding(self) -> bool:
-        """See the class."""
-        return bool(self._held)
-
     def start(self, data: ProblemData) -> None:
         """A new replan, for ``data``."""
-        self._held, self._choice, self._data = [], None, data
+        self._choice, self._data = None, data
 
-    def accept(
-        self, result: PlanResult, more: bool, acceptable: Callable[[PlanResult], bool]
-    ) -> Optional[PlanResult]:
-        """The plan to adopt now that an attempt produced the acceptable ``result``; None:
-        try the next attempt (``more`` says there is one) and keep ``result`` in hand.
-
-        ``acceptable(plan)`` says whether one of ``result``'s :func:`alternatives` may be
-        adopted. Off, or before the first plan, ``result`` itself.
-        """
+    def accept(self, result: PlanResult, acceptable: Callable[[PlanResult], bool]) -> PlanResult:
+        """The plan to adopt now that an attempt produced the acceptable ``result``: the
+        committed choice among it and its acceptable :func:`alternatives`
+        (``acceptable(plan)`` says whether one may be adopted). Off, or before the first
+        plan, ``result`` itself."""
         if not self.fraction or self.passing is None:
             return result
         assert self._data is not None  # start() opened this replan
-        pool = (
-            self._held + [result] + [a for a in alternatives(result, self._data) if acceptable(a)]
-        )
-        choice = choose(pool, self._data, self.passing, self.fraction)
-        if choice.changed and more and not self._held:
-            self._held = pool  # e.g. a warm start slid across: ask the multi-start too
-            return None
-        self._choice = choice
-        return choice.plan
-
-    def fallback(self) -> Optional[PlanResult]:
-        """After the attempts ended without a choice: the best plan held (None if none)."""
-        if not self._held:
-            return None
-        assert self._data is not None and self.passing is not None  # held in accept()
-        self._choice = choose(self._held, self._data, self.passing, self.fraction)
+        pool = [result] + [a for a in alternatives(result, self._data) if acceptable(a)]
+        self._choice = choose(pool, self._data, self.passing, self.fraction)
         return self._choice.plan
 
     def adopted(self, plan: PlanResult, data: ProblemData) -> list[Note]:

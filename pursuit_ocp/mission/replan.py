@@ -333,14 +333,12 @@ class Replanner:
         """The first attempt whose plan passes :func:`check_plan` (None if none does), and
         the last rejected plan's trajectory (None if no attempt produced one). With a
         ``budget``, no attempt starts once it is spent and a late plan is dropped. With
-        ``controller.commitment`` the plan is the committed choice
-        (:meth:`~pursuit_ocp.mission.commitment.Commitment.accept`): a plan that changed
-        class is held while the next attempt runs, and adopted if nothing better comes."""
-        rejected, held = None, self.commitment
-        for i, (kind, guesses) in enumerate(attempts):
+        ``controller.commitment`` the plan is the committed choice among the attempt's
+        optima (:meth:`~pursuit_ocp.mission.commitment.Commitment.accept`)."""
+        rejected = None
+        for kind, guesses in attempts:
             if budget is not None and budget.expired():
-                spent = f"no time left for the {kind} attempt"
-                mark_deadline(budget, spent, entry, notes, adopted=held.holding)
+                mark_deadline(budget, f"no time left for the {kind} attempt", entry, notes)
                 break
             wall = time.perf_counter()
             try:
@@ -349,7 +347,7 @@ class Replanner:
             except Late as late:  # the wall clock ran out; the previous plan stays
                 entry["solve_time_s"] += time.perf_counter() - wall
                 entry.update(status="deadline", reason=f"{kind}: {late}")
-                mark_deadline(budget, str(late), entry, notes, adopted=held.holding)
+                mark_deadline(budget, str(late), entry, notes)
                 break
             except Exception as exc:  # a broken planner must not end the mission
                 result, why = None, f"planner raised {type(exc).__name__}: {exc}"
@@ -364,24 +362,19 @@ class Replanner:
             cut = getattr(result, "deadline", "")
             if why is None and budget is not None and budget.expired() and not cut:
                 why = "the plan came after the deadline"
-                mark_deadline(budget, why, entry, notes, adopted=held.holding)
+                mark_deadline(budget, why, entry, notes)
             elif cut:
-                mark_deadline(budget, cut, entry, notes, adopted=why is None or held.holding)
+                mark_deadline(budget, cut, entry, notes, adopted=why is None)
             if why is None:
                 assert result is not None  # it passed check_plan
-                chosen = held.accept(
-                    result, i + 1 < len(attempts), lambda p: check_plan(p, data) is None
-                )
-                if chosen is not None:
-                    return chosen, None
-                continue  # it changed class: the next attempt looks in the class in force
+                return self.commitment.accept(result, lambda p: check_plan(p, data) is None), None
             if result is not None and result.trajectory is not None:
                 rejected = result.trajectory
             entry["reason"] = f"{kind}: {why}"
             notes.append(Note("rejected", f"replan ({kind}) rejected: {why}"))
             if cut:  # the budget stopped this attempt: none is left for another
                 break
-        return held.fallback(), rejected
+        return None, rejected
 
     def _adopt(
         self, t: float, adopted: PlanResult, data: ProblemData, entry: dict, notes: list

@@ -276,9 +276,8 @@ class ControllerConfig:
         Hysteresis between homotopy classes (:mod:`~pursuit_ocp.mission.commitment`): a
         replan's plan that passes an obstacle the plan in force came near on the other
         side is adopted only when it is cheaper than the best plan of the class in force
-        by more than this fraction of that plan's cost (floored at 1); a warm start that
-        changed class makes the replan run its multi-start search too. None or 0: no
-        commitment (the cheapest plan, as before).
+        by more than this fraction of that plan's cost (floored at 1), among the optima
+        of the replan's attempt. None or 0: no commitment (the plan as before).
     """
 
     mode: str = "open-loop"

@@ -102,8 +102,9 @@ class MissionResult:
         One per replan: ``t, solve_time_s, status, iterations, fallback`` (the
         contract) plus ``replan_time_s`` (the whole replan from the prediction to the
         checks, s, build excluded), ``build_time_s``, ``deadline`` (it ran out of
-        ``controller.replan_budget``), ``work_units`` (spent on the budget; None
-        without one), ``horizon_s, warm_start, multistart, cost, v_max, w_b,
+        ``controller.replan_budget``), ``budget_s`` (its budget, s; grown after replans
+        that adopted nothing), ``work_units`` (spent on the budget; None without one),
+        ``horizon_s, warm_start, multistart, cost, v_max, w_b,
         margins, target_end, reason`` and the viewer's ``plan, adopted,
         rejected_plan, predicted``
         (:func:`~pursuit_ocp.mission.replan.replan_details`).
@@ -153,7 +154,7 @@ class _Mission:
         self.t_int = scenario.mission.t_int
         self.history = MeasurementHistory([o.name for o in scenario.obstacles])
         self.foresight = Foresight(scenario, self.history)
-        self.replanner = Replanner(scenario, planner, nodes, robot.max_speed)
+        self.replanner = Replanner(scenario, planner, nodes, robot.max_speed, robot.tracks_plans)
         self.sensing = RegionFilter(
             scenario.controller.region_of_interest, scenario.controller.stale_after
         )

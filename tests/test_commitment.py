@@ -122,7 +122,7 @@ def _alternating_replans(commitment, offset=0.02, n=6):
         guesses = tuple(homotopy_guesses(data, sc.solver.nodes, max_starts=8))
         return base(data, initial_guesses=guesses, budget=budget)
 
-    rp = Replanner(sc, every_class, sc.solver.nodes, 1.8)
+    rp = Replanner(sc, every_class, sc.solver.nodes, 1.8, link=False)
     kinds = []
     for k in range(n):
         above = _static([2.5, offset if k % 2 == 0 else -offset])

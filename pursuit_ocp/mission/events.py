@@ -34,6 +34,7 @@ LOG_KINDS: dict[str, str] = {
     "deadline": "a replan ran out of its time budget",
     "retry": "a replan out of its budget without a converged plan is retried at the next frame",
     "unconverged": "a replan out of its budget adopted a feasible iterate not yet converged",
+    "class-switch": "an adopted plan passes an obstacle on the other side from the plan before",
     "intercepted": "the pursuer reached the true target's interception ball",
     "end": "the mission reached T_int",
     "outcome": "the mission's outcome, final miss and fallback count",

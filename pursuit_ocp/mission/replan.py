@@ -12,7 +12,9 @@
   search for the first plan); no attempt when the predicted target end is out
   of reach; a rejected replan keeps the previous plan (``fallback``), and so
   does one over its deadline (``controller.replan_budget``, logged ``deadline``;
-  :mod:`~pursuit_ocp.mission.deadline`). It keeps
+  :mod:`~pursuit_ocp.mission.deadline`); between plans of different homotopy classes
+  it keeps the class in force unless the other is clearly cheaper
+  (``controller.commitment``, :mod:`~pursuit_ocp.mission.commitment`). It keeps
   the plan in force and one ``replans`` entry per replan, each with the viewer's
   :data:`DETAIL_KEYS` (the plan in force, whether it was adopted, a rejected
   plan, the predictions on the plan's grid; :func:`replan_details`, defined in
@@ -38,6 +40,7 @@ from ..planning.initial import Guess, guess_from_path, homotopy_guesses
 from ..planning.budget import Budget, clock_of
 from ..planning.plan import Planner
 from ..scenario.config import Scenario
+from .commitment import Commitment
 from .deadline import Late, PlannerCall, mark_deadline, replan_budget
 from .details import DETAIL_KEYS, replan_details
 from .events import Note
@@ -234,6 +237,7 @@ class Replanner:
         self._replans: list[dict[str, Any]] = []
         self._starved = 0  # replans in a row that missed their deadline and adopted nothing
         self._details: list[tuple[dict, ProblemData, Trajectory, bool, Optional[Trajectory]]] = []
+        self.commitment = Commitment(scenario.controller.commitment)
 
     @property
     def replans(self) -> list[dict[str, Any]]:
@@ -296,6 +300,7 @@ class Replanner:
             velocity=velocity,
         )
         entry = self._entry(t, data)
+        self.commitment.start(data)
         attempts = self._attempts(data)
         need = float(np.hypot(*(data.target_end() - data.start))) / (data.t_final - data.t0)
         if need >= data.v_max:  # no solve can succeed: do not spend the time
@@ -324,6 +329,8 @@ class Replanner:
         entry["work"] = dict(budget.counts) if budget is not None else None
         entry["replan_time_s"] = time.perf_counter() - started - entry["build_time_s"]
         self._replans.append(entry)
+        if adopted is not None:  # after the clock: off, judging the class decides nothing
+            notes.extend(self.commitment.adopted(adopted, data))
         return notes
 
     def _entry(self, t: float, data: ProblemData) -> dict:
@@ -365,7 +372,9 @@ class Replanner:
     ):
         """The first attempt whose plan passes :func:`check_plan` (None if none does), and
         the last rejected plan's trajectory (None if no attempt produced one). With a
-        ``budget``, no attempt starts once it is spent and a late plan is dropped."""
+        ``budget``, no attempt starts once it is spent and a late plan is dropped. With
+        ``controller.commitment`` the plan is the committed choice among the attempt's
+        optima (:meth:`~pursuit_ocp.mission.commitment.Commitment.accept`)."""
         rejected = None
         for kind, guesses in attempts:
             if budget is not None and budget.expired():
@@ -398,7 +407,8 @@ class Replanner:
                 why = _feasible_at_deadline(result, data, why, notes)
                 mark_deadline(budget, cut, entry, notes, adopted=why is None)
             if why is None:
-                return result, None
+                assert result is not None  # it passed check_plan
+                return self.commitment.accept(result, lambda p: check_plan(p, data) is None), None
             if result is not None and result.trajectory is not None:
                 rejected = result.trajectory
             entry["reason"] = f"{kind}: {why}"

@@ -14,12 +14,10 @@ set is "a backup exists" (the invariant set of the backups).
 
 A safe tracked command passes unchanged. Otherwise the layer takes the safe
 command nearest to it (scaled distance in ``v`` and ``omega``) from a grid of
-candidates; if none is safe, of those that keep the margins inflated by half the
+candidates; if none is safe, the nearest that keeps the margins inflated by half the
 chance radius, then the nominal margins about the predicted positions (the chance
 constraint relaxed toward the best estimate, :data:`RELAXATION`: an escape from an
-inflated margin must not run into the obstacle itself), the one whose best backup keeps
-``h`` to the whole inflated margins highest if an obstacle has been seen only once (the
-worst case over its velocity, not known yet: away from it), else the nearest; if none does, the
+inflated margin must not run into the obstacle itself); if none does, the
 one whose best backup keeps ``h`` to the nominal margins highest (the least-bad
 escape, e.g. a stop when everything else closes in). Rollouts use the
 robot's limits (speed, turn rate, acceleration) with :data:`SUBSTEP` s Euler steps.
@@ -188,24 +186,13 @@ class SafetyLayer:
         # the inflated margins first; if no candidate keeps them, less of the inflation, down
         # to the nominal margins about the predicted positions (the best estimate)
         nominal = np.asarray(margins, dtype=float)[:, None]
-        # an obstacle seen once: its velocity, so the direction it may come from, is unknown
-        unknown = any(s is not None and not math.isfinite(s.accel) for s in spreads)
-        robust: Optional[tuple[FloatArray, FloatArray]] = None
         for share in RELAXATION:
             walls = nominal + share * (wall - nominal)
             gap = np.hypot(*(np.asarray(state[:2]) - obs[:, 0]).T) - walls[:, 0]
             floor = min(0.0, float(np.min(gap))) - 1e-9
             scores, which = self._best_backup(state, self._candidates, obs[:, 1:], walls[:, 1:])
-            robust = (scores, which) if robust is None else robust
             safe = scores >= floor
             if np.any(safe):
-                # the nearest safe command; once the inflation must give way around an
-                # obstacle seen once, the one that keeps the most of it (the worst case over
-                # its unknown velocity) with its best backup there, not the one nearest a
-                # plan made without that velocity
-                if share != RELAXATION[0] and unknown:  # ties: the nearest of the same motion
-                    safe &= robust[0] >= float(np.max(robust[0][safe])) - 1e-9
-                    which = robust[1]
                 k = int(np.argmin(np.where(safe, dist, np.inf)))
                 break
         else:

@@ -200,6 +200,31 @@ def test_the_loader_checks_the_budget_keys(section, key, value, expected):
     assert key in props and expected.split(",")[0] in props[key]["description"]
 
 
+def test_a_failover_stops_at_its_iteration_cap_and_the_next_start_has_the_rest():
+    # the same pair: the failover of 'hurryR' converges in n IPOPT iterations without a
+    # budget; with a cap of n - 3 it stops there (not the deadline: the budget has room)
+    # and 'steadyR' still gives the optimum
+    data = problem_from_scenario(scenario_from_dict(hard_mission_dict(3)))
+    from pursuit_ocp.planning.initial import homotopy_guesses
+
+    guesses = {g.label: g for g in homotopy_guesses(data, 50, max_starts=8)}
+    pair = (guesses["hurryR"], guesses["steadyR"])
+    free = plan_direct(data, nodes=50, initial_guesses=pair)
+    n = free.starts[0].iterations
+    assert free.starts[0].solver == "ipopt" and free.starts[0].success and n > 5
+    assert Budget(1.0, "work").failover_cap == bm.FAILOVER_CAP_ITERATIONS
+    budget = Budget(1.0, "work", failover_cap=n - 3)
+    assert budget.capped(0.5).failover_cap == n - 3  # a budget inside it keeps the cap
+    cut = plan_direct(data, nodes=50, initial_guesses=pair, budget=budget)
+    stopped, solved = cut.starts
+    assert stopped.solver == "ipopt" and not stopped.success
+    assert budget.counts["ipopt_iterations"] == n - 3 and budget.counts["ipopt_solves"] == 1
+    assert cut.deadline == "" and not budget.expired()
+    assert solved.success and cut.cost == free.cost
+    with pytest.raises(ValueError, match="failover_cap"):
+        Budget(1.0, "work", failover_cap=0)
+
+
 def test_a_failing_newton_start_leaves_the_rest_to_the_next_start():
     # Hard mission 3's first problem: from 'hurryR' Newton's method fails (16 steps,
     # the guess is outside the domain) and IPOPT converges; from 'steadyR' Newton

@@ -53,6 +53,7 @@ __all__ = [
     "IPOPT_SOLVE_UNITS",
     "REPLAN_UNITS",
     "FAILOVER_ITERATIONS",
+    "FAILOVER_CAP_ITERATIONS",
 ]
 
 #: What a budget counts (:attr:`Budget.counts`): what was charged, and the IPOPT
@@ -97,6 +98,11 @@ REPLAN_UNITS = 9.0
 #: budget (179 of 244; p90 60). Of 122 failovers that a 10 ms budget stopped sooner
 #: (after 1-16 iterations), 2 converged.
 FAILOVER_ITERATIONS = 18
+#: IPOPT iterations a failover is stopped at under a budget: the p90 of those converging
+#: failovers. A failover still running past it seldom converges (on the hard missions
+#: that failed, 65-140 iterations without converging where other starts converged in
+#: 38-50), so what remains of the budget goes to the next start.
+FAILOVER_CAP_ITERATIONS = 60
 
 
 def clock_of(scenario: Scenario, link: Optional[bool] = None) -> str:
@@ -133,6 +139,9 @@ class Budget:
         and what remains is the lesser of the two.
     started : float, optional
         ``time.perf_counter()`` at which the wall clock started (default: now).
+    failover_cap : int, optional
+        IPOPT iterations at which a failover of a failed Newton start is stopped
+        (:data:`FAILOVER_CAP_ITERATIONS`; a budget inside a ``parent`` takes the parent's).
 
     Attributes
     ----------
@@ -152,6 +161,7 @@ class Budget:
         *,
         parent: Optional["Budget"] = None,
         started: Optional[float] = None,
+        failover_cap: Optional[int] = None,
     ):
         if clock not in CLOCKS:
             raise ValueError(f"clock must be one of {CLOCKS}, got {clock!r}")
@@ -162,6 +172,10 @@ class Budget:
         self.counts = dict.fromkeys(COUNTS, 0)
         self.stopped = ""
         self._t0 = time.perf_counter() if started is None else float(started)
+        inherited = parent.failover_cap if parent is not None else FAILOVER_CAP_ITERATIONS
+        self.failover_cap: int = int(inherited if failover_cap is None else failover_cap)
+        if self.failover_cap < 1:
+            raise ValueError(f"failover_cap must be >= 1, got {failover_cap!r}")
         self._credit = 0.0
 
     def capped(self, seconds: Optional[float]) -> "Budget":
@@ -238,13 +252,17 @@ class Budget:
         left = self._units_left()
         return not math.isfinite(left) or left >= need
 
-    def ipopt_stop(self) -> Callable[[int], bool]:
+    def ipopt_stop(self, max_iterations: Optional[int] = None) -> Callable[[int], bool]:
         """``stop(k) -> bool`` for IPOPT's iteration callback (``k`` the iteration): True
         once iteration ``k`` would exceed what remains (``work``), or the deadline has
-        passed (``wall``: IPOPT's ``max_wall_time`` from what remains)."""
+        passed (``wall``: IPOPT's ``max_wall_time`` from what remains), or ``max_iterations``
+        iterations are done (a cap of the solve's own, not the deadline's: not recorded
+        in :attr:`stopped`)."""
         left = self._units_left() - IPOPT_SOLVE_UNITS
 
         def stop(k: int) -> bool:
+            if max_iterations is not None and k > max_iterations:
+                return True
             late = self.expired() if self.clock == "wall" else k * IPOPT_ITERATION_UNITS > left
             if late:
                 self.stop(f"deadline: an IPOPT solve stopped at iteration {k} by the budget")

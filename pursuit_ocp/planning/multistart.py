@@ -308,7 +308,7 @@ def _solve_all(
     over when no start converged. With a ``budget``, no start is launched once it
     is spent, each solve is capped by what remains, and a failover only when what
     remains pays for a typical one (:meth:`~pursuit_ocp.planning.budget.Budget.affords_failover`;
-    else the next start has the rest).
+    else the next start has the rest), stopped at the budget's ``failover_cap`` iterations.
     """
     raws: list[RawSolution] = []
     build_time = 0.0
@@ -330,10 +330,13 @@ def _solve_all(
             budget.credit(built)  # building is outside every budget
         return tr
 
-    def nlp_solve(tr: DirectSolver, g: Guess, ref: np.ndarray) -> RawSolution:
+    def nlp_solve(
+        tr: DirectSolver, g: Guess, ref: np.ndarray, failover: bool = False
+    ) -> RawSolution:
         if budget is None:
             return tr.solve(data, g.X, g.V, g.Theta, reference=ref)
-        kwargs = {"stop": budget.ipopt_stop()} if tr.solver == "ipopt" else {}
+        cap = budget.failover_cap if failover else None
+        kwargs = {"stop": budget.ipopt_stop(cap)} if tr.solver == "ipopt" else {}
         raw: RawSolution = cast(Any, tr).solve(data, g.X, g.V, g.Theta, reference=ref, **kwargs)
         budget.charge_solve(raw)
         return raw
@@ -358,7 +361,7 @@ def _solve_all(
             if not raw.success and budget is not None and not budget.affords_failover():
                 budget.charge(0.0, failovers_skipped=1)  # the rest is the next start's
             elif not raw.success:
-                again = nlp_solve(solver("ipopt"), g, ref)
+                again = nlp_solve(solver("ipopt"), g, ref, failover=True)
                 raw = dataclasses.replace(
                     again,
                     solve_time_s=again.solve_time_s + raw.solve_time_s,

@@ -64,6 +64,7 @@ OFF = {
     "turn_rate": ("solver", "turn_rate", "off"),
     "replan_budget": ("controller", "replan_budget", None),
     "replan_budget_max": ("controller", "replan_budget_max", None),
+    "speed_relief": ("controller", "speed_relief", False),
     "terminal_replans": ("controller", "terminal_replans", False),
     "intent_selection": ("controller", "intent_selection", False),
     "calibrate_spread": ("controller", "calibrate_spread", False),

@@ -236,6 +236,7 @@ class Replanner:
         self.first_success: Optional[PlanResult] = None
         self._replans: list[dict[str, Any]] = []
         self._starved = 0  # replans in a row that missed their deadline and adopted nothing
+        self._unadopted = 0  # replans in a row that adopted nothing (controller.speed_relief)
         self._details: list[tuple[dict, ProblemData, Trajectory, bool, Optional[Trajectory]]] = []
         self.commitment = Commitment(scenario.controller.commitment)
 
@@ -298,6 +299,7 @@ class Replanner:
             current=current,
             spreads=spreads,
             velocity=velocity,
+            unadopted=self._unadopted,
         )
         entry = self._entry(t, data)
         self.commitment.start(data)
@@ -313,6 +315,7 @@ class Replanner:
         adopted, rejected = self._solve(attempts, data, entry, notes, budget)
         starved = adopted is None and bool(entry["deadline"])
         self._starved = self._starved + 1 if starved else 0
+        self._unadopted = self._unadopted + 1 if adopted is None else 0
         if adopted is not None:
             self._adopt(t, adopted, data, entry, notes)
         elif self.current is None:

@@ -28,7 +28,7 @@ from .recovery import planning_margins, reachable_terminal, recovery_margins, sa
 from .uncertainty import Spread
 from .rules import LOOKAHEAD, Settings, adapt_settings, classify_encounter, scheduled_settings
 
-__all__ = ["replan_problem"]
+__all__ = ["replan_problem", "relieved_speed"]
 
 
 def replan_problem(
@@ -42,6 +42,7 @@ def replan_problem(
     current: Optional[Trajectory] = None,
     spreads: Optional[Sequence[Spread]] = None,
     velocity: Optional[np.ndarray] = None,
+    unadopted: int = 0,
 ) -> tuple[ProblemData, list[Note]]:
     """The problem of a replan at ``t`` from ``start`` to the predicted target at T_int.
 
@@ -69,6 +70,10 @@ def replan_problem(
         The robot's velocity vector now, m/s (the last commanded speed along the
         estimated heading): the plan's first interval is limited against it when
         ``solver.turn_rate`` is on (``auto`` is, in closed loop).
+    unadopted : int, optional
+        Replans in a row before this one that adopted no plan: with
+        ``controller.speed_relief`` each raises ``v_max`` halfway to the saturation
+        speed (:func:`relieved_speed`).
 
     Returns
     -------
@@ -96,6 +101,8 @@ def replan_problem(
         margins = inflated
     end = np.asarray(target(np.array([t_int])))[0]
     v_max = _speed_limit(settings.v_max, start, end, t_int - t, max_speed, notes)
+    if ctl.speed_relief and unadopted > 0:
+        v_max = relieved_speed(v_max, max_speed, unadopted, notes)
     data = ProblemData(
         start=np.asarray(start, dtype=float),
         t0=float(t),
@@ -112,6 +119,32 @@ def replan_problem(
         start_velocity=None if velocity is None else np.asarray(velocity, dtype=float),
     )
     return data, notes
+
+
+def relieved_speed(v_max: float, max_speed: float, unadopted: int, notes: list) -> float:
+    """The speed barrier after ``unadopted`` replans in a row adopted no plan, m/s:
+    ``v_max + (0.999 max_speed - v_max)(1 - 2^-unadopted)``, halfway to the saturation
+    speed ``max_speed`` (m/s) per such replan (``v_max`` itself at or above it).
+
+    Why: the barrier's ``v_max`` is a preference of the cost, the saturation speed the
+    robot's limit. A problem whose detour needs nearly ``v_max`` all the way (the target
+    end near the straight-line reach) is close to infeasible: the solvers then stall or
+    prove it infeasible (hard missions 117, 149, 177: no plan for 1.6-4 s, missed) while
+    the robot flies a plan made for older predictions. Relaxing the speed, never the
+    margins, keeps safety before interception. A ``notes`` entry (kind ``adjust``) says so.
+    """
+    top = 0.999 * max_speed
+    if unadopted <= 0 or v_max >= top:
+        return v_max
+    relieved = v_max + (top - v_max) * (1.0 - 0.5**unadopted)
+    notes.append(
+        Note(
+            "adjust",
+            f"{unadopted} replan(s) in a row adopted no plan: v_max {v_max:.3g} -> "
+            f"{relieved:.3g} m/s (halfway to the saturation speed {max_speed:.3g} m/s each)",
+        )
+    )
+    return relieved
 
 
 def _route(t, t_int, start, target, current) -> tuple[np.ndarray, np.ndarray]:

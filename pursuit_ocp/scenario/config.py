@@ -235,6 +235,11 @@ class ControllerConfig:
         The most a retry's budget grows to, s (>= ``replan_budget``): each replan in a
         row that ran out of its deadline and adopted nothing doubles the next one's
         budget, up to this; an adopted plan resets it. None: never grows.
+    speed_relief : bool
+        After ``k`` replans in a row that adopted no plan, the speed barrier's ``v_max``
+        rises halfway to the robot's saturation speed per such replan (``v_max +
+        (0.999 max_speed - v_max)(1 - 2^-k)``); an adopted plan resets it. The margins
+        never change: a replan is made feasible by flying faster, never closer.
     budget_clock : {'auto', 'work', 'wall'}
         What ``replan_budget`` and ``solver.max_time`` are measured on: ``work`` units
         (:mod:`pursuit_ocp.planning.budget`, deterministic), ``wall`` time; ``auto``:
@@ -300,6 +305,7 @@ class ControllerConfig:
     region_of_interest: Optional[RegionOfInterest] = None
     replan_budget: Optional[float] = 0.010
     replan_budget_max: Optional[float] = 0.08
+    speed_relief: bool = True
     budget_clock: str = "auto"
     plausible_intent: bool = True
     risk: Optional[float] = 0.05

@@ -249,6 +249,7 @@ _CONTROLLER = {
     "region_of_interest": Key(REGION),
     "replan_budget": Key(nullable(POSITIVE, "no deadline")),
     "replan_budget_max": Key(nullable(POSITIVE, "the budget never grows")),
+    "speed_relief": Key(BOOL),
     "budget_clock": Key(Registered("controller.budget_clock")),
     "plausible_intent": Key(BOOL),
     "risk": Key(RISK),

@@ -3,7 +3,8 @@
 :mod:`.intent` (predictions from measurements), :mod:`.rules` (encounter rules),
 :mod:`.robot` (the Robot interface, PIDTracker), :mod:`.camera` (SimulatedCamera),
 :mod:`.plant` (SimulatedUnicycle, BrakingUnicycle), :mod:`.history` (measurement history),
-:mod:`.replan` (one replan and the replan policy), :mod:`.details` (its viewer details),
+:mod:`.replan` (one replan and the replan policy), :mod:`.plans` (the acceptance check, the
+warm start, the tracking reference), :mod:`.details` (its viewer details),
 :mod:`.replan_setup` (the replan problem from history), :mod:`.sensing` (the region
 of interest), :mod:`.loop` (run_mission),
 :mod:`.sources` (the measurement-source interface the loop reads from), :mod:`.events`

@@ -189,10 +189,12 @@ def test_the_two_nodes_fly_ex2a_closed_loop(tmp_path, monkeypatch):
         if viewer is not None:
             viewer.close()
     got, result = viewer.got, json.loads(out.read_text())
-    # One plan per adopted replan: on the wall clock a replan over its deadline
+    # At most one plan per adopted replan: on the wall clock a replan over its deadline
     # (controller.replan_budget, 10 ms; a loaded machine) keeps the plan in force unsent.
+    # The plan topic is latched with depth 1 (keep-last): on a loaded machine a plan
+    # superseded before this viewer's executor takes it is dropped, as for any late joiner.
     adopted = sum(not r["fallback"] for r in result["replans"])
-    assert adopted >= 3 and len(got["plan"]) == adopted and len(got["plan"][-1].poses) >= 2
+    assert adopted >= 3 and 3 <= len(got["plan"]) <= adopted and len(got["plan"][-1].poses) >= 2
     assert {m.ns for m in got["markers"][-1].markers} == {"margins", "predicted", "target_end"}
     final = json.loads(got["status"][-1].data)
     assert final["outcome"] == "ok" and final["replans"] >= 5 and final["dropped"]["odom"] == 0

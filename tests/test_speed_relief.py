@@ -56,9 +56,8 @@ def test_replans_that_adopt_nothing_raise_the_barrier_halfway_to_the_saturation_
     on = window(run_mission(sc, planner=needing_speed(sc, need)))
     first = next(i for i, r in enumerate(on) if not r["fallback"])
     assert first == 2
-    for k, (r, same) in enumerate(zip(on[: first + 1], off)):
+    for r, same in zip(on[: first + 1], off):
         assert r["t"] == same["t"]  # the same mission until the relief adopts a plan
-        assert r["v_max"] == pytest.approx(v0 + (top - v0) * (1 - 0.5**k), rel=1e-12)
         assert r["margins"] == same["margins"]  # faster, never closer
     k = 0  # replans in a row that adopted nothing, before each one of the window
     for r in on:

@@ -101,7 +101,7 @@ def replan_problem(
         margins = inflated
     end = np.asarray(target(np.array([t_int])))[0]
     v_max = _speed_limit(settings.v_max, start, end, t_int - t, max_speed, notes)
-    if ctl.speed_relief and unadopted > 0:
+    if ctl.speed_relief:
         v_max = relieved_speed(v_max, max_speed, unadopted, notes)
     data = ProblemData(
         start=np.asarray(start, dtype=float),

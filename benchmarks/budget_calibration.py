@@ -7,16 +7,17 @@ closed loop with a budget that never binds (``controller.replan_budget: 1e6`` on
 work clock, so every solve is counted and IPOPT is the interruptible build the budget
 uses), and fits every replan after the first plan by non-negative least squares:
 
-    replan_time_s ~ u * newton_fgh + f * newton_f + k * newton_factorizations
+    replan_time_s ~ u * newton_fgh_units + f * newton_f_units + k * newton_factorizations
                     + h * newton_held + a * ipopt_iterations + b * newton_solves
                     + c * ipopt_solves + d * replans
 
-(what Newton's method evaluated, :class:`pursuit_ocp.solvers.work.Evaluations`), with ``d`` the
+(what Newton's method evaluated, :class:`pursuit_ocp.solvers.work.Evaluations`: its
+evaluations priced by their size, :func:`pursuit_ocp.solvers.work.prices`), with ``d`` the
 median time of a replan outside its solver calls (prediction, problem, checks, the
 search's own work) and the rest fitted.
 
 It prints the fitted seconds, the constants of ``planning/budget.py`` and
-``solvers/work.py`` they give (``UNIT_TIME_S = u``, ``F_UNITS = f / u``,
+``solvers/work.py`` they give (``UNIT_TIME_S = u``, ``F_UNITS`` times ``f / u``,
 ``IPOPT_ITERATION_UNITS = a / u``, ...), and how well the work units predict the
 measured time: the ratio measured / predicted (p10, p50, p90, max) over replans, for
 the fit and for the constants now in the modules, and the modules' ratio separately
@@ -49,8 +50,8 @@ from pursuit_ocp.solvers import work as wm
 from pursuit_ocp.testing import hard_mission_dict
 
 KEYS = (
-    "newton_fgh",
-    "newton_f",
+    "newton_fgh_units",
+    "newton_f_units",
     "newton_factorizations",
     "newton_held",
     "ipopt_iterations",
@@ -88,8 +89,8 @@ def fly(seed: int) -> list[dict[str, Any]]:
 def module_units(row: dict[str, Any]) -> float:
     """The work units the modules' constants give a replan's counts."""
     return (
-        wm.FGH_UNITS * row["newton_fgh"]
-        + wm.F_UNITS * row["newton_f"]
+        row["newton_fgh_units"]
+        + row["newton_f_units"]
         + wm.FACTOR_UNITS * row["newton_factorizations"]
         + wm.HELD_UNITS * row["newton_held"]
         + bm.IPOPT_ITERATION_UNITS * row["ipopt_iterations"]
@@ -126,7 +127,8 @@ def main() -> None:
     print("constants (planning/budget.py, solvers/work.py):")
     print(f"  UNIT_TIME_S = {u:.3g}")
     for name, c in zip(NAMES[1:], coef[1:]):
-        print(f"  {name} = {c / u:.3g}" if u > 0 else f"  {name}: n/a (u fitted 0)")
+        scale = wm.F_UNITS if name == "F_UNITS" else 1.0  # f_units are priced already
+        print(f"  {name} = {scale * c / u:.3g}" if u > 0 else f"  {name}: n/a (u fitted 0)")
     print(f"  fit:    {quality(y, A @ coef)}")
     units = np.array([module_units(row) for row in rows])
     current = units * bm.UNIT_TIME_S

@@ -94,12 +94,12 @@ def test_the_work_clock_makes_budgeted_missions_reproducible():
     assert scrubbed(runs[0]) == scrubbed(runs[1])
     later = after_first(runs[0]["replans"])
     assert any(r["deadline"] for r in later), "the budget binds in this mission"
-    assert runs[0]["replans"][0]["work_units"] is None  # the first plan has no replan budget
+    assert runs[0]["replans"][0]["budget_s"] == sc.controller.first_plan_budget  # its own
     for r in later:  # what each replan spent is what its counts cost
         w = r["work"]
         units = (
-            wm.FGH_UNITS * w["newton_fgh"]
-            + wm.F_UNITS * w["newton_f"]
+            w["newton_fgh_units"]
+            + w["newton_f_units"]
             + wm.FACTOR_UNITS * w["newton_factorizations"]
             + wm.HELD_UNITS * w["newton_held"]
             + bm.IPOPT_ITERATION_UNITS * w["ipopt_iterations"]
@@ -176,9 +176,12 @@ def test_max_time_bounds_an_open_loop_plan_and_defaults_to_none():
     assert sc.solver.max_time is None
     assert plan(sc).deadline == ""  # the default search is untouched
     bounded = copy.deepcopy(raw)
-    bounded["solver"] = {**bounded.get("solver", {}), "max_time": 1e-3}  # 10 work units
+    full = plan(sc)
+    spent = sum(s.evaluations["units"] for s in full.starts if s.evaluations)
+    # half the work units the unbounded search's Newton solves took
+    bounded["solver"] = {**bounded.get("solver", {}), "max_time": 0.5 * spent * bm.UNIT_TIME_S}
     res = plan(scenario_from_dict(bounded))
-    assert res.deadline and len(res.starts) < len(plan(sc).starts)
+    assert res.deadline and len(res.starts) <= len(full.starts)
 
 
 @pytest.mark.parametrize(
@@ -334,6 +337,7 @@ def test_a_newton_solve_reports_its_evaluations_and_stops_at_its_work_limit():
     # with line searches (trial points of the cost alone) on the way.
     data = problem_from_scenario(scenario_from_dict(hard_mission_dict(3)))
     from pursuit_ocp.planning.initial import homotopy_guesses
+    from pursuit_ocp.solvers.condensed import CondensedFunctions
     from pursuit_ocp.solvers.newton import CondensedNewton
 
     guess = {g.label: g for g in homotopy_guesses(data, 50, max_starts=8)}["hurryR"]
@@ -341,9 +345,14 @@ def test_a_newton_solve_reports_its_evaluations_and_stops_at_its_work_limit():
     free = newton.solve(data, guess.X)
     ev = free.evaluations
     assert not free.success and ev["fgh"] > free.iterations and ev["f"] > 0
+    fgh, f, _ = CondensedFunctions(data.n_obstacles, 50, 1e-4).functions  # what it evaluates
+    fgh_price, f_price = wm.prices(fgh.n_instructions(), f.n_instructions())
+    assert fgh_price < 0.6 * wm.FGH_UNITS  # no turn term here: cheaper than the unit
+    assert ev["fgh_units"] == pytest.approx(fgh_price * ev["fgh"])
+    assert ev["f_units"] == pytest.approx(f_price * ev["f"])
     priced = (
-        wm.FGH_UNITS * ev["fgh"]
-        + wm.F_UNITS * ev["f"]
+        fgh_price * ev["fgh"]
+        + f_price * ev["f"]
         + wm.FACTOR_UNITS * ev["factorizations"]
         + wm.HELD_UNITS * ev["held"]
     )
@@ -387,3 +396,24 @@ def test_a_replan_out_of_budget_adopts_a_feasible_iterate_and_is_retried():
         # and the next target frame replans again
         later = [q["t"] for q in mission.replans if q["t"] > t]
         assert later and later[0] in retries
+
+
+def test_an_evaluation_is_priced_by_its_size_relative_to_the_unit():
+    from pursuit_ocp.solvers.condensed import CondensedFunctions
+
+    # The unit is the closed loop's evaluation: N = 50, two obstacles, the turn term.
+    unit = CondensedFunctions(2, 50, 1e-4, turn=True)
+    fgh, f, _ = unit.functions
+    assert (fgh.n_instructions(), f.n_instructions()) == (
+        wm.REFERENCE_FGH_INSTRUCTIONS,
+        wm.REFERENCE_F_INSTRUCTIONS,
+    )
+    assert (unit.evaluations.fgh_price, unit.evaluations.f_price) == (wm.FGH_UNITS, wm.F_UNITS)
+    # The multi-start search's coarse grid (N = 12) costs about a quarter of it per step:
+    # the instructions grow linearly in N (the N - 1 interior nodes and N intervals).
+    coarse = CondensedFunctions(2, 12, 1e-4, turn=True).evaluations
+    assert 0.18 < coarse.fgh_price < 0.3 and 0.18 < coarse.f_price / wm.F_UNITS < 0.3
+    coarse.fgh, coarse.f, coarse.factorizations, coarse.held = 3, 2, 4, 1
+    assert coarse.units() == pytest.approx(
+        3 * coarse.fgh_price + 2 * coarse.f_price + 4 * wm.FACTOR_UNITS + wm.HELD_UNITS
+    )

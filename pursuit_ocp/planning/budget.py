@@ -5,9 +5,11 @@ A :class:`Budget` of ``seconds`` is spent either on the wall clock (``wall``:
 deterministic **work units** (``work``): every solve charges what it did, so the
 same mission spends the same budget on every run and the simulated missions stay
 reproducible. The currency is one evaluation of the fast path's cost with its
-derivatives and its step (N = 50, CasADi's virtual machine, ``PURSUIT_OCP_JIT=0``);
-what else a Newton solve evaluates (line-search trial points, extra factorisations,
-steps with node margin bounds held) is priced in it by
+derivatives and its step (N = 50, two obstacles and the turn term, as the closed loop
+solves; CasADi's virtual machine, ``PURSUIT_OCP_JIT=0``); an evaluation of a smaller
+or larger problem is priced by its size, and what else a Newton solve evaluates
+(line-search trial points, extra factorisations, steps with node margin bounds held) is
+priced in it by
 :mod:`pursuit_ocp.solvers.work`, and each solve reports it, so a failing solve is
 charged what it cost, not its steps. An IPOPT iteration, the fixed cost of a solve and
 of a replan (prediction, problem, acceptance check) are charged as their measured
@@ -57,13 +59,17 @@ __all__ = [
 ]
 
 #: What a budget counts (:attr:`Budget.counts`): what was charged, and the IPOPT
-#: failovers it could not afford (``failovers_skipped``, charged nothing).
+#: failovers it could not afford (``failovers_skipped``, charged nothing). The Newton
+#: evaluations are counted and priced (``newton_fgh_units``, ``newton_f_units``: their
+#: work units, :func:`~pursuit_ocp.solvers.work.prices`; a coarse grid's are cheaper).
 COUNTS = (
     "replans",
     "newton_solves",
     "newton_steps",
     "newton_fgh",
     "newton_f",
+    "newton_fgh_units",
+    "newton_f_units",
     "newton_factorizations",
     "newton_held",
     "ipopt_solves",
@@ -148,8 +154,8 @@ class Budget:
     units : float
         Work units charged so far (counted on both clocks).
     counts : dict
-        What was charged: ``replans, newton_solves, newton_steps, ipopt_solves,
-        ipopt_iterations`` (what ``benchmarks/budget_calibration.py`` fits times to).
+        What was charged, by :data:`COUNTS` (what ``benchmarks/budget_calibration.py``
+        fits times to).
     stopped : str
         Why the budget stopped work ('' while it has not).
     """
@@ -169,7 +175,7 @@ class Budget:
             raise ValueError(f"seconds must be > 0, got {seconds!r}")
         self.seconds, self.clock, self.parent = float(seconds), clock, parent
         self.units = 0.0
-        self.counts = dict.fromkeys(COUNTS, 0)
+        self.counts: dict[str, float] = dict.fromkeys(COUNTS, 0)
         self.stopped = ""
         self._t0 = time.perf_counter() if started is None else float(started)
         inherited = parent.failover_cap if parent is not None else FAILOVER_CAP_ITERATIONS
@@ -197,7 +203,7 @@ class Budget:
         """Whether nothing remains."""
         return self.remaining_s() <= 0.0
 
-    def charge(self, units: float, **counts: int) -> None:
+    def charge(self, units: float, **counts: float) -> None:
         """Charge ``units`` of work (here and to the parent); ``counts`` add to
         :attr:`counts` (keys of :data:`COUNTS`)."""
         self.units += float(units)
@@ -231,6 +237,8 @@ class Budget:
                 newton_solves=1,
                 newton_steps=steps,
                 **{f"newton_{k}": int(ev.get(k, 0)) for k in KINDS},
+                newton_fgh_units=float(ev.get("fgh_units", 0.0)),
+                newton_f_units=float(ev.get("f_units", 0.0)),
             )
         else:
             units = IPOPT_SOLVE_UNITS + IPOPT_ITERATION_UNITS * steps

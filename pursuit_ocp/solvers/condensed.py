@@ -29,7 +29,7 @@ from scipy.linalg.lapack import dpbtrf
 
 from . import jit
 from .base import SIGMA_MAX
-from .work import Evaluations, counted
+from .work import Evaluations, counted, prices
 from ..model.problem import ProblemData, PursuitProblem
 
 __all__ = ["CondensedFunctions", "band_width", "cache_key", "shifted_cholesky"]
@@ -227,7 +227,8 @@ class CondensedFunctions:
     lock : threading.Lock
         Held while the buffers are in use and while compiled functions are adopted.
     evaluations : Evaluations
-        What the evaluators and factorisations did since the last reset (a solve's work).
+        What the evaluators and factorisations did since the last reset (a solve's work),
+        its evaluations priced by these functions' size (:func:`~pursuit_ocp.solvers.work.prices`).
     """
 
     def __init__(
@@ -261,7 +262,8 @@ class CondensedFunctions:
         self.band = np.zeros((band_width(turn) + 1, n))
         self.out_solution = np.zeros((m + 4) * N)
         self.lock = threading.Lock()
-        self.evaluations = Evaluations()
+        fgh_price, f_price = prices(self._fgh.n_instructions(), self._f.n_instructions())
+        self.evaluations = Evaluations(fgh_price=fgh_price, f_price=f_price)
         self._use(self.functions)
         self.compiled = False
         self.key = cache_key(m, N, safety_epsilon, hard_margins, turn)

@@ -294,7 +294,7 @@ class CondensedNewton:
                     status = "work limit"  # whatever gave up last, the limit ended it
             cost, interior = self._out[0], bool(self._out[1] > 0 and np.isfinite(self._out[0]))
             S, lam = self._read_solution(standing)
-            evaluations = {**work.counts(), "units": work.units()}
+            evaluations = {**work.counts(), **work.priced(), "units": work.units()}
             elapsed = time.perf_counter() - t_start
         self._count_solving(elapsed)
         dX = X[:, 1:] - X[:, :-1]

@@ -8,18 +8,16 @@ returns the cheapest as a :class:`~pursuit_ocp.solvers.base.DirectPlan`.
 
 from __future__ import annotations
 
-import dataclasses
-import math
-from typing import Any, Sequence, cast
+from typing import Any, cast
 
 import numpy as np
 
 from ..errors import SolverError
 from ..solvers.backends import AUTO_BACKEND, BACKENDS, get_transcription
-from ..solvers.base import DirectPlan, DirectSolver, RawSolution
-from ..solvers.newton import CondensedNewton
+from ..solvers.base import DirectPlan, RawSolution
 from .budget import Budget
 from .initial import Guess, guess_from_path, homotopy_guesses
+from .starts import solve_starts
 from ..model.problem import ProblemData
 from ..model.solution import SolverStats, Trajectory
 
@@ -70,6 +68,9 @@ COARSE_NODES = 12
 REFINE_WINDOW = 0.05
 #: ... at most this many.
 MAX_REFINED = 3
+#: Under a budget, the coarse search may spend at most this share of what remains: the
+#: rest is the refinement's, without which no coarse optimum becomes a plan.
+COARSE_SHARE = 0.5
 
 
 def plan_direct(
@@ -263,12 +264,20 @@ def _search(
     coarse_optima: list[RawSolution] = []
     if initial_guesses:
         guesses = list(initial_guesses)
-        raws, build_time = _solve_all(data, guesses, nodes, **opts)
+        raws, build_time = solve_starts(data, guesses, nodes, **opts)
     elif nodes >= 2 * COARSE_NODES:
         # Classify the homotopy classes cheaply on a coarse grid, then polish
         # the few cheapest at full resolution.
-        coarse, build_time = _solve_all(
-            data, homotopy_guesses(data, COARSE_NODES, max_starts=max_starts), COARSE_NODES, **opts
+        budget = opts["budget"]
+        coarse_opts = opts
+        if budget is not None:
+            share = max(COARSE_SHARE * budget.remaining_s(), 1e-12)
+            coarse_opts = {**opts, "budget": budget.capped(share)}
+        coarse, build_time = solve_starts(
+            data,
+            homotopy_guesses(data, COARSE_NODES, max_starts=max_starts),
+            COARSE_NODES,
+            **coarse_opts,
         )
         coarse_optima = distinct_optima(coarse)
         guesses = [
@@ -277,118 +286,17 @@ def _search(
             if o.cost
             <= coarse_optima[0].cost + REFINE_WINDOW * max(1.0, abs(coarse_optima[0].cost))
         ][:MAX_REFINED]
-        raws, built = _solve_all(data, guesses, nodes, **opts)
+        raws, built = solve_starts(data, guesses, nodes, **opts)
         build_time += built
         raws = coarse + raws
         if not any(r.success and r.X.shape[1] == nodes + 1 for r in raws):
             guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
-            more, built = _solve_all(data, guesses, nodes, **opts)
+            more, built = solve_starts(data, guesses, nodes, **opts)
             raws, build_time = raws + more, build_time + built
     else:
         guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
-        raws, build_time = _solve_all(data, guesses, nodes, **opts)
+        raws, build_time = solve_starts(data, guesses, nodes, **opts)
     return guesses, raws, build_time, coarse_optima
-
-
-def _solve_all(
-    data: ProblemData,
-    guesses: Sequence[Guess],
-    nodes: int,
-    *,
-    primary: str,
-    safety_epsilon: float,
-    tolerance: float,
-    hard_margins: bool = True,
-    budget: Budget | None = None,
-) -> tuple[list[RawSolution], float]:
-    """Solve every guess with ``primary``, failing over to IPOPT.
-
-    Newton's method fails over start by start (the IPOPT solve then carries the
-    time of both and Newton's status in ``failover``); an NLP back end fails
-    over when no start converged. With a ``budget``, no start is launched once it
-    is spent, each solve is capped by what remains, and a failover only when what
-    remains pays for a typical one (:meth:`~pursuit_ocp.planning.budget.Budget.affords_failover`;
-    else the next start has the rest), stopped at the budget's ``failover_cap`` iterations.
-    """
-    raws: list[RawSolution] = []
-    build_time = 0.0
-
-    def solver(name: str) -> DirectSolver:
-        nonlocal build_time
-        tr, built = get_transcription(
-            data.n_obstacles,
-            nodes,
-            safety_epsilon=safety_epsilon,
-            tolerance=tolerance,
-            solver=name,
-            hard_margins=hard_margins,
-            interruptible=budget is not None and name == "ipopt",
-            turn=data.turn is not None,
-        )
-        build_time += built
-        if budget is not None:
-            budget.credit(built)  # building is outside every budget
-        return tr
-
-    def nlp_solve(
-        tr: DirectSolver, g: Guess, ref: np.ndarray, failover: bool = False
-    ) -> RawSolution:
-        if budget is None:
-            return tr.solve(data, g.X, g.V, g.Theta, reference=ref)
-        cap = budget.failover_cap if failover else None
-        kwargs = {"stop": budget.ipopt_stop(cap)} if tr.solver == "ipopt" else {}
-        raw: RawSolution = cast(Any, tr).solve(data, g.X, g.V, g.Theta, reference=ref, **kwargs)
-        budget.charge_solve(raw)
-        return raw
-
-    if primary == "newton":
-        newton = cast(CondensedNewton, solver("newton"))  # what 'newton' builds
-        ref = newton.reference(data)
-        for i, g in enumerate(guesses):
-            units = math.inf if budget is None else budget.newton_units()
-            if units < 1:
-                _out_of_budget(budget, i, len(guesses))
-                break
-            limit = units if math.isfinite(units) else None
-            raw = newton.solve(data, g.X, reference=ref, max_units=limit)
-            if budget is not None:
-                budget.charge_solve(raw)
-                if raw.status == "work limit":
-                    budget.stop(
-                        f"deadline: a Newton solve stopped after {raw.iterations} steps "
-                        f"({units:.0f} work units)"
-                    )
-            if not raw.success and budget is not None and not budget.affords_failover():
-                budget.charge(0.0, failovers_skipped=1)  # the rest is the next start's
-            elif not raw.success:
-                again = nlp_solve(solver("ipopt"), g, ref, failover=True)
-                raw = dataclasses.replace(
-                    again,
-                    solve_time_s=again.solve_time_s + raw.solve_time_s,
-                    failover=f"newton: {raw.status}",
-                )
-            raws.append(raw)
-        return raws, build_time
-    for name in dict.fromkeys((primary, "ipopt")):
-        tr = solver(name)
-        ref = tr.reference(data)
-        for i, g in enumerate(guesses):
-            if budget is not None and budget.expired():
-                _out_of_budget(budget, i, len(guesses))
-                break
-            raws.append(nlp_solve(tr, g, ref))
-        if any(r.success for r in raws) or (budget is not None and budget.expired()):
-            break
-    return raws, build_time
-
-
-def _out_of_budget(budget: Budget | None, launched: int, planned: int) -> None:
-    """Record that the budget stopped a batch of starts after ``launched`` of ``planned``."""
-    assert budget is not None  # only a budget stops a batch
-    budget.stop(
-        f"deadline: {launched} of {planned} starts launched before the budget "
-        f"({budget.describe()}) ran out"
-    )
 
 
 def _unstick(

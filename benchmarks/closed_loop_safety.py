@@ -35,7 +35,8 @@ Prints one line per mission, then:
 ``--off`` switches safety mechanisms off for the ablation (see :data:`OFF`): each
 name sets one key of ``controller`` or ``solver`` to its "off" value
 (``--off replan_budget``: no replan deadline; ``--off replan_budget_max``: a deadline
-that never grows).
+that never grows; ``--off first_plan_budget``: the first plan unbounded; both budgets
+off: ``--off replan_budget first_plan_budget``).
 """
 
 from __future__ import annotations
@@ -64,6 +65,7 @@ OFF = {
     "turn_rate": ("solver", "turn_rate", "off"),
     "replan_budget": ("controller", "replan_budget", None),
     "replan_budget_max": ("controller", "replan_budget_max", None),
+    "first_plan_budget": ("controller", "first_plan_budget", None),
     "speed_relief": ("controller", "speed_relief", False),
     "terminal_replans": ("controller", "terminal_replans", False),
     "intent_selection": ("controller", "intent_selection", False),

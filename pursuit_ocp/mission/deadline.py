@@ -3,8 +3,8 @@ call that keeps to it.
 
 * :func:`replan_budget` -- the :class:`~pursuit_ocp.planning.budget.Budget` of one
   replan, or None: the first plan of a mission (made at the start, before the robot
-  moves) has no replan budget, only ``solver.max_time``; so has every replan without
-  ``replan_budget``.
+  moves) has ``controller.first_plan_budget`` (None: only ``solver.max_time``); every
+  replan after it ``replan_budget``.
 * :class:`PlannerCall` -- calls the planner with the budget when it takes one; on the
   wall clock it also waits at most the budget (plus :data:`GRACE_S`) for the answer,
   so a planner that ignores the budget cannot hold up the loop: its late plan is
@@ -42,21 +42,25 @@ def replan_budget(
     scenario: Scenario, first: bool, started: float, clock: str, starved: int = 0
 ) -> Optional[Budget]:
     """The budget on ``clock`` (``work`` or ``wall``) of a replan that started at ``started``
-    (``time.perf_counter()``, before the prediction); None for the mission's ``first`` plan
-    or without ``replan_budget``. On the work clock the replan's fixed cost (prediction,
-    problem, checks) is charged.
+    (``time.perf_counter()``, before the prediction): ``replan_budget``, or for the
+    mission's ``first`` plan ``controller.first_plan_budget`` in work units whatever
+    ``clock`` is (None: that one is null). On the work clock the replan's fixed cost
+    (prediction, problem, checks) is charged.
 
     ``starved`` replans in a row before this one ran out of their deadline and adopted
     nothing: each doubles the budget, up to ``controller.replan_budget_max``. A robot that
     keeps flying a plan made seconds ago on old predictions is worse off than one whose
     replan takes a few budgets, once: the deadline gives way, boundedly."""
     ctl = scenario.controller
-    seconds = ctl.replan_budget
-    if first or seconds is None:
+    seconds = ctl.first_plan_budget if first else ctl.replan_budget
+    if seconds is None:
         return None
-    if ctl.replan_budget_max is not None and starved > 0:
+    if not first and ctl.replan_budget_max is not None and starved > 0:
         seconds = min(seconds * 2.0**starved, ctl.replan_budget_max)
-    budget = Budget(seconds, clock, started=started)
+    # The first plan's budget is work, on every clock: the robot is at rest while it is
+    # made, what bounds it is the search (not the machine), and so it is the same plan on
+    # every machine and load.
+    budget = Budget(seconds, "work" if first else clock, started=started)
     budget.charge(REPLAN_UNITS, replans=1)
     return budget
 
@@ -109,7 +113,7 @@ class PlannerCall:
         kwargs: dict[str, Any] = {"initial_guesses": guesses}
         if self.takes_budget:
             kwargs["budget"] = budget
-        if budget is None or self.clock != "wall":
+        if budget is None or self.clock != "wall" or budget.clock != "wall":
             return self.planner(data, **kwargs)
         if self._running is not None and not self._running.done():
             try:  # an earlier late call still runs: wait for it within this budget

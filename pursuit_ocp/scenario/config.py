@@ -231,6 +231,15 @@ class ControllerConfig:
         Deadline of every replan after the first plan, s (prediction, problem, solves,
         checks; build time excluded): a replan that cannot finish in time keeps the
         previous plan and is logged ``deadline``. None: no deadline.
+    first_plan_budget : float or None
+        Deadline of the mission's first plan, s, in work units on every ``budget_clock``
+        (the robot is at rest while it is made: the budget bounds the search, the same on
+        every machine): its multi-start search is anytime and returns the best plan
+        found in time, or none (the robot holds its position until a replan succeeds).
+        The first plan is made from one measurement of each object (no velocity yet, so
+        margins inflated by ``speed_prior``) and is replaced at the second frame: a search
+        of seconds for it is time the world does not wait on a real link. None: only
+        ``solver.max_time``.
     replan_budget_max : float or None
         The most a retry's budget grows to, s (>= ``replan_budget``): each replan in a
         row that ran out of its deadline and adopted nothing doubles the next one's
@@ -305,6 +314,7 @@ class ControllerConfig:
     region_of_interest: Optional[RegionOfInterest] = None
     replan_budget: Optional[float] = 0.010
     replan_budget_max: Optional[float] = 0.08
+    first_plan_budget: Optional[float] = 0.03
     speed_relief: bool = True
     budget_clock: str = "auto"
     plausible_intent: bool = True

@@ -249,6 +249,7 @@ _CONTROLLER = {
     "region_of_interest": Key(REGION),
     "replan_budget": Key(nullable(POSITIVE, "no deadline")),
     "replan_budget_max": Key(nullable(POSITIVE, "the budget never grows")),
+    "first_plan_budget": Key(nullable(POSITIVE, "no deadline")),
     "speed_relief": Key(BOOL),
     "budget_clock": Key(Registered("controller.budget_clock")),
     "plausible_intent": Key(BOOL),

@@ -9,7 +9,12 @@ description: >-
   w_v = 1.0, w_b = 0.02, w_d = 0.15, within the ranges the paper reports
   (0.8-1.2, 0.01-0.04, 0.1-0.2); initial pursuer heading -45 deg (towards the target's
   position at T_int, (2, 0)); intent method and robot left at their defaults (simulated
-  unicycle); N = 100 nodes (0.2 s steps) over the 20 s horizon.
+  unicycle); N = 100 nodes (0.2 s steps) over the 20 s horizon. The first plan has no
+  deadline (first_plan_budget null): as in the experiment the robot waits for it, and this
+  20 s plan, which waits for the target most of the horizon, takes about 8,000 work units
+  (Newton's method cannot settle its standstill set, IPOPT solves it); within the default
+  30 ms none is found, the robot holds, and RMSTE over robot seeds 0-7 was 0.589 m
+  instead of 0.463 m.
 mission:
   t_int: 20.0
   intercept_radius: 0.4
@@ -34,5 +39,6 @@ controller:
   mode: shrinking
   replan_period: 0.8
   sample_period: 0.4
+  first_plan_budget: null
 solver:
   nodes: 100

@@ -398,7 +398,13 @@ def test_ex3c_intercepts_with_one_replan_per_update_period():
     mission = run_mission(sc)
     assert mission.outcome == "ok" == independent_outcome(mission, sc)[0]
     expected = sc.mission.t_int / sc.controller.replan_period  # 24.2
-    assert expected - 1 <= len(mission.replans) <= expected + 2
+    # one replan per period at least, and one more for each retry of a replan that ran out
+    # of its deadline (at the next target frame, logged 'retry'; the schedule follows it)
+    times = np.array([r["t"] for r in mission.replans])
+    assert np.all(np.diff(times) <= sc.controller.replan_period + 1e-9)
+    retries = sum(e.kind == "retry" for e in mission.log)
+    assert retries <= sum(r["deadline"] for r in mission.replans)  # each follows one
+    assert expected - 1 <= len(mission.replans) <= expected + 2 + retries
     # every replan is adopted, unless it ran out of controller.replan_budget (10 ms)
     assert all(r["deadline"] for r in mission.replans if r["fallback"])
 

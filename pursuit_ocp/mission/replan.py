@@ -120,6 +120,8 @@ class Replanner:
     plans : list of PlanResult
         Every adopted plan, in order.
     first_success : PlanResult or None
+        The first adopted plan that converged (an unconverged iterate adopted at a
+        deadline is not one).
     replans : list of dict
         One entry per replan (see :class:`~pursuit_ocp.mission.loop.MissionResult`). The
         viewer's :data:`DETAIL_KEYS` are not part of the replan (nothing decides on them):
@@ -337,7 +339,7 @@ class Replanner:
         assert adopted.trajectory is not None  # it passed check_plan
         self.reference = tracking_reference(adopted.trajectory)
         self.plans.append(adopted)
-        if self.first_success is None:
+        if self.first_success is None and adopted.success:  # not an unconverged iterate
             self.first_success = adopted
         notes.append(
             Note(

@@ -10,7 +10,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-import yaml
 
 from pursuit_ocp import plan_direct, run_mission, scenario_from_dict
 from pursuit_ocp.errors import ScenarioError
@@ -19,6 +18,7 @@ from pursuit_ocp.planning import budget as bm
 from pursuit_ocp.planning.budget import Budget
 from pursuit_ocp.solvers import work as wm
 from pursuit_ocp.testing import hard_mission_dict
+from shipped import ex3a
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -55,12 +55,6 @@ def test_a_budgeted_search_solves_every_start_with_newton_before_any_failover():
     roomy = Budget((newton_units(counted.counts) + need + 60.0) * bm.UNIT_TIME_S, "work")
     again = plan_direct(data, nodes=12, max_starts=8, budget=roomy)
     assert [bool(s.failover) for s in again.starts] == [bool(s.failover) for s in free.starts]
-
-
-def ex3a(**controller):
-    raw = yaml.safe_load((SCENARIOS / "ex3a-closed-loop-12.yaml").read_text())
-    raw["controller"] = {**raw["controller"], **controller}
-    return scenario_from_dict(raw)
 
 
 def test_the_first_plan_keeps_to_first_plan_budget():

@@ -26,18 +26,13 @@ from pursuit_ocp.solvers import work as wm
 from pursuit_ocp.planning.plan import default_planner, plan
 from pursuit_ocp.scenario.schema import scenario_schema
 from pursuit_ocp.testing import hard_mission_dict
+from shipped import ex3a
 
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 #: Above budget + GRACE_S a wall-clock replan may still take this long: the rest of the
 #: replan after the wait (the plan's details) and thread scheduling on a loaded 2-core box.
 SLACK_S = 0.03
-
-
-def ex3a(**controller):
-    raw = yaml.safe_load((SCENARIOS / "ex3a-closed-loop-12.yaml").read_text())
-    raw["controller"] = {**raw["controller"], **controller}
-    return scenario_from_dict(raw)
 
 
 def after_first(replans):

@@ -9,21 +9,15 @@ off the same mission flown with the relief off, and that the margins never move 
 from pathlib import Path
 
 import pytest
-import yaml
 
-from pursuit_ocp import run_mission, scenario_from_dict
+from pursuit_ocp import run_mission
 from pursuit_ocp.errors import ScenarioError
 from pursuit_ocp.planning.plan import default_planner
+from shipped import ex3a
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 #: The window in which the stand-in solver refuses a slow barrier, s.
 START, STOP = 2.0, 5.0
-
-
-def ex3a(**controller):
-    raw = yaml.safe_load((SCENARIOS / "ex3a-closed-loop-12.yaml").read_text())
-    raw["controller"] = {**raw["controller"], **controller}
-    return scenario_from_dict(raw)
 
 
 def needing_speed(sc, v_needed):

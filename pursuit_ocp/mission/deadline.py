@@ -86,14 +86,14 @@ class PlannerCall:
     Parameters
     ----------
     planner : Planner
-        Given ``budget=`` only if its signature has that parameter.
-    clock : {'work', 'wall'}
-        On ``wall``, budgeted calls run on one worker thread and are waited for at most
-        the remaining budget plus :data:`GRACE_S`.
+        Given ``budget=`` only if its signature has that parameter. A call under a
+        budget on the ``wall`` clock runs on one worker thread and is waited for at most
+        the remaining budget plus :data:`GRACE_S`; on the ``work`` clock (and without a
+        budget) it runs here.
     """
 
-    def __init__(self, planner: Planner, clock: str):
-        self.planner, self.clock = planner, clock
+    def __init__(self, planner: Planner):
+        self.planner = planner
         try:
             self.takes_budget = "budget" in inspect.signature(planner).parameters
         except (TypeError, ValueError):  # no signature to inspect (a builtin)
@@ -113,7 +113,7 @@ class PlannerCall:
         kwargs: dict[str, Any] = {"initial_guesses": guesses}
         if self.takes_budget:
             kwargs["budget"] = budget
-        if budget is None or self.clock != "wall" or budget.clock != "wall":
+        if budget is None or budget.clock != "wall":
             return self.planner(data, **kwargs)
         if self._running is not None and not self._running.done():
             try:  # an earlier late call still runs: wait for it within this budget

@@ -137,7 +137,7 @@ class Replanner:
     ):
         self.scenario, self.planner, self.nodes = scenario, planner, nodes
         self.clock = clock_of(scenario, link)
-        self.call = PlannerCall(planner, self.clock)
+        self.call = PlannerCall(planner)
         self.max_speed = max_speed
         self.t_int = scenario.mission.t_int
         self.current: Optional[PlanResult] = None

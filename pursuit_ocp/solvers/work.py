@@ -109,8 +109,12 @@ class Evaluations:
     def units(self) -> float:
         """The work units counted so far: the evaluations at their prices, factorisations
         and held steps at this module's (linear in the counts)."""
-        fgh, f = self.priced().values()
-        return fgh + f + FACTOR_UNITS * self.factorizations + HELD_UNITS * self.held
+        return (
+            self.fgh_price * self.fgh
+            + self.f_price * self.f
+            + FACTOR_UNITS * self.factorizations
+            + HELD_UNITS * self.held
+        )
 
     def priced(self) -> dict[str, float]:
         """``{'fgh_units', 'f_units'}``: the work units of the evaluations counted so far."""

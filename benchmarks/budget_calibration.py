@@ -74,7 +74,12 @@ NAMES = (
 def fly(seed: int) -> list[dict[str, Any]]:
     """The replans after the first plan of one hard mission, with an unbinding budget."""
     raw = hard_mission_dict(seed)
-    raw["controller"] = {**raw.get("controller", {}), "replan_budget": 1e6, "budget_clock": "work"}
+    raw["controller"] = {
+        **raw.get("controller", {}),
+        "replan_budget": 1e6,
+        "replan_budget_max": None,
+        "budget_clock": "work",
+    }
     mission = run_mission(scenario_from_dict(raw))
     first = mission.replans[0]["t"]
     rows = []

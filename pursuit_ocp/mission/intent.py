@@ -113,6 +113,23 @@ def neville(
     return (P[0], D[0]) if derivative else P[0]
 
 
+def clamp(t: FloatArray, lo: float, hi: float) -> FloatArray:
+    """``t`` clipped to ``[lo, hi]``: ``np.clip``'s values, without its dispatch (a
+    prediction is evaluated thousands of times a mission, on arrays of 1-400 times)."""
+    return np.minimum(np.maximum(t, lo), hi)
+
+
+def horner(s: FloatArray, coef: FloatArray) -> FloatArray:
+    """The polynomials with coefficients ``coef`` (k, d), lowest degree first, at ``s``
+    (n,): shape (n, d). ``numpy.polynomial.polynomial.polyval(s, coef).T`` computed in
+    the same order (the same values, bit for bit), without its argument handling."""
+    c = coef[:, :, None]  # (k, d, 1)
+    out = c[-1] + s * 0.0
+    for i in range(2, c.shape[0] + 1):
+        out = c[-i] + out * s
+    return out.T
+
+
 #: How many answers a :class:`Prediction` remembers.
 MEMO_SIZE = 8
 
@@ -161,7 +178,7 @@ class Prediction:
         out = self._memo.get(key)
         if out is None:
             tq = np.atleast_1d(t)
-            inside = np.clip(tq, self.t_lo, self.t_hi)
+            inside = clamp(tq, self.t_lo, self.t_hi)
             p, v = self.evaluate(inside)
             out = np.asarray(p + v * (tq - inside)[:, None], dtype=float)
             if len(self._memo) >= MEMO_SIZE:
@@ -172,7 +189,7 @@ class Prediction:
 
     def velocity(self, t: npt.ArrayLike) -> FloatArray:
         """Predicted velocities at ``t`` (n,), shape (n, 2), m/s."""
-        tq = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), self.t_lo, self.t_hi)
+        tq = clamp(np.atleast_1d(np.asarray(t, dtype=float)), self.t_lo, self.t_hi)
         return self.evaluate(tq)[1]
 
 
@@ -275,7 +292,7 @@ def least_squares_prediction(
 
     def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
         s = (tq - centre) / scale
-        return P.polyval(s, coef).T, P.polyval(s, dcoef).T.reshape(tq.size, -1)
+        return horner(s, coef), horner(s, dcoef)
 
     return _guarded(evaluate, t, horizon, "least-squares", t.size)
 

@@ -41,7 +41,7 @@ import numpy.typing as npt
 
 from ..model.solution import FloatArray
 from ..scenario.config import IntentConfig
-from .intent import Prediction, predict
+from .intent import Prediction, clamp, predict
 
 __all__ = ["Spread", "spread", "chance_radius", "innovation_excess", "model_accel", "plausible"]
 
@@ -207,8 +207,9 @@ def plausible(
     inner = prediction
 
     def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
-        pos, vel = inner.evaluate(np.clip(tq, inner.t_lo, inner.t_hi))
-        pos = pos + vel * (tq - np.clip(tq, inner.t_lo, inner.t_hi))[:, None]
+        inside = clamp(tq, inner.t_lo, inner.t_hi)
+        pos, vel = inner.evaluate(inside)
+        pos = pos + vel * (tq - inside)[:, None]
         far = tq > t_hi
         pos[far] = p_hi + np.outer(tq[far] - t_hi, slope)
         vel[far] = slope

@@ -8,6 +8,8 @@ import pytest
 from pursuit_ocp.scenario.config import IntentConfig
 from pursuit_ocp.mission.intent import (
     Prediction,
+    clamp,
+    horner,
     kalman_prediction,
     least_squares_prediction,
     neville,
@@ -130,3 +132,13 @@ def test_a_remembered_answer_is_the_fresh_one_and_callers_cannot_change_it():
     for k in range(12):  # more queries than the memo holds: answers stay right
         s = tq + 0.01 * k
         assert np.array_equal(pred(s), least_squares_prediction(t, p, degree=2, window=6)(s))
+
+
+def test_horner_and_clamp_are_numpys_values_bit_for_bit():
+    rng = np.random.default_rng(5)
+    s = rng.normal(size=57) * 3.0
+    for k, d in ((1, 2), (2, 2), (3, 2), (4, 6)):
+        coef = rng.normal(size=(k, d))
+        assert np.array_equal(horner(s, coef), np.polynomial.polynomial.polyval(s, coef).T)
+    assert np.array_equal(clamp(s, -1.0, 2.5), np.clip(s, -1.0, 2.5))
+    assert np.array_equal(clamp(s, -np.inf, np.inf), s)

@@ -41,7 +41,7 @@ def after_first(replans):
 
 def test_a_slow_planner_is_cut_off_at_the_wall_clock_deadline():
     budget = 0.05
-    sc = ex3a(replan_budget=budget, budget_clock="wall")
+    sc = ex3a(replan_budget=budget, replan_budget_max=1.5 * budget, budget_clock="wall")
     inner = default_planner(sc)
 
     def slow(data, initial_guesses=None, budget=None):
@@ -374,6 +374,7 @@ def test_a_replan_out_of_budget_adopts_a_feasible_iterate_and_is_retried():
     unconverged = {e.t for e in mission.log if e.kind == "unconverged"}
     retries = {e.t for e in mission.log if e.kind == "retry"}
     assert unconverged, "the budget stops a solve with a feasible iterate in this mission"
+    assert retries, "and the next target frame replans again"
     entries = {r["t"]: r for r in mission.replans}
     for t in unconverged:
         r = entries[t]
@@ -388,9 +389,9 @@ def test_a_replan_out_of_budget_adopts_a_feasible_iterate_and_is_retried():
         # ... it is slower than v_max and reaches the predicted target end
         assert max(plan["v"]) < r["v_max"]
         assert np.hypot(*(xy[:, -1] - r["target_end"])) < 1e-3
-        # and the next target frame replans again
+        # and the next target frame replans again (unless it was the mission's last)
         later = [q["t"] for q in mission.replans if q["t"] > t]
-        assert later and later[0] in retries
+        assert not later or later[0] in retries
 
 
 def test_an_evaluation_is_priced_by_its_size_relative_to_the_unit():

@@ -82,23 +82,29 @@ CLOCKS = ("work", "wall")
 CLOCK_CHOICES = ("auto", *CLOCKS)
 registry.register("controller.budget_clock", CLOCK_CHOICES)
 
-#: Seconds per work unit: one Newton step at N = 50 (virtual machine) with its share of
-#: the solve, on the idle 2-core machine (Ex. 2a: 12 steps in 0.66 ms, 55 us a step;
-#: closed-loop warm replans 0.9 ms median, docs/speed.md). Under load it is several times
-#: more (budget_calibration.py fitted 650 us with two missions in parallel and other
-#: jobs running): the work clock does not follow the machine's load, the wall clock does.
-UNIT_TIME_S = 1.0e-4
-#: Work units of one IPOPT iteration (N = 50); the fitted ratio was 5.46.
+#: Seconds per work unit: one evaluation of the N = 50 turn-term derivatives (virtual
+#: machine) with its share of the step (factorisation, line search, Python), on the idle
+#: 2-core machine: the median over the replans with a single Newton solve of hard
+#: missions 0-23, 415 us (``budget_calibration.py --n 24 --workers 1``, 2026-12-24; the
+#: evaluation alone is 318 us, 10 ns per CasADi instruction). Until 2026-12-24 it was
+#: 100 us, the price of the unit before units were sized (a plain N = 50 evaluation,
+#: 2.7x cheaper): every work budget then took 4-5x the wall time it said (measured
+#: 437 us a unit over 2663 replans of hard missions 0-199). Under load a unit takes
+#: longer: the work clock does not follow the machine's load, the wall clock does.
+UNIT_TIME_S = 4.2e-4
+#: Work units of one IPOPT iteration (N = 50): fitted 5.46 (2026-12-18), 5.2-6.0 (2179-2482 us
+#: an iteration, 2026-12-24).
 IPOPT_ITERATION_UNITS = 5.5
 #: Work units of a Newton solve's fixed cost (parameters, read-out); fitted 0.
 NEWTON_SOLVE_UNITS = 1.0
 #: Work units of an IPOPT solve's fixed cost; fitted 2.32.
 IPOPT_SOLVE_UNITS = 2.3
 #: Work units of a replan's fixed cost (prediction, problem, acceptance check, the
-#: search's own bookkeeping): the median time outside the solver calls, 9.3-9.5 units
-#: in two runs of ``budget_calibration.py --n 30 --workers 1`` (its single-solve line;
-#: 14.0-14.1 before the viewer's details left the replan and predictions were memoised).
-REPLAN_UNITS = 9.0
+#: search's own bookkeeping): the median time outside the solver calls over the median
+#: time of a unit in the solve, 11.7 in two runs of ``budget_calibration.py --n 24
+#: --workers 1`` on 2026-12-24 (4.8 ms against 406-415 us; its single-solve line). The
+#: fixed cost is about half of a 10 ms replan budget.
+REPLAN_UNITS = 12.0
 #: IPOPT iterations a failover of a failed Newton start is given room for: the median of
 #: the failovers that converged in the replans after t = 0 of hard missions 0-99 without a
 #: budget (179 of 244; p90 60). Of 122 failovers that a 10 ms budget stopped sooner

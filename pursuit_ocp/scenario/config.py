@@ -313,8 +313,8 @@ class ControllerConfig:
     stale_after: float = 1.2
     region_of_interest: Optional[RegionOfInterest] = None
     replan_budget: Optional[float] = 0.010
-    replan_budget_max: Optional[float] = 0.08
-    first_plan_budget: Optional[float] = 0.03
+    replan_budget_max: Optional[float] = 0.04
+    first_plan_budget: Optional[float] = 0.125
     speed_relief: bool = True
     budget_clock: str = "auto"
     plausible_intent: bool = True

@@ -13,7 +13,7 @@ description: >-
   deadline (first_plan_budget null): as in the experiment the robot waits for it, and this
   20 s plan, which waits for the target most of the horizon, takes about 8,000 work units
   (Newton's method cannot settle its standstill set, IPOPT solves it); within the default
-  30 ms none is found, the robot holds, and RMSTE over robot seeds 0-7 was 0.589 m
+  budget (300 work units) none is found, the robot holds, and RMSTE over robot seeds 0-7 was 0.589 m
   instead of 0.463 m.
 mission:
   t_int: 20.0

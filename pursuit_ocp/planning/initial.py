@@ -116,27 +116,30 @@ def homotopy_guesses(
 
     relevant = relevant_obstacles(data)[:max_branching]
     guesses = []
-
-    def detour_path(sides, timing):
-        s = TIMINGS[timing](tau_nodes)
-        X = _straight(data, s)
-        for (i, _, t_star), side in zip(relevant, sides):
-            obs = data.obstacle_positions(np.array([t_star]))[i, 0]
-            tau_star = (t_star - data.t0) / span
-            base = data.start + chord * TIMINGS[timing](np.array([tau_star]))[0]
-            lateral = float(np.dot(obs - base, normal))
-            # Go round the obstacle: its lateral position plus a clearance.
-            offset = lateral + side * (1.4 * data.margins[i] + 0.15)
-            width = max(0.18, 2.5 * data.margins[i] / max(data.v_max, 1e-6) / span)
-            bump = np.exp(-0.5 * ((tau_nodes - tau_star) / width) ** 2)
-            bump *= np.minimum(1.0, np.minimum(tau_nodes, 1 - tau_nodes) / 0.05)
-            X = X + np.outer(normal, offset * bump)
-        return X
+    # What does not depend on the side or the timing, once per relevant obstacle: where
+    # it is at its closest approach, and the shape of the detour round it.
+    around = []
+    for i, _, t_star in relevant:
+        obs = data.obstacle_positions(np.array([t_star]))[i, 0]
+        tau_star = (t_star - data.t0) / span
+        width = max(0.18, 2.5 * data.margins[i] / max(data.v_max, 1e-6) / span)
+        bump = np.exp(-0.5 * ((tau_nodes - tau_star) / width) ** 2)
+        bump *= np.minimum(1.0, np.minimum(tau_nodes, 1 - tau_nodes) / 0.05)
+        around.append((obs, tau_star, 1.4 * data.margins[i] + 0.15, bump))
 
     for timing in TIMINGS:
+        straight = _straight(data, TIMINGS[timing](tau_nodes))
+        laterals = []
+        for obs, tau_star, _, _ in around:
+            base = data.start + chord * TIMINGS[timing](np.array([tau_star]))[0]
+            laterals.append(float(np.dot(obs - base, normal)))
         for sides in itertools.product((1.0, -1.0), repeat=len(relevant)):
+            X = straight
+            for (_, _, clearance, bump), lateral, side in zip(around, laterals, sides):
+                # Go round the obstacle: its lateral position plus a clearance.
+                X = X + np.outer(normal, (lateral + side * clearance) * bump)
             label = timing + "".join("L" if s > 0 else "R" for s in sides)
-            guesses.append(guess_from_path(detour_path(sides, timing), h, label))
+            guesses.append(guess_from_path(X, h, label))
     if not relevant:
         guesses = [guess_from_path(_straight(data, TIMINGS["steady"](tau_nodes)), h, "steady")]
     rng = np.random.default_rng(seed)

@@ -73,7 +73,7 @@ def independent_outcome(mission, scenario, sub=20):
     p_tar = scenario.target.motion.position(np.array([t[-1]]))[0]
     final_miss = float(math.hypot(x[-1] - p_tar[0], y[-1] - p_tar[1]))
     violated = [o.name for o in scenario.obstacles if msm[o.name] < o.margin]
-    if mission.plan is None:
+    if not mission.plans:  # no plan was ever adopted (an unconverged feasible one counts)
         outcome = "solver_failed"
     elif violated:
         outcome = "margin_violated"

@@ -394,6 +394,24 @@ def test_a_replan_out_of_budget_adopts_a_feasible_iterate_and_is_retried():
         assert not later or later[0] in retries
 
 
+def test_a_mission_that_flew_only_unconverged_plans_is_judged_by_what_it_flew():
+    # Hard mission 512: the default budget cuts every warm start a few steps short of
+    # convergence, and each replan adopts its feasible iterate. A plan was produced at
+    # every replan (the contract's solver_failed is "no plan could be produced"), so the
+    # outcome is the executed path's, recomputed here from the motion laws.
+    sc = scenario_from_dict(hard_mission_dict(512))
+    mission = run_mission(sc)
+    assert mission.plans and mission.plan is None  # flown, none converged
+    assert all(r["deadline"] for r in mission.replans)
+    ex = mission.executed
+    for o in sc.obstacles:
+        q = o.motion.position(ex.t)
+        assert np.min(np.hypot(ex.x - q[:, 0], ex.y - q[:, 1])) >= o.margin
+    end = sc.target.motion.position(np.array([ex.t[-1]]))[0]
+    assert math.hypot(ex.x[-1] - end[0], ex.y[-1] - end[1]) <= sc.mission.intercept_radius
+    assert mission.outcome == "ok"
+
+
 def test_an_evaluation_is_priced_by_its_size_relative_to_the_unit():
     from pursuit_ocp.solvers.condensed import CondensedFunctions
 

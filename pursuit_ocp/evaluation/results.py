@@ -47,7 +47,9 @@ def _finite_or_none(value: float) -> Optional[float]:
     return float(value) if value is not None and math.isfinite(value) else None
 
 
-def outcome_of(plan: Optional[PlanResult], metrics: Optional[Metrics]) -> str:
+def outcome_of(
+    plan: Optional[PlanResult], metrics: Optional[Metrics], *, flown: bool = False
+) -> str:
     """The outcome word of the contract for a plan and its metrics.
 
     Parameters
@@ -56,14 +58,19 @@ def outcome_of(plan: Optional[PlanResult], metrics: Optional[Metrics]) -> str:
         The (first full-horizon) plan; None when none was made.
     metrics : Metrics or None
         Of the plan, or of the executed path in closed loop.
+    flown : bool, optional
+        A closed-loop mission flew adopted plans, even if none of them converged (each a
+        feasible iterate adopted at a deadline): a plan was produced, so what it flew
+        decides.
 
     Returns
     -------
     str
-        ``solver_failed`` without a converged plan, else ``margin_violated``,
-        ``missed`` or ``ok`` from the metrics (violations take precedence).
+        ``solver_failed`` without a converged plan (and nothing ``flown``): the contract's
+        "no plan could be produced"; else ``margin_violated``, ``missed`` or ``ok`` from
+        the metrics (violations take precedence).
     """
-    if plan is None or not plan.success or metrics is None:
+    if metrics is None or not flown and (plan is None or not plan.success):
         return "solver_failed"
     if metrics.margin_violations:
         return "margin_violated"

@@ -120,7 +120,9 @@ class MissionResult:
     metrics : Metrics
         Of ``executed`` against the ground truth.
     outcome : str
-        ``ok``, ``margin_violated``, ``missed`` or ``solver_failed``.
+        ``ok``, ``margin_violated``, ``missed`` or ``solver_failed`` (no plan was ever
+        adopted; a mission that flew only unconverged feasible iterates is judged by what
+        it flew).
     """
 
     executed: Trajectory
@@ -355,7 +357,7 @@ class _Mission:
             compute_metrics(executed, self.sc),
             **tracking_metrics(executed, rp.plans, commands, self.robot.max_turn_rate),
         )
-        outcome = outcome_of(rp.first_success, metrics)
+        outcome = outcome_of(rp.first_success, metrics, flown=bool(rp.plans))
         fallbacks = sum(r["fallback"] for r in rp.replans)
         text = (
             f"outcome {outcome}: final miss {metrics.final_miss:.3f} m, "

@@ -16,7 +16,13 @@ import numpy as np
 
 from ..model.problem import ProblemData
 
-__all__ = ["Guess", "homotopy_guesses", "relevant_obstacles", "guess_from_path"]
+__all__ = [
+    "Guess",
+    "homotopy_guesses",
+    "relevant_obstacles",
+    "guess_from_path",
+    "guesses_from_paths",
+]
 
 #: Time profiles s(tau) of progress along the path, tau in [0, 1].
 TIMINGS = {
@@ -39,18 +45,22 @@ class Guess:
 
 def guess_from_path(X: np.ndarray, h: float, label: str) -> Guess:
     """Controls that drive the node positions ``X`` (2, N+1) with step ``h`` (s)."""
-    dX = np.diff(X, axis=1)
-    V = np.hypot(dX[0], dX[1]) / h
-    Theta = np.arctan2(dX[1], dX[0])
+    return guesses_from_paths(X[None], h, [label])[0]
+
+
+def guesses_from_paths(X: np.ndarray, h: float, labels: list[str]) -> list[Guess]:
+    """:func:`guess_from_path` of each of the paths ``X`` (k, 2, N+1), in one pass (a
+    multi-start search builds two dozen at every replan that needs one)."""
+    dX = np.diff(X, axis=-1)
+    V = np.hypot(dX[:, 0], dX[:, 1]) / h
+    Theta = np.arctan2(dX[:, 1], dX[:, 0])
     # Where the guess stands still its heading is arbitrary: borrow the next one.
     moving = V > 1e-9
-    if moving.any():
-        idx = np.where(moving, np.arange(V.size), -1)
-        idx = np.maximum.accumulate(idx)
-        first = np.argmax(moving)
-        idx[idx < 0] = first
-        Theta = Theta[idx]
-    return Guess(X=X, V=V, Theta=np.unwrap(Theta), label=label)
+    idx = np.maximum.accumulate(np.where(moving, np.arange(V.shape[1]), -1), axis=1)
+    idx = np.where(idx < 0, np.argmax(moving, axis=1)[:, None], idx)
+    Theta = np.where(moving.any(axis=1)[:, None], np.take_along_axis(Theta, idx, axis=1), Theta)
+    Theta = np.unwrap(Theta, axis=1)
+    return [Guess(X=X[j], V=V[j], Theta=Theta[j], label=lab) for j, lab in enumerate(labels)]
 
 
 def _straight(data: ProblemData, tau: np.ndarray) -> np.ndarray:
@@ -133,13 +143,15 @@ def homotopy_guesses(
         for obs, tau_star, _, _ in around:
             base = data.start + chord * TIMINGS[timing](np.array([tau_star]))[0]
             laterals.append(float(np.dot(obs - base, normal)))
+        paths, labels = [], []
         for sides in itertools.product((1.0, -1.0), repeat=len(relevant)):
             X = straight
             for (_, _, clearance, bump), lateral, side in zip(around, laterals, sides):
                 # Go round the obstacle: its lateral position plus a clearance.
                 X = X + np.outer(normal, (lateral + side * clearance) * bump)
-            label = timing + "".join("L" if s > 0 else "R" for s in sides)
-            guesses.append(guess_from_path(X, h, label))
+            paths.append(X)
+            labels.append(timing + "".join("L" if s > 0 else "R" for s in sides))
+        guesses += guesses_from_paths(np.array(paths), h, labels) if paths else []
     if not relevant:
         guesses = [guess_from_path(_straight(data, TIMINGS["steady"](tau_nodes)), h, "steady")]
     rng = np.random.default_rng(seed)

@@ -9,7 +9,7 @@ uses), and fits every replan after the first plan by non-negative least squares:
 
     replan_time_s ~ u * newton_fgh_units + f * newton_f_units + k * newton_factorizations
                     + h * newton_held + a * ipopt_iterations + b * newton_solves
-                    + c * ipopt_solves + d * replans
+                    + c * ipopt_solves + e * batches + g * guesses + d * replans
 
 (what Newton's method evaluated, :class:`pursuit_ocp.solvers.work.Evaluations`: its
 evaluations priced by their size, :func:`pursuit_ocp.solvers.work.prices`), with ``d`` the
@@ -57,6 +57,8 @@ KEYS = (
     "ipopt_iterations",
     "newton_solves",
     "ipopt_solves",
+    "batches",
+    "guesses",
     "replans",
 )
 NAMES = (
@@ -67,6 +69,8 @@ NAMES = (
     "IPOPT_ITERATION_UNITS",
     "NEWTON_SOLVE_UNITS",
     "IPOPT_SOLVE_UNITS",
+    "BATCH_UNITS",
+    "GUESS_UNITS",
     "REPLAN_UNITS",
 )
 
@@ -101,6 +105,8 @@ def module_units(row: dict[str, Any]) -> float:
         + bm.IPOPT_ITERATION_UNITS * row["ipopt_iterations"]
         + bm.NEWTON_SOLVE_UNITS * row["newton_solves"]
         + bm.IPOPT_SOLVE_UNITS * row["ipopt_solves"]
+        + bm.BATCH_UNITS * row["batches"]
+        + bm.GUESS_UNITS * row["guesses"]
         + bm.REPLAN_UNITS * row["replans"]
     )
 
@@ -154,12 +160,13 @@ def single_solve_line(rows: list[dict[str, Any]]) -> str:
     if not one:
         return "single-solve replans: none"
     outside = float(np.median([r["time"] - r["solve"] for r in one]))
-    unit = float(np.median([r["solve"] / (module_units(r) - bm.REPLAN_UNITS) for r in one]))
+    fixed = bm.REPLAN_UNITS + bm.BATCH_UNITS + bm.GUESS_UNITS  # outside the solve, charged
+    unit = float(np.median([r["solve"] / (module_units(r) - fixed) for r in one]))
     steps = np.median([r["newton_steps"] for r in one])
     return (
         f"single-solve replans: {len(one)} (steps p50 {steps:.0f}); outside the solve p50 "
         f"{outside * 1e3:.3f} ms, a unit in the solve p50 {unit * 1e6:.1f} us: "
-        f"REPLAN_UNITS = {outside / unit:.1f}"
+        f"REPLAN_UNITS + BATCH_UNITS + GUESS_UNITS = {outside / unit:.1f} (now {fixed:.1f})"
     )
 
 

@@ -100,8 +100,11 @@ def test_the_work_clock_makes_budgeted_missions_reproducible():
             + bm.IPOPT_ITERATION_UNITS * w["ipopt_iterations"]
             + bm.NEWTON_SOLVE_UNITS * w["newton_solves"]
             + bm.IPOPT_SOLVE_UNITS * w["ipopt_solves"]
+            + bm.BATCH_UNITS * w["batches"]
+            + bm.GUESS_UNITS * w["guesses"]
             + bm.REPLAN_UNITS * w["replans"]
         )
+        assert w["guesses"] >= w["newton_solves"] and w["batches"] > 0
         assert r["work_units"] == pytest.approx(units)
         # every step evaluates the derivatives at least once
         assert w["newton_fgh"] >= w["newton_steps"]
@@ -250,7 +253,8 @@ def test_a_failing_newton_start_leaves_the_rest_to_the_next_start():
     assert cut.success and cut.cost == second.cost == free.cost
     assert solved.iterations == second.iterations
     spent = failed.evaluations["units"] + solved.evaluations["units"]
-    assert budget.units == pytest.approx(2 * bm.NEWTON_SOLVE_UNITS + spent)
+    setup = bm.BATCH_UNITS + 2 * bm.GUESS_UNITS  # the batch of two guesses
+    assert budget.units == pytest.approx(2 * bm.NEWTON_SOLVE_UNITS + setup + spent)
     # with room for a failover it is made, as without a budget
     ample = Budget(
         (need + bm.NEWTON_SOLVE_UNITS + failed.evaluations["units"] + 20) * bm.UNIT_TIME_S, "work"
@@ -268,9 +272,10 @@ def test_a_replan_that_missed_its_deadline_is_retried_at_the_next_frame():
     captures = mission.measurements[("target", "")][0]
     latency, step = sc.robot.camera_latency, sc.robot.sim_step
     unconverged = {e.t for e in mission.log if e.kind == "unconverged"}
-    missed = [  # nothing adopted, or a plan not yet converged
+    missed = [  # nothing adopted, or a plan not yet converged (after the first plan, whose
+        # follow-up is the early replan at the second frame whatever it did)
         (r, nxt)
-        for r, nxt in zip(mission.replans, mission.replans[1:])
+        for r, nxt in zip(mission.replans[1:], mission.replans[2:])
         if r["deadline"] and (r["fallback"] or r["t"] in unconverged)
     ]
     assert missed, "the budget binds in this mission"
@@ -280,8 +285,8 @@ def test_a_replan_that_missed_its_deadline_is_retried_at_the_next_frame():
         delivered = min(c + latency for c in captures if c + latency > r["t"] + 1e-9)
         assert delivered - r["t"] < sc.controller.replan_period - 1e-9
         assert abs(nxt["t"] - delivered) <= step + 1e-9, (r["t"], nxt["t"])
-        assert nxt["t"] in retries
-    assert len(retries) == len(missed)
+    # a retry where the schedule had none (else the scheduled replan is on that frame)
+    assert retries and retries <= {nxt["t"] for _, nxt in missed}
 
 
 def starving(sc, need_budgets, start=2.0, stop=5.0):
@@ -370,7 +375,8 @@ def test_a_newton_solve_reports_its_evaluations_and_stops_at_its_work_limit():
 def test_a_replan_out_of_budget_adopts_a_feasible_iterate_and_is_retried():
     # Hard mission 7: the default budget stops several warm Newton solves before they
     # converge; their iterates are inside the domain, so they are adopted and retried.
-    mission = run_mission(scenario_from_dict(hard_mission_dict(7)))
+    scenario = scenario_from_dict(hard_mission_dict(7))
+    mission = run_mission(scenario)
     unconverged = {e.t for e in mission.log if e.kind == "unconverged"}
     retries = {e.t for e in mission.log if e.kind == "retry"}
     assert unconverged, "the budget stops a solve with a feasible iterate in this mission"
@@ -389,9 +395,12 @@ def test_a_replan_out_of_budget_adopts_a_feasible_iterate_and_is_retried():
         # ... it is slower than v_max and reaches the predicted target end
         assert max(plan["v"]) < r["v_max"]
         assert np.hypot(*(xy[:, -1] - r["target_end"])) < 1e-3
-        # and the next target frame replans again (unless it was the mission's last)
-        later = [q["t"] for q in mission.replans if q["t"] > t]
-        assert not later or later[0] in retries
+        # and the next target frame replans again (unless it was the mission's last; after
+        # the first plan the early replan waits for the second frame, whatever it did)
+        later = [q["t"] for q in mission.replans if q["t"] > t and t > mission.replans[0]["t"]]
+        frames = mission.measurements[("target", "")][0] + scenario.robot.camera_latency
+        after = frames[frames > t + 1e-9]
+        assert not later or abs(later[0] - after[0]) <= scenario.robot.sim_step + 1e-9
 
 
 def test_a_mission_that_flew_only_unconverged_plans_is_judged_by_what_it_flew():

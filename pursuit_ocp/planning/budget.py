@@ -54,6 +54,8 @@ __all__ = [
     "NEWTON_SOLVE_UNITS",
     "IPOPT_SOLVE_UNITS",
     "REPLAN_UNITS",
+    "BATCH_UNITS",
+    "GUESS_UNITS",
     "FAILOVER_ITERATIONS",
     "FAILOVER_CAP_ITERATIONS",
 ]
@@ -75,6 +77,8 @@ COUNTS = (
     "ipopt_solves",
     "ipopt_iterations",
     "failovers_skipped",
+    "batches",
+    "guesses",
 )
 #: The clocks a budget is measured on.
 CLOCKS = ("work", "wall")
@@ -99,12 +103,19 @@ IPOPT_ITERATION_UNITS = 5.5
 NEWTON_SOLVE_UNITS = 1.0
 #: Work units of an IPOPT solve's fixed cost; fitted 2.32.
 IPOPT_SOLVE_UNITS = 2.3
+#: Work units of a batch of starts' set-up (the reference samples of the predictions on
+#: the half-grid): about 0.5 ms with four obstacles.
+BATCH_UNITS = 1.2
+#: Work units of building one start's guess (homotopy detours, a warm shift and its
+#: controls): 3.5-4.5 ms for the 24 guesses of four obstacles, 0.34 ms a warm guess.
+#: Uncharged, a multi-start replan took 1.3-1.65x the wall time its units said.
+GUESS_UNITS = 0.4
 #: Work units of a replan's fixed cost (prediction, problem, acceptance check, the
 #: search's own bookkeeping): the median time outside the solver calls over the median
 #: time of a unit in the solve, 11.7 in two runs of ``budget_calibration.py --n 24
 #: --workers 1`` on 2026-12-24 (4.8 ms against 406-415 us; its single-solve line). The
 #: fixed cost is about half of a 10 ms replan budget.
-REPLAN_UNITS = 12.0
+REPLAN_UNITS = 12.0 - BATCH_UNITS - GUESS_UNITS  # less those replans' batch and warm guess
 #: IPOPT iterations a failover of a failed Newton start is given room for: the median of
 #: the failovers that converged in the replans after t = 0 of hard missions 0-99 without a
 #: budget (179 of 244; p90 60). Of 122 failovers that a 10 ms budget stopped sooner

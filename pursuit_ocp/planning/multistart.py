@@ -289,7 +289,8 @@ def _search(
         raws, built = solve_starts(data, guesses, nodes, **opts)
         build_time += built
         raws = coarse + raws
-        if not any(r.success and r.X.shape[1] == nodes + 1 for r in raws):
+        spent = budget is not None and budget.expired()
+        if not spent and not any(r.success and r.X.shape[1] == nodes + 1 for r in raws):
             guesses = homotopy_guesses(data, nodes, max_starts=max_starts)
             more, built = solve_starts(data, guesses, nodes, **opts)
             raws, build_time = raws + more, build_time + built

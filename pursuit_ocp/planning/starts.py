@@ -20,7 +20,7 @@ from ..model.problem import ProblemData
 from ..solvers.backends import get_transcription
 from ..solvers.base import DirectSolver, RawSolution
 from ..solvers.newton import CondensedNewton
-from .budget import Budget
+from .budget import BATCH_UNITS, GUESS_UNITS, Budget
 from .initial import Guess
 
 __all__ = ["solve_starts"]
@@ -78,6 +78,8 @@ def solve_starts(
     """
     batch = _Batch(data, nodes, safety_epsilon, tolerance, hard_margins, budget)
     raws: list[RawSolution] = []
+    if budget is not None:  # the guesses are built, the batch is set up: that is work too
+        budget.charge(BATCH_UNITS + GUESS_UNITS * len(guesses), batches=1, guesses=len(guesses))
     if primary == "newton":
         newton = cast(CondensedNewton, batch.solver("newton"))  # what 'newton' builds
         ref = newton.reference(data)

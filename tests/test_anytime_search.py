@@ -74,6 +74,19 @@ def test_the_first_plan_keeps_to_first_plan_budget():
     assert run_mission(ex3a(first_plan_budget=1.0)).replans[0]["cost"] == unbounded["cost"]
 
 
+def test_until_a_plan_is_adopted_every_replan_has_the_first_plans_budget():
+    # Hard mission 11: the first plan finds nothing in its budget and the robot holds at
+    # rest; the replan at the second frame is still a first plan (before, with 10 ms, no
+    # replan ever adopted one and the mission ended solver_failed, 6.8 m from the target).
+    mission = run_mission(scenario_from_dict(hard_mission_dict(11)))
+    first, second, third = mission.replans[:3]
+    assert first["fallback"] and first["deadline"]  # nothing adopted at t = 0
+    assert first["budget_s"] == second["budget_s"] == 0.125
+    assert not second["fallback"]  # adopted: from here on the replan budget
+    assert third["budget_s"] == 0.010
+    assert mission.outcome == "ok"
+
+
 @pytest.mark.parametrize("value", [0, -0.1, "soon"])
 def test_a_bad_first_plan_budget_is_a_one_line_error(value):
     with pytest.raises(ScenarioError, match=r"controller\.first_plan_budget: expected"):

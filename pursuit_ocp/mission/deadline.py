@@ -42,9 +42,10 @@ def replan_budget(
     scenario: Scenario, first: bool, started: float, clock: str, starved: int = 0
 ) -> Optional[Budget]:
     """The budget on ``clock`` (``work`` or ``wall``) of a replan that started at ``started``
-    (``time.perf_counter()``, before the prediction): ``replan_budget``, or for the
-    mission's ``first`` plan ``controller.first_plan_budget`` in work units whatever
-    ``clock`` is (None: that one is null). On the work clock the replan's fixed cost
+    (``time.perf_counter()``, before the prediction): ``replan_budget``, or for a
+    ``first`` plan (none adopted yet: the robot holds at rest)
+    ``controller.first_plan_budget`` in work units whatever ``clock`` is (None: that one
+    is null). On the work clock the replan's fixed cost
     (prediction, problem, checks) is charged.
 
     ``starved`` replans in a row before this one ran out of their deadline and adopted

@@ -190,7 +190,8 @@ class Replanner:
         ``started`` is ``time.perf_counter()`` when the replan began (before the
         prediction; default: now): the budget and ``replan_time_s`` count from it."""
         started = time.perf_counter() if started is None else started
-        budget = replan_budget(self.scenario, not self._replans, started, self.clock, self._starved)
+        # Until a plan is adopted the robot holds at rest: each plan is still its first.
+        budget = replan_budget(self.scenario, not self.plans, started, self.clock, self._starved)
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario

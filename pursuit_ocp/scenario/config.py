@@ -232,7 +232,8 @@ class ControllerConfig:
         checks; build time excluded): a replan that cannot finish in time keeps the
         previous plan and is logged ``deadline``. None: no deadline.
     first_plan_budget : float or None
-        Deadline of the mission's first plan, s, in work units on every ``budget_clock``
+        Deadline of the mission's first plan, and of every replan until a plan is adopted
+        (the robot holds at rest until then), s, in work units on every ``budget_clock``
         (the robot is at rest while it is made: the budget bounds the search, the same on
         every machine): its multi-start search is anytime and returns the best plan
         found in time, or none (the robot holds its position until a replan succeeds).

@@ -124,10 +124,11 @@ def horner(s: FloatArray, coef: FloatArray) -> FloatArray:
     (n,): shape (n, d). ``numpy.polynomial.polynomial.polyval(s, coef).T`` computed in
     the same order (the same values, bit for bit), without its argument handling."""
     c = coef[:, :, None]  # (k, d, 1)
-    out = c[-1] + s * 0.0
+    out: FloatArray = c[-1] + s * 0.0
     for i in range(2, c.shape[0] + 1):
         out = c[-i] + out * s
-    return out.T
+    transposed: FloatArray = out.T
+    return transposed
 
 
 #: How many answers a :class:`Prediction` remembers.

@@ -58,7 +58,8 @@ def guesses_from_paths(X: np.ndarray, h: float, labels: list[str]) -> list[Guess
     moving = V > 1e-9
     idx = np.maximum.accumulate(np.where(moving, np.arange(V.shape[1]), -1), axis=1)
     idx = np.where(idx < 0, np.argmax(moving, axis=1)[:, None], idx)
-    Theta = np.where(moving.any(axis=1)[:, None], np.take_along_axis(Theta, idx, axis=1), Theta)
+    any_moving = np.any(moving, axis=1, keepdims=True)
+    Theta = np.where(any_moving, np.take_along_axis(Theta, idx, axis=1), Theta)
     Theta = np.unwrap(Theta, axis=1)
     return [Guess(X=X[j], V=V[j], Theta=Theta[j], label=lab) for j, lab in enumerate(labels)]
 

@@ -3,8 +3,9 @@ call that keeps to it.
 
 * :func:`replan_budget` -- the :class:`~pursuit_ocp.planning.budget.Budget` of one
   replan, or None: the first plan of a mission (made at the start, before the robot
-  moves) has ``controller.first_plan_budget`` (None: only ``solver.max_time``); every
-  replan after it ``replan_budget``.
+  moves), and every replan until a plan is adopted (the robot holds at rest), has
+  ``controller.first_plan_budget`` (None: only ``solver.max_time``); every replan after
+  that ``replan_budget``.
 * :class:`PlannerCall` -- calls the planner with the budget when it takes one; on the
   wall clock it also waits at most the budget (plus :data:`GRACE_S`) for the answer,
   so a planner that ignores the budget cannot hold up the loop: its late plan is

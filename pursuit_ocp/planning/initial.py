@@ -131,7 +131,7 @@ def homotopy_guesses(
     # it is at its closest approach, and the shape of the detour round it.
     around = []
     for i, _, t_star in relevant:
-        obs = data.obstacle_positions(np.array([t_star]))[i, 0]
+        obs = np.asarray(data.obstacles[i](np.array([t_star])))[0]  # this one's, not all
         tau_star = (t_star - data.t0) / span
         width = max(0.18, 2.5 * data.margins[i] / max(data.v_max, 1e-6) / span)
         bump = np.exp(-0.5 * ((tau_nodes - tau_star) / width) ** 2)
@@ -152,7 +152,7 @@ def homotopy_guesses(
                 X = X + np.outer(normal, (lateral + side * clearance) * bump)
             paths.append(X)
             labels.append(timing + "".join("L" if s > 0 else "R" for s in sides))
-        guesses += guesses_from_paths(np.array(paths), h, labels) if paths else []
+        guesses += guesses_from_paths(np.array(paths), h, labels)  # product() yields >= 1
     if not relevant:
         guesses = [guess_from_path(_straight(data, TIMINGS["steady"](tau_nodes)), h, "steady")]
     rng = np.random.default_rng(seed)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from .checks import fields_schema
 from .laws import law_schema
-from .loader import SCENARIO_KEYS
+from .key_tables import SCENARIO_KEYS
 
 __all__ = ["SCHEMA_ID", "scenario_schema"]
 

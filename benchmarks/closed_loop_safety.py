@@ -71,6 +71,8 @@ OFF = {
     "intent_selection": ("controller", "intent_selection", False),
     "calibrate_spread": ("controller", "calibrate_spread", False),
     "commitment": ("controller", "commitment", None),
+    "lead_in_frames": ("controller", "lead_in_frames", 0),
+    "halt_hypothesis": ("controller", "halt_hypothesis", False),
 }
 
 

@@ -78,7 +78,10 @@ def test_until_a_plan_is_adopted_every_replan_has_the_first_plans_budget():
     # Hard mission 11: the first plan finds nothing in its budget and the robot holds at
     # rest; the replan at the second frame is still a first plan (before, with 10 ms, no
     # replan ever adopted one and the mission ended solver_failed, 6.8 m from the target).
-    mission = run_mission(scenario_from_dict(hard_mission_dict(11)))
+    # (Blind, as it was found: with the lead-in frames its first plan is found in time.)
+    raw = hard_mission_dict(11)
+    raw["controller"]["lead_in_frames"] = 0
+    mission = run_mission(scenario_from_dict(raw))
     first, second, third = mission.replans[:3]
     assert first["fallback"] and first["deadline"]  # nothing adopted at t = 0
     assert first["budget_s"] == second["budget_s"] == 0.125

@@ -147,6 +147,49 @@ def test_camera_delivers_the_first_frame_at_zero_then_after_the_latency():
     np.testing.assert_array_equal(camera.last_target, m.position)
 
 
+def test_lead_in_frames_carry_the_initial_velocity_and_leave_later_draws_alone():
+    # an arc: before t = 0 the camera sees it at its initial velocity p(0) + v(0) t
+    from pursuit_ocp.scenario.motion import Arc
+
+    law = Arc(start=(1.0, 2.0), speed=0.8, heading=0.6, turn_rate=0.5)
+    objects = [("target", "", law), ("obstacle", "o", Static(start=(3.0, 0.0)))]
+    plain, early = (
+        SimulatedCamera(
+            objects, period=0.4, std=0.02, latency=0.1, rng=np.random.default_rng(5), lead_in=k
+        )
+        for k in (0, 3)
+    )
+    first = early.take(0.0)
+    assert [m.t for m in first if m.kind == "target"] == pytest.approx([-1.2, -0.8, -0.4, 0.0])
+    v0 = 0.8 * np.array([math.cos(0.6), math.sin(0.6)])
+    for m in first[:-2]:
+        truth = (np.array([1.0, 2.0]) + v0 * m.t) if m.kind == "target" else np.array([3.0, 0.0])
+        assert np.hypot(*(m.position - truth)) < 5 * 0.02
+    # the frames from t = 0 on are the same draws as without the lead-in
+    for t in (0.0, 0.5, 0.9, 1.3):
+        a = plain.take(t)
+        b = early.take(t) if t > 0 else first[-2:]
+        assert [m.t for m in a] == [m.t for m in b]
+        for m, n in zip(a, b):
+            np.testing.assert_array_equal(m.position, n.position)
+
+
+def test_with_lead_in_frames_the_first_plan_knows_the_velocities():
+    blind = small(controller={"mode": "shrinking", "lead_in_frames": 0})
+    seen, unseen = run_mission(small()), run_mission(blind)
+    assert small().controller.lead_in_frames == 3  # the default
+    # the target moves at (0, 0.2) m/s from (4, 2): at T_int = 5 s it is at (4, 3)
+    truth = np.array([4.0, 3.0])
+    assert np.hypot(*(np.array(seen.replans[0]["target_end"]) - truth)) < 0.1
+    assert np.hypot(*(np.array(unseen.replans[0]["target_end"]) - truth)) > 0.9
+    times, _ = seen.measurements[("target", "")]
+    assert times[:4] == pytest.approx([-1.2, -0.8, -0.4, 0.0])
+    # both replan early on the first new frame (captured at 0.4 s, delivered 0.1 s later)
+    for r in (seen, unseen):
+        assert [e.t for e in r.log if e.kind == "early-replan"] == pytest.approx([0.5])
+    assert seen.outcome == "ok"
+
+
 def test_pid_tracks_a_straight_reference():
     cfg = RobotConfig(seed=1)
     robot = SimulatedUnicycle((0.0, 0.3), 0.5, cfg, Static())
@@ -411,9 +454,17 @@ def test_ex3c_intercepts_with_one_replan_per_update_period():
     def first_after(t):  # replans follow the frames: the first one at or after t applies it
         return next(r for r in mission.replans if r["t"] >= t - 1e-9)
 
-    assert first_after(2.4)["v_max"] == 1.0 and first_after(9.6)["v_max"] == 1.8
+    def scheduled(t, v):  # the schedule's v_max, raised by speed_relief after k fallbacks in a row
+        k, replans = 0, mission.replans
+        i = replans.index(first_after(t))
+        while i - 1 - k >= 0 and replans[i - 1 - k]["fallback"]:
+            k += 1
+        return v + (0.999 * sc.robot.max_speed - v) * (1 - 2.0**-k) if v < 1.8 else v
+
+    assert first_after(2.4)["v_max"] == pytest.approx(scheduled(2.4, 1.0), abs=1e-4)
+    assert first_after(9.6)["v_max"] == 1.8
     assert first_after(9.6)["w_b"] == {"static-then-arc": 2.0, "accelerating": 0.2}
-    assert first_after(6.4)["v_max"] == 0.5
+    assert first_after(6.4)["v_max"] == pytest.approx(scheduled(6.4, 0.5), abs=1e-4)
     assert_commands_sane(mission)
 
 

@@ -407,8 +407,11 @@ def test_a_mission_that_flew_only_unconverged_plans_is_judged_by_what_it_flew():
     # Hard mission 512: the default budget cuts every warm start a few steps short of
     # convergence, and each replan adopts its feasible iterate. A plan was produced at
     # every replan (the contract's solver_failed is "no plan could be produced"), so the
-    # outcome is the executed path's, recomputed here from the motion laws.
-    sc = scenario_from_dict(hard_mission_dict(512))
+    # outcome is the executed path's, recomputed here from the motion laws. (Blind, as it
+    # was found: with the lead-in frames its first plan converges.)
+    raw = hard_mission_dict(512)
+    raw["controller"]["lead_in_frames"] = 0
+    sc = scenario_from_dict(raw)
     mission = run_mission(sc)
     assert mission.plans and mission.plan is None  # flown, none converged
     assert all(r["deadline"] for r in mission.replans)

@@ -57,3 +57,33 @@ def test_the_robot_stops_short_of_a_static_margin_it_drives_at():
         least = min(least, math.hypot(state[0] - center[0], state[1] - center[1]) - margin)
     assert least >= 0.0
     assert state[0] > 0.5  # it went as far as it safely could, not stopping at once
+
+
+@pytest.mark.parametrize("halts", [False, True])
+def test_an_obstacle_that_halts_between_frames_is_kept_clear_of_with_the_halt_hypothesis(halts):
+    # an obstacle seen crossing the robot's lane at 1 m/s (x = 2, y = -0.4, -0.2, 0 at
+    # t = -0.4, -0.2, 0) stops unseen at t = 0.05, on the lane: the prediction carries it
+    # on up and out of the way; the truth stands at (2, 0.05) until the frame at 0.4 s is
+    # delivered at 0.5 s, when the robot, at 1.5 m/s from x = 0.9, is 0.25 m from its margin
+    from pursuit_ocp.mission.intent import predict
+    from pursuit_ocp.scenario.config import IntentConfig
+
+    margin, intent = 0.3, IntentConfig(method="least-squares", degree=1, window=4)
+    times = [-0.4, -0.2, 0.0]
+    seen = predict(times, [(2.0, -0.4), (2.0, -0.2), (2.0, 0.0)], intent)
+    halted = predict(times + [0.4], [(2.0, -0.4), (2.0, -0.2), (2.0, 0.0), (2.0, 0.05)], intent)
+    truth = np.array([2.0, 0.05])  # from t = 0.05 on
+    sl = SafetyLayer(V_LIM, W_LIM, A_LIM, lookahead=1.0, risk=None, halts=halts)
+    state, least = (0.9, 0.0, 0.0, V_LIM), np.inf
+    for k in range(40):
+        t = k * DT
+        late = t >= 0.5 - 1e-9  # the frame of 0.4 s is delivered 0.1 s late
+        prediction, newest = (halted, (2.0, 0.05)) if late else (seen, (2.0, 0.0))
+        verdict = sl.check(t, state, (V_LIM, 0.0), [prediction], [margin], [None], seen=[newest])
+        state = step(state, verdict.command)
+        if t + DT >= 0.05:
+            least = min(least, math.hypot(state[0] - truth[0], state[1] - truth[1]) - margin)
+    if halts:
+        assert least >= -1e-3
+    else:  # on the prediction alone it finds out too late: braking needs 0.375 m
+        assert least < -0.05

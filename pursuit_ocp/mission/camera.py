@@ -9,9 +9,18 @@ own). It captures the target and every obstacle at ``t = 0, T_s, 2 T_s, ...``
 except the first frame, which the mission waits for: it is captured when the
 camera is made and delivered at t = 0.
 
+With ``lead_in`` k > 0 the camera has also been watching before the mission
+(``controller.lead_in_frames``): frames captured at ``-k T_s, ..., -T_s`` are
+delivered at t = 0 with the first, so the first plan knows each object's
+velocity (the paper's intent is "extrapolating the navigation history"; a robot
+does not start a pursuit blind). Before t = 0 an object is taken to move at its
+initial velocity, ``p(t) = p(0) + v(0) t`` (the motion laws are defined from
+t = 0). Their noise comes from a generator spawned from ``rng``, so the draws
+of the frames from t = 0 on are the same whatever ``lead_in``.
+
 API (times in s, positions in m)::
 
-    camera = SimulatedCamera(objects, period=T_s, std=sigma, latency=L, rng=rng)
+    camera = SimulatedCamera(objects, period=T_s, std=sigma, latency=L, rng=rng, lead_in=k)
     camera = SimulatedCamera.from_scenario(scenario, rng=None)   # rng: seed robot.seed
     camera.capture_until(t)      # capture every frame due by t (draws noise from rng)
     camera.deliver(t)            # -> [Measurement, ...] delivered by t, oldest first
@@ -57,6 +66,8 @@ class SimulatedCamera:
         Delay from capture to delivery, s (not for the first frame).
     rng : numpy.random.Generator
         Source of the noise; may be shared with the robot.
+    lead_in : int
+        Frames captured before t = 0, at ``-lead_in T_s, ..., -T_s``, delivered at t = 0.
 
     Attributes
     ----------
@@ -72,6 +83,7 @@ class SimulatedCamera:
         std: float,
         latency: float,
         rng: np.random.Generator,
+        lead_in: int = 0,
     ):
         self._objects = list(objects)
         self._period, self._std, self._latency = float(period), std, latency
@@ -79,6 +91,8 @@ class SimulatedCamera:
         self._n_captured = 0
         self._pending: deque = deque()  # (delivery time, Measurement)
         self.last_target: Optional[np.ndarray] = None
+        if lead_in > 0:
+            self._lead_in(int(lead_in), rng.spawn(1)[0])
         self._capture(0.0, delivery=0.0)  # the first frame: the mission waits for it
 
     @classmethod
@@ -86,8 +100,8 @@ class SimulatedCamera:
         cls, scenario: Scenario, rng: Optional[np.random.Generator] = None
     ) -> "SimulatedCamera":
         """The camera of a scenario: its target and obstacles, ``controller.sample_period``,
-        ``robot.camera_std`` and ``robot.camera_latency``; ``rng`` defaults to a generator
-        seeded with ``robot.seed``."""
+        ``robot.camera_std``, ``robot.camera_latency`` and ``controller.lead_in_frames``;
+        ``rng`` defaults to a generator seeded with ``robot.seed``."""
         cfg = scenario.robot
         objects = [("target", "", scenario.target.motion)] + [
             ("obstacle", o.name, o.motion) for o in scenario.obstacles
@@ -99,6 +113,7 @@ class SimulatedCamera:
             std=cfg.camera_std,
             latency=cfg.camera_latency,
             rng=rng,
+            lead_in=scenario.controller.lead_in_frames,
         )
 
     def capture_until(self, t: float) -> None:
@@ -121,6 +136,15 @@ class SimulatedCamera:
         """:meth:`capture_until` then :meth:`deliver` at ``t`` s."""
         self.capture_until(t)
         return self.deliver(t)
+
+    def _lead_in(self, frames: int, rng: np.random.Generator) -> None:
+        """The frames before t = 0, each object at its initial velocity then."""
+        for j in range(frames, 0, -1):
+            tc = -j * self._period
+            for kind, name, law in self._objects:
+                noise = self._std * rng.standard_normal(2)
+                at = law.position(0.0) + law.velocity_at(0.0) * tc
+                self._pending.append((0.0, Measurement(tc, kind, name, at + noise)))
 
     def _capture(self, tc: float, delivery: float) -> None:
         for kind, name, law in self._objects:

@@ -23,7 +23,7 @@ LOG_KINDS: dict[str, str] = {
     "skipped": "a replan was not attempted (the predicted target end is out of reach)",
     "adjust": "a setting of this replan's problem was adjusted (speed barrier, terminal point)",
     "rules": "an encounter rule's decision (controller.adaptive_rules)",
-    "early-replan": "the extra replan at the second camera frame",
+    "early-replan": "the extra replan at the first camera frame after the first plan's",
     "final": "too little horizon left to replan: the last plan is followed to the end",
     "stale": "an object has had no new measurement for longer than controller.stale_after",
     "seen-again": "a stale object was measured again",

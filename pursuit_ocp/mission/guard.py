@@ -76,6 +76,7 @@ class SafeCommands:
             scenario.robot.max_acceleration,
             ctl.safety_lookahead,
             ctl.risk,
+            halts=ctl.halt_hypothesis,
         )
         self._speed = 0.0
         self._since: Optional[float] = None
@@ -98,6 +99,7 @@ class SafeCommands:
             [o.margin + sc.controller.margin_inflation for o in used],
             self.foresight.spreads(only=active),
             [o.name for o in used],
+            [self.history.last_position("obstacle", o.name) for o in used],
         )
         state = (*self.robot.pose(), self._speed)
         sent = self._send(t, state, verdict)

@@ -54,6 +54,11 @@ class MeasurementHistory:
         h = self._series[(kind, name)]
         return h[-1][0] if h else float("-inf")
 
+    def last_position(self, kind: str, name: str = "") -> Optional[FloatArray]:
+        """The newest measured position of one object, shape (2,), m (None if none)."""
+        h = self._series[(kind, name)]
+        return np.asarray(h[-1][1], dtype=float) if h else None
+
     def series(self, kind: str, name: str = "") -> tuple[FloatArray, FloatArray]:
         """``(times (k,), positions (k, 2))`` of one object's measurements, s and m."""
         h = self._series[(kind, name)]

@@ -6,8 +6,9 @@
 1. At ``t = 0, T_u, 2 T_u, ...`` (``T_u = replan_period``) the target and
    every obstacle are predicted from the camera measurements delivered so
    far (:mod:`pursuit_ocp.mission.intent`; at t = 0 there is one measurement each,
-   so the prediction is static -- no velocity is assumed; with
-   ``early_replan`` one extra replan is made as soon as the second frame is
+   so the prediction is static -- no velocity is assumed -- unless
+   ``controller.lead_in_frames`` were captured before t = 0; with
+   ``early_replan`` one extra replan is made as soon as the next frame is
    delivered, the first moment a velocity can be estimated), and the problem
    from the robot's pose estimate to the predicted target at T_int is
    solved. The first plan uses the planner's multi-start search; later ones
@@ -251,14 +252,14 @@ class _Mission:
     def replan_if_due(self, t: float, next_replan: float) -> float:
         """Replan when it is time (or early, at the second frame); the next replan time."""
         ctl = self.ctl
-        early = (
+        early = (  # the first frame since the first plan's is in
             ctl.early_replan
             and self.replanner.count == 1
             and t < next_replan - _EPS
-            and self.history.count(*TARGET) >= 2
+            and self.history.count(*TARGET) > self._frames_planned
         )
-        if early:  # the first velocity estimate is available
-            self.note(t, Note("early-replan", "second camera frame in: early replan"))
+        if early:  # a velocity estimate (or a better one), and the schedule meets the frames
+            self.note(t, Note("early-replan", "first new camera frame in: early replan"))
             self.replan(t)
             if ctl.terminal_replans:  # the schedule follows the frames from here on
                 next_replan = t + ctl.replan_period

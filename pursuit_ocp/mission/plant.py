@@ -58,6 +58,8 @@ class SimulatedUnicycle(Robot):
     obstacles : sequence of (name, MotionLaw)
     sample_period : float
         Camera period, s.
+    lead_in_frames : int
+        Camera frames before t = 0 (:class:`~pursuit_ocp.mission.camera.SimulatedCamera`).
 
     Attributes
     ----------
@@ -73,6 +75,7 @@ class SimulatedUnicycle(Robot):
         target: MotionLaw,
         obstacles: Sequence[tuple[str, MotionLaw]] = (),
         sample_period: float = 0.4,
+        lead_in_frames: int = 0,
     ):
         self.config = config
         self.max_speed = float(config.max_speed)
@@ -90,6 +93,7 @@ class SimulatedUnicycle(Robot):
             std=config.camera_std,
             latency=config.camera_latency,
             rng=self._rng,
+            lead_in=lead_in_frames,
         )
 
     @classmethod
@@ -102,6 +106,7 @@ class SimulatedUnicycle(Robot):
             scenario.target.motion,
             [(o.name, o.motion) for o in scenario.obstacles],
             sample_period=scenario.controller.sample_period,
+            lead_in_frames=scenario.controller.lead_in_frames,
         )
 
     # -- Robot interface ----------------------------------------------------

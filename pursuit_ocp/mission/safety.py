@@ -12,6 +12,14 @@ up to ``controller.safety_lookahead`` -- or, when the robot already is inside
 discrete-time, sampled form of a control-barrier-function filter whose safe
 set is "a backup exists" (the invariant set of the backups).
 
+With ``halts`` (``controller.halt_hypothesis``) each moving obstacle also
+has a second hypothesis: it may have stopped since its newest measurement, so it
+stands somewhere on the predicted stretch between that capture time and now (a
+segment, inflated by the margin of now) -- the
+camera cannot show a halt before its next frame, and a robot passing behind an
+obstacle on the prediction alone would drive into one that stopped. ``h`` is the
+least clearance to both hypotheses.
+
 A safe tracked command passes unchanged. Otherwise the layer takes the safe
 command nearest to it (scaled distance in ``v`` and ``omega``) from a grid of
 candidates; if none is safe, the nearest that keeps the margins inflated by half the
@@ -32,6 +40,7 @@ from dataclasses import dataclass
 from typing import Optional, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from ..model.solution import FloatArray, Trajectory
 from .intent import Prediction
@@ -102,6 +111,9 @@ class SafetyLayer:
     risk : float or None
         Margins are inflated by the ``1 - risk`` chance radius of each obstacle's
         predicted position (None: not inflated).
+    halts : bool
+        Also keep clear of where each obstacle stands if it stopped since its newest
+        measurement (see the module).
     """
 
     def __init__(
@@ -111,9 +123,10 @@ class SafetyLayer:
         max_acceleration: float,
         lookahead: float,
         risk: Optional[float],
+        halts: bool = False,
     ):
         self.v_lim, self.w_lim, self.a_lim = max_speed, max_turn_rate, max_acceleration
-        self.risk = risk
+        self.risk, self.halts = risk, halts
         steps = max(int(round(lookahead / SUBSTEP)), 1)
         self.tau = SUBSTEP * np.arange(1, steps + 1)  # (J,)
         bv, bw = np.meshgrid(BACKUP_SPEEDS, BACKUP_TURNS, indexing="ij")
@@ -142,6 +155,7 @@ class SafetyLayer:
         margins: Sequence[float],
         spreads: Sequence[Optional[Spread]],
         names: Sequence[str] = (),
+        seen: Optional[Sequence[Optional[npt.ArrayLike]]] = None,
     ) -> Verdict:
         """The command to apply at ``t`` from ``state = (x, y, theta, v)`` (see the module).
 
@@ -161,6 +175,9 @@ class SafetyLayer:
             Their position uncertainty (None: exact).
         names : sequence of str
             Their names, for the verdict.
+        seen : sequence of (x, y) or None, optional
+            Their newest measured positions, m: where the halt hypothesis starts (None,
+            or a None entry: the prediction at its newest sample).
 
         Returns
         -------
@@ -171,12 +188,14 @@ class SafetyLayer:
         times = t + np.concatenate([[0.0], self.tau])
         obs = np.stack([np.asarray(o(times)) for o in obstacles])  # (m, J+1, 2)
         wall = self.margins(times, margins, spreads)  # (m, J+1)
-        gap0 = np.hypot(*(np.asarray(state[:2]) - obs[:, 0]).T) - wall[:, 0]
-        h0, nearest = float(np.min(gap0)), int(np.argmin(gap0))
+        halts = self._halts(t, obstacles, obs[:, 0], seen)
+        here = np.asarray(state[:2], dtype=float).reshape(1, 1, 2)
+        gap0 = _gaps(here, obs[:, :1], wall[:, :1], halts, wall[:, 0])[0]
+        h0, nearest = float(np.min(gap0)), int(np.argmin(gap0)) % len(obstacles)
         floor = min(0.0, h0) - 1e-9
         name = names[nearest] if nearest < len(names) else ""
         worst, which = self._best_backup(
-            state, np.array([command], dtype=float), obs[:, 1:], wall[:, 1:]
+            state, np.array([command], dtype=float), obs[:, 1:], wall, halts
         )
         if worst[0] >= floor:
             return Verdict(tuple(command), False, h0, float(worst[0]), name, int(which[0]))  # type: ignore[arg-type]
@@ -188,9 +207,9 @@ class SafetyLayer:
         nominal = np.asarray(margins, dtype=float)[:, None]
         for share in RELAXATION:
             walls = nominal + share * (wall - nominal)
-            gap = np.hypot(*(np.asarray(state[:2]) - obs[:, 0]).T) - walls[:, 0]
+            gap = _gaps(here, obs[:, :1], walls[:, :1], halts, walls[:, 0])[0]
             floor = min(0.0, float(np.min(gap))) - 1e-9
-            scores, which = self._best_backup(state, self._candidates, obs[:, 1:], walls[:, 1:])
+            scores, which = self._best_backup(state, self._candidates, obs[:, 1:], walls, halts)
             safe = scores >= floor
             if np.any(safe):
                 k = int(np.argmin(np.where(safe, dist, np.inf)))
@@ -249,11 +268,36 @@ class SafetyLayer:
         a = np.array(rows)
         return Trajectory(t=a[:, 0], x=a[:, 1], y=a[:, 2], v=a[:, 3], theta=a[:, 4])
 
+    def _halts(
+        self,
+        t: float,
+        obstacles: Sequence[Prediction],
+        now: FloatArray,
+        seen: Optional[Sequence[Optional[npt.ArrayLike]]],
+    ) -> Optional[FloatArray]:
+        """The stretches an obstacle that stopped unseen stands on, shape (m, 2, 2): from
+        where it was last seen to the prediction now ``now`` (m, 2); None without
+        ``halts``."""
+        if not self.halts:
+            return None
+        seen = [None] * len(obstacles) if seen is None else list(seen)
+        then = [
+            np.asarray(o(np.array([min(o.t_last, t)])))[0] if p is None else np.asarray(p)
+            for o, p in zip(obstacles, seen)
+        ]
+        return np.stack([np.stack(then), now], axis=1)
+
     def _best_backup(
-        self, state: Sequence[float], commands: FloatArray, obs: FloatArray, wall: FloatArray
+        self,
+        state: Sequence[float],
+        commands: FloatArray,
+        obs: FloatArray,
+        wall: FloatArray,
+        halts: Optional[FloatArray] = None,
     ) -> tuple[FloatArray, FloatArray]:
         """For each command (K, 2): the least ``h`` over the lookahead of its best backup,
-        and that backup's index."""
+        and that backup's index. ``obs`` (m, J, 2) on the look-ahead, ``wall`` (m, J+1)
+        from now."""
         K, B = commands.shape[0], self._backup[0].size
         held = (self.tau <= COMMIT + 1e-9)[None, None, :]  # the command, then a backup
         v_cmd = np.where(held, commands[:, 0, None, None], self._backup[0][None, :, None])
@@ -269,7 +313,30 @@ class SafetyLayer:
             y = y + 0.5 * (v + v_new) * SUBSTEP * np.sin(th_mid)
             th, v = th + w_cmd[:, :, j] * SUBSTEP, v_new
             xs[:, :, j], ys[:, :, j] = x, y
-        dx = xs[None] - obs[:, None, None, :, 0]  # (m, K, B, J)
-        dy = ys[None] - obs[:, None, None, :, 1]
-        h = np.min(np.hypot(dx, dy) - wall[:, None, None, :], axis=(0, 3))  # (K, B)
+        points = np.stack([xs, ys], axis=-1).reshape(-1, self.tau.size, 2)  # (K B, J, 2)
+        h = np.min(_gaps(points, obs, wall[:, 1:], halts, wall[:, 0]), axis=1).reshape(K, B)
         return np.max(h, axis=1), np.argmax(h, axis=1)
+
+
+def _gaps(
+    points: FloatArray,
+    obs: FloatArray,
+    wall: FloatArray,
+    halts: Optional[FloatArray],
+    halt_wall: FloatArray,
+) -> FloatArray:
+    """Clearances of rollouts ``points`` (R, J, 2) to obstacles ``obs`` (m, J, 2) with
+    margins ``wall`` (m, J), and to the ``halts`` stretches (m, 2, 2) with margins
+    ``halt_wall`` (m,): shape (R, m J) without halts, (R, 2 m J) with them, m."""
+    dx = points[:, None, :, 0] - obs[None, :, :, 0]  # (R, m, J)
+    dy = points[:, None, :, 1] - obs[None, :, :, 1]
+    gaps = np.hypot(dx, dy) - wall[None]
+    if halts is None:
+        return gaps.reshape(points.shape[0], -1)
+    a, ab = halts[:, 0], halts[:, 1] - halts[:, 0]  # (m, 2)
+    length2 = np.maximum(np.sum(ab**2, axis=1), 1e-12)
+    rel = points[:, None, :, :] - a[None, :, None, :]  # (R, m, J, 2)
+    share = np.clip(np.einsum("rmjk,mk->rmj", rel, ab) / length2[None, :, None], 0.0, 1.0)
+    off = rel - share[..., None] * ab[None, :, None, :]
+    stopped = np.hypot(off[..., 0], off[..., 1]) - halt_wall[None, :, None]
+    return np.concatenate([gaps, stopped], axis=1).reshape(points.shape[0], -1)

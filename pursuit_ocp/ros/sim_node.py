@@ -14,7 +14,8 @@
 * the world is held still until the first ``cmd_vel``: until then the first
   frame (the t = 0 positions, stamped with the time it was taken) is
   republished every ``sample_period``, and the log's ``t_mission`` is -1. That
-  first command is mission time 0;
+  first command is mission time 0. A world held still has no motion to show
+  before it: the camera's ``controller.lead_in_frames`` are not published;
 * watchdog: with no ``cmd_vel`` for ``robot.watchdog_timeout`` s the robot
   ramps to a stop at ``robot.stop_deceleration`` (turn rate 0) and stays at rest
   until a command arrives. A non-finite command is dropped and counted.
@@ -70,7 +71,9 @@ class RosRobotSim:
         self.clock, self.wall_clock = clock, wall_clock
         self.plant = BrakingUnicycle.from_scenario(scenario)
         self.plant.brake_deceleration = self.cfg.stop_deceleration
-        self.still = self.plant.measurements()  # the first frame, delivered at t = 0
+        # the first frame, delivered at t = 0 (the world held still before the mission has
+        # no motion to show: no controller.lead_in_frames here)
+        self.still = [m for m in self.plant.measurements() if m.t >= 0.0]
         self._still_wall = wall_clock()
         self.mode = Mode.IDLE
         self.log = RobotLogBook()

@@ -76,8 +76,9 @@ class ControllerConfig:
     adaptive_rules : bool
         Adapt v_max and w_b to each obstacle's predicted encounter (paper Sec. 5.2).
     early_replan : bool
-        One extra replan as soon as the second camera frame is delivered (the
-        first prediction with a velocity), instead of waiting for ``replan_period``.
+        One extra replan as soon as the first camera frame after the first plan's is
+        delivered (without ``lead_in_frames`` the first prediction with a velocity), instead
+        of waiting for ``replan_period``: the schedule then meets the frame deliveries.
     replan_max_starts : int
         Starts of the multi-start search tried when a warm-started replan fails.
     min_horizon : float
@@ -104,10 +105,10 @@ class ControllerConfig:
         (the robot is at rest while it is made: the budget bounds the search, the same on
         every machine): its multi-start search is anytime and returns the best plan
         found in time, or none (the robot holds its position until a replan succeeds).
-        The first plan is made from one measurement of each object (no velocity yet, so
-        margins inflated by ``speed_prior``) and is replaced at the second frame: a search
-        of seconds for it is time the world does not wait on a real link. None: only
-        ``solver.max_time``.
+        Without ``lead_in_frames`` the first plan is made from one measurement of each
+        object (no velocity yet, so margins inflated by ``speed_prior``); it is replaced at
+        the next frame either way: a search of seconds for it is time the world does not
+        wait on a real link. None: only ``solver.max_time``.
     replan_budget_max : float or None
         The most a retry's budget grows to, s (>= ``replan_budget``): each replan in a
         row that ran out of its deadline and adopted nothing doubles the next one's
@@ -124,6 +125,12 @@ class ControllerConfig:
         for one flown over a link (udp, ros).
 
     The closed-loop safety mechanisms (docs/closed-loop.md#safety), one switch each:
+
+    lead_in_frames : int
+        Frames the simulated camera captured before t = 0 (at ``-k sample_period, ...``,
+        each object at its initial velocity then), delivered with the first frame: the
+        first plan knows every object's velocity instead of starting blind (0: the first
+        plan sees one frame, :class:`~pursuit_ocp.mission.camera.SimulatedCamera`).
 
     plausible_intent : bool
         Past the intent horizon, predictions continue at a least-squares line's
@@ -144,6 +151,10 @@ class ControllerConfig:
         The safety layer checks every tracked command against the latest predictions.
     safety_lookahead : float
         How far ahead the safety layer checks a command and its backup, s.
+    halt_hypothesis : bool
+        The safety layer also keeps clear of where each obstacle would stand had it
+        stopped since its newest measurement (:mod:`~pursuit_ocp.mission.safety`): a
+        halt shows only in the next camera frame.
     recovery : bool
         A replan that starts inside a margin may not come closer (its margin starts at
         the current clearance); a target end inside a margin moves the plan's end to
@@ -185,6 +196,7 @@ class ControllerConfig:
     first_plan_budget: Optional[float] = 0.125
     speed_relief: bool = True
     budget_clock: str = "auto"
+    lead_in_frames: int = 3
     plausible_intent: bool = True
     risk: Optional[float] = 0.05
     uncertainty_horizon: float = 1.6
@@ -193,6 +205,7 @@ class ControllerConfig:
     tracking_allowance: float = 0.03
     safety_filter: bool = True
     safety_lookahead: float = 1.0
+    halt_hypothesis: bool = True
     recovery: bool = True
     terminal_replans: bool = True
     intent_selection: bool = True

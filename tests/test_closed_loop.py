@@ -165,6 +165,12 @@ def test_lead_in_frames_carry_the_initial_velocity_and_leave_later_draws_alone()
     for m in first[:-2]:
         truth = (np.array([1.0, 2.0]) + v0 * m.t) if m.kind == "target" else np.array([3.0, 0.0])
         assert np.hypot(*(m.position - truth)) < 5 * 0.02
+    with pytest.raises(ValueError, match="lead_in must be a non-negative integer"):
+        SimulatedCamera(
+            objects, period=0.4, std=0.0, latency=0.1, rng=np.random.default_rng(0), lead_in=-1
+        )
+    with pytest.raises(ScenarioError, match=r"controller\.lead_in_frames"):
+        small(controller={"mode": "shrinking", "lead_in_frames": 1.5})
     # the frames from t = 0 on are the same draws as without the lead-in
     for t in (0.0, 0.5, 0.9, 1.3):
         a = plain.take(t)

@@ -91,8 +91,10 @@ class SimulatedCamera:
         self._n_captured = 0
         self._pending: deque = deque()  # (delivery time, Measurement)
         self.last_target: Optional[np.ndarray] = None
+        if isinstance(lead_in, bool) or not isinstance(lead_in, int) or lead_in < 0:
+            raise ValueError(f"lead_in must be a non-negative integer, got {lead_in!r}")
         if lead_in > 0:
-            self._lead_in(int(lead_in), rng.spawn(1)[0])
+            self._lead_in(lead_in, rng.spawn(1)[0])
         self._capture(0.0, delivery=0.0)  # the first frame: the mission waits for it
 
     @classmethod

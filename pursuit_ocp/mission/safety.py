@@ -12,13 +12,12 @@ up to ``controller.safety_lookahead`` -- or, when the robot already is inside
 discrete-time, sampled form of a control-barrier-function filter whose safe
 set is "a backup exists" (the invariant set of the backups).
 
-With ``halts`` (``controller.halt_hypothesis``) each moving obstacle also
-has a second hypothesis: it may have stopped since its newest measurement, so it
-stands somewhere on the predicted stretch between that capture time and now (a
-segment, inflated by the margin of now) -- the
-camera cannot show a halt before its next frame, and a robot passing behind an
-obstacle on the prediction alone would drive into one that stopped. ``h`` is the
-least clearance to both hypotheses.
+With ``halts`` (``controller.halt_hypothesis``) each obstacle also has a second
+hypothesis: it may have stopped since its newest measurement, and then stands
+somewhere on the stretch from where it was last seen to where it is predicted now
+(a segment, with the margin of now). The camera cannot show a halt before its next
+frame, and a robot passing behind an obstacle on the prediction alone would drive
+into one that stopped. ``h`` is then the least clearance to both hypotheses.
 
 A safe tracked command passes unchanged. Otherwise the layer takes the safe
 command nearest to it (scaled distance in ``v`` and ``omega``) from a grid of

@@ -250,7 +250,7 @@ class _Mission:
             self.on_plan(reference, rp.speed_cap)
 
     def replan_if_due(self, t: float, next_replan: float) -> float:
-        """Replan when it is time (or early, at the second frame); the next replan time."""
+        """Replan when it is time (or early, at the first new frame); the next replan time."""
         ctl = self.ctl
         early = (  # the first frame since the first plan's is in
             ctl.early_replan

@@ -5,7 +5,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
+from pursuit_ocp import problem_from_scenario
+from pursuit_ocp.planning.budget import Budget
+from pursuit_ocp.solvers.active_set import HELD
 from pursuit_ocp.solvers.backends import get_transcription
+from pursuit_ocp.testing import random_scenario
 from pursuit_ocp.scenario.motion import Linear, Static
 from pursuit_ocp.planning.multistart import plan_direct
 from pursuit_ocp.model.problem import ProblemData
@@ -129,3 +133,21 @@ def test_several_releases_of_one_run_open_each_interval_by_its_own_step(tied_to_
         expected = released.get(k, np.zeros(2))
         np.testing.assert_allclose(steps[:, k], expected, atol=1e-15)
     assert np.allclose(X[:, 0], 0.0) and np.allclose(X[:, -1], [9.0, 0.0])  # ends fixed
+
+
+@pytest.mark.parametrize("seed", [23, 89])
+def test_a_cycling_standing_set_ends_at_the_optimum_ipopt_finds(seed):
+    """Random scenarios 23 and 89: a refined start's standing set cycles (a crawl made
+    to stand, released, driven back to a standstill), which used to run the solve to
+    "active set did not settle" and an IPOPT failover. Now the cycle's best minimum is
+    a success (HELD): under a budget the plan is that Newton solve itself, and its cost
+    is IPOPT's optimum (the IPOPT-only search of the same scenario) to 1e-6."""
+    data = problem_from_scenario(random_scenario(np.random.default_rng(seed)))
+    ref = plan_direct(data, nodes=40, backend="ipopt", max_starts=12)
+    fast = plan_direct(data, nodes=40, backend="newton", max_starts=12)
+    held = plan_direct(data, nodes=40, backend="newton", max_starts=12, budget=Budget(10.0))
+    assert ref.success and fast.success and held.success
+    assert any(HELD in (s.status, s.failover.removeprefix("newton: ")) for s in fast.starts)
+    assert held.raw.solver == "newton" and held.raw.status == HELD
+    for plan in (fast, held):
+        assert plan.cost == pytest.approx(ref.cost, rel=1e-6)

@@ -17,6 +17,7 @@ from typing import Any, Sequence, cast
 import numpy as np
 
 from ..model.problem import ProblemData
+from ..solvers.active_set import HELD
 from ..solvers.backends import get_transcription
 from ..solvers.base import DirectSolver, RawSolution
 from ..solvers.newton import CondensedNewton
@@ -185,9 +186,21 @@ class _Batch:
         )
 
     def newton_start(self, newton: CondensedNewton, g: Guess, ref: np.ndarray) -> RawSolution:
-        """Without a budget: Newton's method from ``g``, and IPOPT when it does not converge."""
-        raw = self.newton_solve(newton, g, ref)
-        return raw if raw.success else self.failover(g, raw, ref)
+        """Without a budget: Newton's method from ``g``, settled (:meth:`settle`)."""
+        return self.settle(g, self.newton_solve(newton, g, ref), ref)
+
+    def settle(self, g: Guess, raw: RawSolution, ref: np.ndarray) -> RawSolution:
+        """Without a budget, Newton's ``raw`` from ``g`` as the search keeps it: IPOPT
+        when it did not converge; and when it converged holding a standstill the
+        release test would let go (:data:`~pursuit_ocp.solvers.active_set.HELD`: a
+        crawl held standing) IPOPT too, the better of the two kept, so that without a
+        deadline the plan is as good as IPOPT's."""
+        if raw.success and raw.status != HELD:
+            return raw
+        again = self.failover(g, raw, ref)
+        if raw.success and not (again.success and again.cost < raw.cost):
+            return raw
+        return again
 
 
 def _out_of_budget(budget: Budget | None, launched: int, planned: int) -> None:

@@ -8,6 +8,19 @@ an interval the search drives to a standstill is made to stand, and one that
 would rather move is released (:func:`~pursuit_ocp.solvers.standstill.releases`,
 the subgradient test of the kink). A guess outside the domain is entered by
 continuation (:func:`~pursuit_ocp.solvers.continuation.enter_domain`).
+
+A standing set is not visited twice. An optimum that crawls (intervals slower than
+:data:`STANDSTILL` of v_max, not standing) is neither standing nor moving to this
+search: made to stand, the test releases them; released, the search drives them back
+to a standstill. Before this rule the set then cycled between two standing sets to the
+solve's limit ("active set did not settle", or the step limit, then an IPOPT
+failover): 13 of 169 warm replans of hard missions 0-7, 212, 224, 246 and 294,
+replayed without a budget. When a minimum's standing set was a minimum's before, the
+best minimum of the cycle is returned as :data:`HELD`, a success: its crawl is held
+standing, so its cost may be a little above the crawl's (on those 13 replans within
+2e-4 relative of IPOPT's from the same guess, and below it on 6; within 1e-6 on the
+random scenarios of the tests). Without a budget the search also fails over to IPOPT
+from the guess and keeps the better (:mod:`pursuit_ocp.planning.starts`).
 """
 
 from __future__ import annotations
@@ -21,7 +34,7 @@ from .continuation import enter_domain
 from .standstill import merged, releases, split
 from ..model.problem import ProblemData
 
-__all__ = ["solve_with_active_set", "STANDSTILL", "ACTIVE_SET_CHANGES", "SPLIT"]
+__all__ = ["solve_with_active_set", "STANDSTILL", "ACTIVE_SET_CHANGES", "SPLIT", "HELD"]
 
 #: Slower than this fraction of v_max, damped steps mean a standstill optimum
 #: is being approached (v = 0 is a kink here): IPOPT handles that better.
@@ -29,6 +42,8 @@ STANDSTILL = 0.02
 #: Most changes of the standing set in one solve, and the length (in units of
 #: h v_max) by which a released interval's nodes are split apart.
 ACTIVE_SET_CHANGES, SPLIT = 12, 0.05
+#: The status of the best minimum of a cycle of standing sets (see the module docstring).
+HELD = "converged, a standstill held"
 
 
 def solve_with_active_set(
@@ -69,6 +84,8 @@ def solve_with_active_set(
     standing = step[0] ** 2 + step[1] ** 2 < (STANDSTILL * unit) ** 2
     X = merged(X, standing)
     total = 0
+    seen: set[bytes] = set()  # the standing sets of the minima so far
+    best: tuple[float, np.ndarray, np.ndarray] = (np.inf, X, standing)  # J, X, standing
     for _ in range(ACTIVE_SET_CHANGES + 1):
         set_standing(standing)
         budget = max_iter - total  # all rounds share one iteration limit
@@ -94,6 +111,15 @@ def solve_with_active_set(
         release = releases(fns.out[2 : 2 + P.size], standing, data.w_v / data.v_max)
         if not release:
             return X, standing, status, True, total
+        if float(fns.out[0]) < best[0]:
+            best = (float(fns.out[0]), X.copy(), standing.copy())
+        if standing.tobytes() in seen:  # a cycle: its best minimum, evaluated in fns
+            X, standing = best[1], best[2]
+            set_standing(standing)
+            fns.x[:] = X[:, 1:-1].ravel(order="F")
+            fns.eval_fgh()
+            return X, standing, HELD, True, total
+        seen.add(standing.tobytes())
         before = standing.copy()  # each split measured on the round's runs
         for k, direction in release:
             X = split(X, before, k, direction * SPLIT * unit)

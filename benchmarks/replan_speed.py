@@ -25,7 +25,8 @@ scenario planned with the default back end and with ``solver.backend: ipopt``
 re-solve, same optimum to 1e-6), the first plans (t = 0 multi-start, build
 excluded) of the ``--missions`` hard random missions and the shipped closed-loop
 scenarios, and the share of launched starts the Newton path solves itself
-(the rest fail over to IPOPT).
+(the rest fail over to IPOPT, or are left: a failed coarse start of a class
+another start reached).
 
 Closed loop (``--missions``, default 100, the same hard missions as ``--cold``): every
 replan after t = 0 of the hard random missions (:func:`pursuit_ocp.testing.hard_mission`,
@@ -305,6 +306,8 @@ def timed_pair(data: ProblemData, kwargs: dict) -> dict:
         ),
         "launched": len(starts),
         "failovers": sum(bool(s.failover) for s in starts),
+        # a failed coarse start the search did not fail over is launched, not solved
+        "newton_solved": sum(s.solver == "newton" and s.success for s in starts),
     }
 
 
@@ -413,7 +416,7 @@ def print_cold(cold: dict, unit_ms: float) -> None:
         ms = np.array([r["ms"] for r in rows.values()])
         ref = np.array([r["ipopt_ms"] for r in rows.values()])
         launched = sum(r["launched"] for r in rows.values())
-        failovers = sum(r["failovers"] for r in rows.values())
+        solved = sum(r["newton_solved"] for r in rows.values())
         slowest = max(rows, key=lambda k: rows[k]["ms"])
         print(
             f"{name}: {len(rows)}; sum {ms.sum():.0f} ms vs IPOPT-only {ref.sum():.0f} ms "
@@ -421,8 +424,7 @@ def print_cold(cold: dict, unit_ms: float) -> None:
             f"{ms.max():.1f} ms ({slowest}) = {ms.max() / unit_ms:.1f} units "
             f"(rockit+fatrop warm {unit_ms:.2f} ms); same optimum as IPOPT (or better): "
             f"{sum(r['same_or_better'] for r in rows.values())} of {len(rows)}; Newton solves "
-            f"{launched - failovers} of {launched} launched starts "
-            f"({100 * (launched - failovers) / max(launched, 1):.1f} %)"
+            f"{solved} of {launched} launched starts ({100 * solved / max(launched, 1):.1f} %)"
         )
 
 

@@ -300,3 +300,17 @@ def test_any_guess_ends_in_a_clean_failure_or_a_true_local_minimum(seed):
         base, others = perturbed_costs(newton, data, raw.X, rng)
         assert base == pytest.approx(raw.cost, rel=1e-12, abs=1e-12)
         assert others.size and np.all(others >= base - 1e-12 * max(1.0, abs(base)))
+
+
+def test_the_coarse_grid_fails_over_only_classes_newton_did_not_reach():
+    """corridor-box: three starts on the coarse grid fail Newton's method, and the classes of
+    their guesses were all reached by converged starts, so none goes to IPOPT; the plan is
+    the IPOPT-only search's optimum all the same (cost to 1e-6)."""
+    data = problem_from_scenario(load_scenario(EX2A.parent / "corridor-box.yaml"))
+    fast = plan_direct(data, nodes=50)
+    ref = plan_direct(data, nodes=50, backend="ipopt")
+    coarse = [s for s in fast.starts if s.X.shape[1] != 51]
+    failed = [s for s in coarse if s.solver == "newton" and not s.success]
+    assert len(failed) >= 2 and not any(s.failover for s in coarse)
+    assert fast.success and ref.success
+    assert fast.cost == pytest.approx(ref.cost, rel=1e-6)

@@ -278,6 +278,7 @@ def _search(
             homotopy_guesses(data, COARSE_NODES, max_starts=max_starts),
             COARSE_NODES,
             **coarse_opts,
+            classify=True,
         )
         coarse_optima = distinct_optima(coarse)
         guesses = [

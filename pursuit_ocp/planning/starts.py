@@ -22,6 +22,7 @@ from ..solvers.backends import get_transcription
 from ..solvers.base import DirectSolver, RawSolution
 from ..solvers.newton import CondensedNewton
 from .budget import BATCH_UNITS, GUESS_UNITS, Budget
+from .homotopy import passing
 from .initial import Guess
 
 __all__ = ["solve_starts"]
@@ -37,6 +38,7 @@ def solve_starts(
     tolerance: float,
     hard_margins: bool = True,
     budget: Budget | None = None,
+    classify: bool = False,
 ) -> tuple[list[RawSolution], float]:
     """Solve every guess with ``primary``, failing over to IPOPT.
 
@@ -69,6 +71,10 @@ def solve_starts(
         False: no node margin bounds, the barriers only (``solver.margin_constraints``).
     budget : Budget, optional
         The deadline the batch is solved under (none: every start to its end).
+    classify : bool, optional
+        The batch only classifies the homotopy classes (the coarse grid): without a
+        budget, a failed Newton start fails over to IPOPT only when no Newton start
+        converged to a plan of its guess's class (:func:`_classified`).
 
     Returns
     -------
@@ -84,8 +90,10 @@ def solve_starts(
     if primary == "newton":
         newton = cast(CondensedNewton, batch.solver("newton"))  # what 'newton' builds
         ref = newton.reference(data)
-        if budget is None:
+        if budget is None and not classify:
             return [batch.newton_start(newton, g, ref) for g in guesses], batch.build_time
+        if budget is None:
+            return _classified(batch, newton, guesses, ref), batch.build_time
         tried: list[tuple[Guess, RawSolution]] = []
         for i, g in enumerate(guesses):
             units = budget.newton_units()
@@ -201,6 +209,31 @@ class _Batch:
         if raw.success and not (again.success and again.cost < raw.cost):
             return raw
         return again
+
+
+def _classified(
+    batch: "_Batch", newton: CondensedNewton, guesses: Sequence[Guess], ref: np.ndarray
+) -> list[RawSolution]:
+    """Newton's method from every guess, then IPOPT for the failed starts whose guess's
+    homotopy class (:func:`~pursuit_ocp.planning.homotopy.passing`) no converged start
+    reached: a class already found needs no second optimum to be classified, and an
+    IPOPT failover costs tens of Newton solves."""
+    data = batch.data
+    t = np.linspace(data.t0, data.t_final, batch.nodes + 1)
+
+    def sides(X: np.ndarray) -> tuple[int, ...]:
+        return tuple(int(s) for s in passing(t, X[0], X[1], data).sides)
+
+    first = [(g, batch.newton_solve(newton, g, ref)) for g in guesses]
+    found: set[tuple[int, ...]] | None = None  # classified only once a start failed
+    raws = []
+    for g, raw in first:
+        if not raw.success and found is None:  # the classes Newton's method reached
+            found = {sides(r.X) for _, r in first if r.success}
+        if raw.success or sides(g.X) not in cast(set, found):
+            raw = batch.settle(g, raw, ref)
+        raws.append(raw)
+    return raws
 
 
 def _out_of_budget(budget: Budget | None, launched: int, planned: int) -> None:

@@ -408,9 +408,12 @@ def test_a_mission_that_flew_only_unconverged_plans_is_judged_by_what_it_flew():
     # convergence, and each replan adopts its feasible iterate. A plan was produced at
     # every replan (the contract's solver_failed is "no plan could be produced"), so the
     # outcome is the executed path's, recomputed here from the motion laws. (Blind, as it
-    # was found: with the lead-in frames its first plan converges.)
+    # was found: with the lead-in frames its first plan converges; and since a cycling
+    # standing set ends as a success, so it does within the default 300-unit first-plan
+    # budget: 240 units keep it unconverged.)
     raw = hard_mission_dict(512)
     raw["controller"]["lead_in_frames"] = 0
+    raw["controller"]["first_plan_budget"] = 0.1
     sc = scenario_from_dict(raw)
     mission = run_mission(sc)
     assert mission.plans and mission.plan is None  # flown, none converged

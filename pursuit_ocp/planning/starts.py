@@ -72,9 +72,8 @@ def solve_starts(
     budget : Budget, optional
         The deadline the batch is solved under (none: every start to its end).
     classify : bool, optional
-        The batch only classifies the homotopy classes (the coarse grid): without a
-        budget, a failed Newton start fails over to IPOPT only when no Newton start
-        converged to a plan of its guess's class (:func:`_classified`).
+        The batch only classifies (the coarse grid): without a budget a failed Newton
+        start fails over only if no start reached its guess's class (:func:`_classified`).
 
     Returns
     -------

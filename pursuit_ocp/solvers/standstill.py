@@ -24,6 +24,8 @@ import numpy as np
 
 __all__ = ["Grouping", "runs", "merged", "releases", "split", "standing_multipliers", "headings"]
 
+_R, _C = np.array([0, 0, 1, 1]), np.array([0, 1, 0, 1])  # the entries (r, c) of a 2x2 block
+
 
 class Grouping:
     """Nodes merged along standing intervals.
@@ -57,6 +59,7 @@ class Grouping:
         # Free nodes are consecutive within a group: the first of each, for reduceat.
         g = self.group[free]
         self._starts = np.flatnonzero(np.concatenate([[True], g[1:] != g[:-1]]))
+        self._plans: dict[tuple[int, ...], tuple] = {}  # reduce_band's, by band shape
 
     def reduce(self, v: np.ndarray) -> np.ndarray:
         """``E^T v``: per-node 2-vectors (2(N-1),) summed per group, (2 n_groups,)."""
@@ -73,39 +76,42 @@ class Grouping:
         """``E^T H E`` in lower band storage, the shape of ``band``'s rows: (4, 2 n_groups)
         for a block tridiagonal H, (6, 2 n_groups) for a block pentadiagonal one (groups
         are runs of consecutive nodes, so the reduced matrix keeps the band)."""
-        levels = band.shape[0] // 2  # block diagonals: 2 (tridiagonal) or 3
-        n, k = band.shape[1] // 2, self.n_groups
-        out = np.zeros((band.shape[0], 2 * k))
-        blocks = [np.zeros((k, 2, 2)) for _ in range(levels)]  # [q][g] = H[group g+q, g]
+        plan = self._plans.get(band.shape)
+        if plan is None:  # once per band shape: every Newton step of a set reuses it
+            plan = self._plans[band.shape] = self._reduction(band.shape)
+        src, dst, shape = plan
+        size = shape[0] * shape[1]
+        return np.bincount(dst, weights=band.ravel()[src], minlength=size).reshape(shape)
+
+    def _reduction(self, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, tuple]:
+        """``E^T H E`` as a sum: the entries ``src`` of a band of ``shape`` that add up
+        into the entries ``dst`` of the reduced band (its shape the third item).
+
+        Block ``H[node a+j, node a]`` (entries ``(r, c)``) adds into the reduced block
+        ``q = group(a+j) - group(a)`` below the diagonal of ``group(a)``; a group's own
+        block (q = 0) also gets the transpose of its off-diagonal ones (j > 0), and keeps
+        only its lower triangle."""
+        levels, n, k = shape[0] // 2, shape[1] // 2, self.n_groups
+        cols = shape[1]
+        src, dst = [], []
         for j in range(levels):
-            B = _blocks(band, n, j)  # B[a] = H[node a+j, node a]
             ga, gb = self.group[: n - j], self.group[j:]
-            both = (ga >= 0) & (gb >= 0)
-            same = both & (ga == gb)
-            if j == 0:
-                np.add.at(blocks[0], ga[same], B[same])
-            else:
-                np.add.at(blocks[0], ga[same], B[same] + B[same].transpose(0, 2, 1))
-                for q in range(1, j + 1):
-                    pair = both & (gb - ga == q)
-                    np.add.at(blocks[q], ga[pair], B[pair])
-        for q, Bq in enumerate(blocks):
-            for r, c in ((0, 0), (1, 0), (1, 1), (0, 1)):
-                if q == 0 and r < c:
-                    continue
-                out[2 * q + r - c, c : 2 * (k - q) : 2] = Bq[: k - q, r, c]
-        return out
-
-
-def _blocks(band: np.ndarray, n: int, j: int) -> np.ndarray:
-    """The 2x2 blocks ``H[node a+j, node a]``, a = 0..n-1-j, of lower band storage."""
-    B = np.empty((n - j, 2, 2))
-    for r in range(2):
-        for c in range(2):
-            row = 2 * j + abs(r - c) if j == 0 else 2 * j + r - c
-            col = min(r, c) if j == 0 else c
-            B[:, r, c] = band[row, col : col + 2 * (n - j) : 2]
-    return B
+            a = np.flatnonzero((ga >= 0) & (gb >= 0))
+            q, g = gb[a] - ga[a], 2 * ga[a]
+            if j == 0:  # a node's own block, its stored lower triangle: (0,0), (1,0), (1,1)
+                lower = np.array([0, 1, 0])[:, None]  # r - c
+                c = np.array([0, 0, 1])[:, None]
+                src.append((lower * cols + c + 2 * a).ravel())
+                dst.append((lower * 2 * k + c + g).ravel())
+                continue
+            r, c = _R[:, None], _C[:, None]  # the entries (r, c) of H[node a+j, node a]
+            entries = (2 * j + r - c) * cols + c + 2 * a  # at H[2(a+j)+r, 2a+c]
+            own = q == 0  # into the group's own block: the lower of (r, c) and (c, r)
+            hi, lo = np.maximum(r, c), np.minimum(r, c)
+            into = np.where(own, (hi - lo) * 2 * k + lo + g, (2 * q + r - c) * 2 * k + c + g)
+            src += [entries.ravel(), entries[::3, own].ravel()]  # diagonal entries twice
+            dst += [into.ravel(), into[::3, own].ravel()]
+        return np.concatenate(src), np.concatenate(dst), (shape[0], 2 * k)
 
 
 def runs(standing: np.ndarray) -> list[tuple[int, int]]:

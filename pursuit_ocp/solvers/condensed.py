@@ -222,6 +222,8 @@ class CondensedFunctions:
         Where d and the moving flags sit in ``par``.
     v_max_slot : int
         Where v_max sits in ``par``.
+    turn, hard_margins : bool
+        The parameters of the same name.
     compiled : bool
         Whether compiled functions are in use.
     lock : threading.Lock
@@ -245,7 +247,7 @@ class CondensedFunctions:
         self.v_max_slot = 7
         self.moving_slots = slice(8 + 2 * m + n_ref, 8 + 2 * m + n_ref + N)
         n_par = 8 + 2 * m + n_ref + N
-        self.turn = turn
+        self.turn, self.hard_margins = turn, hard_margins
         turn_slots = slice(n_par, n_par + 6) if turn else None
         n_par += 6 if turn else 0
         path = _path(m, N, self.margin_slots, self.moving_slots, n_par, turn_slots)

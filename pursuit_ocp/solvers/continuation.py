@@ -42,7 +42,7 @@ def enter_domain(
     """Solve from a guess outside the domain, by continuation in the bounds.
 
     Every margin is shrunk below the path's clearance of that obstacle
-    (nodes and midpoints) and the velocity barrier raised above its
+    (midpoints, and nodes when they have bounds) and the velocity barrier raised above its
     fastest interval; the problem is solved loosely, and the bounds are
     moved back towards the true ones (each round by :data:`MARGIN_GROWTH`
     of the room the new path leaves) until they are the true ones. The
@@ -91,7 +91,7 @@ def enter_domain(
         return X0[:, 1:-1].ravel(order="F"), "guess outside the domain", False, 0
     floor = 2 * safety_epsilon
     P = X[:, 1:-1].ravel(order="F")
-    margin_sq = np.minimum(data.margins**2, path.clearance(X) - floor)
+    margin_sq = np.minimum(data.margins**2, path.clearance(X, nodes=fns.hard_margins) - floor)
     v_cur = max(data.v_max, path.fastest(X) / GUESS_SPEEDS[1])
     if np.any(margin_sq < 0) or not np.all(np.isfinite(margin_sq)):
         return P, "guess outside the domain", False, 0
@@ -112,12 +112,15 @@ def _grown(
     The margins grow by :data:`MARGIN_GROWTH` of the room the midpoints leave (their
     barriers push them out), and nodes inside a grown margin are pushed out onto it,
     if that point is in the domain; else they grow by the room nodes and midpoints
-    leave (a node pressing its bound then holds its obstacle's margin)."""
+    leave (a node pressing its bound then holds its obstacle's margin). Without node
+    bounds (barrier-only) only the midpoints count, and the nodes stay."""
     grown = np.minimum(
         true_sq,
         margin_sq
         + MARGIN_GROWTH * np.maximum(path.clearance(Y, nodes=False) - floor - margin_sq, 0.0),
     )
+    if not fns.hard_margins:
+        return Y[:, 1:-1].ravel(order="F"), grown
     Z = path.pushed(Y, grown + floor)
     fns.par[fns.margin_slots] = np.sqrt(grown)
     fns.par[fns.v_max_slot] = v_cur

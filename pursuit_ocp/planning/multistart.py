@@ -62,6 +62,9 @@ def distinct_optima(
     return kept
 
 
+#: The status of a search that made no solve at full resolution (a deadline during the
+#: coarse search).
+NO_FINE_START = "no start at full resolution"
 #: Intervals of the coarse grid the multi-start search classifies on.
 COARSE_NODES = 12
 #: Coarse optima within this relative cost window of the best are refined ...
@@ -161,9 +164,14 @@ def _direct_plan(
     deadline = opts["budget"].stopped if opts["budget"] is not None else ""
     if deadline:
         message += f"; {deadline}"
+    if best is not None:
+        status = best.status
+    else:  # a full-resolution start's: a coarse start's "converged" would mislead
+        fine = [r.status for r in raws if r.X.shape[1] == nodes + 1]
+        status = fine[0] if fine else (NO_FINE_START if raws else "deadline")
     stats = SolverStats(
         name=best.solver if best else opts["primary"],
-        status=best.status if best else (raws[0].status if raws else "deadline"),
+        status=status,
         iterations=iterations,
         solve_time_s=solve_time,
         build_time_s=build_time,

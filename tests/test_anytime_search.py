@@ -62,13 +62,11 @@ def test_the_first_plan_keeps_to_first_plan_budget():
     assert unbounded["budget_s"] is None and unbounded["work_units"] is None
     counted = run_mission(ex3a(first_plan_budget=1e3)).replans[0]  # the same search, counted
     assert counted["cost"] == unbounded["cost"] and not counted["deadline"]
-    # The default, 125 ms of work (docs/closed-loop.md), fewer units than that search
-    # spends: within them, overrun by at most one Newton step's work (the limit is
-    # checked after each) and one IPOPT iteration
-    first = run_mission(ex3a()).replans[0]
-    units = 0.125 / bm.UNIT_TIME_S
-    assert counted["work_units"] > units
-    assert first["budget_s"] == 0.125 and first["deadline"]
+    # Half the units that search spends: within them, overrun by at most one Newton
+    # step's work (the limit is checked after each) and one IPOPT iteration
+    units = 0.5 * counted["work_units"]
+    first = run_mission(ex3a(first_plan_budget=units * bm.UNIT_TIME_S)).replans[0]
+    assert first["budget_s"] == pytest.approx(units * bm.UNIT_TIME_S) and first["deadline"]
     assert 0.5 * units < first["work_units"] <= units + 3 * wm.FGH_UNITS + bm.IPOPT_ITERATION_UNITS
     # ample room: the same first plan as without a budget
     assert run_mission(ex3a(first_plan_budget=1.0)).replans[0]["cost"] == unbounded["cost"]

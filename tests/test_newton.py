@@ -13,6 +13,7 @@ from pursuit_ocp.mission import warm_guess
 from pursuit_ocp.solvers.backends import get_transcription
 from pursuit_ocp.planning.initial import guess_from_path, homotopy_guesses
 from pursuit_ocp.scenario.motion import Linear, Static
+from pursuit_ocp.solvers import continuation
 from pursuit_ocp.solvers.newton import CondensedNewton
 from pursuit_ocp.planning.multistart import plan_direct
 from pursuit_ocp.model.problem import ProblemData
@@ -50,10 +51,13 @@ def test_same_optimum_as_ipopt_on_ex2a_with_its_multipliers():
 
 @pytest.mark.parametrize("seed", [0, 3, 5, 11])
 def test_random_scenarios_same_best_optimum_as_ipopt(seed):
-    """The whole multi-start search with either back end finds the same best cost."""
+    """The whole multi-start search with either back end finds the same best cost.
+
+    With its default 24 starts: with 12, seed 3's best class is found only by chance (an
+    IPOPT start leaving its guess's class for it), by either back end."""
     data = problem_from_scenario(random_scenario(np.random.default_rng(seed)))
-    fast = plan_direct(data, nodes=40, backend="newton", max_starts=12)
-    ref = plan_direct(data, nodes=40, backend="ipopt", max_starts=12)
+    fast = plan_direct(data, nodes=40, backend="newton")
+    ref = plan_direct(data, nodes=40, backend="ipopt")
     assert fast.success and ref.success
     assert fast.cost == pytest.approx(ref.cost, rel=1e-6, abs=1e-6)
     # ... and the fast path did solve starts itself (failover alone would also pass).
@@ -123,6 +127,25 @@ def test_a_guess_through_an_obstacle_is_entered_by_margin_continuation():
     assert ref.success
     assert fast.cost == pytest.approx(ref.cost, rel=1e-9)
     np.testing.assert_allclose(fast.X, ref.X, atol=1e-5)
+
+
+def test_a_margin_the_path_hugs_is_grown_by_leaps(monkeypatch):
+    """corridor-box's 13th coarse guess enters the domain by a continuation whose path hugs
+    its margin (about 2 mm of room a round): leaping along the last two rounds' secant ends
+    at the same minimum, which IPOPT started there confirms, in under half the steps."""
+    data = problem_from_scenario(load_scenario(EX2A.parent / "corridor-box.yaml"))
+    guess = homotopy_guesses(data, 12, max_starts=24)[12]
+    newton, _ = get_transcription(data.n_obstacles, 12, solver="newton", hard_margins=False)
+    leaping = newton.solve(data, guess.X, reference=newton.reference(data))
+    monkeypatch.setattr(continuation, "LEAPS", ())
+    creeping = newton.solve(data, guess.X, reference=newton.reference(data))
+    assert leaping.success and creeping.success, (leaping.status, creeping.status)
+    assert leaping.iterations < 0.5 * creeping.iterations, (leaping.iterations, creeping.iterations)
+    assert leaping.cost == pytest.approx(creeping.cost, rel=1e-9)
+    g = guess_from_path(leaping.X, (data.t_final - data.t0) / 12, "newton")
+    ipopt, _ = get_transcription(data.n_obstacles, 12, solver="ipopt", hard_margins=False)
+    ref = ipopt.solve(data, g.X, g.V, g.Theta)
+    assert ref.success and leaping.cost == pytest.approx(ref.cost, rel=1e-9)
 
 
 def test_waiting_optimum_by_the_standstill_active_set():
@@ -303,14 +326,14 @@ def test_any_guess_ends_in_a_clean_failure_or_a_true_local_minimum(seed):
 
 
 def test_the_coarse_grid_fails_over_only_classes_newton_did_not_reach():
-    """corridor-box: three starts on the coarse grid fail Newton's method, and the classes of
-    their guesses were all reached by converged starts, so none goes to IPOPT; the plan is
-    the IPOPT-only search's optimum all the same (cost to 1e-6)."""
+    """corridor-box: a start on the coarse grid fails Newton's method (its iteration limit),
+    and the class of its guess was reached by converged starts, so it does not go to IPOPT;
+    the plan is the IPOPT-only search's optimum all the same (cost to 1e-6)."""
     data = problem_from_scenario(load_scenario(EX2A.parent / "corridor-box.yaml"))
     fast = plan_direct(data, nodes=50)
     ref = plan_direct(data, nodes=50, backend="ipopt")
     coarse = [s for s in fast.starts if s.X.shape[1] != 51]
     failed = [s for s in coarse if s.solver == "newton" and not s.success]
-    assert len(failed) >= 2 and not any(s.failover for s in coarse)
+    assert failed and not any(s.failover for s in coarse)
     assert fast.success and ref.success
     assert fast.cost == pytest.approx(ref.cost, rel=1e-6)

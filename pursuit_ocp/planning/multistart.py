@@ -277,10 +277,13 @@ def _search(
         # Classify the homotopy classes cheaply on a coarse grid, then polish
         # the few cheapest at full resolution.
         budget = opts["budget"]
-        coarse_opts = opts
+        # The coarse grid only classifies: its barriers alone (no node margin bounds,
+        # whose active set and failovers cost half a cold plan), the refinement the
+        # scenario's margins.
+        coarse_opts = {**opts, "hard_margins": False}
         if budget is not None:
             share = max(COARSE_SHARE * budget.remaining_s(), 1e-12)
-            coarse_opts = {**opts, "budget": budget.capped(share)}
+            coarse_opts["budget"] = budget.capped(share)
         coarse, build_time = solve_starts(
             data,
             homotopy_guesses(data, COARSE_NODES, max_starts=max_starts),

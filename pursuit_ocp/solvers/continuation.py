@@ -17,7 +17,14 @@ from .base import SIGMA_MAX
 from .condensed import CondensedFunctions
 from ..model.problem import ProblemData
 
-__all__ = ["enter_domain", "GUESS_SPEEDS", "MARGIN_GROWTH", "MARGIN_ROUNDS", "MIN_SPEED_DROP"]
+__all__ = [
+    "enter_domain",
+    "GUESS_SPEEDS",
+    "MARGIN_GROWTH",
+    "MARGIN_ROUNDS",
+    "MIN_SPEED_DROP",
+    "LEAPS",
+]
 
 #: A guess outside the domain is entered by continuation only if it moves faster
 #: than the first fraction of v_max (slower may mean waiting); the continuation's
@@ -28,6 +35,8 @@ GUESS_SPEEDS = (0.02, 0.9)
 MARGIN_GROWTH, MARGIN_ROUNDS = 0.8, 40
 #: A raised velocity barrier that falls by less than this fraction in a round is stalling.
 MIN_SPEED_DROP = 0.05
+#: The multiples of the last round's change a round tries to leap by, longest first.
+LEAPS = (8.0, 4.0, 2.0)
 
 
 def enter_domain(
@@ -178,6 +187,40 @@ class _Path:
         return Y
 
 
+def _leap(
+    fns: CondensedFunctions,
+    solved: tuple[np.ndarray, np.ndarray],
+    last: tuple[np.ndarray, np.ndarray] | None,
+    grown: np.ndarray,
+    true_sq: np.ndarray,
+    v_next: float,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """A longer step along the secant of the last two rounds, if its point is in the
+    domain: interior nodes (2(N-1),) and margins (m,) m^2; else None.
+
+    A path pressed by its margin leaves little room, so growing the margin by that room
+    takes many rounds (corridor-box's coarse starts: 2 mm a round); but the path moves
+    out as the margin grows, so the last round's change, taken :data:`LEAPS` times,
+    predicts it further out (a predictor-corrector continuation: the next round's Newton
+    steps correct the prediction). ``solved`` and ``last`` are the last two rounds'
+    (nodes, margins); ``grown`` the margins the room allows."""
+    if last is None:
+        return None
+    P, margin_sq = solved
+    d_path, d_margin = P - last[0], margin_sq - last[1]
+    for times in LEAPS:
+        margins = np.minimum(true_sq, margin_sq + times * d_margin)
+        if not np.all(margins >= grown) or np.array_equal(margins, grown):
+            continue  # no further than the room allows
+        fns.par[fns.margin_slots] = np.sqrt(margins)
+        fns.par[fns.v_max_slot] = v_next
+        np.add(P, times * d_path, out=fns.trial)
+        fns.eval_f()
+        if fns.out_f[1] > 0 and np.isfinite(fns.out_f[0]):
+            return fns.trial.copy(), margins
+    return None
+
+
 def _rounds(
     iterate: Callable,
     fns: CondensedFunctions,
@@ -192,7 +235,7 @@ def _rounds(
     (m/s) to the true ones; restores them in ``fns.par``. Returns as :func:`enter_domain`."""
     data = path.data
     true_sq, v_true = data.margins**2, data.v_max
-    total = 0
+    total, last = 0, None
     for _ in range(MARGIN_ROUNDS):
         done = bool(np.all(margin_sq >= true_sq)) and v_cur <= v_true
         fns.par[fns.margin_slots] = np.sqrt(np.minimum(margin_sq, true_sq))
@@ -204,12 +247,15 @@ def _rounds(
         if done or not converged or total >= budget:
             break
         Y = path.nodes(P)
+        solved = (P, margin_sq)
         P, margin_sq = _grown(fns, path, Y, margin_sq, true_sq, v_cur, floor)
         v_next = max(v_true, v_cur - MARGIN_GROWTH * (v_cur - path.fastest(Y) / SIGMA_MAX))
         if v_next > v_true and v_next > (1 - MIN_SPEED_DROP) * v_cur:
             status = "the barrier continuation stalls"  # the path will not slow down
             break
-        v_cur = v_next
+        leap = _leap(fns, solved, last, margin_sq, true_sq, v_next)
+        P, margin_sq = leap if leap is not None else (P, margin_sq)
+        last, v_cur = solved, v_next
     fns.par[fns.margin_slots] = data.margins
     fns.par[fns.v_max_slot] = v_true
     if done or not converged or status.startswith("the barrier"):

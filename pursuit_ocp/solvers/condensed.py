@@ -255,7 +255,8 @@ class CondensedFunctions:
         self._fgh, self._f, self.band_index = _cost_functions(
             path, m, N, safety_epsilon, opts, hard_margins
         )
-        self._solution = _solution_function(path, m, N, opts)
+        # Evaluated once a solve and not priced: no CSE, which would cost ~100 ms a build.
+        self._solution = _solution_function(path, m, N, {})
         n = self.n_free = 2 * (N - 1)
         self.x, self.trial = np.zeros(n), np.zeros(n)
         self.par = np.zeros(n_par)

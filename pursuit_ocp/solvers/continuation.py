@@ -130,13 +130,9 @@ def _grown(
     )
     if not fns.hard_margins:
         return Y[:, 1:-1].ravel(order="F"), grown
-    Z = path.pushed(Y, grown + floor)
-    fns.par[fns.margin_slots] = np.sqrt(grown)
-    fns.par[fns.v_max_slot] = v_cur
-    fns.trial[:] = Z[:, 1:-1].ravel(order="F")
-    fns.eval_f()
-    if fns.out_f[1] > 0 and np.isfinite(fns.out_f[0]):
-        return fns.trial.copy(), grown
+    Z = path.pushed(Y, grown + floor)[:, 1:-1].ravel(order="F")
+    if _in_domain(fns, Z, grown, v_cur):
+        return Z, grown
     gap = path.clearance(Y) - floor - margin_sq
     grown = np.minimum(true_sq, margin_sq + MARGIN_GROWTH * np.maximum(gap, 0.0))
     return Y[:, 1:-1].ravel(order="F"), grown
@@ -212,13 +208,20 @@ def _leap(
         margins = np.minimum(true_sq, margin_sq + times * d_margin)
         if not np.all(margins >= grown) or np.array_equal(margins, grown):
             continue  # no further than the room allows
-        fns.par[fns.margin_slots] = np.sqrt(margins)
-        fns.par[fns.v_max_slot] = v_next
-        np.add(P, times * d_path, out=fns.trial)
-        fns.eval_f()
-        if fns.out_f[1] > 0 and np.isfinite(fns.out_f[0]):
-            return fns.trial.copy(), margins
+        leap = P + times * d_path
+        if _in_domain(fns, leap, margins, v_next):
+            return leap, margins
     return None
+
+
+def _in_domain(fns: CondensedFunctions, P: np.ndarray, margin_sq: np.ndarray, v: float) -> bool:
+    """Whether interior nodes P (2(N-1),) have a finite cost with margins ``margin_sq``
+    (m,) m^2 and velocity barrier ``v`` m/s, which are left in ``fns.par``."""
+    fns.par[fns.margin_slots] = np.sqrt(margin_sq)
+    fns.par[fns.v_max_slot] = v
+    fns.trial[:] = P
+    fns.eval_f()
+    return bool(fns.out_f[1] > 0 and np.isfinite(fns.out_f[0]))
 
 
 def _rounds(

@@ -66,6 +66,21 @@ def test_neville_matches_the_interpolating_polynomial_and_its_derivative():
     np.testing.assert_allclose(neville(tn, yn, tn), yn, atol=1e-12)
 
 
+@pytest.mark.parametrize("degree", [1, 2, 3])
+def test_neville_prediction_is_the_recursion_on_noisy_samples(degree):
+    # the predictor evaluates its nodes' polynomial in monomial form: the same values
+    # and rates as Neville's recursion through those nodes, inside the guard
+    rng = np.random.default_rng(degree)
+    t = 0.1 * np.arange(7) + 3.0
+    z = np.column_stack([0.4 * t, np.sin(t)]) + rng.normal(0.0, 0.03, (7, 2))
+    pred = neville_prediction(t, z, degree=degree, window=4, horizon=1.0)
+    idx = np.unique(np.floor(np.linspace(3, 6, degree + 1) + 0.5).astype(int))
+    tq = np.linspace(t[3] - 1.0, t[-1] + 1.0, 41)
+    val, rate = neville(t[idx], z[idx], tq, derivative=True)
+    np.testing.assert_allclose(pred(tq), val, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(pred.velocity(tq), rate, rtol=1e-10, atol=1e-10)
+
+
 @pytest.mark.parametrize("method", ["neville", "least-squares", "kalman"])
 def test_few_samples_clamp_the_degree(method):
     cfg = IntentConfig(method=method, degree=3, window=6)

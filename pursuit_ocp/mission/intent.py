@@ -131,6 +131,17 @@ def horner(s: FloatArray, coef: FloatArray) -> FloatArray:
     return transposed
 
 
+def guarded(
+    evaluate: _Evaluate, tq: FloatArray, lo: float, hi: float
+) -> tuple[FloatArray, FloatArray]:
+    """Positions and velocities (n, d) at times ``tq`` (n,) of ``evaluate`` inside
+    ``[lo, hi]``, continued linearly from the nearer end outside it (the extrapolation
+    guard), s -> m, m/s."""
+    inside = clamp(tq, lo, hi)
+    p, v = evaluate(inside)
+    return p + v * (tq - inside)[:, None], v
+
+
 #: How many answers a :class:`Prediction` remembers.
 MEMO_SIZE = 8
 
@@ -178,10 +189,7 @@ class Prediction:
         key = (t.shape, t.tobytes())
         out = self._memo.get(key)
         if out is None:
-            tq = np.atleast_1d(t)
-            inside = clamp(tq, self.t_lo, self.t_hi)
-            p, v = self.evaluate(inside)
-            out = np.asarray(p + v * (tq - inside)[:, None], dtype=float)
+            out = np.asarray(guarded(self.evaluate, np.atleast_1d(t), self.t_lo, self.t_hi)[0])
             if len(self._memo) >= MEMO_SIZE:
                 self._memo.clear()  # (one call: safe while a planner thread reads too)
             self._memo[key] = out
@@ -190,8 +198,9 @@ class Prediction:
 
     def velocity(self, t: npt.ArrayLike) -> FloatArray:
         """Predicted velocities at ``t`` (n,), shape (n, 2), m/s."""
-        tq = clamp(np.atleast_1d(np.asarray(t, dtype=float)), self.t_lo, self.t_hi)
-        return self.evaluate(tq)[1]
+        return guarded(
+            self.evaluate, np.atleast_1d(np.asarray(t, dtype=float)), self.t_lo, self.t_hi
+        )[1]
 
 
 def _history(times: npt.ArrayLike, positions: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -263,9 +272,17 @@ def neville_prediction(
     idx = np.unique(np.floor(np.linspace(0, t.size - 1, d + 1) + 0.5).astype(int))
     tn, yn = t[idx] - t[-1], p[idx]  # time relative to the newest sample
     t_ref = t[-1]
-    return _guarded(
-        lambda tq: neville(tn, yn, tq - t_ref, derivative=True), t, horizon, "neville", t.size
-    )
+    # The polynomial Neville's scheme evaluates, in monomial form once (exact through
+    # the nodes): a prediction is evaluated thousands of times a mission, and Horner's
+    # rule takes a third of the array operations of the recursion.
+    coef = np.polynomial.polynomial.polyfit(tn, yn, idx.size - 1)  # (k, d)
+    dcoef = np.polynomial.polynomial.polyder(coef)
+
+    def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
+        s = tq - t_ref
+        return horner(s, coef), horner(s, dcoef)
+
+    return _guarded(evaluate, t, horizon, "neville", t.size)
 
 
 def least_squares_prediction(

@@ -41,7 +41,7 @@ import numpy.typing as npt
 
 from ..model.solution import FloatArray
 from ..scenario.config import IntentConfig
-from .intent import Prediction, clamp, predict
+from .intent import Prediction, guarded, predict
 
 __all__ = ["Spread", "spread", "chance_radius", "innovation_excess", "model_accel", "plausible"]
 
@@ -203,16 +203,16 @@ def plausible(
         if speed > cap > 0.0:
             slope = slope * (cap / speed)
     t_hi = float(t[-1]) + horizon
-    p_hi = np.asarray(prediction(np.array([t_hi])))[0]
     inner = prediction
 
     def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
-        inside = clamp(tq, inner.t_lo, inner.t_hi)
-        pos, vel = inner.evaluate(inside)
-        pos = pos + vel * (tq - inside)[:, None]
-        far = tq > t_hi
-        pos[far] = p_hi + np.outer(tq[far] - t_hi, slope)
-        vel[far] = slope
+        # Past t_hi the inner prediction stands at its value there and the line takes over.
+        pos, vel = guarded(inner.evaluate, np.minimum(tq, t_hi), inner.t_lo, inner.t_hi)
+        past = tq - t_hi
+        beyond = past > 0
+        if beyond.any():
+            pos += np.maximum(past, 0.0)[:, None] * slope
+            vel[beyond] = slope
         return pos, vel
 
     return Prediction(evaluate, inner.t_lo, math.inf, inner.method, inner.t_last, inner.n_samples)

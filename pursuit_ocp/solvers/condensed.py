@@ -393,7 +393,7 @@ def shifted_cholesky(band: np.ndarray, shift: float, counts: Evaluations | None 
     if info == 0:
         return factor, 0.0
     # Indefinite: a Levenberg shift, from a tenth of the last one.
-    scale = max(float(np.abs(band[0]).mean()), 1e-12)
+    scale = max(float(np.abs(band[0]).sum()) / band.shape[1], 1e-12)  # the mean, sans dispatch
     shift = max(0.1 * shift, 1e-6 * scale)
     while info != 0:
         if shift > 1e12 * scale:

@@ -270,7 +270,10 @@ def backtrack(
 
 def slowest_speed(fns: CondensedFunctions, P: np.ndarray, v_max: float) -> float:
     """The slowest moving interval's speed through interior nodes ``P``, over ``v_max``."""
-    start, end, h = fns.par[0:2], fns.par[2:4], fns.par[4]
-    Y = np.column_stack([start, P.reshape(2, -1, order="F"), end])
-    speed = np.hypot(*np.diff(Y, axis=1))[fns.par[fns.moving_slots] > 0.5]
+    Y = P.reshape(2, -1, order="F")  # interior nodes; the ends are the start and end
+    d = np.empty((2, Y.shape[1] + 1))
+    np.subtract(Y[:, 1:], Y[:, :-1], out=d[:, 1:-1])
+    d[:, 0], d[:, -1] = Y[:, 0] - fns.par[0:2], fns.par[2:4] - Y[:, -1]
+    speed = np.hypot(d[0], d[1])[fns.par[fns.moving_slots] > 0.5]
+    h = fns.par[4]
     return float(speed.min() / (h * v_max)) if speed.size else np.inf

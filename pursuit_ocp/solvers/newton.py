@@ -71,6 +71,8 @@ __all__ = ["CondensedNewton"]
 JIT_AFTER = 0.1
 #: ... which is about this many seconds per instruction of its functions (gcc -O1 here).
 COMPILE_S_PER_INSTRUCTION = 2e-4
+#: How many standing sets (their :class:`Grouping`) a solver keeps for reuse.
+_GROUPINGS_KEPT = 64
 
 
 class CondensedNewton:
@@ -134,6 +136,9 @@ class CondensedNewton:
         self._x, self._trial, self._par = fns.x, fns.trial, fns.par
         self._out, self._out_f, self._band = fns.out, fns.out_f, fns.band
         self._groups: Grouping | None = None
+        # The standing sets met before, by pattern: a search's starts and rounds meet the
+        # same few again, and a Grouping (with its reduction plan) costs ~0.5 ms to make.
+        self._groupings: dict[bytes, Grouping] = {}
         # The node margin bounds as an active set (hard margins only: else no bounds).
         self._margins = NodeMargins(fns, m, N, eps) if hard_margins and m else None
         self._seconds_solving = 0.0
@@ -355,7 +360,16 @@ class CondensedNewton:
 
     def _set_standing(self, standing: np.ndarray) -> None:
         self._par[self._fns.moving_slots] = ~standing
-        self._groups = Grouping(standing) if standing.any() else None
+        if not standing.any():
+            self._groups = None
+            return
+        key = np.asarray(standing, dtype=bool).tobytes()
+        groups = self._groupings.get(key)
+        if groups is None:
+            if len(self._groupings) >= _GROUPINGS_KEPT:
+                self._groupings.clear()
+            groups = self._groupings[key] = Grouping(standing.copy())
+        self._groups = groups
 
     def _iterate(
         self, P: np.ndarray, *, tolerance: float | None = None, max_iter: int | None = None

@@ -112,10 +112,12 @@ BATCH_UNITS = 1.2
 GUESS_UNITS = 0.4
 #: Work units of a replan's fixed cost (prediction, problem, acceptance check, the
 #: search's own bookkeeping): the median time outside the solver calls over the median
-#: time of a unit in the solve, 11.7 in two runs of ``budget_calibration.py --n 24
-#: --workers 1`` on 2026-12-24 (4.8 ms against 406-415 us; its single-solve line). The
-#: fixed cost is about half of a 10 ms replan budget.
-REPLAN_UNITS = 12.0 - BATCH_UNITS - GUESS_UNITS  # less those replans' batch and warm guess
+#: time of a unit in the solve (``budget_calibration.py --n 24 --workers 1``, its
+#: single-solve line): 10.7 on 2026-12-24 once the predictions were cheaper to evaluate
+#: (4.44 ms against 417 us; 9.8 on a slower run, against 11.1 before that change on the
+#: same run's machine); 11.7 before it (4.8 ms against 406-415 us). The fixed cost is
+#: about half of a 10 ms replan budget.
+REPLAN_UNITS = 10.7 - BATCH_UNITS - GUESS_UNITS  # less those replans' batch and warm guess
 #: IPOPT iterations a failover of a failed Newton start is given room for: the median of
 #: the failovers that converged in the replans after t = 0 of hard missions 0-99 without a
 #: budget (179 of 244; p90 60). Of 122 failovers that a 10 ms budget stopped sooner

@@ -137,7 +137,7 @@ class CondensedNewton:
         self._out, self._out_f, self._band = fns.out, fns.out_f, fns.band
         self._groups: Grouping | None = None
         # The standing sets met before, by pattern: a search's starts and rounds meet the
-        # same few again, and a Grouping (with its reduction plan) costs ~0.5 ms to make.
+        # same few again, and a Grouping (with its reduction plan) costs ~0.3 ms to make.
         self._groupings: dict[bytes, Grouping] = {}
         # The node margin bounds as an active set (hard margins only: else no bounds).
         self._margins = NodeMargins(fns, m, N, eps) if hard_margins and m else None

@@ -9,12 +9,12 @@ description: >-
   w_v = 1.0, w_b = 0.02, w_d = 0.15, within the ranges the paper reports
   (0.8-1.2, 0.01-0.04, 0.1-0.2); initial pursuer heading -45 deg (towards the target's
   position at T_int, (2, 0)); intent method and robot left at their defaults (simulated
-  unicycle); N = 100 nodes (0.2 s steps) over the 20 s horizon. The first plan has no
-  deadline (first_plan_budget null): as in the experiment the robot waits for it, and this
-  20 s plan, which waits for the target most of the horizon, takes about 8,000 work units
-  (Newton's method cannot settle its standstill set, IPOPT solves it); within the default
-  budget (300 work units) none is found, the robot holds, and RMSTE over robot seeds 0-7 was 0.589 m
-  instead of 0.463 m.
+  unicycle); N = 100 nodes (0.2 s steps) over the 20 s horizon. The first plan has the
+  default deadline (controller.first_plan_budget): this 20 s plan, which waits for the
+  target most of the horizon, needs 880-4,350 work units to converge unbounded, and within
+  the budget's 300 a converged plan or a feasible iterate is adopted at t = 0 on every robot
+  seed 0-7 (RMSTE 0.468 m against 0.449 m unbounded, 2026-12-24; it had no deadline before,
+  when none was found within the budget).
 mission:
   t_int: 20.0
   intercept_radius: 0.4
@@ -39,6 +39,5 @@ controller:
   mode: shrinking
   replan_period: 0.8
   sample_period: 0.4
-  first_plan_budget: null
 solver:
   nodes: 100

@@ -276,7 +276,7 @@ def neville_prediction(
     # the nodes): a prediction is evaluated thousands of times a mission, and Horner's
     # rule takes a third of the array operations of the recursion.
     coef = np.polynomial.polynomial.polyfit(tn, yn, idx.size - 1)  # (k, d)
-    dcoef = np.polynomial.polynomial.polyder(coef)
+    dcoef = np.asarray(np.polynomial.polynomial.polyder(coef), dtype=float)
 
     def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
         s = tq - t_ref

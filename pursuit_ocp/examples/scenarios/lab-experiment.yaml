@@ -13,7 +13,7 @@ description: >-
   default deadline (controller.first_plan_budget): this 20 s plan, which waits for the
   target most of the horizon, needs 880-4,350 work units to converge unbounded, and within
   the budget's 300 a converged plan or a feasible iterate is adopted at t = 0 on every robot
-  seed 0-7 (RMSTE 0.468 m against 0.449 m unbounded, 2026-12-24; it had no deadline before,
+  seed 0-7 (RMSTE 0.468 m against 0.448 m unbounded, 2026-12-24; it had no deadline before,
   when none was found within the budget).
 mission:
   t_int: 20.0

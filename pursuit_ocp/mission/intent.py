@@ -8,7 +8,8 @@ column) -- into a :class:`Prediction`, a callable
 
 * :func:`neville_prediction` -- the paper's choice (Sec. 3.2, App. B): the
   interpolating polynomial through ``degree + 1`` samples spread over the
-  last ``window`` samples, evaluated by Neville--Aitken's recursive scheme.
+  last ``window`` samples (Neville--Aitken's :func:`neville`; fitted once, evaluated by
+  Horner's rule: a prediction is evaluated thousands of times a mission).
 * :func:`least_squares_prediction` -- a least-squares polynomial of
   ``degree`` fitted to the last ``window`` samples (smooths noise).
 * :func:`kalman_prediction` -- a constant-velocity Kalman filter over the
@@ -270,19 +271,7 @@ def neville_prediction(
     if d == 0:
         return _static(t, p, "neville")
     idx = np.unique(np.floor(np.linspace(0, t.size - 1, d + 1) + 0.5).astype(int))
-    tn, yn = t[idx] - t[-1], p[idx]  # time relative to the newest sample
-    t_ref = t[-1]
-    # The polynomial Neville's scheme evaluates, in monomial form once (exact through
-    # the nodes): a prediction is evaluated thousands of times a mission, and Horner's
-    # rule takes a third of the array operations of the recursion.
-    coef = np.polynomial.polynomial.polyfit(tn, yn, idx.size - 1)  # (k, d)
-    dcoef = np.asarray(np.polynomial.polynomial.polyder(coef), dtype=float)
-
-    def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
-        s = tq - t_ref
-        return horner(s, coef), horner(s, dcoef)
-
-    return _guarded(evaluate, t, horizon, "neville", t.size)
+    return _guarded(_fitted(t[idx], p[idx], d, t[-1], 1.0), t, horizon, "neville", t.size)
 
 
 def least_squares_prediction(
@@ -304,15 +293,21 @@ def least_squares_prediction(
     if d == 0:
         return _static(t, p, "least-squares")
     centre, scale = 0.5 * (t[0] + t[-1]), max(0.5 * (t[-1] - t[0]), 1e-12)
+    return _guarded(_fitted(t, p, d, centre, scale), t, horizon, "least-squares", t.size)
+
+
+def _fitted(t: FloatArray, y: FloatArray, degree: int, centre: float, scale: float) -> _Evaluate:
+    """``evaluate`` of the least-squares polynomial of ``degree`` (exact through degree + 1
+    nodes) through ``y`` (k, d) at ``t`` (k,) s, in the time ``(t - centre) / scale``."""
     P = np.polynomial.polynomial
-    coef = P.polyfit((t - centre) / scale, p, d)  # (d+1, 2)
-    dcoef = P.polyder(coef) / scale
+    coef = np.asarray(P.polyfit((t - centre) / scale, y, degree), dtype=float)  # (degree+1, d)
+    dcoef = np.asarray(P.polyder(coef) / scale, dtype=float)
 
     def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
         s = (tq - centre) / scale
         return horner(s, coef), horner(s, dcoef)
 
-    return _guarded(evaluate, t, horizon, "least-squares", t.size)
+    return evaluate
 
 
 def kalman_prediction(

@@ -72,19 +72,24 @@ def test_the_first_plan_keeps_to_first_plan_budget():
     assert run_mission(ex3a(first_plan_budget=1.0)).replans[0]["cost"] == unbounded["cost"]
 
 
-def test_until_a_plan_is_adopted_every_replan_has_the_first_plans_budget():
-    # Hard mission 11: the first plan finds nothing in its budget and the robot holds at
-    # rest; the replan at the second frame is still a first plan (before, with 10 ms, no
-    # replan ever adopted one and the mission ended solver_failed, 6.8 m from the target).
-    # (Blind, as it was found: with the lead-in frames its first plan is found in time.)
+def test_until_a_plan_is_adopted_a_replan_has_the_largest_replan_budget():
+    # Hard mission 11: the first plan finds nothing in its budget and the robot holds. The
+    # replan at the second frame has replan_budget_max at once, not the first plan's budget
+    # (so that every replan after t = 0 keeps to it), nor the 10 ms one (with which, before
+    # the first-plan budget, no replan ever adopted a plan and the mission ended
+    # solver_failed, 6.8 m from the target). Blind, as it was found: with the lead-in frames
+    # its first plan is found in time.
     raw = hard_mission_dict(11)
     raw["controller"]["lead_in_frames"] = 0
-    mission = run_mission(scenario_from_dict(raw))
+    sc = scenario_from_dict(raw)
+    mission = run_mission(sc)
     first, second, third = mission.replans[:3]
     assert first["fallback"] and first["deadline"]  # nothing adopted at t = 0
-    assert first["budget_s"] == second["budget_s"] == 0.125
+    assert first["budget_s"] == sc.controller.first_plan_budget == 0.125
+    assert second["budget_s"] == sc.controller.replan_budget_max == 0.04
     assert not second["fallback"]  # adopted: from here on the replan budget
-    assert third["budget_s"] == 0.010
+    assert third["budget_s"] == sc.controller.replan_budget == 0.010
+    assert max(r["budget_s"] for r in mission.replans[1:]) <= sc.controller.replan_budget_max
     assert mission.outcome == "ok"
 
 

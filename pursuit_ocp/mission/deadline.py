@@ -3,9 +3,9 @@ call that keeps to it.
 
 * :func:`replan_budget` -- the :class:`~pursuit_ocp.planning.budget.Budget` of one
   replan, or None: the first plan of a mission (made at the start, before the robot
-  moves), and every replan until a plan is adopted (the robot holds at rest), has
-  ``controller.first_plan_budget`` (None: only ``solver.max_time``); every replan after
-  that ``replan_budget``.
+  moves) has ``controller.first_plan_budget`` (None: only ``solver.max_time``); every
+  replan after it ``replan_budget``, grown after replans that adopted nothing, and
+  ``replan_budget_max`` at once while no plan has been adopted yet.
 * :class:`PlannerCall` -- calls the planner with the budget when it takes one; on the
   wall clock it also waits at most the budget (plus :data:`GRACE_S`) for the answer,
   so a planner that ignores the budget cannot hold up the loop: its late plan is
@@ -40,25 +40,33 @@ class Late(Exception):
 
 
 def replan_budget(
-    scenario: Scenario, first: bool, started: float, clock: str, starved: int = 0
+    scenario: Scenario,
+    first: bool,
+    started: float,
+    clock: str,
+    starved: int = 0,
+    held: bool = False,
 ) -> Optional[Budget]:
     """The budget on ``clock`` (``work`` or ``wall``) of a replan that started at ``started``
-    (``time.perf_counter()``, before the prediction): ``replan_budget``, or for a
-    ``first`` plan (none adopted yet: the robot holds at rest)
-    ``controller.first_plan_budget`` in work units whatever ``clock`` is (None: that one
-    is null). On the work clock the replan's fixed cost
-    (prediction, problem, checks) is charged.
+    (``time.perf_counter()``, before the prediction): ``replan_budget``, or for the
+    ``first`` plan (t = 0, the robot at rest) ``controller.first_plan_budget`` in work
+    units whatever ``clock`` is (None: that one is null). On the work clock the replan's
+    fixed cost (prediction, problem, checks) is charged.
 
     ``starved`` replans in a row before this one ran out of their deadline and adopted
     nothing: each doubles the budget, up to ``controller.replan_budget_max``. A robot that
     keeps flying a plan made seconds ago on old predictions is worse off than one whose
-    replan takes a few budgets, once: the deadline gives way, boundedly."""
+    replan takes a few budgets, once: the deadline gives way, boundedly. While no plan
+    has been adopted (``held``: the robot holds, the safety layer its only guide) a
+    replan after the first has ``replan_budget_max`` at once: the replan after t = 0 is
+    bounded by it whatever happened."""
     ctl = scenario.controller
     seconds = ctl.first_plan_budget if first else ctl.replan_budget
     if seconds is None:
         return None
-    if not first and ctl.replan_budget_max is not None and starved > 0:
-        seconds = min(seconds * 2.0**starved, ctl.replan_budget_max)
+    if not first and ctl.replan_budget_max is not None and (starved > 0 or held):
+        seconds = ctl.replan_budget_max if held else seconds * 2.0**starved
+        seconds = min(seconds, ctl.replan_budget_max)
     # The first plan's budget is work, on every clock: the robot is at rest while it is
     # made, what bounds it is the search (not the machine), and so it is the same plan on
     # every machine and load.

@@ -190,8 +190,10 @@ class Replanner:
         ``started`` is ``time.perf_counter()`` when the replan began (before the
         prediction; default: now): the budget and ``replan_time_s`` count from it."""
         started = time.perf_counter() if started is None else started
-        # Until a plan is adopted the robot holds at rest: each plan is still its first.
-        budget = replan_budget(self.scenario, not self.plans, started, self.clock, self._starved)
+        # The first plan's budget is the search's; later ones keep to the replan deadline,
+        # its largest (replan_budget_max) while the robot still holds without a plan.
+        first, held = not self._replans, not self.plans
+        budget = replan_budget(self.scenario, first, started, self.clock, self._starved, held)
         current = self.current.trajectory if self.current is not None else None
         scenario = (
             self.scenario

@@ -100,11 +100,11 @@ class ControllerConfig:
         checks; build time excluded): a replan that cannot finish in time keeps the
         previous plan and is logged ``deadline``. None: no deadline.
     first_plan_budget : float or None
-        Deadline of the mission's first plan, and of every replan until a plan is adopted
-        (the robot holds at rest until then), s, in work units on every ``budget_clock``
-        (the robot is at rest while it is made: the budget bounds the search, the same on
-        every machine): its multi-start search is anytime and returns the best plan
-        found in time, or none (the robot holds its position until a replan succeeds).
+        Deadline of the mission's first plan (t = 0, before the robot moves), s, in work
+        units on every ``budget_clock`` (the robot is at rest while it is made: the budget
+        bounds the search, the same on every machine): its multi-start search is anytime
+        and returns the best plan found in time, or none (the robot holds its position
+        until a replan succeeds; those replans have ``replan_budget_max``).
         Without ``lead_in_frames`` the first plan is made from one measurement of each
         object (no velocity yet, so margins inflated by ``speed_prior``); it is replaced at
         the next frame either way: a search of seconds for it is time the world does not
@@ -112,7 +112,8 @@ class ControllerConfig:
     replan_budget_max : float or None
         The most a retry's budget grows to, s (>= ``replan_budget``): each replan in a
         row that ran out of its deadline and adopted nothing doubles the next one's
-        budget, up to this; an adopted plan resets it. None: never grows.
+        budget, up to this; an adopted plan resets it. A replan after the first plan
+        while no plan has been adopted yet has this budget at once. None: never grows.
     speed_relief : bool
         After ``k`` replans in a row that adopted no plan, the speed barrier's ``v_max``
         rises halfway to the robot's saturation speed per such replan (``v_max +

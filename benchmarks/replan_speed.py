@@ -384,6 +384,8 @@ def closed_loop_pool(missions: int, workers: int, budget: bool, unit_ms: float) 
         "replan_p99_ms": float(p99),
         "replan_max_ms": float(times.max()),
         "first_plan_max_ms": float(first.max()),
+        "replan_max_of": max(rows, key=lambda r: max(r["replans"], default=0.0))["name"],
+        "first_plan_max_of": max(rows, key=lambda r: max(r["first"], default=0.0))["name"],
         "deadlines": sum(r["deadlines"] for r in rows),
         "outcomes": dict(Counter(r["outcome"] for r in rows)),
         "per_mission": {r["name"]: r["outcome"] for r in rows},
@@ -399,7 +401,8 @@ def print_closed_loop(tag: str, row: dict, unit_ms: float) -> None:
     print(f"closed loop, {tag}: {row['missions']} missions, {row['replans']} replans{unit}")
     for key in ("replan_p50", "replan_p99", "replan_max", "first_plan_max"):
         ratio = f" = {row[key + '_units']:.1f} units" if key + "_units" in row else ""
-        print(f"  {key:16s} {row[key + '_ms']:9.2f} ms{ratio}")
+        where = f" ({row[key + '_of']})" if key + "_of" in row else ""
+        print(f"  {key:16s} {row[key + '_ms']:9.2f} ms{ratio}{where}")
     outcomes = ", ".join(
         f"{k} {row['outcomes'].get(k, 0)}"
         for k in ("ok", "margin_violated", "missed", "solver_failed")

@@ -65,8 +65,8 @@ def replan_budget(
     if seconds is None:
         return None
     if not first and ctl.replan_budget_max is not None and (starved > 0 or held):
-        seconds = ctl.replan_budget_max if held else seconds * 2.0**starved
-        seconds = min(seconds, ctl.replan_budget_max)
+        grown = ctl.replan_budget_max if held else seconds * 2.0**starved
+        seconds = min(grown, ctl.replan_budget_max)
     # The first plan's budget is work, on every clock: the robot is at rest while it is
     # made, what bounds it is the search (not the machine), and so it is the same plan on
     # every machine and load.

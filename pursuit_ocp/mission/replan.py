@@ -192,7 +192,7 @@ class Replanner:
         started = time.perf_counter() if started is None else started
         # The first plan's budget is the search's; later ones keep to the replan deadline,
         # its largest (replan_budget_max) while the robot still holds without a plan.
-        first, held = not self._replans, not self.plans
+        first, held = self.count == 0, not self.plans
         budget = replan_budget(self.scenario, first, started, self.clock, self._starved, held)
         current = self.current.trajectory if self.current is not None else None
         scenario = (

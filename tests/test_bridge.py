@@ -174,11 +174,16 @@ class _Impairment(threading.Thread):
     The client talks to ``address``; datagrams go on to the robot from one
     upstream socket. ``outage = (delay, duration)`` cuts both directions for
     ``duration`` s, starting ``delay`` s after the first PLAN went through.
+    Each direction draws its drops from its own seeded stream (so how the two
+    interleave in time does not move the drops between them) and counts what it
+    relayed and dropped: ``seen[d]`` and ``dropped[d]`` for ``d`` in "up", "down".
     """
 
     def __init__(self, robot, loss, seed=1, outage=None):
         super().__init__(daemon=True)
-        self.robot, self.loss, self.rng = robot, loss, random.Random(seed)
+        self.robot, self.loss = robot, loss
+        self.rng = {"up": random.Random(seed), "down": random.Random(seed + 1)}
+        self.seen, self.dropped = {"up": 0, "down": 0}, {"up": 0, "down": 0}
         self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.front.bind(("127.0.0.1", 0))
         self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -188,12 +193,15 @@ class _Impairment(threading.Thread):
         self.client = None
         self.halt = threading.Event()
 
-    def _cut(self, data):
+    def _cut(self, data, direction):
         now = time.monotonic()
         if self.outage and self.window is None and len(data) > 5 and data[5] == MsgType.PLAN:
             self.window = (now + self.outage[0], now + sum(self.outage))
         dark = self.window is not None and self.window[0] <= now < self.window[1]
-        return dark or self.rng.random() < self.loss
+        cut = self.rng[direction].random() < self.loss or dark
+        self.seen[direction] += 1
+        self.dropped[direction] += cut
+        return cut
 
     def run(self):
         while not self.halt.is_set():
@@ -202,9 +210,9 @@ class _Impairment(threading.Thread):
                 data, addr = sock.recvfrom(4096)
                 if sock is self.front:
                     self.client = addr
-                    if not self._cut(data):
+                    if not self._cut(data, "up"):
                         self.back.sendto(data, self.robot)
-                elif self.client is not None and not self._cut(data):
+                elif self.client is not None and not self._cut(data, "down"):
                     self.front.sendto(data, self.client)
 
     def close(self):
@@ -216,7 +224,7 @@ class _Impairment(threading.Thread):
 
 def _fly(loss, outage=None, scenario=None):
     """Fly ``scenario`` (default: Ex. 2a closed loop) over the real UDP bridge, through an
-    impaired relay when ``loss`` or ``outage`` is given: (flight, robot log, outage window)."""
+    impaired relay when ``loss`` or ``outage`` is given: (flight, robot log, relay or None)."""
     if scenario is None:
         scenario = load_scenario(EX2A)
         scenario = replace(scenario, controller=replace(scenario.controller, mode="shrinking"))
@@ -238,14 +246,20 @@ def _fly(loss, outage=None, scenario=None):
         if relay is not None:
             relay.close()
         server.close()
-    return flight, server.log(), None if relay is None else relay.window
+    return flight, server.log(), relay
 
 
 def test_mission_completes_through_20_percent_loss_each_way():
-    flight, log, _ = _fly(loss=0.2)
+    flight, log, relay = _fly(loss=0.2)
     assert flight.mission.outcome == "ok"
     assert flight.mission.metrics.intercepted and not flight.mission.metrics.margin_violations
-    assert 0.05 < flight.link.loss_up < 0.4 and 0.05 < flight.link.loss_down < 0.4, flight.link
+    # Ground truth is the relay's own count. The link's estimate covers the datagrams up to
+    # its last feedback; the relay also counted a tail after it (the STOP repeats, a plan in
+    # flight, feedback after the client hung up): at most TAIL datagrams each way.
+    TAIL = 6
+    for direction, estimate in (("up", flight.link.loss_up), ("down", flight.link.loss_down)):
+        seen, dropped = relay.seen[direction], relay.dropped[direction]
+        assert dropped and abs(estimate - dropped / seen) <= TAIL / seen, (direction, flight.link)
     t_end = flight.mission.executed.t[-1]
     assert not [e for e in log.events if "watchdog" in e["text"] and e["t_mission"] < t_end], (
         log.events,
@@ -255,9 +269,9 @@ def test_mission_completes_through_20_percent_loss_each_way():
 
 
 def test_outage_stops_the_robot_and_the_mission_carries_on():
-    flight, log, window = _fly(loss=0.2, outage=(1.0, 1.8))
+    flight, log, relay = _fly(loss=0.2, outage=(1.0, 1.8))
     wall0 = time.time() - time.monotonic()
-    start, end = (w + wall0 for w in window)
+    start, end = (w + wall0 for w in relay.window)
     dark = (log.t_wall >= start) & (log.t_wall < end)
     at_rest = log.t_wall[dark & (np.abs(log.v) <= 0.05)]
     assert at_rest.size and at_rest[0] - start <= 1.5  # stopped within 1.5 s

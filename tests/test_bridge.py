@@ -284,15 +284,17 @@ def test_outage_stops_the_robot_and_the_mission_carries_on():
 
 
 def test_the_safety_layer_reaches_a_robot_over_the_link_as_an_escape_plan():
-    """Hard mission 20 starts with an obstacle, seen once, closing on the robot: the safety
-    layer takes over at once. Over the link the robot tracks plans, not commands, so the
-    intervention must reach it as a plan: ground truth is the robot's own log, whose path
-    keeps to the escape the layer vouched for (its command, then its backup: rebuilt here
-    from the robot's logged state) and not to the first plan."""
+    """Seed 20's first hard draw (hard mission 20 until its escape was screened) starts with
+    an obstacle, seen once, closing on the robot: the safety layer takes over at once. Over
+    the link the robot tracks plans, not commands, so the intervention must reach it as a
+    plan: ground truth is the robot's own log, whose path keeps to the escape the layer
+    vouched for (its command, then its backup: rebuilt here from the robot's logged state)
+    and not to the first plan."""
     from pursuit_ocp.mission.safety import SafetyLayer, Verdict
-    from pursuit_ocp.testing import hard_mission
+    from pursuit_ocp import scenario_from_dict
+    from pursuit_ocp.testing import draw_hard_mission
 
-    sc = hard_mission(20)
+    sc = scenario_from_dict(draw_hard_mission(np.random.default_rng(20), "hard-20").scenario)
     flight, log, _ = _fly(0.0, scenario=sc)
     sent = [e for e in flight.mission.log if e.kind == "intervention" and e.data.get("sent_plan")]
     assert sent and sent[0].t < 0.5, flight.mission.log

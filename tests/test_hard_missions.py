@@ -15,6 +15,8 @@ from pursuit_ocp.testing import (
     draw_hard_mission,
     hard_mission,
     hard_mission_dict,
+    screen_failure,
+    start_escape,
 )
 
 SHARES = {"static": 1 / 6, "linear": 2 / 6, "accelerating": 1 / 6, "arc": 1 / 6}
@@ -36,6 +38,7 @@ def test_the_screen_holds(seed):
     assert all(0.25 <= o.margin <= 0.5 and o.radius == 0.1 for o in sc.obstacles)
     at_start, at_end = clearances(sc)
     assert at_start >= 1.3 and at_end >= 1.3
+    assert start_escape(sc)[0] >= 0.0
     open_loop = dataclasses.replace(
         sc, controller=dataclasses.replace(sc.controller, mode="open-loop")
     )
@@ -44,6 +47,63 @@ def test_the_screen_holds(seed):
     m = compute_metrics(result.trajectory, open_loop)
     assert min(m.msm[o.name] - o.margin for o in sc.obstacles) >= 0.05
     assert m.final_miss <= sc.mission.intercept_radius
+
+
+def _with_one_obstacle(margin, motion):
+    """Hard mission 0 with its obstacles replaced by one: (scenario, start, unit heading)."""
+    data = hard_mission_dict(0)
+    data["obstacles"] = [{"name": "o", "radius": 0.1, "margin": margin, "motion": motion}]
+    start = np.array(data["pursuer"]["start"])
+    heading = np.radians(data["pursuer"]["heading_deg"])
+    return data, start, np.array([np.cos(heading), np.sin(heading)])
+
+
+def test_the_escape_from_a_static_obstacle_behind_is_one_step_straight_away():
+    """Behind the robot at distance D, the least clearance of any manoeuvre is at its first
+    step, and the best first step is straight away at full acceleration: D - margin +
+    min(a dt, v) dt exactly (Euler steps of sim_step)."""
+    D, margin = 2.0, 0.4
+    data, start, ahead = _with_one_obstacle(margin, None)
+    data["obstacles"][0]["motion"] = {"type": "static", "position": (start - D * ahead).tolist()}
+    sc = scenario_from_dict(data)
+    r = sc.robot
+    clearance, (_, _, w2, _) = start_escape(sc)
+    first_step = min(r.max_acceleration * r.sim_step, r.max_speed) * r.sim_step
+    assert clearance == pytest.approx(D - margin + first_step, abs=1e-12)
+    assert w2 == pytest.approx(0.0, abs=1e-12)
+
+
+def test_an_obstacle_closing_faster_than_the_robot_can_move_fails_the_screen():
+    """An obstacle that passes through the start at t* = d / u: from rest the robot has moved
+    at most a t* (t* + dt) / 2 by then (Euler steps), so no manoeuvre clears the margin by
+    more than that minus the margin; the screen rejects the draw, the clearances alone pass."""
+    margin, d, u = 0.5, 0.672, 2.8  # t* = 0.24 s, on the 0.02 s steps
+    data, start, ahead = _with_one_obstacle(margin, None)
+    side = np.array([-ahead[1], ahead[0]])  # across the robot's heading: it cannot run ahead
+    heading = float(np.degrees(np.arctan2(-side[1], -side[0])))
+    data["obstacles"][0]["motion"] = {
+        "type": "linear",
+        "start": (start + d * side).tolist(),
+        "speed": u,
+        "heading_deg": heading,
+    }
+    sc = scenario_from_dict(data)
+    r, t_star = sc.robot, d / u
+    bound = r.max_acceleration * t_star * (t_star + r.sim_step) / 2 - margin
+    assert clearances(sc)[0] >= 1.3
+    clearance, _ = start_escape(sc)
+    assert -margin <= clearance <= bound + 1e-12 and bound < 0
+    assert "no escape" in screen_failure(sc)
+
+
+def test_seed_20s_first_draw_is_screened_out():
+    """Seed 20's first draw faces away from an obstacle 0.32 m from its start 0.45 s later:
+    it passes every other part of the screen and has no escape, so hard_mission(20) is a
+    later draw."""
+    first = scenario_from_dict(draw_hard_mission(np.random.default_rng(20), "hard-20").scenario)
+    assert start_escape(first)[0] < 0
+    assert "no escape" in screen_failure(first)
+    assert hard_mission(20) != first
 
 
 def _within(count: int, n: int, p: float, sigmas: float = 4.0) -> bool:

@@ -6,11 +6,14 @@
   closed-loop safety benchmark (``benchmarks/closed_loop_safety.py``), with
   :func:`hard_mission_dict` (the plain data) and :func:`draw_hard_mission`
   (one draw, without the screen's solve).
+* :mod:`.escape` -- :func:`start_escape`, whether the robot can keep out of every
+  margin from a mission's start (a part of the hard missions' screen).
 
 This module only re-exports.
 """
 
 from .randomized import exhaustive_guesses, random_mission, random_scenario
+from .escape import start_escape
 from .hard import (
     MOTIONS,
     HardDraw,
@@ -32,4 +35,5 @@ __all__ = [
     "hard_mission_dict",
     "clearances",
     "screen_failure",
+    "start_escape",
 ]

@@ -32,8 +32,14 @@ The distribution (one draw, :func:`draw_hard_mission`):
 
 The screen (:func:`screen_failure`): the pursuer's start, and the target over
 the last second before ``T_int``, are clear of every margin by 30 %
-(distance >= 1.3 margin), and the ground-truth open-loop plan
-(:func:`pursuit_ocp.plan`) intercepts with at least 5 cm to spare on every margin.
+(distance >= 1.3 margin); the robot, with its turn rate and acceleration, can keep
+out of every margin from its start (:func:`~pursuit_ocp.testing.escape.start_escape`:
+some manoeuvre of a grid keeps a clearance >= 0 over the first second, true laws);
+and the ground-truth open-loop plan (:func:`pursuit_ocp.plan`) intercepts with at
+least 5 cm to spare on every margin. The open-loop plan may turn in place at once,
+the robot may not: without the escape screen a start that faces away from an
+obstacle closing on it passes and is lost by any planner (seed 20's first draw,
+-0.034 m; the only one in seeds 0-599, screened out since 2026-12-24).
 """
 
 from __future__ import annotations
@@ -50,6 +56,7 @@ from ..planning.plan import plan
 from ..scenario.config import Scenario
 from ..scenario.laws import MOTION
 from ..scenario.loader import scenario_from_dict
+from .escape import start_escape
 
 __all__ = [
     "MOTIONS",
@@ -241,7 +248,7 @@ def screen_failure(scenario: Scenario) -> Optional[str]:
     ----------
     scenario : Scenario
         Its open-loop plan (:func:`pursuit_ocp.plan`, true laws) is solved only
-        when the start and target-end clearances pass.
+        when the start and target-end clearances and the start's escape pass.
 
     Returns
     -------
@@ -252,6 +259,9 @@ def screen_failure(scenario: Scenario) -> Optional[str]:
         return f"start at {at_start:.2f} margins"
     if at_end < CLEAR_FACTOR:
         return f"target end at {at_end:.2f} margins"
+    escape, _ = start_escape(scenario)
+    if escape < 0.0:
+        return f"no escape from the start keeps the margins ({escape:.3f} m)"
     open_loop = dataclasses.replace(
         scenario, controller=dataclasses.replace(scenario.controller, mode="open-loop")
     )

@@ -87,3 +87,22 @@ def test_an_obstacle_that_halts_between_frames_is_kept_clear_of_with_the_halt_hy
         assert least >= -1e-3
     else:  # on the prediction alone it finds out too late: braking needs 0.375 m
         assert least < -0.05
+
+
+def test_a_robot_inside_one_margin_gets_out_without_entering_another():
+    # inside A's margin by 0.2 m, B's margin 0.2 m ahead, the tracked command full speed at B:
+    # every barrier keeps its own floor, so A's clearance never falls below -0.2 and B's never
+    # below 0 (one floor for all, min(0, h(0)), lets it into B as deep as it still is in A)
+    a, b = np.array([0.0, 0.0]), np.array([0.8, 0.0])
+    margins = [0.5, 0.3]
+    state, sl = (0.3, 0.0, 0.0, 0.0), layer()
+    least_a = least_b = np.inf
+    for k in range(40):
+        verdict = sl.check(k * DT, state, (V_LIM, 0.0), [at(a), at(b)], margins, [None, None])
+        state = step(state, verdict.command)
+        least_a = min(least_a, math.hypot(state[0] - a[0], state[1] - a[1]) - margins[0])
+        least_b = min(least_b, math.hypot(state[0] - b[0], state[1] - b[1]) - margins[1])
+    assert least_a >= -0.2 - 1e-9
+    assert least_b >= -1e-3
+    # it went on toward B as far as B's margin lets it (0.5 m), not stopping at once
+    assert state[0] > 0.4

@@ -3,21 +3,24 @@
 At every control step :meth:`SafetyLayer.check` judges the tracked command
 ``(v, omega)`` against the latest predictions of the obstacles and their
 uncertainty-inflated margins ``D_i(t)`` (:meth:`SafetyLayer.margins`). With
-``h(t) = min_i (|p(t) - p_obs,i(t)| - D_i(t))`` the clearance function (m), a
-command is *safe* when, held for :data:`COMMIT` s and followed by at least one
-backup manoeuvre (constant ``(v, omega)`` from :data:`BACKUP_SPEEDS` x
-:data:`BACKUP_TURNS`, including a stop), the unicycle's rollout keeps ``h >= 0``
-up to ``controller.safety_lookahead`` -- or, when the robot already is inside
-(``h(0) < 0``), keeps ``h >= h(0)``: it gets no deeper (recovery). This is the
-discrete-time, sampled form of a control-barrier-function filter whose safe
-set is "a backup exists" (the invariant set of the backups).
+``h_i(t) = |p(t) - p_obs,i(t)| - D_i(t)`` obstacle ``i``'s clearance (m) and
+``h = min_i h_i``, a command is *safe* when, held for :data:`COMMIT` s and followed
+by at least one backup manoeuvre (constant ``(v, omega)`` from
+:data:`BACKUP_SPEEDS` x :data:`BACKUP_TURNS`, including a stop), the unicycle's
+rollout keeps every ``h_i >= min(0, h_i(0))`` up to ``controller.safety_lookahead``:
+outside a margin it stays outside, and inside one (recovery) it gets no deeper into
+that one, nor into any other on its way out. Each barrier keeps its own floor: with
+one floor for all, ``min(0, h(0))``, a robot deep inside one margin could enter a
+second as deep. This is the discrete-time, sampled form of a control-barrier-function
+filter whose safe set is "a backup exists" (the invariant set of the backups).
 
 With ``halts`` (``controller.halt_hypothesis``) each obstacle also has a second
 hypothesis: it may have stopped since its newest measurement, and then stands
 somewhere on the stretch from where it was last seen to where it is predicted now
 (a segment, with the margin of now). The camera cannot show a halt before its next
 frame, and a robot passing behind an obstacle on the prediction alone would drive
-into one that stopped. ``h`` is then the least clearance to both hypotheses.
+into one that stopped. The halt hypothesis is a barrier of its own, with its own
+floor, and ``h`` is the least clearance to both hypotheses.
 
 A safe tracked command passes unchanged. Otherwise the layer takes the safe
 command nearest to it (scaled distance in ``v`` and ``omega``) from a grid of
@@ -25,8 +28,8 @@ candidates; if none is safe, the nearest that keeps the margins inflated by half
 chance radius, then the nominal margins about the predicted positions (the chance
 constraint relaxed toward the best estimate, :data:`RELAXATION`: an escape from an
 inflated margin must not run into the obstacle itself); if none does, the
-one whose best backup keeps ``h`` to the nominal margins highest (the least-bad
-escape, e.g. a stop when everything else closes in). Rollouts use the
+one whose best backup falls least below the floors, against the nominal margins
+(the least-bad escape, e.g. a stop when everything else closes in). Rollouts use the
 robot's limits (speed, turn rate, acceleration) with :data:`SUBSTEP` s Euler steps.
 
 Units: s, m, m/s, rad, rad/s.
@@ -83,7 +86,9 @@ class Verdict:
     clearance : float
         ``h(0)``, the robot's clearance to the nearest inflated margin now, m.
     worst : float
-        The least ``h`` over the lookahead of the applied command and its best backup, m.
+        Of the applied command and its best backup, the least over the barriers of
+        ``h_i`` over the lookahead minus its floor ``min(0, h_i(0))``, m: >= 0 when the
+        command is safe (against the margins it was chosen with).
     obstacle : str
         The obstacle whose margin is nearest now ('' without obstacles).
     backup : int
@@ -189,14 +194,13 @@ class SafetyLayer:
         wall = self.margins(times, margins, spreads)  # (m, J+1)
         halts = self._halts(t, obstacles, obs[:, 0], seen)
         here = np.asarray(state[:2], dtype=float).reshape(1, 1, 2)
-        gap0 = _gaps(here, obs[:, :1], wall[:, :1], halts, wall[:, 0])[0]
+        gap0 = _gaps(here, obs[:, :1], wall[:, :1], halts, wall[:, 0])[0, :, 0]  # (C,)
         h0, nearest = float(np.min(gap0)), int(np.argmin(gap0)) % len(obstacles)
-        floor = min(0.0, h0) - 1e-9
         name = names[nearest] if nearest < len(names) else ""
         worst, which = self._best_backup(
-            state, np.array([command], dtype=float), obs[:, 1:], wall, halts
+            state, np.array([command], dtype=float), obs[:, 1:], wall, halts, _floors(gap0)
         )
-        if worst[0] >= floor:
+        if worst[0] >= 0.0:
             return Verdict(tuple(command), False, h0, float(worst[0]), name, int(which[0]))  # type: ignore[arg-type]
         dist = ((self._candidates[:, 0] - command[0]) / self.v_lim) ** 2 + (
             (self._candidates[:, 1] - command[1]) / self.w_lim
@@ -206,10 +210,11 @@ class SafetyLayer:
         nominal = np.asarray(margins, dtype=float)[:, None]
         for share in RELAXATION:
             walls = nominal + share * (wall - nominal)
-            gap = _gaps(here, obs[:, :1], walls[:, :1], halts, walls[:, 0])[0]
-            floor = min(0.0, float(np.min(gap))) - 1e-9
-            scores, which = self._best_backup(state, self._candidates, obs[:, 1:], walls, halts)
-            safe = scores >= floor
+            gap = _gaps(here, obs[:, :1], walls[:, :1], halts, walls[:, 0])[0, :, 0]
+            scores, which = self._best_backup(
+                state, self._candidates, obs[:, 1:], walls, halts, _floors(gap)
+            )
+            safe = scores >= 0.0
             if np.any(safe):
                 k = int(np.argmin(np.where(safe, dist, np.inf)))
                 break
@@ -292,11 +297,12 @@ class SafetyLayer:
         commands: FloatArray,
         obs: FloatArray,
         wall: FloatArray,
-        halts: Optional[FloatArray] = None,
+        halts: Optional[FloatArray],
+        floors: FloatArray,
     ) -> tuple[FloatArray, FloatArray]:
-        """For each command (K, 2): the least ``h`` over the lookahead of its best backup,
-        and that backup's index. ``obs`` (m, J, 2) on the look-ahead, ``wall`` (m, J+1)
-        from now."""
+        """For each command (K, 2): of its best backup, the least over the barriers of
+        ``h_i`` over the look-ahead minus ``floors`` (C,), and that backup's index.
+        ``obs`` (m, J, 2) on the look-ahead, ``wall`` (m, J+1) from now."""
         K, B = commands.shape[0], self._backup[0].size
         held = (self.tau <= COMMIT + 1e-9)[None, None, :]  # the command, then a backup
         v_cmd = np.where(held, commands[:, 0, None, None], self._backup[0][None, :, None])
@@ -313,8 +319,15 @@ class SafetyLayer:
             th, v = th + w_cmd[:, :, j] * SUBSTEP, v_new
             xs[:, :, j], ys[:, :, j] = x, y
         points = np.stack([xs, ys], axis=-1).reshape(-1, self.tau.size, 2)  # (K B, J, 2)
-        h = np.min(_gaps(points, obs, wall[:, 1:], halts, wall[:, 0]), axis=1).reshape(K, B)
+        gaps = _gaps(points, obs, wall[:, 1:], halts, wall[:, 0])  # (K B, C, J)
+        h = np.min(np.min(gaps, axis=2) - floors[None, :], axis=1).reshape(K, B)
         return np.max(h, axis=1), np.argmax(h, axis=1)
+
+
+def _floors(gap0: FloatArray) -> FloatArray:
+    """Each barrier's floor from its clearance now (C,): 0 outside its margin, else no
+    deeper than now (less a rounding tolerance), m."""
+    return np.minimum(gap0, 0.0) - 1e-9
 
 
 def _gaps(
@@ -326,16 +339,17 @@ def _gaps(
 ) -> FloatArray:
     """Clearances of rollouts ``points`` (R, J, 2) to obstacles ``obs`` (m, J, 2) with
     margins ``wall`` (m, J), and to the ``halts`` stretches (m, 2, 2) with margins
-    ``halt_wall`` (m,): shape (R, m J) without halts, (R, 2 m J) with them, m."""
+    ``halt_wall`` (m,): shape (R, C, J), one barrier per obstacle and hypothesis (C = m
+    without halts, 2 m with them), m."""
     dx = points[:, None, :, 0] - obs[None, :, :, 0]  # (R, m, J)
     dy = points[:, None, :, 1] - obs[None, :, :, 1]
     gaps = np.hypot(dx, dy) - wall[None]
     if halts is None:
-        return gaps.reshape(points.shape[0], -1)
+        return gaps
     a, ab = halts[:, 0], halts[:, 1] - halts[:, 0]  # (m, 2)
     length2 = np.maximum(np.sum(ab**2, axis=1), 1e-12)
     rel = points[:, None, :, :] - a[None, :, None, :]  # (R, m, J, 2)
     share = np.clip(np.einsum("rmjk,mk->rmj", rel, ab) / length2[None, :, None], 0.0, 1.0)
     off = rel - share[..., None] * ab[None, :, None, :]
     stopped = np.hypot(off[..., 0], off[..., 1]) - halt_wall[None, :, None]
-    return np.concatenate([gaps, stopped], axis=1).reshape(points.shape[0], -1)
+    return np.concatenate([gaps, stopped], axis=1)

@@ -106,3 +106,33 @@ def test_a_robot_inside_one_margin_gets_out_without_entering_another():
     assert least_b >= -1e-3
     # it went on toward B as far as B's margin lets it (0.5 m), not stopping at once
     assert state[0] > 0.4
+
+
+def test_the_halt_hypothesis_does_not_grow_under_a_command_it_vouched_for():
+    # no new frame: an obstacle seen at (2, 0) leaving the robot's lane at 1 m/s, its
+    # position's uncertainty growing (sigma 0.01 m + 0.1 m/s); the robot drives at where it
+    # was seen. Flown with the rollouts' own steps, a command the layer vouches for at t keeps
+    # the robot outside every barrier at t + DT as the layer will judge it then (forward
+    # invariance): the halt stretch at each time of the look-ahead is the one the layer will
+    # hold at that time. With the margin of now for the whole stretch, it grew under the
+    # robot at every step.
+    from pursuit_ocp.mission.uncertainty import Spread
+
+    grid = np.linspace(0.0, 2.0, 21)
+    sigma = 0.01 + 0.1 * grid
+    spread = Spread(grid=grid, sigma=sigma, noise=np.full_like(grid, 0.01), accel=0.1)
+
+    def leaving(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return np.column_stack([np.full(t.shape, 2.0), t])
+
+    leaving.t_last = 0.0
+    sl = SafetyLayer(V_LIM, W_LIM, A_LIM, lookahead=1.0, risk=RISK, halts=True)
+    state, clearances = (0.0, 0.0, 0.0, 1.0), []
+    for k in range(40):
+        verdict = sl.check(
+            k * DT, state, (V_LIM, 0.0), [leaving], [0.3], [spread], seen=[(2.0, 0.0)]
+        )
+        clearances.append(verdict.clearance)
+        state = step(state, verdict.command)
+    assert clearances[0] > 0 and min(clearances) >= -1e-6, np.round(clearances, 4)

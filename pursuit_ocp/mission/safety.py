@@ -15,11 +15,15 @@ second as deep. This is the discrete-time, sampled form of a control-barrier-fun
 filter whose safe set is "a backup exists" (the invariant set of the backups).
 
 With ``halts`` (``controller.halt_hypothesis``) each obstacle also has a second
-hypothesis: it may have stopped since its newest measurement, and then stands
-somewhere on the stretch from where it was last seen to where it is predicted now
-(a segment, with the margin of now). The camera cannot show a halt before its next
+hypothesis: it may have stopped since its newest measurement, and then stands, at
+every time ``t`` of the look-ahead, somewhere on the stretch from where it was last
+seen (at ``t_s``) to where it is predicted at ``t``: a segment whose margin grows
+along it from the inflated margin of ``t_s`` to that of ``t`` (a stop at ``s`` leaves
+it with the uncertainty of ``s``). The camera cannot show a halt before its next
 frame, and a robot passing behind an obstacle on the prediction alone would drive
-into one that stopped. The halt hypothesis is a barrier of its own, with its own
+into one that stopped. The hypothesis depends on absolute time only, so what the
+layer checks now for ``t`` is what it will hold at ``t``: a command vouched for is
+not undone by the stretch having grown. It is a barrier of its own, with its own
 floor, and ``h`` is the least clearance to both hypotheses.
 
 A safe tracked command passes unchanged. Otherwise the layer takes the safe
@@ -192,9 +196,9 @@ class SafetyLayer:
         times = t + np.concatenate([[0.0], self.tau])
         obs = np.stack([np.asarray(o(times)) for o in obstacles])  # (m, J+1, 2)
         wall = self.margins(times, margins, spreads)  # (m, J+1)
-        halts = self._halts(t, obstacles, obs[:, 0], seen)
+        halts = self._halts(t, obstacles, margins, spreads, seen)
         here = np.asarray(state[:2], dtype=float).reshape(1, 1, 2)
-        gap0 = _gaps(here, obs[:, :1], wall[:, :1], halts, wall[:, 0])[0, :, 0]  # (C,)
+        gap0 = _gaps(here, obs[:, :1], wall[:, :1], halts)[0, :, 0]  # (C,)
         h0, nearest = float(np.min(gap0)), int(np.argmin(gap0)) % len(obstacles)
         name = names[nearest] if nearest < len(names) else ""
         worst, which = self._best_backup(
@@ -210,9 +214,10 @@ class SafetyLayer:
         nominal = np.asarray(margins, dtype=float)[:, None]
         for share in RELAXATION:
             walls = nominal + share * (wall - nominal)
-            gap = _gaps(here, obs[:, :1], walls[:, :1], halts, walls[:, 0])[0, :, 0]
+            stops = _relaxed(halts, nominal[:, 0], share)
+            gap = _gaps(here, obs[:, :1], walls[:, :1], stops)[0, :, 0]
             scores, which = self._best_backup(
-                state, self._candidates, obs[:, 1:], walls, halts, _floors(gap)
+                state, self._candidates, obs[:, 1:], walls, stops, _floors(gap)
             )
             safe = scores >= 0.0
             if np.any(safe):
@@ -276,20 +281,25 @@ class SafetyLayer:
         self,
         t: float,
         obstacles: Sequence[Prediction],
-        now: FloatArray,
+        margins: Sequence[float],
+        spreads: Sequence[Optional[Spread]],
         seen: Optional[Sequence[Optional[npt.ArrayLike]]],
-    ) -> Optional[FloatArray]:
-        """The stretches an obstacle that stopped unseen stands on, shape (m, 2, 2): from
-        where it was last seen to the prediction now ``now`` (m, 2); None without
-        ``halts``."""
+    ) -> Optional[tuple[FloatArray, FloatArray]]:
+        """Where each obstacle that stopped unseen starts its stretch: its newest position
+        (m, 2; the prediction at its newest sample when ``seen`` has no entry) and its
+        inflated margin at that sample's time (m,), m; None without ``halts``."""
         if not self.halts:
             return None
         seen = [None] * len(obstacles) if seen is None else list(seen)
-        then = [
-            np.asarray(o(np.array([min(o.t_last, t)])))[0] if p is None else np.asarray(p)
-            for o, p in zip(obstacles, seen)
+        when = [min(o.t_last, t) for o in obstacles]
+        start = [
+            np.asarray(o(np.array([s])))[0] if p is None else np.asarray(p, dtype=float)
+            for o, p, s in zip(obstacles, seen, when)
         ]
-        return np.stack([np.stack(then), now], axis=1)
+        wall = [
+            self.margins(np.array([s]), [d], [sp])[0, 0] for s, d, sp in zip(when, margins, spreads)
+        ]
+        return np.stack(start), np.array(wall)
 
     def _best_backup(
         self,
@@ -297,7 +307,7 @@ class SafetyLayer:
         commands: FloatArray,
         obs: FloatArray,
         wall: FloatArray,
-        halts: Optional[FloatArray],
+        halts: Optional[tuple[FloatArray, FloatArray]],
         floors: FloatArray,
     ) -> tuple[FloatArray, FloatArray]:
         """For each command (K, 2): of its best backup, the least over the barriers of
@@ -319,9 +329,19 @@ class SafetyLayer:
             th, v = th + w_cmd[:, :, j] * SUBSTEP, v_new
             xs[:, :, j], ys[:, :, j] = x, y
         points = np.stack([xs, ys], axis=-1).reshape(-1, self.tau.size, 2)  # (K B, J, 2)
-        gaps = _gaps(points, obs, wall[:, 1:], halts, wall[:, 0])  # (K B, C, J)
+        gaps = _gaps(points, obs, wall[:, 1:], halts)  # (K B, C, J)
         h = np.min(np.min(gaps, axis=2) - floors[None, :], axis=1).reshape(K, B)
         return np.max(h, axis=1), np.argmax(h, axis=1)
+
+
+def _relaxed(
+    halts: Optional[tuple[FloatArray, FloatArray]], nominal: FloatArray, share: float
+) -> Optional[tuple[FloatArray, FloatArray]]:
+    """``halts`` with its start margins keeping ``share`` of their inflation over
+    ``nominal`` (m,), as the walls do in the relaxation."""
+    if halts is None:
+        return None
+    return halts[0], nominal + share * (halts[1] - nominal)
 
 
 def _floors(gap0: FloatArray) -> FloatArray:
@@ -334,22 +354,25 @@ def _gaps(
     points: FloatArray,
     obs: FloatArray,
     wall: FloatArray,
-    halts: Optional[FloatArray],
-    halt_wall: FloatArray,
+    halts: Optional[tuple[FloatArray, FloatArray]],
 ) -> FloatArray:
     """Clearances of rollouts ``points`` (R, J, 2) to obstacles ``obs`` (m, J, 2) with
-    margins ``wall`` (m, J), and to the ``halts`` stretches (m, 2, 2) with margins
-    ``halt_wall`` (m,): shape (R, C, J), one barrier per obstacle and hypothesis (C = m
-    without halts, 2 m with them), m."""
+    margins ``wall`` (m, J), and to the ``halts`` stretches (:meth:`SafetyLayer._halts`:
+    from each start to ``obs`` at each time, the margin growing along it from the
+    start's to ``wall``): shape (R, C, J), one barrier per obstacle and hypothesis (C = m
+    without halts, 2 m with them), m. The stretch's clearance is taken at the point
+    nearest the rollout, with the margin there."""
     dx = points[:, None, :, 0] - obs[None, :, :, 0]  # (R, m, J)
     dy = points[:, None, :, 1] - obs[None, :, :, 1]
     gaps = np.hypot(dx, dy) - wall[None]
     if halts is None:
         return gaps
-    a, ab = halts[:, 0], halts[:, 1] - halts[:, 0]  # (m, 2)
-    length2 = np.maximum(np.sum(ab**2, axis=1), 1e-12)
-    rel = points[:, None, :, :] - a[None, :, None, :]  # (R, m, J, 2)
-    share = np.clip(np.einsum("rmjk,mk->rmj", rel, ab) / length2[None, :, None], 0.0, 1.0)
-    off = rel - share[..., None] * ab[None, :, None, :]
-    stopped = np.hypot(off[..., 0], off[..., 1]) - halt_wall[None, :, None]
+    start, start_wall = halts  # (m, 2), (m,)
+    ab = obs - start[:, None, :]  # (m, J, 2)
+    length2 = np.maximum(np.sum(ab**2, axis=2), 1e-12)  # (m, J)
+    rel = points[:, None, :, :] - start[None, :, None, :]  # (R, m, J, 2)
+    share = np.clip(np.einsum("rmjk,mjk->rmj", rel, ab) / length2[None], 0.0, 1.0)
+    off = rel - share[..., None] * ab[None]
+    grown = start_wall[None, :, None] + share * (wall[None] - start_wall[None, :, None])
+    stopped = np.hypot(off[..., 0], off[..., 1]) - grown
     return np.concatenate([gaps, stopped], axis=1)

@@ -13,7 +13,7 @@ limit). It prints the best least clearance to the nominal margins over the first
 planner knew) and the manoeuvre. It is evidence for an intrusion the robot could not
 avoid, not a proof (the grid is finite). The hard missions' screen rejects a draw whose
 escape is < 0 over 1 s, so every ``hard_mission`` prints >= 0 there; seed 20's first
-draw (``--first-draw``), the hard mission 20 until 2026-12-24, prints -0.0335 m.
+draw (``--first-draw``), the hard mission 20 until 2026-12-24, prints -0.0352 m.
 """
 
 from __future__ import annotations

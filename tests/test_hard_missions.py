@@ -61,22 +61,23 @@ def _with_one_obstacle(margin, motion):
 def test_the_escape_from_a_static_obstacle_behind_is_one_step_straight_away():
     """Behind the robot at distance D, the least clearance of any manoeuvre is at its first
     step, and the best first step is straight away at full acceleration: D - margin +
-    min(a dt, v) dt exactly (Euler steps of sim_step)."""
+    min(a dt, v) dt / 2 exactly (the mean of the speeds before and after the step)."""
     D, margin = 2.0, 0.4
     data, start, ahead = _with_one_obstacle(margin, None)
     data["obstacles"][0]["motion"] = {"type": "static", "position": (start - D * ahead).tolist()}
     sc = scenario_from_dict(data)
     r = sc.robot
     clearance, (_, _, w2, _) = start_escape(sc)
-    first_step = min(r.max_acceleration * r.sim_step, r.max_speed) * r.sim_step
+    first_step = 0.5 * min(r.max_acceleration * r.sim_step, r.max_speed) * r.sim_step
     assert clearance == pytest.approx(D - margin + first_step, abs=1e-12)
     assert w2 == pytest.approx(0.0, abs=1e-12)
 
 
 def test_an_obstacle_closing_faster_than_the_robot_can_move_fails_the_screen():
     """An obstacle that passes through the start at t* = d / u: from rest the robot has moved
-    at most a t* (t* + dt) / 2 by then (Euler steps), so no manoeuvre clears the margin by
-    more than that minus the margin; the screen rejects the draw, the clearances alone pass."""
+    at most a t*^2 / 2 by then (speed a t, each step on the mean speed), so no manoeuvre clears
+    the margin by more than that minus the margin; the screen rejects the draw, the
+    clearances alone pass."""
     margin, d, u = 0.5, 0.672, 2.8  # t* = 0.24 s, on the 0.02 s steps
     data, start, ahead = _with_one_obstacle(margin, None)
     side = np.array([-ahead[1], ahead[0]])  # across the robot's heading: it cannot run ahead
@@ -89,7 +90,7 @@ def test_an_obstacle_closing_faster_than_the_robot_can_move_fails_the_screen():
     }
     sc = scenario_from_dict(data)
     r, t_star = sc.robot, d / u
-    bound = r.max_acceleration * t_star * (t_star + r.sim_step) / 2 - margin
+    bound = r.max_acceleration * t_star**2 / 2 - margin
     assert clearances(sc)[0] >= 1.3
     clearance, _ = start_escape(sc)
     assert -margin <= clearance <= bound + 1e-12 and bound < 0

@@ -60,6 +60,7 @@ __all__ = [
     "BACKUP_SPEEDS",
     "BACKUP_TURNS",
     "RELAXATION",
+    "unicycle_rollout",
 ]
 
 #: How long a checked command is assumed held before a backup takes over, s.
@@ -317,21 +318,37 @@ class SafetyLayer:
         held = (self.tau <= COMMIT + 1e-9)[None, None, :]  # the command, then a backup
         v_cmd = np.where(held, commands[:, 0, None, None], self._backup[0][None, :, None])
         w_cmd = np.where(held, commands[:, 1, None, None], self._backup[1][None, :, None])
-        x, y, th, v = (np.full((K, B), float(s)) for s in state)
-        xs = np.empty((K, B, self.tau.size))
-        ys = np.empty_like(xs)
-        dv = self.a_lim * SUBSTEP
-        for j in range(self.tau.size):  # Euler steps with the acceleration limit
-            v_new = v + np.clip(v_cmd[:, :, j] - v, -dv, dv)
-            th_mid = th + 0.5 * w_cmd[:, :, j] * SUBSTEP
-            x = x + 0.5 * (v + v_new) * SUBSTEP * np.cos(th_mid)
-            y = y + 0.5 * (v + v_new) * SUBSTEP * np.sin(th_mid)
-            th, v = th + w_cmd[:, :, j] * SUBSTEP, v_new
-            xs[:, :, j], ys[:, :, j] = x, y
-        points = np.stack([xs, ys], axis=-1).reshape(-1, self.tau.size, 2)  # (K B, J, 2)
+        path = unicycle_rollout(state, v_cmd, w_cmd, SUBSTEP, self.a_lim)  # (K, B, J, 2)
+        points = path.reshape(-1, self.tau.size, 2)  # (K B, J, 2)
         gaps = _gaps(points, obs, wall[:, 1:], halts)  # (K B, C, J)
         h = np.min(np.min(gaps, axis=2) - floors[None, :], axis=1).reshape(K, B)
         return np.max(h, axis=1), np.argmax(h, axis=1)
+
+
+def unicycle_rollout(
+    state: Sequence[float], v_cmd: FloatArray, w_cmd: FloatArray, dt: float, a_lim: float
+) -> FloatArray:
+    """Positions of unicycles flown from one ``state = (x, y, theta, v)`` (m, rad, m/s)
+    under commands ``v_cmd``, ``w_cmd`` (m/s, rad/s; shape (..., J), one per step of
+    ``dt`` s): shape (..., J, 2), m, after each step.
+
+    The simulated robot's step (:class:`~pursuit_ocp.mission.plant.SimulatedUnicycle`): the
+    speed moves toward its command by at most ``a_lim dt``, the position by the mean of the
+    two speeds along the mid-step heading.
+    """
+    shape = np.broadcast_shapes(np.shape(v_cmd), np.shape(w_cmd))
+    v_cmd, w_cmd = np.broadcast_to(v_cmd, shape), np.broadcast_to(w_cmd, shape)
+    x, y, th, v = (np.full(shape[:-1], float(s)) for s in state)
+    path = np.empty(shape + (2,))
+    dv = a_lim * dt
+    for j in range(shape[-1]):
+        v_new = v + np.clip(v_cmd[..., j] - v, -dv, dv)
+        th_mid = th + 0.5 * w_cmd[..., j] * dt
+        x = x + 0.5 * (v + v_new) * dt * np.cos(th_mid)
+        y = y + 0.5 * (v + v_new) * dt * np.sin(th_mid)
+        th, v = th + w_cmd[..., j] * dt, v_new
+        path[..., j, 0], path[..., j, 1] = x, y
+    return path
 
 
 def _relaxed(

@@ -16,6 +16,7 @@ from itertools import product
 
 import numpy as np
 
+from ..mission.safety import unicycle_rollout
 from ..scenario.config import Scenario
 
 __all__ = ["ESCAPE_HORIZON", "ESCAPE_TURNS", "ESCAPE_SWITCHES", "start_escape"]
@@ -36,8 +37,9 @@ def start_escape(
     Each manoeuvre holds a turn rate ``w1`` until ``t1`` (standing, or at full speed),
     then drives at full speed turning at ``w2``: :data:`ESCAPE_TURNS` rates per phase,
     ``t1`` in :data:`ESCAPE_SWITCHES`, both ways of the first phase. The robot's speed
-    command saturates at ``robot.max_speed`` and changes at most ``robot.max_acceleration``
-    (Euler steps of ``robot.sim_step``, as the simulated robot flies).
+    command saturates at ``robot.max_speed`` and its speed changes at most
+    ``robot.max_acceleration``: steps of ``robot.sim_step`` as the simulated robot flies
+    (:func:`~pursuit_ocp.mission.safety.unicycle_rollout`).
 
     Parameters
     ----------
@@ -55,31 +57,18 @@ def start_escape(
     cfg = scenario.robot
     turns = np.linspace(-cfg.max_turn_rate, cfg.max_turn_rate, ESCAPE_TURNS)
     grid = np.array(list(product(turns, ESCAPE_SWITCHES, turns, (1.0, 0.0))))
-    w1, t1, w2, standing = grid.T
+    w1, t1, w2, standing = (column[:, None] for column in grid.T)  # (M, 1) each
     dt = cfg.sim_step
-    times = dt * np.arange(1, int(round(horizon / dt)) + 1)
-    x, y = (np.full(len(grid), c, dtype=float) for c in scenario.pursuer.start)
-    heading = np.full(len(grid), scenario.pursuer.heading, dtype=float)
-    speed = np.zeros(len(grid))
-    step = cfg.max_acceleration * dt
-    path = np.empty((times.size, len(grid), 2))
-    for k, t in enumerate(times - dt):
-        first = t < t1
-        command = np.where(first & (standing > 0), 0.0, cfg.max_speed)
-        speed = speed + np.clip(command - speed, -step, step)
-        heading = heading + np.where(first, w1, w2) * dt
-        x = x + speed * dt * np.cos(heading)
-        y = y + speed * dt * np.sin(heading)
-        path[k, :, 0], path[k, :, 1] = x, y
+    times = dt * np.arange(1, int(round(horizon / dt)) + 1)  # (J,): after each step
+    first = times - dt < t1  # (M, J): the step starts in the first phase
+    v_cmd = np.where(first & (standing > 0), 0.0, cfg.max_speed)
+    w_cmd = np.where(first, w1, w2)
+    start = (*scenario.pursuer.start, scenario.pursuer.heading, 0.0)
+    path = unicycle_rollout(start, v_cmd, w_cmd, dt, cfg.max_acceleration)  # (M, J, 2)
     least = np.full(len(grid), np.inf)
     for o in scenario.obstacles:
-        q = o.motion.position(times)
-        gap = np.hypot(path[..., 0] - q[:, None, 0], path[..., 1] - q[:, None, 1]) - o.margin
-        least = np.minimum(least, gap.min(axis=0))
+        gap = np.hypot(*np.moveaxis(path - o.motion.position(times)[None], -1, 0)) - o.margin
+        least = np.minimum(least, gap.min(axis=1))
     best = int(np.argmax(least))
-    return float(least[best]), (
-        float(w1[best]),
-        float(t1[best]),
-        float(w2[best]),
-        bool(standing[best]),
-    )
+    w1, t1, w2, standing = grid[best]
+    return float(least[best]), (float(w1), float(t1), float(w2), bool(standing))

@@ -39,7 +39,7 @@ and the ground-truth open-loop plan (:func:`pursuit_ocp.plan`) intercepts with a
 least 5 cm to spare on every margin. The open-loop plan may turn in place at once,
 the robot may not: without the escape screen a start that faces away from an
 obstacle closing on it passes and is lost by any planner (seed 20's first draw,
--0.034 m; the only one in seeds 0-599, screened out since 2026-12-24).
+-0.035 m; the only one in seeds 0-599, screened out since 2026-12-24).
 """
 
 from __future__ import annotations

@@ -55,6 +55,7 @@ def test_candidates_are_the_configured_predictor_first():
     assert [(o.method, o.degree) for o in options[1:]] == [
         ("least-squares", 1),
         ("least-squares", 2),
+        ("arc", 1),
     ]
     off = dataclasses.replace(sc.controller, intent_selection=False)
     assert candidates(off) == (sc.controller.intent,)
@@ -81,6 +82,23 @@ def test_exact_parabolic_motion_is_reproduced_with_selection():
         return np.array([0.2 * t + 0.05 * t**2, 1.0 - 0.1 * t**2])
 
     assert _error(law, 1e-9, True, 0.3, seeds=range(3)) < 1e-6
+
+
+def test_a_turning_object_is_predicted_on_its_circle_with_selection():
+    """An object turning at 25 deg/s at 0.4 m/s, seen through 1 cm of noise: 3 s ahead
+    every line and parabola is far off its circle (the chord misses it by about
+    R (1 - cos) terms, over 0.5 m), while the coordinated-turn predictor the selection
+    picks stays on it: its error is the noise carried along the arc."""
+    w, speed = np.deg2rad(25.0), 0.4
+    radius = speed / w
+
+    def law(t):
+        return radius * np.array([np.sin(w * t), 1.0 - np.cos(w * t)])
+
+    chosen = _error(law, 0.01, True, 3.0, seeds=range(6))
+    configured = _error(law, 0.01, False, 3.0, seeds=range(6))
+    assert configured > 0.5
+    assert chosen < 0.2 * configured
 
 
 def _frame_deliveries(sc, t_end: float) -> np.ndarray:

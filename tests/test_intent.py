@@ -8,6 +8,8 @@ import pytest
 from pursuit_ocp.scenario.config import IntentConfig
 from pursuit_ocp.mission.intent import (
     Prediction,
+    arc_prediction,
+    turn_matrix,
     clamp,
     horner,
     kalman_prediction,
@@ -157,3 +159,56 @@ def test_horner_and_clamp_are_numpys_values_bit_for_bit():
         assert np.array_equal(horner(s, coef), np.polynomial.polynomial.polyval(s, coef).T)
     assert np.array_equal(clamp(s, -1.0, 2.5), np.clip(s, -1.0, 2.5))
     assert np.array_equal(clamp(s, -np.inf, np.inf), s)
+
+
+@pytest.mark.parametrize("turn_deg_s", [25.0, -40.0, 90.0])
+def test_arc_reproduces_a_coordinated_turn_far_ahead(turn_deg_s):
+    """Constant speed and turn rate: p(t) = c + R (sin(w t + phi), -cos(w t + phi)). Fitted
+    to 8 exact samples it is reproduced exactly, position and velocity, however far ahead
+    (here up to two full turns at 90 deg/s), with irregular sampling too."""
+    w, speed, phi = np.deg2rad(turn_deg_s), 0.6, 0.7
+    centre = np.array([1.0, -2.0])
+
+    def law(t):
+        a = w * np.asarray(t) + phi
+        return centre + speed / w * np.stack([np.sin(a), -np.cos(a)], -1)
+
+    def velocity(t):
+        a = w * np.asarray(t) + phi
+        return speed * np.stack([np.cos(a), np.sin(a)], -1)
+
+    times = np.cumsum(np.random.default_rng(1).uniform(0.05, 0.15, 8))
+    pred = arc_prediction(times, law(times), window=8)
+    ahead = times[-1] + np.array([0.0, 0.5, 3.0, 8.0])
+    np.testing.assert_allclose(pred(ahead), law(ahead), atol=1e-9)
+    np.testing.assert_allclose(pred.velocity(ahead), velocity(ahead), atol=1e-9)
+    assert pred.method == "arc"
+
+
+def test_arc_of_straight_motion_is_the_least_squares_line():
+    """No turn: the fit is the least-squares line (the same estimate, to rounding)."""
+    times = np.cumsum(np.random.default_rng(2).uniform(0.05, 0.15, 8))
+    exact = np.c_[0.3 * times, 0.1 - 0.2 * times]
+    tq = times[-1] + np.array([0.0, 0.8, 5.0])
+    np.testing.assert_allclose(
+        arc_prediction(times, exact, window=8)(tq),
+        least_squares_prediction(times, exact, degree=1, window=8, horizon=np.inf)(tq),
+        atol=1e-12,
+    )
+
+
+def test_turn_matrix_closed_forms():
+    """M(tau) v0 is the displacement at constant speed and turn rate: a straight line
+    without a turn, a half circle of diameter 2|v0|/w after pi/w, a quarter after pi/2w."""
+    tau = np.array([0.0, 0.3, 2.0])
+    np.testing.assert_allclose(turn_matrix(0.0, tau), tau[:, None, None] * np.eye(2))
+    w = 0.5
+    half, quarter = turn_matrix(w, np.array([np.pi / w, 0.5 * np.pi / w]))
+    np.testing.assert_allclose(half @ [1.0, 0.0], [0.0, 2.0 / w], atol=1e-12)
+    np.testing.assert_allclose(quarter @ [1.0, 0.0], [1.0 / w, 1.0 / w], atol=1e-12)
+
+
+def test_arc_with_few_samples_is_a_line_or_static():
+    assert arc_prediction([0.0], [[1.0, 2.0]]).method == "least-squares"
+    two = arc_prediction([0.0, 1.0], [[0.0, 0.0], [1.0, 1.0]])
+    np.testing.assert_allclose(two(np.array([3.0])), [[3.0, 3.0]])

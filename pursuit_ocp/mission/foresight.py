@@ -49,14 +49,17 @@ MIN_INNOVATIONS = 4
 def candidates(ctl: ControllerConfig) -> tuple[IntentConfig, ...]:
     """The predictors compared on each object's own history (``controller.intent_selection``):
     the configured one first; then a least-squares line over its window (the
-    lowest-variance predictor: best when noise dominates) and a least-squares parabola
-    over twice the window (best for smooth manoeuvres seen through little noise)."""
+    lowest-variance predictor: best when noise dominates), a least-squares parabola
+    over twice the window (best for smooth manoeuvres seen through little noise) and a
+    coordinated turn over twice the window (an object that steers: the parabola's
+    curvature without its blow-up, bounded at any look-ahead)."""
     intent = ctl.intent
     if not ctl.intent_selection:
         return (intent,)
     line = replace(intent, method="least-squares", degree=1, window=max(intent.window, 2))
     parabola = replace(intent, method="least-squares", degree=2, window=2 * max(intent.window, 3))
-    return (intent, line, parabola)
+    arc = replace(intent, method="arc", degree=1, window=2 * max(intent.window, 3))
+    return (intent, line, parabola, arc)
 
 
 class Foresight:

@@ -4,7 +4,7 @@ A predictor turns one object's measurement history -- capture times ``(k,)``
 (s) and positions ``(k, 2)`` (m; any ``(k, d)`` works the same, column by
 column) -- into a :class:`Prediction`, a callable
 ``t (n,) -> (n, 2)`` that the planner reads exactly like a motion law
-(:data:`pursuit_ocp.model.problem.TrajectoryFn`). Three predictors:
+(:data:`pursuit_ocp.model.problem.TrajectoryFn`). Four predictors:
 
 * :func:`neville_prediction` -- the paper's choice (Sec. 3.2, App. B): the
   interpolating polynomial through ``degree + 1`` samples spread over the
@@ -14,6 +14,9 @@ column) -- into a :class:`Prediction`, a callable
   ``degree`` fitted to the last ``window`` samples (smooths noise).
 * :func:`kalman_prediction` -- a constant-velocity Kalman filter over the
   whole history, extrapolated at its final velocity.
+* :func:`arc_prediction` -- a coordinated turn (constant speed and turn rate) fitted
+  to the last ``window`` samples: bounded at any look-ahead, exact on a circle, and the
+  least-squares line when the object does not turn (positions must be ``(k, 2)``).
 
 Guards against polynomial blow-up (documented behaviour):
 
@@ -35,7 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Literal, Union, overload
+from typing import Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -43,6 +46,7 @@ import numpy.typing as npt
 from ..model.solution import FloatArray
 from ..scenario import registry
 from ..scenario.config import IntentConfig
+from .polynomials import clamp, horner, neville
 
 __all__ = [
     "Prediction",
@@ -50,86 +54,14 @@ __all__ = [
     "neville_prediction",
     "least_squares_prediction",
     "kalman_prediction",
+    "arc_prediction",
+    "turn_matrix",
     "predict",
     "PREDICTORS",
 ]
 
 #: ``t (n,) -> (positions (n, 2), velocities (n, 2))``: what a predictor evaluates.
 _Evaluate = Callable[[FloatArray], tuple[FloatArray, FloatArray]]
-
-
-@overload
-def neville(
-    t_nodes: npt.ArrayLike,
-    y_nodes: npt.ArrayLike,
-    t: npt.ArrayLike,
-    *,
-    derivative: Literal[False] = ...,
-) -> FloatArray: ...
-@overload
-def neville(
-    t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *, derivative: Literal[True]
-) -> tuple[FloatArray, FloatArray]: ...
-@overload
-def neville(
-    t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *, derivative: bool
-) -> Union[FloatArray, tuple[FloatArray, FloatArray]]: ...
-def neville(
-    t_nodes: npt.ArrayLike, y_nodes: npt.ArrayLike, t: npt.ArrayLike, *, derivative: bool = False
-) -> Union[FloatArray, tuple[FloatArray, FloatArray]]:
-    """Evaluate the interpolating polynomial through the nodes by Neville's scheme.
-
-    ``P[i, i+j](t) = ((t - t_{i+j}) P[i, i+j-1](t) + (t_i - t) P[i+1, i+j](t))
-    / (t_i - t_{i+j})``, vectorised over the query times; with ``derivative``
-    the same recursion differentiated gives ``dP/dt``.
-
-    Parameters
-    ----------
-    t_nodes : array_like, shape (k,)
-        Distinct node times, s.
-    y_nodes : array_like, shape (k, d)
-        Node values (e.g. d = 2 positions, m).
-    t : array_like, shape (n,)
-        Query times, s.
-    derivative : bool
-        Also return the time derivative.
-
-    Returns
-    -------
-    values : ndarray, shape (n, d)
-    rates : ndarray, shape (n, d)
-        Only with ``derivative``; units of ``y`` per second.
-    """
-    tn = np.asarray(t_nodes, dtype=float)
-    y = np.asarray(y_nodes, dtype=float)
-    tq = np.asarray(t, dtype=float)[None, :, None]  # (1, n, 1)
-    P = np.broadcast_to(y[:, None, :], (tn.size, tq.shape[1], y.shape[1])).copy()
-    D = np.zeros_like(P)
-    for j in range(1, tn.size):
-        lo, hi = tn[:-j, None, None], tn[j:, None, None]  # t_i, t_{i+j}
-        a, b = tq - hi, lo - tq
-        if derivative:
-            D = (P[:-1] - P[1:] + a * D[:-1] + b * D[1:]) / (lo - hi)
-        P = (a * P[:-1] + b * P[1:]) / (lo - hi)
-    return (P[0], D[0]) if derivative else P[0]
-
-
-def clamp(t: FloatArray, lo: float, hi: float) -> FloatArray:
-    """``t`` clipped to ``[lo, hi]``: ``np.clip``'s values, without its dispatch (a
-    prediction is evaluated thousands of times a mission, on arrays of 1-400 times)."""
-    return np.minimum(np.maximum(t, lo), hi)
-
-
-def horner(s: FloatArray, coef: FloatArray) -> FloatArray:
-    """The polynomials with coefficients ``coef`` (k, d), lowest degree first, at ``s``
-    (n,): shape (n, d). ``numpy.polynomial.polynomial.polyval(s, coef).T`` computed in
-    the same order (the same values, bit for bit), without its argument handling."""
-    c = coef[:, :, None]  # (k, d, 1)
-    out: FloatArray = c[-1] + s * 0.0
-    for i in range(2, c.shape[0] + 1):
-        out = c[-i] + out * s
-    transposed: FloatArray = out.T
-    return transposed
 
 
 def guarded(
@@ -366,6 +298,80 @@ def kalman_prediction(
     return Prediction(evaluate, -math.inf, math.inf, "kalman", float(t_k), t.size)
 
 
+def turn_matrix(omega: float, tau: FloatArray) -> FloatArray:
+    """``M(tau)`` (n, 2, 2) with ``p(tau) = p0 + M(tau) v0`` for motion at constant speed
+    and turn rate ``omega`` (rad/s) from position ``p0`` and velocity ``v0`` at tau = 0:
+    ``[[sin(w tau), cos(w tau) - 1], [1 - cos(w tau), sin(w tau)]] / w``, written with
+    ``sinc`` so that ``omega = 0`` is the straight line ``tau I`` (s)."""
+    x = omega * tau
+    along = tau * np.sinc(x / np.pi)  # sin(x) / omega
+    across = 0.5 * x * tau * np.sinc(x / (2.0 * np.pi)) ** 2  # (1 - cos x) / omega
+    return np.stack([np.stack([along, -across], -1), np.stack([across, along], -1)], -2)
+
+
+def arc_prediction(
+    times: npt.ArrayLike,
+    positions: npt.ArrayLike,
+    *,
+    degree: int = 1,
+    window: int = 8,
+    horizon: float = 1.0,
+) -> Prediction:
+    """Constant speed and turn rate (a coordinated turn), fitted to the last ``window``
+    samples; a straight line when the turn rate is 0.
+
+    The turn rate is the least-squares slope of the chords' headings over their mid-times,
+    each chord joining a sample to the one half a window later (a chord of a circular arc
+    flown at constant speed is parallel to the velocity at its mid-time, so this is exact
+    on such an arc; the long chords keep the noise of the headings small). Given the turn
+    rate the positions are linear in the position and velocity at the newest sample
+    (:func:`turn_matrix`): those are the least-squares solution. The prediction turns at
+    that rate for ever: it stays on its circle, bounded however far ahead it is asked.
+
+    Parameters
+    ----------
+    times : array_like, shape (k,)
+        Strictly increasing capture times, s.
+    positions : array_like, shape (k, 2)
+        Measured positions, m.
+    degree : int
+        Not used (the motion model is fixed; kept for :func:`predict`'s common call).
+    window : int
+        How many of the newest samples are fitted.
+    horizon : float
+        Before the window's first sample less this, s, the prediction continues linearly.
+
+    Returns
+    -------
+    Prediction
+        Method ``'arc'``; with fewer than 3 samples the least-squares line (or static).
+    """
+    t, p = _history(times, positions)
+    t, p = t[-window:], p[-window:]
+    if t.size < 3 or p.shape[1] != 2:
+        return least_squares_prediction(t, p, degree=1, window=window, horizon=horizon)
+    lag = t.size // 2
+    chord = p[lag:] - p[:-lag]
+    heading = np.unwrap(np.arctan2(chord[:, 1], chord[:, 0]))
+    mid = 0.5 * (t[lag:] + t[:-lag])
+    omega = float(np.polyfit(mid - mid.mean(), heading, 1)[0]) if mid.size > 1 else 0.0
+    k, t_k = t.size, float(t[-1])
+    A = np.zeros((2 * k, 4))
+    A[0::2, 0] = A[1::2, 1] = 1.0
+    A[:, 2:] = turn_matrix(omega, t - t_k).reshape(2 * k, 2)
+    state = np.linalg.lstsq(A, p.ravel(), rcond=None)[0]
+    p_k, v_k = state[:2], state[2:]
+
+    def evaluate(tq: FloatArray) -> tuple[FloatArray, FloatArray]:
+        tau = tq - t_k
+        c, s = np.cos(omega * tau), np.sin(omega * tau)
+        vel: FloatArray = np.stack([c * v_k[0] - s * v_k[1], s * v_k[0] + c * v_k[1]], -1)
+        pos = np.asarray(p_k + turn_matrix(omega, tau) @ v_k, dtype=float)
+        return pos, vel
+
+    return Prediction(evaluate, float(t[0]) - horizon, math.inf, "arc", t_k, k)
+
+
 def predict(times: npt.ArrayLike, positions: npt.ArrayLike, intent: IntentConfig) -> Prediction:
     """The prediction ``intent.method`` makes from one object's history.
 
@@ -397,5 +403,6 @@ PREDICTORS: dict[str, Callable[..., Prediction]] = {
     "neville": neville_prediction,
     "least-squares": least_squares_prediction,
     "kalman": kalman_prediction,
+    "arc": arc_prediction,
 }
 registry.register("controller.intent.method", PREDICTORS)

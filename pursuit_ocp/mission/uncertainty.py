@@ -33,7 +33,7 @@ Units: s, m, m/s, m/s^2.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 import numpy as np
@@ -151,6 +151,8 @@ def spread(
     if t.size == 1:
         noise = np.full(tau.size, float(sigma_m))
         return Spread(grid, np.hypot(noise, speed_prior * tau), noise, math.nan)
+    if intent.method == "arc":  # given its turn rate, linear in the samples: a line's weights
+        intent = replace(intent, method="least-squares", degree=1)
     k = min(t.size, max(intent.window, 2) if intent.method != "kalman" else 8)
     # the predictor applied to the k newest unit samples at once (one column each)
     unit = np.zeros((t.size, k))

@@ -23,7 +23,9 @@ class IntentConfig:
 
     Attributes
     ----------
-    method : {'neville', 'least-squares', 'kalman'}
+    method : {'neville', 'least-squares', 'kalman', 'arc'}
+        The predictor (:data:`pursuit_ocp.mission.intent.PREDICTORS`); ``arc`` is a
+        coordinated turn (constant speed and turn rate) and reads only ``window``.
     degree : int
         Polynomial degree (polynomial methods; clamped to the samples available).
     window : int
@@ -166,8 +168,8 @@ class ControllerConfig:
         ``min_horizon``; the schedule restarts at the early replan (a frame delivery).
     intent_selection : bool
         Each object is predicted by whichever of the configured predictor, a
-        least-squares line and a least-squares parabola has erred least on its own
-        recent samples (:func:`~pursuit_ocp.mission.foresight.candidates`).
+        least-squares line, a least-squares parabola and a coordinated turn has erred
+        least on its own recent samples (:func:`~pursuit_ocp.mission.foresight.candidates`).
     calibrate_spread : bool
         Each object's uncertainty is scaled up (never down) until its chance radius
         holds its own recent innovations at the chance level (split-conformal).

@@ -34,7 +34,8 @@ seeds 0..n-1) and of the shipped closed-loop scenarios (``controller.mode: shrin
 flown on the simulated robot), in a pool of ``--workers`` processes: pooled
 ``replans[].replan_time_s`` p50/p99/max and the first plans' ``solve_time_s`` max, each
 also as a ratio to the unit (rockit + fatrop warm re-solve of Ex. 2a, measured in the
-same run), with the outcome counts and the replans over their deadline;
+same run: the median of five rounds, three before the closed loop and two after it),
+with the outcome counts and the replans over their deadline;
 ``--budget on|off|both`` flies them with the default ``controller.replan_budget`` and/or
 without one (null).
 
@@ -83,7 +84,15 @@ ROOT = Path(__file__).resolve().parents[1]
 EX2A = ROOT / "scenarios" / "ex2a-transverse.yaml"
 
 
-def median_ms(fn, reps):
+def median_ms(fn, reps, warmup=0):
+    """Median wall time of ``fn()`` over ``reps`` calls, ms, after ``warmup`` untimed calls.
+
+    The warm re-solves (the unit, and ours against it) are timed after ``reps`` untimed
+    calls: a process's first calls run cold (measured: rockit + fatrop's first 15 warm
+    re-solves 8.5 ms, the next 5.9-6.1 ms), and a unit measured cold flatters every ratio
+    to it."""
+    for _ in range(warmup):
+        fn()
     times = []
     for _ in range(reps):
         t = time.perf_counter()
@@ -138,6 +147,7 @@ def ours(data: ProblemData, reps: int) -> dict:
                         moved, nodes=50, backend=b, initial_guesses=guess
                     ),
                     reps,
+                    warmup=reps,
                 )
                 out[f"warm_{backend}{tag}_cost"] = res.cost
     out["open_loop_starts"] = first.stats.n_starts
@@ -217,7 +227,7 @@ def rockit_ex2a(data: ProblemData, first, solver: str, reps: int) -> dict:
     tr = first.trajectory
     sol = fn(data.start, tr.x, tr.y, tr.v[:-1], tr.theta[:-1])
     moved = data.start + np.array([0.01, 0.0])
-    warm = median_ms(lambda: fn(moved, *sol), reps)
+    warm = median_ms(lambda: fn(moved, *sol), reps, warmup=reps)
     return {f"rockit_{solver}_build_ms": 1e3 * build, f"rockit_{solver}_warm_ms": warm}
 
 
@@ -368,7 +378,7 @@ def fly_pooled(job: tuple[dict, bool]) -> dict:
     }
 
 
-def closed_loop_pool(missions: int, workers: int, budget: bool, unit_ms: float) -> dict:
+def closed_loop_pool(missions: int, workers: int, budget: bool) -> dict:
     """Pooled replan times and outcomes of the hard missions and shipped scenarios."""
     jobs = [(hard_mission_dict(seed), budget) for seed in range(missions)]
     jobs += [(raw, budget) for raw in shipped_closed_loop()]
@@ -390,10 +400,21 @@ def closed_loop_pool(missions: int, workers: int, budget: bool, unit_ms: float) 
         "outcomes": dict(Counter(r["outcome"] for r in rows)),
         "per_mission": {r["name"]: r["outcome"] for r in rows},
     }
+    return out
+
+
+def in_units(row: dict, unit_ms: float) -> None:
+    """Add the ``*_units`` figures of a :func:`closed_loop_pool` row (unit_ms: ms)."""
     if math.isfinite(unit_ms):
         for key in ("replan_p50", "replan_p99", "replan_max", "first_plan_max"):
-            out[f"{key}_units"] = out[f"{key}_ms"] / unit_ms
-    return out
+            row[f"{key}_units"] = row[f"{key}_ms"] / unit_ms
+
+
+def unit_rounds(data: ProblemData, first, reps: int, rounds: int) -> list[float]:
+    """``rounds`` fresh measurements of the unit (rockit + fatrop's warm re-solve), ms."""
+    return [
+        rockit_ex2a(data, first, "fatrop", reps)["rockit_fatrop_warm_ms"] for _ in range(rounds)
+    ]
 
 
 def print_closed_loop(tag: str, row: dict, unit_ms: float) -> None:
@@ -449,15 +470,33 @@ def main() -> None:
     data = problem_from_scenario(load_scenario(EX2A))
     first = plan_direct(data, nodes=50)
     res = {} if args.closed_loop_only else ours(data, args.reps)
+    rounds: list[float] = []
     try:
         for solver in ("fatrop",) if args.closed_loop_only else ("fatrop", "ipopt"):
             res.update(rockit_ex2a(data, first, solver, args.reps))
+        # The unit is noisy from process to process and over a run (8.7-9.3 ms in a
+        # benchmark's first round, 5.6-6.1 ms in the next ones): it is the median of five
+        # rounds, three before the closed loop and two after it.
+        rounds = [res["rockit_fatrop_warm_ms"], *unit_rounds(data, first, args.reps, 2)]
     except ImportError:
         print("rockit not installed (pip install rockit-meco==0.6.7): skipping it")
+    rows = {
+        budget: closed_loop_pool(args.missions, args.workers, budget)
+        for budget in {"on": (True,), "off": (False,), "both": (True, False)}[args.budget]
+    }
+    if rounds:
+        rounds += unit_rounds(data, first, args.reps, 2)
+        res["rockit_fatrop_warm_ms"] = statistics.median(rounds)
+        res["unit_rounds_ms"] = rounds
+        print(
+            f"unit (rockit + fatrop warm re-solve of Ex. 2a): median"
+            f" {statistics.median(rounds):.3f} ms of {len(rounds)} rounds"
+            f" ({', '.join(f'{r:.2f}' for r in rounds)} ms)"
+        )
     unit_ms = res.get("rockit_fatrop_warm_ms", math.nan)
-    for budget in {"on": (True,), "off": (False,), "both": (True, False)}[args.budget]:
+    for budget, row in rows.items():
+        in_units(row, unit_ms)
         tag = "with the default replan budget" if budget else "without a replan budget"
-        row = closed_loop_pool(args.missions, args.workers, budget, unit_ms)
         print_closed_loop(tag, row, unit_ms)
         res[f"closed_loop_pool_{'budget' if budget else 'no_budget'}"] = row
     if args.closed_loop_only:

@@ -101,6 +101,24 @@ def test_a_turning_object_is_predicted_on_its_circle_with_selection():
     assert chosen < 0.2 * configured
 
 
+def test_a_configured_arc_is_not_cut_to_a_line_by_plausible_intent():
+    """``plausible_intent`` continues a polynomial of degree > 1 as a line past one sample
+    period; the coordinated turn is bounded already, so configured with the default degree
+    (2) it keeps turning: on an exact circle, 3 s ahead, it is exact."""
+    w, speed = np.deg2rad(25.0), 0.4
+
+    def law(t):
+        return speed / w * np.array([np.sin(w * t), 1.0 - np.cos(w * t)])
+
+    sc = _scenario(1e-9, False)
+    intent = dataclasses.replace(sc.controller.intent, method="arc", window=8)
+    sc = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, intent=intent))
+    assert sc.controller.plausible_intent and intent.degree == 2
+    _, (pred,) = _watch(sc, law, 12, 1e-9, 0).predictions()
+    t = 11 * PERIOD + 3.0
+    assert np.linalg.norm(pred(np.array([t]))[0] - law(t)) < 1e-6
+
+
 def _frame_deliveries(sc, t_end: float) -> np.ndarray:
     k = np.arange(0, int(t_end / sc.controller.sample_period) + 2)
     return k * sc.controller.sample_period + sc.robot.camera_latency

@@ -24,7 +24,7 @@ import numpy as np
 from ..model.solution import FloatArray
 from ..scenario.config import ControllerConfig, IntentConfig, Scenario
 from .history import TARGET, MeasurementHistory
-from .intent import Prediction, predict
+from .intent import BOUNDED, Prediction, predict
 from .uncertainty import Spread, innovation_excess, model_accel, plausible, spread
 
 __all__ = [
@@ -141,7 +141,7 @@ class Foresight:
         pred = predict(times, positions, intent)
         guard = (  # the degree is trusted one sample period ahead, then a line
             min(intent.horizon, ctl.sample_period)
-            if ctl.plausible_intent and intent.method != "kalman" and intent.degree > 1
+            if ctl.plausible_intent and intent.method not in BOUNDED and intent.degree > 1
             else None
         )
         if guard is not None:

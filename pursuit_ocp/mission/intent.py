@@ -58,6 +58,7 @@ __all__ = [
     "turn_matrix",
     "predict",
     "PREDICTORS",
+    "BOUNDED",
 ]
 
 #: ``t (n,) -> (positions (n, 2), velocities (n, 2))``: what a predictor evaluates.
@@ -406,3 +407,6 @@ PREDICTORS: dict[str, Callable[..., Prediction]] = {
     "arc": arc_prediction,
 }
 registry.register("controller.intent.method", PREDICTORS)
+#: The predictors that stay physically plausible at any look-ahead (no polynomial to blow
+#: up): ``controller.plausible_intent`` leaves them as they are.
+BOUNDED = frozenset({"kalman", "arc"})

@@ -208,6 +208,11 @@ def test_turn_matrix_closed_forms():
     np.testing.assert_allclose(quarter @ [1.0, 0.0], [1.0 / w, 1.0 / w], atol=1e-12)
 
 
+def test_arc_needs_planar_positions():
+    with pytest.raises(ValueError, match=r"\(k, 2\) positions"):
+        arc_prediction(np.arange(4.0), np.zeros((4, 3)))
+
+
 def test_arc_with_few_samples_is_a_line_or_static():
     assert arc_prediction([0.0], [[1.0, 2.0]]).method == "least-squares"
     two = arc_prediction([0.0, 1.0], [[0.0, 0.0], [1.0, 1.0]])

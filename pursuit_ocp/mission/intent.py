@@ -346,10 +346,17 @@ def arc_prediction(
     -------
     Prediction
         Method ``'arc'``; with fewer than 3 samples the least-squares line (or static).
+
+    Raises
+    ------
+    ValueError
+        If ``positions`` are not planar, (k, 2).
     """
     t, p = _history(times, positions)
+    if p.shape[1] != 2:  # a turn is planar: (k, d) columns have no heading
+        raise ValueError(f"arc_prediction needs (k, 2) positions, got {p.shape}")
     t, p = t[-window:], p[-window:]
-    if t.size < 3 or p.shape[1] != 2:
+    if t.size < 3:
         return least_squares_prediction(t, p, degree=1, window=window, horizon=horizon)
     lag = t.size // 2
     chord = p[lag:] - p[:-lag]
